@@ -1,0 +1,1 @@
+"""Outer yaw-rejection (FOMA) controllers and the driver model."""

@@ -1,0 +1,1 @@
+"""Hardware in the loop over CAN: rig protocol, emulator, real-time host loop."""

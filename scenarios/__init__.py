@@ -1,0 +1,1 @@
+"""Scenarios: parameter loading, firing-scenario YAML, the composition root and the ``foma`` command line."""

@@ -1,0 +1,69 @@
+"""The ``foma`` command line.
+
+Every sub-command is a small function that takes the parsed arguments and returns
+an exit status. Input errors (:class:`~scenarios.parameters.ParameterError` and
+:class:`CommandError`) become one line on stderr and exit status 2, never a
+traceback. Heavy modules are imported inside the sub-commands so ``foma --help``
+stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from scenarios.parameters import ParameterError
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+class CommandError(ValueError):
+    """Bad command-line input; the message is printed as one line."""
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from steering.validation import run_validation_command
+
+    return run_validation_command(out_dir=args.out, measured_csv=args.measured, quiet=args.quiet)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="foma", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    validate = sub.add_parser(
+        "validate",
+        help="reproduce the paper's steering experiments and compare with its figures",
+    )
+    validate.add_argument("--out", default="out/validation", help="output folder (default: %(default)s)")
+    validate.add_argument(
+        "--measured",
+        default=None,
+        metavar="FILE.csv",
+        help="compare the model with a measured rig log instead (time, command and wheel-angle columns)",
+    )
+    validate.add_argument("--quiet", action="store_true", help="print only the summary line")
+    validate.set_defaults(func=_cmd_validate)
+    return parser
+
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except (ParameterError, CommandError) as exc:
+        print(f"foma {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"foma {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Multi-axle yaw-plane vehicle model."""
