@@ -1,0 +1,288 @@
+"""Yaw-plane single-track model of a vehicle with 2 to 5 axles: states, inputs, outputs, dynamics.
+
+Equations (x forward, y left, z up; axle i at ``x_i`` from the CG; ``k_i`` its steer ratio)::
+
+    alpha_i = (v_y + x_i*r)/u - k_i*delta              geometric slip angle (small angles)
+    d(alpha'_i)/dt = (u/sigma)*(alpha_i - alpha'_i)     tyre relaxation (when enabled)
+    F_yi = axle force at the (relaxed) slip and the left/right loads
+    m*(dv_y/dt + u*r) - m_s*h*phi'' = sum F_yi + F_y,dist
+    I_z*dr/dt = sum x_i*F_yi + M_z,dist
+    (I_xs + m_s*h^2)*phi'' - m_s*h*(dv_y/dt + u*r) = (m_s*g*h - K_phi)*phi - C_phi*phi' + M_x,roll axis
+    du/dt = a_x,cmd + F_x,dist/m
+
+with ``h`` the sprung-mass CG height above the (horizontal) roll axis and
+``M_x,roll axis = M_x,dist - (h_cg - h_rc)*F_y,dist`` (the disturbance moment is given about the CG).
+Left/right loads of axle i: ``F_z,i/2 -/+ dF_i`` with
+``dF_i = (K_phi,i*phi + C_phi,i*phi' + h_rc*F_yi)/t_i`` (positive roll = right side down, the
+right tyre gains ``dF_i``). The roll-centre term depends on ``F_yi`` which depends on the loads:
+for the Magic Formula tyre this fixed point is solved by ``LOAD_TRANSFER_PASSES`` evaluations
+(contraction factor ``h_rc/t * dF_y/dF_z`` of order 1e-2, so the residual is below 1e-5 of the
+axle force). Without the roll DOF there is no lateral load transfer.
+
+The state vector always has ``N_STATES`` entries (roll and relaxation slots for 5 axles); slots of
+disabled features and of absent axles have zero derivative and keep their initial value (zero).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from vehicle.params import MAX_AXLES
+from vehicle.tyre import mf_axle
+
+LATERAL_VELOCITY = 0
+YAW_RATE = 1
+HEADING = 2
+WORLD_X = 3
+WORLD_Y = 4
+FORWARD_SPEED = 5
+ROLL_ANGLE = 6
+ROLL_RATE = 7
+TRANSIENT_SLIP_0 = 8
+N_STATES = TRANSIENT_SLIP_0 + MAX_AXLES
+
+STATE_NAMES = (
+    "lateral_velocity_m_s",
+    "yaw_rate_rad_s",
+    "heading_rad",
+    "world_x_m",
+    "world_y_m",
+    "forward_speed_m_s",
+    "roll_angle_rad",
+    "roll_rate_rad_s",
+) + tuple(f"axle{i + 1}_transient_slip_rad" for i in range(MAX_AXLES))
+
+ROAD_WHEEL_ANGLE = 0
+DISTURBANCE_FX = 1
+DISTURBANCE_FY = 2
+DISTURBANCE_MX = 3
+DISTURBANCE_MZ = 4
+LONGITUDINAL_ACCEL = 5
+N_INPUTS = 6
+
+#: Inputs. Disturbances act on the hull, at (forces) and about (moments) the CG, body axes.
+#: ``longitudinal_accel_m_s2`` is the net acceleration the drive line produces (speed profile).
+INPUT_NAMES = (
+    "road_wheel_angle_rad",
+    "disturbance_fx_n",
+    "disturbance_fy_n",
+    "disturbance_mx_nm",
+    "disturbance_mz_nm",
+    "longitudinal_accel_m_s2",
+)
+
+OUT_YAW_RATE = 0
+OUT_LATERAL_ACCEL = 1
+OUT_SIDESLIP = 2
+OUT_HEADING = 3
+OUT_WORLD_X = 4
+OUT_WORLD_Y = 5
+OUT_FORWARD_SPEED = 6
+OUT_ROLL_ANGLE = 7
+OUT_ALIGNING_MOMENT = 8
+OUT_ALIGNING_MOMENT_PER_WHEEL = 9
+OUT_AXLE_SLIP_0 = 10
+OUT_AXLE_FORCE_0 = OUT_AXLE_SLIP_0 + MAX_AXLES
+OUT_AXLE_TRANSFER_0 = OUT_AXLE_FORCE_0 + MAX_AXLES
+N_OUTPUTS = OUT_AXLE_TRANSFER_0 + MAX_AXLES
+
+OUTPUT_NAMES = (
+    "yaw_rate_rad_s",
+    "lateral_accel_m_s2",
+    "sideslip_rad",
+    "heading_rad",
+    "world_x_m",
+    "world_y_m",
+    "forward_speed_m_s",
+    "roll_angle_rad",
+    "aligning_moment_nm",
+    "aligning_moment_per_wheel_nm",
+) + tuple(f"axle{i + 1}_slip_angle_rad" for i in range(MAX_AXLES)) + tuple(
+    f"axle{i + 1}_lateral_force_n" for i in range(MAX_AXLES)
+) + tuple(f"axle{i + 1}_load_transfer_n" for i in range(MAX_AXLES))
+
+LOAD_TRANSFER_PASSES = 3
+
+
+@numba.njit(cache=True)
+def evaluate(t, x, u, p):
+    """Derivatives and outputs at one point; returns ``(dx, y)`` (float64 arrays).
+
+    Contract: ``x`` has ``N_STATES`` entries with forward speed > 0, ``u`` has ``N_INPUTS``,
+    ``p`` is a :class:`vehicle.params.VehicleNumeric`. ``t`` is unused (time-invariant model).
+
+    Outputs (``OUTPUT_NAMES``): ``lateral_accel_m_s2`` is ``dv_y/dt + u*r`` at the CG in body axes;
+    ``aligning_moment_nm`` is the sum over steered axles of ``k_i*M_z,i`` (ISO sign, positive
+    turns the wheels to the left): the moment the tyres apply to the actuator's road-wheel angle
+    coordinate, i.e. to the whole steering system. ``aligning_moment_per_wheel_nm`` is that moment
+    divided by the two wheels of the actuated axle: the load of one actuated road-wheel assembly,
+    as in a steering plant that models a single road wheel (paper section 2).
+    """
+    dx = np.zeros(N_STATES)
+    y = np.zeros(N_OUTPUTS)
+    n = p.axle_x_m.shape[0]
+    vy = x[LATERAL_VELOCITY]
+    r = x[YAW_RATE]
+    psi = x[HEADING]
+    speed = x[FORWARD_SPEED]
+    phi = x[ROLL_ANGLE]
+    phid = x[ROLL_RATE]
+    delta = u[ROAD_WHEEL_ANGLE]
+    fy_dist = u[DISTURBANCE_FY]
+    roll_on = p.roll_enabled > 0.5
+    relax_on = p.relaxation_enabled > 0.5
+    mf_on = p.tyre_model > 0.5
+    mu = p.road_friction_scale
+    h_rc = p.roll_centre_height_m
+    sum_f = 0.0
+    sum_m = 0.0
+    aligning = 0.0
+    k_roll = 0.0
+    c_roll = 0.0
+    for i in range(n):
+        xi = p.axle_x_m[i]
+        ki = p.axle_steer_ratio[i]
+        alpha_geo = (vy + xi * r) / speed - ki * delta
+        if relax_on:
+            alpha = x[TRANSIENT_SLIP_0 + i]
+            dx[TRANSIENT_SLIP_0 + i] = speed / p.relaxation_length_m * (alpha_geo - alpha)
+        else:
+            alpha = alpha_geo
+        elastic = 0.0
+        if roll_on:
+            k_roll += p.axle_roll_stiffness_nm_per_rad[i]
+            c_roll += p.axle_roll_damping_nms_per_rad[i]
+            elastic = (p.axle_roll_stiffness_nm_per_rad[i] * phi
+                       + p.axle_roll_damping_nms_per_rad[i] * phid) / p.axle_track_m[i]
+        transfer = elastic
+        if mf_on:
+            half = 0.5 * p.axle_static_load_n[i]
+            passes = LOAD_TRANSFER_PASSES if roll_on else 1
+            fy = 0.0
+            mz = 0.0
+            for _ in range(passes):
+                fz_left = half - transfer
+                fz_right = half + transfer
+                fy, mz = mf_axle(alpha, max(fz_left, 0.0), max(fz_right, 0.0), p.mf_coefficients, mu)
+                if roll_on:
+                    transfer = elastic + h_rc * fy / p.axle_track_m[i]
+        else:
+            fy = -p.axle_cornering_stiffness_n_per_rad[i] * alpha
+            mz = p.axle_aligning_stiffness_nm_per_rad[i] * alpha
+            if roll_on:
+                transfer = elastic + h_rc * fy / p.axle_track_m[i]
+        sum_f += fy
+        sum_m += xi * fy
+        aligning += ki * mz
+        y[OUT_AXLE_SLIP_0 + i] = alpha
+        y[OUT_AXLE_FORCE_0 + i] = fy
+        y[OUT_AXLE_TRANSFER_0 + i] = transfer
+    m = p.mass_kg
+    force = sum_f + fy_dist
+    if roll_on:
+        ms = p.sprung_mass_kg
+        h = p.sprung_cg_above_roll_axis_m
+        inertia = p.roll_inertia_about_axis_kgm2
+        mx_axis = u[DISTURBANCE_MX] - (p.cg_height_m - h_rc) * fy_dist
+        rhs = (ms * p.gravity_m_s2 * h - k_roll) * phi - c_roll * phid + mx_axis
+        det = m * inertia - (ms * h) ** 2
+        accel = (inertia * force + ms * h * rhs) / det
+        dx[ROLL_ANGLE] = phid
+        dx[ROLL_RATE] = (ms * h * force + m * rhs) / det
+    else:
+        accel = force / m
+    dx[LATERAL_VELOCITY] = accel - speed * r
+    dx[YAW_RATE] = (sum_m + u[DISTURBANCE_MZ]) / p.yaw_inertia_kgm2
+    dx[HEADING] = r
+    cpsi = math.cos(psi)
+    spsi = math.sin(psi)
+    dx[WORLD_X] = speed * cpsi - vy * spsi
+    dx[WORLD_Y] = speed * spsi + vy * cpsi
+    dx[FORWARD_SPEED] = u[LONGITUDINAL_ACCEL] + u[DISTURBANCE_FX] / m
+    y[OUT_YAW_RATE] = r
+    y[OUT_LATERAL_ACCEL] = accel
+    y[OUT_SIDESLIP] = math.atan2(vy, speed)
+    y[OUT_HEADING] = psi
+    y[OUT_WORLD_X] = x[WORLD_X]
+    y[OUT_WORLD_Y] = x[WORLD_Y]
+    y[OUT_FORWARD_SPEED] = speed
+    y[OUT_ROLL_ANGLE] = phi
+    y[OUT_ALIGNING_MOMENT] = aligning
+    y[OUT_ALIGNING_MOMENT_PER_WHEEL] = aligning / p.wheels_on_actuated_axle
+    return dx, y
+
+
+@numba.njit(cache=True)
+def derivatives(t, x, u, p):
+    """State derivative ``dx/dt`` (see :func:`evaluate` for the contract)."""
+    return evaluate(t, x, u, p)[0]
+
+
+@numba.njit(cache=True)
+def outputs(t, x, u, p):
+    """Outputs ``OUTPUT_NAMES`` (see :func:`evaluate`)."""
+    return evaluate(t, x, u, p)[1]
+
+
+def initial_state(speed_mps: float) -> np.ndarray:
+    """Straight running at ``speed_mps`` (> 0) from the origin, heading 0, all else zero."""
+    if not speed_mps > 0.0:
+        raise ValueError(f"speed_mps: must be > 0, got {speed_mps!r}")
+    x = np.zeros(N_STATES)
+    x[FORWARD_SPEED] = speed_mps
+    return x
+
+
+@numba.njit(cache=True)
+def speed_profile(t, times_s, speeds_mps):
+    """Piecewise-linear speed profile: ``(speed m/s, acceleration m/s^2)`` at time ``t``.
+
+    ``times_s`` strictly increasing; before the first and after the last point the speed is held.
+    Feed the acceleration to the ``longitudinal_accel_m_s2`` input.
+    """
+    n = times_s.shape[0]
+    if t <= times_s[0]:
+        return speeds_mps[0], 0.0
+    if t >= times_s[n - 1]:
+        return speeds_mps[n - 1], 0.0
+    j = np.searchsorted(times_s, t, side="right") - 1
+    slope = (speeds_mps[j + 1] - speeds_mps[j]) / (times_s[j + 1] - times_s[j])
+    return speeds_mps[j] + slope * (t - times_s[j]), slope
+
+
+def simulate(p, x0: np.ndarray, t_end_s: float, step_s: float, inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fixed-step classical RK4 with inputs evaluated at the stage times (an offline helper).
+
+    Args:
+        p: :class:`vehicle.params.VehicleNumeric`.
+        x0: initial state (``N_STATES``).
+        t_end_s, step_s: end time and step (s); the number of steps is ``round(t_end/step)``.
+        inputs: callable ``inputs(t, x) -> u`` (``N_INPUTS`` array), e.g. recoil loads at ``t``.
+
+    Returns:
+        (t of shape (k+1,), x of shape (k+1, N_STATES), y of shape (k+1, N_OUTPUTS)).
+    """
+    steps = int(round(t_end_s / step_s))
+    h = step_s
+    ts = np.arange(steps + 1) * h
+    xs = np.empty((steps + 1, N_STATES))
+    ys = np.empty((steps + 1, N_OUTPUTS))
+    x = np.array(x0, dtype=np.float64)
+    for k in range(steps):
+        t = ts[k]
+        u1 = inputs(t, x)
+        k1, y = evaluate(t, x, u1, p)
+        xs[k], ys[k] = x, y
+        x2 = x + 0.5 * h * k1
+        k2 = derivatives(t + 0.5 * h, x2, inputs(t + 0.5 * h, x2), p)
+        x3 = x + 0.5 * h * k2
+        k3 = derivatives(t + 0.5 * h, x3, inputs(t + 0.5 * h, x3), p)
+        x4 = x + h * k3
+        k4 = derivatives(t + h, x4, inputs(t + h, x4), p)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    xs[steps] = x
+    ys[steps] = evaluate(ts[steps], x, inputs(ts[steps], x), p)[1]
+    return ts, xs, ys

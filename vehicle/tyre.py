@@ -1,0 +1,150 @@
+"""Tyre lateral force and aligning moment: PAC2002 pure-slip Magic Formula and the linear tyre.
+
+Sign convention (ISO 8855 / TYDEX W-axis, the convention of the published coefficients): x forward,
+y left, z up; slip angle ``alpha = v_y,wheel / v_x,wheel`` (positive when the contact patch moves to
+the left of the wheel heading); a positive slip angle gives a negative lateral force and a positive
+(self-aligning) moment. Camber is zero, turn slip is absent and every PAC2002 scale factor is 1
+except the nominal-load scale ``LFZO`` and the friction scale ``LMUY`` (road-friction factor).
+
+The coefficients travel as one flat float64 array with the layout given by the ``MF_*`` indices, so
+that :func:`mf_lateral` can be compiled with numba and called from the vehicle derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+MF_FNOMIN_N = 0
+MF_R0_M = 1
+MF_LFZO = 2
+MF_PCY1 = 3
+MF_PDY1 = 4
+MF_PDY2 = 5
+MF_PEY1 = 6
+MF_PEY2 = 7
+MF_PEY3 = 8
+MF_PKY1 = 9
+MF_PKY2 = 10
+MF_PHY1 = 11
+MF_PHY2 = 12
+MF_PVY1 = 13
+MF_PVY2 = 14
+MF_QBZ1 = 15
+MF_QBZ2 = 16
+MF_QBZ3 = 17
+MF_QBZ9 = 18
+MF_QBZ10 = 19
+MF_QCZ1 = 20
+MF_QDZ1 = 21
+MF_QDZ2 = 22
+MF_QDZ6 = 23
+MF_QDZ7 = 24
+MF_QEZ1 = 25
+MF_QEZ2 = 26
+MF_QEZ3 = 27
+MF_QEZ4 = 28
+MF_QHZ1 = 29
+MF_QHZ2 = 30
+MF_N_COEFFS = 31
+
+#: Names of the coefficient-array entries, in index order (PAC2002 names, lower case).
+MF_COEFF_NAMES = (
+    "fnomin_n", "unloaded_radius_m", "lfzo",
+    "pcy1", "pdy1", "pdy2", "pey1", "pey2", "pey3", "pky1", "pky2", "phy1", "phy2", "pvy1", "pvy2",
+    "qbz1", "qbz2", "qbz3", "qbz9", "qbz10", "qcz1", "qdz1", "qdz2", "qdz6", "qdz7",
+    "qez1", "qez2", "qez3", "qez4", "qhz1", "qhz2",
+)
+
+
+@numba.njit(cache=True)
+def mf_lateral(alpha_rad, fz_n, c, mu_scale):
+    """PAC2002 pure-slip lateral force and aligning moment of one tyre.
+
+    Args:
+        alpha_rad: slip angle (rad, ISO sign).
+        fz_n: vertical load (N); a load <= 0 (wheel lifted) gives zero force and moment.
+        c: coefficient array (layout ``MF_*``), see :func:`vehicle.params.TyreParams.coefficient_array`.
+        mu_scale: road-friction scale LMUY (1 = the surface of the fit), > 0.
+
+    Returns:
+        (F_y in N, M_z in N*m) at the contact patch, ISO sign.
+    """
+    if fz_n <= 0.0:
+        return 0.0, 0.0
+    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
+    dfz = (fz_n - fz0) / fz0
+    # lateral force (PAC2002 eqs. with camber 0)
+    shy = c[MF_PHY1] + c[MF_PHY2] * dfz
+    svy = fz_n * (c[MF_PVY1] + c[MF_PVY2] * dfz) * mu_scale
+    alpha_y = alpha_rad + shy
+    cy = c[MF_PCY1]
+    dy = (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n
+    sgn = 1.0 if alpha_y >= 0.0 else -1.0
+    ey = (c[MF_PEY1] + c[MF_PEY2] * dfz) * (1.0 - c[MF_PEY3] * sgn)
+    if ey > 1.0:
+        ey = 1.0
+    kya = c[MF_PKY1] * fz0 * math.sin(2.0 * math.atan(fz_n / (c[MF_PKY2] * fz0)))
+    by = kya / (cy * dy)
+    bay = by * alpha_y
+    fy = dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
+    # aligning moment: pneumatic trail times force plus residual moment
+    sht = c[MF_QHZ1] + c[MF_QHZ2] * dfz
+    alpha_t = alpha_rad + sht
+    bt = c[MF_QBZ1] + c[MF_QBZ2] * dfz + c[MF_QBZ3] * dfz * dfz
+    ct = c[MF_QCZ1]
+    r0 = c[MF_R0_M]
+    dt = fz_n * (c[MF_QDZ1] + c[MF_QDZ2] * dfz) * r0 / fz0
+    et = (c[MF_QEZ1] + c[MF_QEZ2] * dfz + c[MF_QEZ3] * dfz * dfz) * (
+        1.0 + c[MF_QEZ4] * (2.0 / math.pi) * math.atan(bt * ct * alpha_t)
+    )
+    if et > 1.0:
+        et = 1.0
+    bat = bt * alpha_t
+    trail = dt * math.cos(ct * math.atan(bat - et * (bat - math.atan(bat)))) * math.cos(alpha_rad)
+    alpha_r = alpha_rad + shy + svy / kya
+    br = c[MF_QBZ9] / mu_scale + c[MF_QBZ10] * by * cy
+    dr = fz_n * (c[MF_QDZ6] + c[MF_QDZ7] * dfz) * r0 * mu_scale
+    mzr = dr * math.cos(math.atan(br * alpha_r)) * math.cos(alpha_rad)
+    mz = -trail * fy + mzr
+    return fy, mz
+
+
+@numba.njit(cache=True)
+def mf_pneumatic_trail(alpha_rad, fz_n, c, mu_scale):
+    """Pneumatic trail ``-M_z/F_y`` (m) of one tyre from :func:`mf_lateral` (positive = behind the centre)."""
+    fy, mz = mf_lateral(alpha_rad, fz_n, c, mu_scale)
+    return -mz / fy
+
+
+@numba.njit(cache=True)
+def mf_axle(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
+    """Lateral force and aligning moment of one axle: left tyre plus the mirrored right tyre.
+
+    The right tyre is mounted as the mirror image of the left one, so its characteristic is
+    ``F_yR(alpha) = -F_y(-alpha)`` and ``M_zR(alpha) = -M_z(-alpha)``: the offsets (ply steer,
+    conicity) of the two tyres cancel at equal loads, as on a symmetric vehicle.
+
+    Returns:
+        (axle F_y in N, axle M_z in N*m), ISO sign.
+    """
+    fl, ml = mf_lateral(alpha_rad, fz_left_n, c, mu_scale)
+    fr, mr = mf_lateral(-alpha_rad, fz_right_n, c, mu_scale)
+    return fl - fr, ml - mr
+
+
+def axle_slopes(fz_axle_n: float, c: np.ndarray, mu_scale: float) -> tuple[float, float]:
+    """Cornering and aligning stiffness of a symmetric axle at zero slip (N/rad, N*m/rad).
+
+    Central difference of :func:`mf_axle` with step 1e-6 rad: the truncation error is of order
+    (1e-6)^2 times the relative curvature, far below 1e-9, and the round-off about 1e-10 relative.
+    Cornering stiffness is returned positive (``F_y = -C * alpha``), aligning stiffness positive
+    (``M_z = +C_M * alpha``).
+    """
+    h = 1e-6
+    half = 0.5 * fz_axle_n
+    fp, mp = mf_axle(h, half, half, c, mu_scale)
+    fm, mm = mf_axle(-h, half, half, c, mu_scale)
+    return -(fp - fm) / (2.0 * h), (mp - mm) / (2.0 * h)
