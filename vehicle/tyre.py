@@ -60,6 +60,30 @@ MF_COEFF_NAMES = (
 
 
 @numba.njit(cache=True)
+def mf_pneumatic_trail(alpha_rad, fz_n, c):
+    """PAC2002 pneumatic trail ``t`` (m, positive behind the contact centre) of one tyre.
+
+    ``t = D_t cos(C_t atan(B_t a_t - E_t (B_t a_t - atan(B_t a_t)))) cos(alpha)``, ``a_t = alpha + S_Ht``;
+    the aligning moment is ``M_z = -t F_y + M_zr``. Zero for ``fz_n <= 0``.
+    """
+    if fz_n <= 0.0:
+        return 0.0
+    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
+    dfz = (fz_n - fz0) / fz0
+    alpha_t = alpha_rad + c[MF_QHZ1] + c[MF_QHZ2] * dfz
+    bt = c[MF_QBZ1] + c[MF_QBZ2] * dfz + c[MF_QBZ3] * dfz * dfz
+    ct = c[MF_QCZ1]
+    dt = fz_n * (c[MF_QDZ1] + c[MF_QDZ2] * dfz) * c[MF_R0_M] / fz0
+    et = (c[MF_QEZ1] + c[MF_QEZ2] * dfz + c[MF_QEZ3] * dfz * dfz) * (
+        1.0 + c[MF_QEZ4] * (2.0 / math.pi) * math.atan(bt * ct * alpha_t)
+    )
+    if et > 1.0:
+        et = 1.0
+    bat = bt * alpha_t
+    return dt * math.cos(ct * math.atan(bat - et * (bat - math.atan(bat)))) * math.cos(alpha_rad)
+
+
+@numba.njit(cache=True)
 def mf_lateral(alpha_rad, fz_n, c, mu_scale):
     """PAC2002 pure-slip lateral force and aligning moment of one tyre.
 
@@ -91,32 +115,14 @@ def mf_lateral(alpha_rad, fz_n, c, mu_scale):
     bay = by * alpha_y
     fy = dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
     # aligning moment: pneumatic trail times force plus residual moment
-    sht = c[MF_QHZ1] + c[MF_QHZ2] * dfz
-    alpha_t = alpha_rad + sht
-    bt = c[MF_QBZ1] + c[MF_QBZ2] * dfz + c[MF_QBZ3] * dfz * dfz
-    ct = c[MF_QCZ1]
+    trail = mf_pneumatic_trail(alpha_rad, fz_n, c)
     r0 = c[MF_R0_M]
-    dt = fz_n * (c[MF_QDZ1] + c[MF_QDZ2] * dfz) * r0 / fz0
-    et = (c[MF_QEZ1] + c[MF_QEZ2] * dfz + c[MF_QEZ3] * dfz * dfz) * (
-        1.0 + c[MF_QEZ4] * (2.0 / math.pi) * math.atan(bt * ct * alpha_t)
-    )
-    if et > 1.0:
-        et = 1.0
-    bat = bt * alpha_t
-    trail = dt * math.cos(ct * math.atan(bat - et * (bat - math.atan(bat)))) * math.cos(alpha_rad)
     alpha_r = alpha_rad + shy + svy / kya
     br = c[MF_QBZ9] / mu_scale + c[MF_QBZ10] * by * cy
     dr = fz_n * (c[MF_QDZ6] + c[MF_QDZ7] * dfz) * r0 * mu_scale
     mzr = dr * math.cos(math.atan(br * alpha_r)) * math.cos(alpha_rad)
     mz = -trail * fy + mzr
     return fy, mz
-
-
-@numba.njit(cache=True)
-def mf_pneumatic_trail(alpha_rad, fz_n, c, mu_scale):
-    """Pneumatic trail ``-M_z/F_y`` (m) of one tyre from :func:`mf_lateral` (positive = behind the centre)."""
-    fy, mz = mf_lateral(alpha_rad, fz_n, c, mu_scale)
-    return -mz / fy
 
 
 @numba.njit(cache=True)
