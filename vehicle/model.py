@@ -15,9 +15,12 @@ with ``h`` the sprung-mass CG height above the (horizontal) roll axis and
 Left/right loads of axle i: ``F_z,i/2 -/+ dF_i`` with
 ``dF_i = (K_phi,i*phi + C_phi,i*phi' + h_rc*F_yi)/t_i`` (positive roll = right side down, the
 right tyre gains ``dF_i``). The roll-centre term depends on ``F_yi`` which depends on the loads:
-for the Magic Formula tyre this fixed point is solved by ``LOAD_TRANSFER_PASSES`` evaluations
-(contraction factor ``h_rc/t * dF_y/dF_z`` of order 1e-2, so the residual is below 1e-5 of the
-axle force). Without the roll DOF there is no lateral load transfer.
+for the Magic Formula tyre this fixed point is approximated by ``LOAD_TRANSFER_PASSES`` = 2
+evaluations: the first with the elastic transfer only, the second with the roll-centre term of the
+first force. The axle force depends on the transfer only through the load sensitivity (second
+order in the transfer for a mirrored pair), so the residual is of order 1e-4 of the roll-centre
+term's effect. Without the roll DOF there is no lateral load transfer. The aligning moment is
+evaluated only for steered axles (``k_i != 0``), at the final loads.
 
 The state vector always has ``N_STATES`` entries (roll and relaxation slots for 5 axles); slots of
 disabled features and of absent axles have zero derivative and keep their initial value (zero).
@@ -31,7 +34,7 @@ import numba
 import numpy as np
 
 from vehicle.params import MAX_AXLES
-from vehicle.tyre import mf_axle
+from vehicle.tyre import mf_force, mf_moment
 
 LATERAL_VELOCITY = 0
 YAW_RATE = 1
@@ -104,12 +107,26 @@ OUTPUT_NAMES = (
     f"axle{i + 1}_lateral_force_n" for i in range(MAX_AXLES)
 ) + tuple(f"axle{i + 1}_load_transfer_n" for i in range(MAX_AXLES))
 
-LOAD_TRANSFER_PASSES = 3
+LOAD_TRANSFER_PASSES = 2
 
 
 @numba.njit(cache=True)
 def evaluate(t, x, u, p):
-    """Derivatives and outputs at one point; returns ``(dx, y)`` (float64 arrays).
+    """Derivatives and outputs at one point; returns new arrays ``(dx, y)``.
+
+    See :func:`evaluate_into` for the contract and the output definitions.
+    """
+    dx = np.zeros(N_STATES)
+    y = np.zeros(N_OUTPUTS)
+    evaluate_into(t, x, u, p, dx, y)
+    return dx, y
+
+
+@numba.njit(cache=True)
+def evaluate_into(t, x, u, p, dx, y):
+    """Write the derivatives into ``dx`` (``N_STATES``) and the outputs into ``y`` (``N_OUTPUTS``).
+
+    Every entry of both arrays is overwritten (no allocation: for loops compiled with numba).
 
     Contract: ``x`` has ``N_STATES`` entries with forward speed > 0, ``u`` has ``N_INPUTS``,
     ``p`` is a :class:`vehicle.params.VehicleNumeric`. ``t`` is unused (time-invariant model).
@@ -121,8 +138,8 @@ def evaluate(t, x, u, p):
     divided by the two wheels of the actuated axle: the load of one actuated road-wheel assembly,
     as in a steering plant that models a single road wheel (paper section 2).
     """
-    dx = np.zeros(N_STATES)
-    y = np.zeros(N_OUTPUTS)
+    dx[:] = 0.0
+    y[:] = 0.0
     n = p.axle_x_m.shape[0]
     vy = x[LATERAL_VELOCITY]
     r = x[YAW_RATE]
@@ -161,14 +178,23 @@ def evaluate(t, x, u, p):
         if mf_on:
             half = 0.5 * p.axle_static_load_n[i]
             passes = LOAD_TRANSFER_PASSES if roll_on else 1
+            c = p.mf_coefficients
             fy = 0.0
-            mz = 0.0
-            for _ in range(passes):
-                fz_left = half - transfer
-                fz_right = half + transfer
-                fy, mz = mf_axle(alpha, max(fz_left, 0.0), max(fz_right, 0.0), p.mf_coefficients, mu)
-                if roll_on:
+            f_left = 0.0
+            f_right = 0.0
+            fz_left = half
+            fz_right = half
+            for j in range(passes):
+                if j > 0:
                     transfer = elastic + h_rc * fy / p.axle_track_m[i]
+                fz_left = max(half - transfer, 0.0)
+                fz_right = max(half + transfer, 0.0)
+                f_left = mf_force(alpha, fz_left, c, mu)
+                f_right = mf_force(-alpha, fz_right, c, mu)  # mirrored right tyre: -F_y(-alpha)
+                fy = f_left - f_right
+            mz = 0.0
+            if ki != 0.0:
+                mz = mf_moment(alpha, fz_left, f_left, c, mu) - mf_moment(-alpha, fz_right, f_right, c, mu)
         else:
             fy = -p.axle_cornering_stiffness_n_per_rad[i] * alpha
             mz = p.axle_aligning_stiffness_nm_per_rad[i] * alpha
@@ -212,7 +238,6 @@ def evaluate(t, x, u, p):
     y[OUT_ROLL_ANGLE] = phi
     y[OUT_ALIGNING_MOMENT] = aligning
     y[OUT_ALIGNING_MOMENT_PER_WHEEL] = aligning / p.wheels_on_actuated_axle
-    return dx, y
 
 
 @numba.njit(cache=True)

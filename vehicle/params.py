@@ -223,7 +223,7 @@ class VehicleParams(FrozenParams):
             if k_total <= self.roll.sprung_mass_kg * GRAVITY_M_S2 * h:
                 raise ValueError("axles: total roll stiffness must exceed m_s*g*h (roll-unstable)")
         if self.tyre.model == "magic_formula":
-            c = self.tyre.coefficient_array()
+            c = _tyre.symmetrised(self.tyre.coefficient_array())
             for i, (axle, load) in enumerate(zip(self.axles, loads)):
                 mf_c, _ = _tyre.axle_slopes(load, c, self.tyre.road_friction_scale)
                 lin = axle.cornering_stiffness_n_per_rad
@@ -288,11 +288,13 @@ class VehicleNumeric(NamedTuple):
 def to_numeric(params: VehicleParams) -> VehicleNumeric:
     """Build the :class:`VehicleNumeric` of ``params``.
 
-    The linear tyre's aligning stiffness of each axle is the Magic Formula slope at the static
-    load, so both tyre models give the same aligning moment near straight running.
+    The vehicle uses the symmetrised coefficient set (:func:`vehicle.tyre.symmetrised`: no
+    ply-steer/conicity offsets). The linear tyre's aligning stiffness of each axle is the Magic
+    Formula slope at the static load, so both tyre models give the same aligning moment near
+    straight running.
     """
     loads = static_axle_loads(params)
-    c = params.tyre.coefficient_array()
+    c = _tyre.symmetrised(params.tyre.coefficient_array())
     mu = params.tyre.road_friction_scale
     aligning = np.array([_tyre.axle_slopes(load, c, mu)[1] for load in loads], dtype=np.float64)
     r = params.roll

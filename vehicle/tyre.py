@@ -1,4 +1,4 @@
-"""Tyre lateral force and aligning moment: PAC2002 pure-slip Magic Formula and the linear tyre.
+"""Tyre lateral force and aligning moment: PAC2002 pure-slip Magic Formula.
 
 Sign convention (ISO 8855 / TYDEX W-axis, the convention of the published coefficients): x forward,
 y left, z up; slip angle ``alpha = v_y,wheel / v_x,wheel`` (positive when the contact patch moves to
@@ -7,7 +7,9 @@ the left of the wheel heading); a positive slip angle gives a negative lateral f
 except the nominal-load scale ``LFZO`` and the friction scale ``LMUY`` (road-friction factor).
 
 The coefficients travel as one flat float64 array with the layout given by the ``MF_*`` indices, so
-that :func:`mf_lateral` can be compiled with numba and called from the vehicle derivatives.
+that the functions compile with numba and are called from the vehicle derivatives.
+``sin(2 atan q) = 2q/(1 + q^2)`` and ``cos(atan q) = 1/sqrt(1 + q^2)`` are used to save
+transcendental calls; they are identities, not approximations.
 """
 
 from __future__ import annotations
@@ -58,6 +60,50 @@ MF_COEFF_NAMES = (
     "qez1", "qez2", "qez3", "qez4", "qhz1", "qhz2",
 )
 
+#: Asymmetry terms (ply steer, conicity: force/moment offsets and the residual moment). A vehicle
+#: with mirrored left/right tyres cancels them at equal loads; :func:`symmetrised` removes them.
+MF_ASYMMETRY_INDICES = (MF_PHY1, MF_PHY2, MF_PVY1, MF_PVY2, MF_QHZ1, MF_QHZ2, MF_QDZ6, MF_QDZ7)
+
+
+def symmetrised(c: np.ndarray) -> np.ndarray:
+    """Copy of coefficient array ``c`` with the asymmetry terms set to zero.
+
+    The result is an odd force characteristic ``F_y(-alpha) = -F_y(alpha)`` and an odd aligning
+    moment, i.e. the tyre of a single-track model that carries no ply-steer/conicity artefacts
+    (with them, lateral load transfer alone would create a side force at zero slip).
+    """
+    out = np.array(c, dtype=np.float64)
+    out[list(MF_ASYMMETRY_INDICES)] = 0.0
+    return out
+
+
+@numba.njit(cache=True)
+def mf_force(alpha_rad, fz_n, c, mu_scale):
+    """PAC2002 pure-slip lateral force of one tyre (N, ISO sign).
+
+    Args:
+        alpha_rad: slip angle (rad, ISO sign).
+        fz_n: vertical load (N); a load <= 0 (wheel lifted) gives zero force.
+        c: coefficient array (layout ``MF_*``).
+        mu_scale: road-friction scale LMUY (1 = the surface of the fit), > 0.
+    """
+    if fz_n <= 0.0:
+        return 0.0
+    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
+    dfz = (fz_n - fz0) / fz0
+    alpha_y = alpha_rad + c[MF_PHY1] + c[MF_PHY2] * dfz
+    svy = fz_n * (c[MF_PVY1] + c[MF_PVY2] * dfz) * mu_scale
+    cy = c[MF_PCY1]
+    dy = (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n
+    sgn = 1.0 if alpha_y >= 0.0 else -1.0
+    ey = (c[MF_PEY1] + c[MF_PEY2] * dfz) * (1.0 - c[MF_PEY3] * sgn)
+    if ey > 1.0:
+        ey = 1.0
+    q = fz_n / (c[MF_PKY2] * fz0)
+    kya = c[MF_PKY1] * fz0 * 2.0 * q / (1.0 + q * q)
+    bay = kya / (cy * dy) * alpha_y
+    return dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
+
 
 @numba.njit(cache=True)
 def mf_pneumatic_trail(alpha_rad, fz_n, c):
@@ -84,45 +130,39 @@ def mf_pneumatic_trail(alpha_rad, fz_n, c):
 
 
 @numba.njit(cache=True)
-def mf_lateral(alpha_rad, fz_n, c, mu_scale):
-    """PAC2002 pure-slip lateral force and aligning moment of one tyre.
-
-    Args:
-        alpha_rad: slip angle (rad, ISO sign).
-        fz_n: vertical load (N); a load <= 0 (wheel lifted) gives zero force and moment.
-        c: coefficient array (layout ``MF_*``), see :func:`vehicle.params.TyreParams.coefficient_array`.
-        mu_scale: road-friction scale LMUY (1 = the surface of the fit), > 0.
-
-    Returns:
-        (F_y in N, M_z in N*m) at the contact patch, ISO sign.
-    """
+def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
+    """PAC2002 aligning moment (N*m, ISO sign) of one tyre, given its force ``fy_n`` from :func:`mf_force`."""
     if fz_n <= 0.0:
-        return 0.0, 0.0
+        return 0.0
+    trail = mf_pneumatic_trail(alpha_rad, fz_n, c)
+    dr0 = c[MF_QDZ6] + c[MF_QDZ7] * (fz_n - c[MF_FNOMIN_N] * c[MF_LFZO]) / (c[MF_FNOMIN_N] * c[MF_LFZO])
+    if dr0 == 0.0:
+        return -trail * fy_n
     fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
     dfz = (fz_n - fz0) / fz0
-    # lateral force (PAC2002 eqs. with camber 0)
     shy = c[MF_PHY1] + c[MF_PHY2] * dfz
     svy = fz_n * (c[MF_PVY1] + c[MF_PVY2] * dfz) * mu_scale
-    alpha_y = alpha_rad + shy
+    q = fz_n / (c[MF_PKY2] * fz0)
+    kya = c[MF_PKY1] * fz0 * 2.0 * q / (1.0 + q * q)
     cy = c[MF_PCY1]
-    dy = (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n
-    sgn = 1.0 if alpha_y >= 0.0 else -1.0
-    ey = (c[MF_PEY1] + c[MF_PEY2] * dfz) * (1.0 - c[MF_PEY3] * sgn)
-    if ey > 1.0:
-        ey = 1.0
-    kya = c[MF_PKY1] * fz0 * math.sin(2.0 * math.atan(fz_n / (c[MF_PKY2] * fz0)))
-    by = kya / (cy * dy)
-    bay = by * alpha_y
-    fy = dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
-    # aligning moment: pneumatic trail times force plus residual moment
-    trail = mf_pneumatic_trail(alpha_rad, fz_n, c)
-    r0 = c[MF_R0_M]
+    by = kya / (cy * (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n)
     alpha_r = alpha_rad + shy + svy / kya
     br = c[MF_QBZ9] / mu_scale + c[MF_QBZ10] * by * cy
-    dr = fz_n * (c[MF_QDZ6] + c[MF_QDZ7] * dfz) * r0 * mu_scale
-    mzr = dr * math.cos(math.atan(br * alpha_r)) * math.cos(alpha_rad)
-    mz = -trail * fy + mzr
-    return fy, mz
+    mzr = fz_n * dr0 * c[MF_R0_M] * mu_scale * math.cos(alpha_rad) / math.sqrt(1.0 + (br * alpha_r) ** 2)
+    return -trail * fy_n + mzr
+
+
+@numba.njit(cache=True)
+def mf_lateral(alpha_rad, fz_n, c, mu_scale):
+    """Lateral force (N) and aligning moment (N*m) of one tyre: ``(F_y, M_z)``, ISO sign."""
+    fy = mf_force(alpha_rad, fz_n, c, mu_scale)
+    return fy, mf_moment(alpha_rad, fz_n, fy, c, mu_scale)
+
+
+@numba.njit(cache=True)
+def mf_axle_force(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
+    """Lateral force (N) of one axle: left tyre plus the mirrored right tyre ``-F_y(-alpha)``."""
+    return mf_force(alpha_rad, fz_left_n, c, mu_scale) - mf_force(-alpha_rad, fz_right_n, c, mu_scale)
 
 
 @numba.njit(cache=True)
@@ -130,8 +170,7 @@ def mf_axle(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
     """Lateral force and aligning moment of one axle: left tyre plus the mirrored right tyre.
 
     The right tyre is mounted as the mirror image of the left one, so its characteristic is
-    ``F_yR(alpha) = -F_y(-alpha)`` and ``M_zR(alpha) = -M_z(-alpha)``: the offsets (ply steer,
-    conicity) of the two tyres cancel at equal loads, as on a symmetric vehicle.
+    ``F_yR(alpha) = -F_y(-alpha)`` and ``M_zR(alpha) = -M_z(-alpha)``.
 
     Returns:
         (axle F_y in N, axle M_z in N*m), ISO sign.

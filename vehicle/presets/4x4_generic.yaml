@@ -5,17 +5,17 @@ yaw_inertia_kgm2: {value: 4.0e4, source: "assumed: uniform slab 5.8 m x 2.4 m, m
 cg_height_m: {value: 1.3, source: "assumed"}
 axles:
   - x_m: {value: 1.55, source: "assumed: wheelbase 3.6 m, CG 1.55 m behind the front axle (57 % front load) for mild understeer"}
-    cornering_stiffness_n_per_rad: {value: 5.668e5, source: "derived: Magic Formula axle slope at the static load 67.0 kN"}
+    cornering_stiffness_n_per_rad: {value: 5.684e5, source: "derived: Magic Formula axle slope at the static load 67.0 kN"}
     steer_ratio: {value: 1.0, source: "actuated axle"}
     track_m: {value: 2.00, source: "assumed"}
     roll_stiffness_nm_per_rad: {value: 5.9e5, source: "assumed: 1.18e6 N m/rad in total gives about 5 deg/g"}
     roll_damping_nms_per_rad: {value: 5.3e4, source: "assumed: roll damping ratio about 0.4"}
-  - x_m: {value: -2.05, source: "assumed: see axle 0"}
-    cornering_stiffness_n_per_rad: {value: 4.674e5, source: "derived: Magic Formula axle slope at the static load 50.7 kN"}
+  - x_m: {value: -2.05, source: "assumed: see the front axle"}
+    cornering_stiffness_n_per_rad: {value: 4.688e5, source: "derived: Magic Formula axle slope at the static load 50.7 kN"}
     steer_ratio: {value: 0.0, source: "not steered"}
     track_m: {value: 2.00, source: "assumed"}
-    roll_stiffness_nm_per_rad: {value: 5.9e5, source: "assumed: see axle 0"}
-    roll_damping_nms_per_rad: {value: 5.3e4, source: "assumed: see axle 0"}
+    roll_stiffness_nm_per_rad: {value: 5.9e5, source: "assumed: see the front axle"}
+    roll_damping_nms_per_rad: {value: 5.3e4, source: "assumed: see the front axle"}
 tyre:
   model: {value: magic_formula, source: "nonlinear load-sensitive tyre by default"}
   coefficient_set: {value: goodyear_335_65r22_5_g275, source: "DESIGN.md section 4 heavy-tyre fit (Project Chrono data)"}

@@ -4,24 +4,24 @@ mass_kg: {value: 20000, source: "assumed: 20 t class 6x6"}
 yaw_inertia_kgm2: {value: 9.5e4, source: "assumed: uniform slab 7.0 m x 2.6 m, m (l^2 + w^2)/12 = 9.3e4, rounded up for the turret"}
 cg_height_m: {value: 1.35, source: "assumed"}
 axles:
-  - x_m: {value: 1.80, source: "assumed: axles at 0, -2.2, -3.7 m, CG 1.80 m behind axle 0, 0.17 m ahead of the axle centroid for mild understeer"}
-    cornering_stiffness_n_per_rad: {value: 6.308e5, source: "derived: Magic Formula axle slope at the static load 74.7 kN"}
+  - x_m: {value: 1.80, source: "assumed: axles at 0, -2.2, -3.7 m, CG 1.80 m behind the front axle, 0.17 m ahead of the axle centroid for mild understeer"}
+    cornering_stiffness_n_per_rad: {value: 6.326e5, source: "derived: Magic Formula axle slope at the static load 74.7 kN"}
     steer_ratio: {value: 1.0, source: "actuated axle"}
     track_m: {value: 2.20, source: "assumed"}
     roll_stiffness_nm_per_rad: {value: 6.6e5, source: "assumed: 1.98e6 N m/rad in total gives about 5 deg/g"}
     roll_damping_nms_per_rad: {value: 6.1e4, source: "assumed: roll damping ratio about 0.4"}
-  - x_m: {value: -0.40, source: "assumed: see axle 0"}
-    cornering_stiffness_n_per_rad: {value: 5.719e5, source: "derived: Magic Formula axle slope at the static load 64.3 kN"}
+  - x_m: {value: -0.40, source: "assumed: see the front axle"}
+    cornering_stiffness_n_per_rad: {value: 5.736e5, source: "derived: Magic Formula axle slope at the static load 64.3 kN"}
     steer_ratio: {value: 0.0, source: "not steered"}
     track_m: {value: 2.20, source: "assumed"}
-    roll_stiffness_nm_per_rad: {value: 6.6e5, source: "assumed: see axle 0"}
-    roll_damping_nms_per_rad: {value: 6.1e4, source: "assumed: see axle 0"}
-  - x_m: {value: -1.90, source: "assumed: see axle 0"}
-    cornering_stiffness_n_per_rad: {value: 5.256e5, source: "derived: Magic Formula axle slope at the static load 57.2 kN"}
+    roll_stiffness_nm_per_rad: {value: 6.6e5, source: "assumed: see the front axle"}
+    roll_damping_nms_per_rad: {value: 6.1e4, source: "assumed: see the front axle"}
+  - x_m: {value: -1.90, source: "assumed: see the front axle"}
+    cornering_stiffness_n_per_rad: {value: 5.272e5, source: "derived: Magic Formula axle slope at the static load 57.2 kN"}
     steer_ratio: {value: 0.0, source: "not steered"}
     track_m: {value: 2.20, source: "assumed"}
-    roll_stiffness_nm_per_rad: {value: 6.6e5, source: "assumed: see axle 0"}
-    roll_damping_nms_per_rad: {value: 6.1e4, source: "assumed: see axle 0"}
+    roll_stiffness_nm_per_rad: {value: 6.6e5, source: "assumed: see the front axle"}
+    roll_damping_nms_per_rad: {value: 6.1e4, source: "assumed: see the front axle"}
 tyre:
   model: {value: magic_formula, source: "nonlinear load-sensitive tyre by default"}
   coefficient_set: {value: goodyear_335_65r22_5_g275, source: "DESIGN.md section 4 heavy-tyre fit (Project Chrono data)"}
