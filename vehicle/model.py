@@ -265,11 +265,12 @@ def initial_state(speed_mps: float) -> np.ndarray:
 def speed_profile(t, times_s, speeds_mps):
     """Piecewise-linear speed profile: ``(speed m/s, acceleration m/s^2)`` at time ``t``.
 
-    ``times_s`` strictly increasing; before the first and after the last point the speed is held.
+    ``times_s`` strictly increasing; before the first and from the last point on the speed is held;
+    at a breakpoint the acceleration of the segment that starts there is returned.
     Feed the acceleration to the ``longitudinal_accel_m_s2`` input.
     """
     n = times_s.shape[0]
-    if t <= times_s[0]:
+    if t < times_s[0]:
         return speeds_mps[0], 0.0
     if t >= times_s[n - 1]:
         return speeds_mps[n - 1], 0.0
