@@ -13,7 +13,6 @@ from typing import NamedTuple, Sequence
 
 import numba
 import numpy as np
-from pydantic import Field
 
 from scenarios.parameters import FrozenParams, ParameterError, validate_model
 
