@@ -1,0 +1,126 @@
+"""The paper's tracking experiments (section 4.2) as data and one function that runs them.
+
+Modes (paper section 4):
+
+- ``sils``: the model plant with the SILS gains, exact sensors;
+- ``hils_nofc``: the emulated rig (backlash, link friction, encoders, dead time) with the
+  HILS gains and no friction compensation;
+- ``hils_fc``: the same with the Karnopp friction compensation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy import signal as sp_signal
+
+from steering.metrics import error_metrics, periodic_metrics, step_metrics
+from steering.parameters import SteeringParams, load_plant_preset, load_rig_preset
+from steering.simulate import EXACT_SENSORS, SensorNumeric, simulate_tracking
+from steering.tracking_config import TrackingConfig, load_control_preset
+
+MODES = ("sils", "hils_nofc", "hils_fc")
+DURATION_S = 10.0
+STEP_TIME_S = 3.0
+PERIODIC_AMPLITUDE_DEG = 4.5
+
+
+@dataclass(frozen=True)
+class TrackingCase:
+    """One reference signal: ``kind`` in sine/square/sawtooth/step."""
+
+    kind: str
+    amplitude_deg: float
+    freq_hz: float | None = None
+
+    def reference(self, time_s: np.ndarray) -> np.ndarray:
+        """Road-wheel angle reference [rad] at ``time_s``."""
+        amp = math.radians(self.amplitude_deg)
+        if self.kind == "step":
+            return np.where(time_s >= STEP_TIME_S, amp, 0.0)
+        phase = 2.0 * math.pi * self.freq_hz * time_s
+        if self.kind == "sine":
+            return amp * np.sin(phase)
+        if self.kind == "square":
+            return amp * sp_signal.square(phase)
+        if self.kind == "sawtooth":
+            return amp * sp_signal.sawtooth(phase + math.pi)
+        raise ValueError(f"unknown reference kind {self.kind!r}")
+
+
+PAPER_CASES = tuple(
+    [TrackingCase(kind, PERIODIC_AMPLITUDE_DEG, f) for kind in ("sine", "square", "sawtooth") for f in (0.5, 1.0)]
+    + [TrackingCase("step", 4.5), TrackingCase("step", 9.0)]
+)
+
+
+@dataclass(frozen=True)
+class ModeSetup:
+    """Plant, cascade and sensors of one mode."""
+
+    plant: SteeringParams
+    control: TrackingConfig
+    compensate: bool
+    sensors: SensorNumeric
+
+
+@lru_cache(maxsize=None)
+def mode_setup(mode: str) -> ModeSetup:
+    """Build the bundled configuration of ``mode`` (one of :data:`MODES`)."""
+    if mode == "sils":
+        plant, _ = load_plant_preset("paper")
+        control, _ = load_control_preset("sils")
+        return ModeSetup(plant, control, False, EXACT_SENSORS)
+    if mode in ("hils_nofc", "hils_fc"):
+        plant, imperfections, _ = load_rig_preset("paper_rig")
+        control, _ = load_control_preset("hils")
+        dead_ticks = round(imperfections.actuation_dead_time_s / control.sample_time_s)
+        sensors = SensorNumeric(
+            float(imperfections.column_encoder_counts_per_rev),
+            float(imperfections.wheel_encoder_counts_per_rev),
+            int(dead_ticks),
+        )
+        return ModeSetup(plant, control, mode == "hils_fc", sensors)
+    raise ValueError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
+
+
+def run_case(setup: ModeSetup, case: TrackingCase, duration_s: float = DURATION_S) -> dict[str, np.ndarray]:
+    """Simulate one case; returns the traces of :func:`steering.simulate.simulate_tracking`."""
+    dt = setup.control.sample_time_s
+    time_s = np.arange(round(duration_s / dt)) * dt
+    cascade = setup.control.numeric(setup.plant, compensate=setup.compensate)
+    return simulate_tracking(case.reference(time_s), setup.plant.numeric(), cascade, setup.sensors)
+
+
+def case_metrics(case: TrackingCase, traces: dict[str, np.ndarray]) -> dict[str, float | bool | None]:
+    """The row of ``validation.json`` for one simulated case (without mode/signal labels)."""
+    time_s = traces["time_s"]
+    target = traces["wheel_angle_ref_rad"]
+    response = traces["wheel_angle_rad"]
+    stable = bool(np.all(np.isfinite(response))) and float(np.max(np.abs(response))) < 10.0 * float(
+        np.max(np.abs(target))
+    )
+    rms_pct, max_pct = error_metrics(target, response)
+    row: dict[str, float | bool | None] = {
+        "stable": stable,
+        "rms_error_pct": rms_pct,
+        "max_error_pct": max_pct,
+        "amplitude_error_pct": None,
+        "delay_s": None,
+        "rise_time_10_90_s": None,
+        "overshoot_pct": None,
+        "dead_time_s": None,
+    }
+    if case.kind == "step":
+        amp = math.radians(case.amplitude_deg)
+        steps = step_metrics(time_s, response, STEP_TIME_S, 0.0, amp)
+        row.update({k: steps[k] for k in ("rise_time_10_90_s", "overshoot_pct", "dead_time_s")})
+        row["amplitude_error_pct"] = 100.0 * (float(np.mean(response[time_s >= DURATION_S - 1.0])) / amp - 1.0)
+    else:
+        amplitude_error, delay = periodic_metrics(time_s, target, response, case.freq_hz)
+        row["amplitude_error_pct"] = amplitude_error
+        row["delay_s"] = delay
+    return row

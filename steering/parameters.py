@@ -1,0 +1,234 @@
+"""Parameters of the Pitman arm steering plant and of the emulated rig.
+
+Values live in ``steering/presets/*.yaml`` with the source of every number
+(paper Table 1 / section 2.2, DESIGN.md plausibility anchors, or "assumed: ...").
+The pydantic models here only define names, SI units and admissible ranges; they
+hold no defaults, so a preset that forgets a value fails loudly.
+
+:meth:`SteeringParams.numeric` packs the validated values into
+:class:`PlantNumeric`, a flat NamedTuple of floats that the compiled dynamics take.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+from pydantic import Field, model_validator
+
+from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+
+PRESET_DIR = Path(__file__).with_name("presets")
+
+Positive = Field(gt=0.0)
+NonNegative = Field(ge=0.0)
+Efficiency = Field(gt=0.0, le=1.0)
+
+
+class SteeringParams(FrozenParams):
+    """Physical parameters of the plant (SI units in every name)."""
+
+    # DC motor (paper section 2.2) and its gear onto the column
+    armature_resistance_ohm: float = Positive
+    armature_inductance_h: float = Positive
+    back_emf_constant_v_s_per_rad: float = Positive
+    torque_constant_nm_per_a: float = Positive
+    motor_gear_ratio: float = Field(gt=0.0, le=100.0)
+    motor_inertia_kgm2: float = Positive
+    motor_damping_nm_s_per_rad: float = NonNegative
+    supply_voltage_v: float = Field(gt=0.0, le=1000.0)
+    mesh_stiffness_nm_per_rad: float = Positive
+    mesh_damping_nm_s_per_rad: float = NonNegative
+    backlash_rad: float = Field(ge=0.0, le=0.2)
+    # steering wheel, column, universal joint, torsion bar (paper Table 1)
+    steering_wheel_inertia_kgm2: float = Positive
+    steering_wheel_damping_nm_s_per_rad: float = NonNegative
+    column_stiffness_nm_per_rad: float = Positive
+    column_inertia_kgm2: float = Positive
+    column_damping_nm_s_per_rad: float = NonNegative
+    column_coulomb_friction_nm: float = NonNegative
+    column_friction_smoothing_rad_s: float = Positive
+    universal_joint_angle_rad: float = Field(ge=0.0, lt=math.pi / 3)
+    torsion_bar_stiffness_nm_per_rad: float = Positive
+    torsion_bar_damping_nm_s_per_rad: float = NonNegative
+    # worm and sector gear, Pitman arm (paper section 2.5)
+    worm_gear_ratio: float = Positive
+    sector_gear_ratio: float = Positive
+    forward_efficiency: float = Efficiency
+    backward_efficiency: float = Efficiency
+    pitman_arm_radius_m: float = Positive
+    # steering linkage (paper section 2.6)
+    linkage_mass_kg: float = Positive
+    linkage_damping_n_s_per_m: float = NonNegative
+    linkage_coulomb_friction_n: float = NonNegative
+    linkage_friction_smoothing_m_s: float = Positive
+    linkage_ratio_m_per_rad: float = Positive
+    linkage_stiffness_nm_per_rad: float = Positive
+    # road wheel about the steering axis (paper section 2.7)
+    wheel_inertia_kgm2: float = Positive
+    wheel_damping_nm_s_per_rad: float = NonNegative
+    wheel_coulomb_friction_nm: float = NonNegative
+    wheel_friction_smoothing_rad_s: float = Positive
+    wheel_stiffness_nm_per_rad: float = NonNegative
+    # hydraulic assist: rotary spool valve, pump, cylinder (paper eq. 8 and Table 1)
+    return_pressure_pa: float = NonNegative
+    pump_flow_m3_s: float = Positive
+    piston_area_m2: float = Positive
+    cylinder_length_m: float = Positive
+    piston_lever_m_per_rad: float = Positive
+    orifice_discharge_coefficient: float = Field(gt=0.0, le=1.0)
+    fluid_density_kg_m3: float = Positive
+    fluid_volume_m3: float = Positive
+    bulk_modulus_pa: float = Positive
+    orifice_area_max_m2: float = Positive
+    orifice_area_leak_m2: float = Positive
+    valve_closing_twist_rad: float = Positive
+    orifice_transition_pressure_pa: float = Positive
+    relief_pressure_pa: float = Positive
+    relief_conductance_m3_s_per_pa: float = Positive
+    # extra friction at the Pitman arm link (Karnopp, eqs. 17-19): zero on the model, non-zero on the rig
+    link_static_friction_n: float = NonNegative
+    link_coulomb_friction_n: float = NonNegative
+    link_viscous_friction_n_s_per_m: float = NonNegative
+    link_stick_velocity_m_s: float = Positive
+
+    @model_validator(mode="after")
+    def _check_consistency(self) -> "SteeringParams":
+        if self.orifice_area_leak_m2 >= self.orifice_area_max_m2:
+            raise ValueError("orifice_area_leak_m2 must be smaller than orifice_area_max_m2")
+        if self.relief_pressure_pa <= self.return_pressure_pa:
+            raise ValueError("relief_pressure_pa must exceed return_pressure_pa")
+        return self
+
+    # derived quantities -------------------------------------------------
+    @property
+    def gearbox_ratio(self) -> float:
+        """Worm shaft angle per Pitman arm angle (worm reduction over sector ratio) [-]."""
+        return self.worm_gear_ratio / self.sector_gear_ratio
+
+    @property
+    def worm_rad_per_linkage_m(self) -> float:
+        """Worm shaft rotation per metre of linkage travel, G [rad/m]."""
+        return self.gearbox_ratio / self.pitman_arm_radius_m
+
+    @property
+    def overall_steering_ratio(self) -> float:
+        """Static column angle per road-wheel angle (universal joint averaged to 1) [-]."""
+        return self.worm_rad_per_linkage_m * self.linkage_ratio_m_per_rad
+
+    def numeric(self) -> "PlantNumeric":
+        """Flat float tuple for the compiled dynamics (field order of :class:`PlantNumeric`)."""
+        values = self.model_dump()
+        values["worm_rad_per_linkage_m"] = self.worm_rad_per_linkage_m
+        return PlantNumeric(**{name: float(values[name]) for name in PlantNumeric._fields})
+
+
+class PlantNumeric(NamedTuple):
+    """Numeric view of :class:`SteeringParams` used inside compiled code (same names, SI)."""
+
+    armature_resistance_ohm: float
+    armature_inductance_h: float
+    back_emf_constant_v_s_per_rad: float
+    torque_constant_nm_per_a: float
+    motor_gear_ratio: float
+    motor_inertia_kgm2: float
+    motor_damping_nm_s_per_rad: float
+    supply_voltage_v: float
+    mesh_stiffness_nm_per_rad: float
+    mesh_damping_nm_s_per_rad: float
+    backlash_rad: float
+    steering_wheel_inertia_kgm2: float
+    steering_wheel_damping_nm_s_per_rad: float
+    column_stiffness_nm_per_rad: float
+    column_inertia_kgm2: float
+    column_damping_nm_s_per_rad: float
+    column_coulomb_friction_nm: float
+    column_friction_smoothing_rad_s: float
+    universal_joint_angle_rad: float
+    torsion_bar_stiffness_nm_per_rad: float
+    torsion_bar_damping_nm_s_per_rad: float
+    forward_efficiency: float
+    backward_efficiency: float
+    pitman_arm_radius_m: float
+    worm_rad_per_linkage_m: float
+    linkage_mass_kg: float
+    linkage_damping_n_s_per_m: float
+    linkage_coulomb_friction_n: float
+    linkage_friction_smoothing_m_s: float
+    linkage_ratio_m_per_rad: float
+    linkage_stiffness_nm_per_rad: float
+    wheel_inertia_kgm2: float
+    wheel_damping_nm_s_per_rad: float
+    wheel_coulomb_friction_nm: float
+    wheel_friction_smoothing_rad_s: float
+    wheel_stiffness_nm_per_rad: float
+    return_pressure_pa: float
+    pump_flow_m3_s: float
+    piston_area_m2: float
+    cylinder_length_m: float
+    piston_lever_m_per_rad: float
+    orifice_discharge_coefficient: float
+    fluid_density_kg_m3: float
+    fluid_volume_m3: float
+    bulk_modulus_pa: float
+    orifice_area_max_m2: float
+    orifice_area_leak_m2: float
+    valve_closing_twist_rad: float
+    orifice_transition_pressure_pa: float
+    relief_pressure_pa: float
+    relief_conductance_m3_s_per_pa: float
+    link_static_friction_n: float
+    link_coulomb_friction_n: float
+    link_viscous_friction_n_s_per_m: float
+    link_stick_velocity_m_s: float
+
+
+class RigImperfections(FrozenParams):
+    """What the emulated rig adds around the plant: sensors and actuation (paper section 4.1)."""
+
+    column_encoder_counts_per_rev: int = Field(ge=16, le=2**24)
+    wheel_encoder_counts_per_rev: int = Field(ge=16, le=2**24)
+    actuation_dead_time_s: float = Field(ge=0.0, le=0.5)
+
+
+class RigPreset(FrozenParams):
+    """An emulated rig: plant parameter overrides plus sensor/actuation imperfections."""
+
+    plant_overrides: dict[str, float]
+    imperfections: RigImperfections
+
+
+def list_plant_presets() -> list[str]:
+    """Names of the bundled plant presets (``steering/presets/plant_*.yaml``)."""
+    return sorted(p.stem.removeprefix("plant_") for p in PRESET_DIR.glob("plant_*.yaml"))
+
+
+def _preset_path(kind: str, name: str, available: list[str]) -> Path:
+    path = PRESET_DIR / f"{kind}_{name}.yaml"
+    if not path.is_file():
+        raise ParameterError(f"{kind} preset {name!r} not found (available: {', '.join(available)})")
+    return path
+
+
+def load_plant_preset(name: str = "paper") -> tuple[SteeringParams, dict[str, str]]:
+    """Load and validate a plant preset; returns (parameters, sources per field)."""
+    return load_sourced_yaml(_preset_path("plant", name, list_plant_presets()), SteeringParams)
+
+
+def list_rig_presets() -> list[str]:
+    """Names of the bundled emulated-rig presets (``steering/presets/rig_*.yaml``)."""
+    return sorted(p.stem.removeprefix("rig_") for p in PRESET_DIR.glob("rig_*.yaml"))
+
+
+def load_rig_preset(
+    name: str = "paper_rig", plant: SteeringParams | None = None
+) -> tuple[SteeringParams, RigImperfections, dict[str, str]]:
+    """Load an emulated rig: the plant with the rig's overrides applied, and its imperfections."""
+    rig, sources = load_sourced_yaml(_preset_path("rig", name, list_rig_presets()), RigPreset)
+    base = plant if plant is not None else load_plant_preset()[0]
+    unknown = sorted(set(rig.plant_overrides) - set(SteeringParams.model_fields))
+    if unknown:
+        raise ParameterError(f"{name}.plant_overrides.{unknown[0]}: not a plant parameter")
+    merged = {**base.model_dump(), **rig.plant_overrides}
+    return validate_model(SteeringParams, merged, f"{name}.plant_overrides"), rig.imperfections, sources

@@ -1,0 +1,307 @@
+"""Pitman arm steering plant: states, inputs and the pure dynamics ``derivatives(t, x, u, p)``.
+
+The chain follows paper section 2 (Aparow et al. 2016) with the deviations listed in
+``steering/MODEL_NOTES.md``:
+
+    armature current ─► motor (through gear N1, mesh with optional backlash) ─► column
+    ─► universal joint (eq. 9) ─► torsion bar ─► worm (massless, rigidly geared to the
+    linkage) ◄─ hydraulic piston (rotary spool valve, orifice flow, bulk modulus)
+    ─► sector gear ─► Pitman arm ─► linkage (eq. 12) ─► bushing K_SL ─► road wheel (eq. 13)
+    ◄─ tyre aligning moment (input)
+
+The steering wheel hangs on the column through ``column_stiffness`` (K_sc). It is
+either a free body (the actuator drives the column; driver torque is an input) or
+its angle is imposed by the input (open-loop validation runs of paper section 3).
+
+Every function here is compiled with numba and is pure: no clock, no state outside
+the arguments. ``p`` is a :class:`steering.parameters.PlantNumeric`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+# ---- state indices (SI) --------------------------------------------------
+X_CURRENT = 0  # armature current [A]
+X_MOTOR_ANGLE = 1  # motor angle referred to the column, theta_m / N1 [rad]
+X_MOTOR_RATE = 2  # its rate [rad/s]
+X_COLUMN_ANGLE = 3  # steering column angle theta_sc [rad]
+X_COLUMN_RATE = 4  # [rad/s]
+X_WHEEL_ANGLE_SW = 5  # steering-wheel angle theta_sw [rad]
+X_WHEEL_RATE_SW = 6  # [rad/s]
+X_LINKAGE_POS = 7  # steering linkage travel y_L [m]
+X_LINKAGE_VEL = 8  # [m/s]
+X_ROAD_WHEEL_ANGLE = 9  # road-wheel angle delta_f [rad]
+X_ROAD_WHEEL_RATE = 10  # [rad/s]
+X_SUPPLY_PRESSURE = 11  # pump line pressure [Pa]
+X_LEFT_PRESSURE = 12  # cylinder chamber pressures [Pa]
+X_RIGHT_PRESSURE = 13
+N_STATES = 14
+
+STATE_NAMES = (
+    "armature_current_a",
+    "motor_angle_at_column_rad",
+    "motor_rate_at_column_rad_s",
+    "column_angle_rad",
+    "column_rate_rad_s",
+    "steering_wheel_angle_rad",
+    "steering_wheel_rate_rad_s",
+    "linkage_position_m",
+    "linkage_velocity_m_s",
+    "road_wheel_angle_rad",
+    "road_wheel_rate_rad_s",
+    "supply_pressure_pa",
+    "left_chamber_pressure_pa",
+    "right_chamber_pressure_pa",
+)
+
+# ---- input indices -------------------------------------------------------
+U_VOLTAGE = 0  # armature voltage [V] (already limited by the drive)
+U_STEERING_WHEEL_ANGLE = 1  # imposed steering-wheel angle [rad] (used when U_IMPOSED > 0.5)
+U_DRIVER_TORQUE = 2  # torque on a free steering wheel [N m]
+U_ALIGNING_MOMENT = 3  # tyre aligning moment about the steering axis [N m], positive steers +
+U_IMPOSED = 4  # 1.0: steering-wheel angle imposed by U_STEERING_WHEEL_ANGLE; 0.0: free wheel
+N_INPUTS = 5
+
+INPUT_NAMES = (
+    "armature_voltage_v",
+    "steering_wheel_angle_cmd_rad",
+    "driver_torque_nm",
+    "aligning_moment_nm",
+    "steering_wheel_imposed",
+)
+
+
+@numba.njit(cache=False)
+def universal_joint(theta_in, joint_angle):
+    """Cardan joint (eq. 9): output angle and d(out)/d(in), continuous over many turns.
+
+    tan(out) = tan(in) / cos(joint_angle); the difference out - in stays within the
+    joint's +-fluctuation, so it is computed with atan2 and added to ``theta_in``.
+    """
+    c = math.cos(joint_angle)
+    s_in = math.sin(theta_in)
+    c_in = math.cos(theta_in)
+    denom = c * c_in * c_in + s_in * s_in
+    out = theta_in + math.atan2(s_in * c_in * (1.0 - c), denom)
+    ratio = c / denom
+    return out, ratio
+
+
+@numba.njit(cache=False)
+def orifice_flow(area, dp, p):
+    """Regularised orifice law [m^3/s]: C_d A sqrt(2/rho) dp / (dp^2 + p_t^2)^(1/4).
+
+    Equals the turbulent law C_d A sqrt(2|dp|/rho) sign(dp) for |dp| >> p_t and is
+    linear with a finite conductance through dp = 0, which keeps the model smooth.
+    """
+    pt = p.orifice_transition_pressure_pa
+    return (
+        p.orifice_discharge_coefficient
+        * area
+        * math.sqrt(2.0 / p.fluid_density_kg_m3)
+        * dp
+        / (dp * dp + pt * pt) ** 0.25
+    )
+
+
+@numba.njit(cache=False)
+def _softplus(x, scale):
+    z = x / scale
+    if z > 30.0:
+        return x
+    return scale * math.log1p(math.exp(z))
+
+
+@numba.njit(cache=False)
+def metering_area(closing_twist, p):
+    """Area of a metering edge that closes for positive ``closing_twist`` [m^2].
+
+    Fully open (orifice_area_max) at and beyond neutral in the opening direction,
+    half closed at ``valve_closing_twist_rad``, tending to the leakage area.
+    """
+    tc = p.valve_closing_twist_rad
+    s = _softplus(closing_twist, 0.1 * tc) / tc
+    a_max = p.orifice_area_max_m2
+    a_leak = p.orifice_area_leak_m2
+    return a_leak + (a_max - a_leak) / (1.0 + s * s)
+
+
+@numba.njit(cache=False)
+def karnopp_friction(velocity, applied, breakaway, coulomb, viscous, stick_band):
+    """Karnopp friction (paper eqs. 18-19, read as in Karnopp 1985) [N or N m].
+
+    Inside the stick band the friction cancels the applied load up to the breakaway
+    level; outside it is Coulomb plus viscous, opposing the motion.
+    """
+    if abs(velocity) < stick_band:
+        return -max(-breakaway, min(breakaway, applied))
+    return -math.copysign(coulomb, velocity) - viscous * velocity
+
+
+@numba.njit(cache=False)
+def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
+    """Torque from the motor gear onto the column [N m]; zero inside the backlash gap."""
+    z = motor_angle - column_angle
+    b = p.backlash_rad
+    if z > b:
+        deflection = z - b
+    elif z < -b:
+        deflection = z + b
+    else:
+        return 0.0
+    return p.mesh_stiffness_nm_per_rad * deflection + p.mesh_damping_nm_s_per_rad * (
+        motor_rate - column_rate
+    )
+
+
+@numba.njit(cache=False)
+def derivatives_into(x, u, p, dx):
+    """Write dx/dt of the plant into ``dx``. Pure: depends on (x, u, p) only."""
+    n1 = p.motor_gear_ratio
+    g = p.worm_rad_per_linkage_m
+    # --- kinematics
+    theta_k, uj_ratio = universal_joint(x[X_COLUMN_ANGLE], p.universal_joint_angle_rad)
+    twist = theta_k - g * x[X_LINKAGE_POS]
+    twist_rate = uj_ratio * x[X_COLUMN_RATE] - g * x[X_LINKAGE_VEL]
+    torsion_torque = (
+        p.torsion_bar_stiffness_nm_per_rad * twist + p.torsion_bar_damping_nm_s_per_rad * twist_rate
+    )
+    if u[U_IMPOSED] > 0.5:
+        theta_sw = u[U_STEERING_WHEEL_ANGLE]
+    else:
+        theta_sw = x[X_WHEEL_ANGLE_SW]
+    column_spring = p.column_stiffness_nm_per_rad * (theta_sw - x[X_COLUMN_ANGLE])
+    # --- hydraulic assist (acts on the worm, downstream of the torsion bar; no piston flow, D7)
+    ps = x[X_SUPPLY_PRESSURE]
+    pl = x[X_LEFT_PRESSURE]
+    pr = x[X_RIGHT_PRESSURE]
+    po = p.return_pressure_pa
+    a_pos = metering_area(-twist, p)  # open for positive twist
+    a_neg = metering_area(twist, p)  # closes for positive twist
+    q_sl = orifice_flow(a_pos, ps - pl, p)
+    q_rr = orifice_flow(a_pos, pr - po, p)
+    q_sr = orifice_flow(a_neg, ps - pr, p)
+    q_lr = orifice_flow(a_neg, pl - po, p)
+    q_relief = p.relief_conductance_m3_s_per_pa * _softplus(
+        ps - p.relief_pressure_pa, p.orifice_transition_pressure_pa
+    )
+    v0 = p.fluid_volume_m3
+    chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
+    beta = p.bulk_modulus_pa
+    dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
+    dx[X_LEFT_PRESSURE] = beta / chamber_volume * (q_sl - q_lr)
+    dx[X_RIGHT_PRESSURE] = beta / chamber_volume * (q_sr - q_rr)
+    assist_torque = p.piston_lever_m_per_rad * p.piston_area_m2 * (pl - pr)
+    # --- DC motor, electrical (eq. 3 without the N1 on the inductance: MODEL_NOTES D3)
+    motor_rate = x[X_MOTOR_RATE]
+    dx[X_CURRENT] = (
+        u[U_VOLTAGE]
+        - p.armature_resistance_ohm * x[X_CURRENT]
+        - p.back_emf_constant_v_s_per_rad * n1 * motor_rate
+    ) / p.armature_inductance_h
+    # --- motor rotor (referred to the column) and mesh
+    t_mesh = mesh_torque(x[X_MOTOR_ANGLE], x[X_COLUMN_ANGLE], motor_rate, x[X_COLUMN_RATE], p)
+    motor_inertia_col = n1 * n1 * p.motor_inertia_kgm2
+    dx[X_MOTOR_ANGLE] = motor_rate
+    dx[X_MOTOR_RATE] = (
+        n1 * p.torque_constant_nm_per_a * x[X_CURRENT]
+        - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate
+        - t_mesh
+    ) / motor_inertia_col
+    # --- column (eq. 1)
+    col_rate = x[X_COLUMN_RATE]
+    dx[X_COLUMN_ANGLE] = col_rate
+    dx[X_COLUMN_RATE] = (
+        t_mesh
+        + column_spring
+        - uj_ratio * torsion_torque
+        - p.column_damping_nm_s_per_rad * col_rate
+        - p.column_coulomb_friction_nm * math.tanh(col_rate / p.column_friction_smoothing_rad_s)
+    ) / p.column_inertia_kgm2
+    # --- steering wheel
+    if u[U_IMPOSED] > 0.5:
+        dx[X_WHEEL_ANGLE_SW] = 0.0
+        dx[X_WHEEL_RATE_SW] = 0.0
+    else:
+        dx[X_WHEEL_ANGLE_SW] = x[X_WHEEL_RATE_SW]
+        dx[X_WHEEL_RATE_SW] = (
+            -column_spring
+            - p.steering_wheel_damping_nm_s_per_rad * x[X_WHEEL_RATE_SW]
+            + u[U_DRIVER_TORQUE]
+        ) / p.steering_wheel_inertia_kgm2
+    # --- linkage (eq. 12, b_r term dropped: MODEL_NOTES D4)
+    wheel_torque = p.linkage_stiffness_nm_per_rad * (
+        x[X_LINKAGE_POS] / p.linkage_ratio_m_per_rad - x[X_ROAD_WHEEL_ANGLE]
+    )
+    v_l = x[X_LINKAGE_VEL]
+    applied = (
+        p.forward_efficiency * g * (torsion_torque + assist_torque)
+        - p.backward_efficiency * wheel_torque / p.linkage_ratio_m_per_rad
+        - p.linkage_damping_n_s_per_m * v_l
+        - p.linkage_coulomb_friction_n * math.tanh(v_l / p.linkage_friction_smoothing_m_s)
+    )
+    link_friction = 0.0
+    if p.link_static_friction_n > 0.0 or p.link_coulomb_friction_n > 0.0:
+        link_friction = karnopp_friction(
+            v_l,
+            applied,
+            p.link_static_friction_n + p.link_coulomb_friction_n,
+            p.link_coulomb_friction_n,
+            p.link_viscous_friction_n_s_per_m,
+            p.link_stick_velocity_m_s,
+        )
+    dx[X_LINKAGE_POS] = v_l
+    dx[X_LINKAGE_VEL] = (applied + link_friction) / p.linkage_mass_kg
+    # --- road wheel (eq. 13)
+    w = x[X_ROAD_WHEEL_RATE]
+    dx[X_ROAD_WHEEL_ANGLE] = w
+    dx[X_ROAD_WHEEL_RATE] = (
+        wheel_torque
+        + u[U_ALIGNING_MOMENT]
+        - p.wheel_damping_nm_s_per_rad * w
+        - p.wheel_coulomb_friction_nm * math.tanh(w / p.wheel_friction_smoothing_rad_s)
+        - p.wheel_stiffness_nm_per_rad * x[X_ROAD_WHEEL_ANGLE]
+    ) / p.wheel_inertia_kgm2
+
+
+@numba.njit(cache=False)
+def derivatives(t, x, u, p):
+    """dx/dt of the plant as a new array (``t`` unused: the plant is time invariant)."""
+    dx = np.empty(N_STATES)
+    derivatives_into(x, u, p, dx)
+    return dx
+
+
+@numba.njit(cache=False)
+def assist_torque(x, p):
+    """Hydraulic assist torque on the worm shaft, l_p A_p (P_l - P_r) (eq. 8) [N m]."""
+    return p.piston_lever_m_per_rad * p.piston_area_m2 * (x[X_LEFT_PRESSURE] - x[X_RIGHT_PRESSURE])
+
+
+@numba.njit(cache=False)
+def torsion_bar_torque(x, p):
+    """Torque in the torsion bar, K_tr (theta_k - theta_wg) [N m]."""
+    theta_k, _ = universal_joint(x[X_COLUMN_ANGLE], p.universal_joint_angle_rad)
+    return p.torsion_bar_stiffness_nm_per_rad * (theta_k - p.worm_rad_per_linkage_m * x[X_LINKAGE_POS])
+
+
+def neutral_state(p) -> np.ndarray:
+    """The plant at rest, centred, with the hydraulics at their neutral equilibrium."""
+    from scipy.optimize import brentq
+
+    x = np.zeros(N_STATES)
+    # neutral: both paths carry half the pump flow through two equal, fully open edges
+    area = float(metering_area(0.0, p))
+
+    def path_flow_error(p_supply: float) -> float:
+        p_mid = 0.5 * (p_supply + p.return_pressure_pa)
+        return 2.0 * orifice_flow(area, p_supply - p_mid, p) - p.pump_flow_m3_s
+
+    p_supply = brentq(path_flow_error, p.return_pressure_pa + 1.0, 10.0 * p.relief_pressure_pa)
+    x[X_SUPPLY_PRESSURE] = p_supply
+    x[X_LEFT_PRESSURE] = x[X_RIGHT_PRESSURE] = 0.5 * (p_supply + p.return_pressure_pa)
+    return x

@@ -1,0 +1,14 @@
+description: Cascade of paper Fig. 11 with the SILS gains of Table 3 (software in the loop, model plant).
+
+sample_time_s: {value: 1.0e-3, source: "paper section 4.2 (fixed step 0.001 s)"}
+inner:
+  p: {value: 9.5, source: "paper Table 3, SILS inner loop P"}
+  i_per_s: {value: 0.01, source: "paper Table 3, SILS inner loop I (ideal form, MODEL_NOTES C1)"}
+  d_s: {value: 2.7, source: "paper Table 3, SILS inner loop D (ideal form)"}
+outer:
+  p: {value: 33.0, source: "paper Table 3, SILS outer loop P"}
+  i_per_s: {value: 2.7, source: "paper Table 3, SILS outer loop I (ideal form)"}
+  d_s: {value: 0.03, source: "paper Table 3, SILS outer loop D (ideal form)"}
+derivative_filter_s: {value: 0.01, source: "assumed: Simulink PID block default filter coefficient N = 100 (T_f = 1/N)"}
+derivative_on_measurement: {value: true, source: "assumed: derivative on the measured angle (set-point weight c = 0) so reference steps give no derivative kick (MODEL_NOTES C2)"}
+column_reference_limit_rad: {value: 16.8, source: "assumed: the column travel to lock, a 0.75 rad (43 deg) road-wheel lock of a heavy vehicle times the 22.5:1 steering ratio"}
