@@ -7,7 +7,13 @@ sources (:func:`pulse_recoil`, :func:`mechanism_recoil`, :func:`load_measured_re
 :func:`recoil_force`, :func:`turret_angles`, :func:`cg_loads`, :func:`firing_loads`.
 """
 
-from firing.catalogue import GunParams, RecoilMechanismParams, list_guns, load_gun, load_gun_with_sources
+from firing.catalogue import (
+    GunParams,
+    RecoilMechanismParams,
+    list_guns,
+    load_gun,
+    load_gun_with_sources,
+)
 from firing.loadpath import LOAD_NAMES, cg_loads, firing_loads
 from firing.recoil import (
     MechanismResult,

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from firing.recoil import recoil_force
 from firing.turret import trunnion_position, turret_angles
+from scenarios.jit import njit
 
 FX = 0
 FY = 1
@@ -28,7 +28,7 @@ MZ = 5
 LOAD_NAMES = ("fx_n", "fy_n", "fz_n", "mx_nm", "my_nm", "mz_nm")
 
 
-@numba.njit(cache=True)
+@njit
 def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
     """Forces (N) and moments (N*m) at the CG from the recoil force at trunnion P."""
     out = np.empty(6)
@@ -45,7 +45,7 @@ def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def firing_loads(t, heading_rad, recoil, turret):
     """CG loads at time ``t`` from a :class:`firing.recoil.RecoilNumeric` shot train and a
     :class:`firing.turret.TurretNumeric` (hull heading needed by a stabilised turret)."""

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from firing.catalogue import GunParams
+from scenarios.jit import njit
 from scenarios.parameters import ParameterError
 
 KIND_HALF_SINE = 0.0
@@ -42,7 +42,7 @@ class RecoilNumeric(NamedTuple):
     shot_times_s: np.ndarray
 
 
-@numba.njit(cache=True)
+@njit
 def single_round_force(tau, r):
     """Force (N) of one round at ``tau`` seconds after its firing time (0 before and after)."""
     if r.kind == KIND_TABLE:
@@ -67,7 +67,7 @@ def single_round_force(tau, r):
     return peak
 
 
-@numba.njit(cache=True)
+@njit
 def recoil_force(t, r):
     """Trunnion recoil force (N, rearward along the bore) at time ``t`` summed over all rounds."""
     total = 0.0

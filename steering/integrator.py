@@ -11,15 +11,15 @@ the order (4) and the error against a Radau reference.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from scenarios.jit import njit
 from steering.plant import N_STATES, derivatives_into
 
 DEFAULT_SUBSTEPS = 10
 
 
-@numba.njit(cache=False)
+@njit
 def rk4_hold(x, u, p, dt, n_substeps, work):
     """Advance ``x`` in place over ``dt`` [s] with input ``u`` held, in ``n_substeps`` RK4 steps.
 

@@ -17,7 +17,12 @@ from typing import NamedTuple
 
 from pydantic import Field, model_validator
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+from scenarios.parameters import (
+    FrozenParams,
+    ParameterError,
+    load_sourced_yaml,
+    validate_model,
+)
 
 PRESET_DIR = Path(__file__).with_name("presets")
 

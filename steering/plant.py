@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from scenarios.jit import njit
 
 # ---- state indices (SI) --------------------------------------------------
 X_CURRENT = 0  # armature current [A]
@@ -75,7 +76,7 @@ INPUT_NAMES = (
 )
 
 
-@numba.njit(cache=False)
+@njit
 def universal_joint(theta_in, joint_angle):
     """Cardan joint (eq. 9): output angle and d(out)/d(in), continuous over many turns.
 
@@ -91,7 +92,7 @@ def universal_joint(theta_in, joint_angle):
     return out, ratio
 
 
-@numba.njit(cache=False)
+@njit
 def orifice_flow(area, dp, p):
     """Regularised orifice law [m^3/s]: C_d A sqrt(2/rho) dp / (dp^2 + p_t^2)^(1/4).
 
@@ -108,7 +109,7 @@ def orifice_flow(area, dp, p):
     )
 
 
-@numba.njit(cache=False)
+@njit
 def _softplus(x, scale):
     z = x / scale
     if z > 30.0:
@@ -116,7 +117,7 @@ def _softplus(x, scale):
     return scale * math.log1p(math.exp(z))
 
 
-@numba.njit(cache=False)
+@njit
 def metering_area(closing_twist, p):
     """Area of a metering edge that closes for positive ``closing_twist`` [m^2].
 
@@ -130,7 +131,7 @@ def metering_area(closing_twist, p):
     return a_leak + (a_max - a_leak) / (1.0 + s * s)
 
 
-@numba.njit(cache=False)
+@njit
 def karnopp_friction(velocity, applied, breakaway, coulomb, viscous, stick_band):
     """Karnopp friction (paper eqs. 18-19, read as in Karnopp 1985) [N or N m].
 
@@ -142,7 +143,7 @@ def karnopp_friction(velocity, applied, breakaway, coulomb, viscous, stick_band)
     return -math.copysign(coulomb, velocity) - viscous * velocity
 
 
-@numba.njit(cache=False)
+@njit
 def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
     """Torque from the motor gear onto the column [N m]; zero inside the backlash gap."""
     z = motor_angle - column_angle
@@ -158,7 +159,7 @@ def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
     )
 
 
-@numba.njit(cache=False)
+@njit
 def derivatives_into(x, u, p, dx):
     """Write dx/dt of the plant into ``dx``. Pure: depends on (x, u, p) only."""
     n1 = p.motor_gear_ratio
@@ -268,7 +269,7 @@ def derivatives_into(x, u, p, dx):
     ) / p.wheel_inertia_kgm2
 
 
-@numba.njit(cache=False)
+@njit
 def derivatives(t, x, u, p):
     """dx/dt of the plant as a new array (``t`` unused: the plant is time invariant)."""
     dx = np.empty(N_STATES)
@@ -276,13 +277,13 @@ def derivatives(t, x, u, p):
     return dx
 
 
-@numba.njit(cache=False)
+@njit
 def assist_torque(x, p):
     """Hydraulic assist torque on the worm shaft, l_p A_p (P_l - P_r) (eq. 8) [N m]."""
     return p.piston_lever_m_per_rad * p.piston_area_m2 * (x[X_LEFT_PRESSURE] - x[X_RIGHT_PRESSURE])
 
 
-@numba.njit(cache=False)
+@njit
 def torsion_bar_torque(x, p):
     """Torque in the torsion bar, K_tr (theta_k - theta_wg) [N m]."""
     theta_k, _ = universal_joint(x[X_COLUMN_ANGLE], p.universal_joint_angle_rad)

@@ -14,9 +14,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from scenarios.jit import njit
 from steering import plant as P
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import DEFAULT_SUBSTEPS, rk4_hold
@@ -48,7 +48,7 @@ class SensorNumeric(NamedTuple):
 EXACT_SENSORS = SensorNumeric(0.0, 0.0, 0)
 
 
-@numba.njit(cache=False)
+@njit
 def encoder(angle, counts_per_rev):
     """Incremental-encoder reading of ``angle`` [rad] (floor to whole counts; 0: exact)."""
     if counts_per_rev <= 0.0:
@@ -57,7 +57,7 @@ def encoder(angle, counts_per_rev):
     return math.floor(angle / step) * step
 
 
-@numba.njit(cache=False)
+@njit
 def run_tracking_loop(wheel_ref, aligning_moment, x0, p, c, sensors, n_substeps):
     """Run the tracking loop over ``len(wheel_ref)`` ticks; returns (traces, final state)."""
     n = wheel_ref.shape[0]
@@ -121,3 +121,42 @@ def simulate_tracking(
     out = {name: traces[:, i] for i, name in enumerate(TRACE_COLUMNS)}
     out["final_state"] = final
     return out
+
+
+@njit
+def run_open_loop(steering_wheel_angle, voltage, aligning_moment, x0, p, dt, n_substeps):
+    """Steering-wheel angle imposed (paper section 3): road-wheel and column angle per tick."""
+    n = steering_wheel_angle.shape[0]
+    x = x0.copy()
+    u = np.zeros(P.N_INPUTS)
+    u[P.U_IMPOSED] = 1.0
+    work = np.zeros((5, P.N_STATES))
+    out = np.empty((n, 2))
+    for k in range(n):
+        out[k, 0] = x[P.X_ROAD_WHEEL_ANGLE]
+        out[k, 1] = x[P.X_COLUMN_ANGLE]
+        u[P.U_STEERING_WHEEL_ANGLE] = steering_wheel_angle[k]
+        u[P.U_VOLTAGE] = voltage[k]
+        u[P.U_ALIGNING_MOMENT] = aligning_moment[k]
+        rk4_hold(x, u, p, dt, n_substeps, work)
+    return out
+
+
+def simulate_open_loop(
+    steering_wheel_angle_rad: np.ndarray, plant, dt: float = 1e-3, n_substeps: int = DEFAULT_SUBSTEPS
+) -> dict[str, np.ndarray]:
+    """Road-wheel and column angle for an imposed steering-wheel angle history.
+
+    The motor drive holds 0 V (armature short-circuited through the H-bridge), the tyre
+    aligning moment is zero (wheel off the ground as on the paper's rig), one sample per
+    ``dt``; the plant starts centred at rest.
+    """
+    sw = np.ascontiguousarray(steering_wheel_angle_rad, dtype=float)
+    zeros = np.zeros_like(sw)
+    out = run_open_loop(sw, zeros, zeros, P.neutral_state(plant), plant, float(dt), int(n_substeps))
+    return {
+        "time_s": np.arange(sw.shape[0]) * dt,
+        "steering_wheel_angle_rad": sw,
+        "wheel_angle_rad": out[:, 0],
+        "column_angle_rad": out[:, 1],
+    }

@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from scenarios.jit import njit
 from vehicle.params import MAX_AXLES
 from vehicle.tyre import mf_force, mf_moment
 
@@ -110,7 +110,7 @@ OUTPUT_NAMES = (
 LOAD_TRANSFER_PASSES = 2
 
 
-@numba.njit(cache=True)
+@njit
 def evaluate(t, x, u, p):
     """Derivatives and outputs at one point; returns new arrays ``(dx, y)``.
 
@@ -122,7 +122,7 @@ def evaluate(t, x, u, p):
     return dx, y
 
 
-@numba.njit(cache=True)
+@njit
 def evaluate_into(t, x, u, p, dx, y):
     """Write the derivatives into ``dx`` (``N_STATES``) and the outputs into ``y`` (``N_OUTPUTS``).
 
@@ -240,13 +240,13 @@ def evaluate_into(t, x, u, p, dx, y):
     y[OUT_ALIGNING_MOMENT_PER_WHEEL] = aligning / p.wheels_on_actuated_axle
 
 
-@numba.njit(cache=True)
+@njit
 def derivatives(t, x, u, p):
     """State derivative ``dx/dt`` (see :func:`evaluate` for the contract)."""
     return evaluate(t, x, u, p)[0]
 
 
-@numba.njit(cache=True)
+@njit
 def outputs(t, x, u, p):
     """Outputs ``OUTPUT_NAMES`` (see :func:`evaluate`)."""
     return evaluate(t, x, u, p)[1]
@@ -261,7 +261,7 @@ def initial_state(speed_mps: float) -> np.ndarray:
     return x
 
 
-@numba.njit(cache=True)
+@njit
 def speed_profile(t, times_s, speeds_mps):
     """Piecewise-linear speed profile: ``(speed m/s, acceleration m/s^2)`` at time ``t``.
 

@@ -19,7 +19,12 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+from scenarios.parameters import (
+    FrozenParams,
+    ParameterError,
+    load_sourced_yaml,
+    validate_model,
+)
 from vehicle import tyre as _tyre
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"

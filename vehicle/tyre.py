@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from scenarios.jit import njit
 
 MF_FNOMIN_N = 0
 MF_R0_M = 1
@@ -77,7 +78,7 @@ def symmetrised(c: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def mf_force(alpha_rad, fz_n, c, mu_scale):
     """PAC2002 pure-slip lateral force of one tyre (N, ISO sign).
 
@@ -105,7 +106,7 @@ def mf_force(alpha_rad, fz_n, c, mu_scale):
     return dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
 
 
-@numba.njit(cache=True)
+@njit
 def mf_pneumatic_trail(alpha_rad, fz_n, c):
     """PAC2002 pneumatic trail ``t`` (m, positive behind the contact centre) of one tyre.
 
@@ -129,7 +130,7 @@ def mf_pneumatic_trail(alpha_rad, fz_n, c):
     return dt * math.cos(ct * math.atan(bat - et * (bat - math.atan(bat)))) * math.cos(alpha_rad)
 
 
-@numba.njit(cache=True)
+@njit
 def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
     """PAC2002 aligning moment (N*m, ISO sign) of one tyre, given its force ``fy_n`` from :func:`mf_force`."""
     if fz_n <= 0.0:
@@ -152,20 +153,20 @@ def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
     return -trail * fy_n + mzr
 
 
-@numba.njit(cache=True)
+@njit
 def mf_lateral(alpha_rad, fz_n, c, mu_scale):
     """Lateral force (N) and aligning moment (N*m) of one tyre: ``(F_y, M_z)``, ISO sign."""
     fy = mf_force(alpha_rad, fz_n, c, mu_scale)
     return fy, mf_moment(alpha_rad, fz_n, fy, c, mu_scale)
 
 
-@numba.njit(cache=True)
+@njit
 def mf_axle_force(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
     """Lateral force (N) of one axle: left tyre plus the mirrored right tyre ``-F_y(-alpha)``."""
     return mf_force(alpha_rad, fz_left_n, c, mu_scale) - mf_force(-alpha_rad, fz_right_n, c, mu_scale)
 
 
-@numba.njit(cache=True)
+@njit
 def mf_axle(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
     """Lateral force and aligning moment of one axle: left tyre plus the mirrored right tyre.
 
