@@ -86,9 +86,8 @@ def universal_joint(theta_in, joint_angle):
     c = math.cos(joint_angle)
     s_in = math.sin(theta_in)
     c_in = math.cos(theta_in)
-    denom = c * c_in * c_in + s_in * s_in
-    out = theta_in + math.atan2(s_in * c_in * (1.0 - c), denom)
-    ratio = c / denom
+    out = theta_in + math.atan2(s_in * c_in * (1.0 - c), c * c_in * c_in + s_in * s_in)
+    ratio = c / (c * c * c_in * c_in + s_in * s_in)
     return out, ratio
 
 

@@ -1,0 +1,115 @@
+"""Comparison of the model with a user's measured rig log (``foma validate --measured``).
+
+The CSV has a header row naming each column with its unit:
+
+- time: ``time_s`` or ``time_ms``;
+- the input, one of ``steering_wheel_angle_deg|rad`` (open loop, paper section 3: the
+  angle is imposed on the model) or ``wheel_angle_cmd_deg|rad`` (closed loop: the SILS
+  cascade tracks the command on the model);
+- the measurement: ``wheel_angle_deg|rad``.
+
+Samples must be strictly increasing in time; the input is interpolated linearly onto
+the 1 ms controller grid, and the model's wheel angle is interpolated back onto the
+measured instants. The metrics are those of paper Table 2 (:func:`table2_metrics`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from scenarios.parameters import ParameterError
+from steering.experiments import mode_setup
+from steering.open_loop import table2_metrics
+from steering.simulate import simulate_open_loop, simulate_tracking
+
+TIME_UNITS = {"time_s": 1.0, "time_ms": 1e-3}
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+INPUTS = ("steering_wheel_angle", "wheel_angle_cmd")
+MEASURED = "wheel_angle"
+
+
+def _angle_column(header: list[str], stem: str, path: Path) -> tuple[int, float] | None:
+    found = [(i, name) for i, name in enumerate(header) if name.rsplit("_", 1)[0] == stem]
+    if not found:
+        return None
+    if len(found) > 1:
+        raise ParameterError(f"{path}: more than one {stem}_* column")
+    index, name = found[0]
+    unit = name.rsplit("_", 1)[1]
+    if unit not in ANGLE_UNITS:
+        raise ParameterError(f"{path}: column {name!r}: unit must be deg or rad")
+    return index, ANGLE_UNITS[unit]
+
+
+def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
+    """Parse and check a rig log; returns time_s, input_rad, input_kind, wheel_angle_rad."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    if len(rows) < 3:
+        raise ParameterError(f"{path}: needs a header row and at least two samples")
+    header = [name.strip() for name in rows[0]]
+    time_cols = [(i, TIME_UNITS[n]) for i, n in enumerate(header) if n in TIME_UNITS]
+    if len(time_cols) != 1:
+        raise ParameterError(f"{path}: needs exactly one time column (time_s or time_ms); header is {header}")
+    inputs = {stem: _angle_column(header, stem, path) for stem in INPUTS}
+    present = [stem for stem, col in inputs.items() if col is not None]
+    if len(present) != 1:
+        raise ParameterError(
+            f"{path}: needs exactly one input column (steering_wheel_angle_deg|rad or wheel_angle_cmd_deg|rad)"
+        )
+    measured = _angle_column(header, MEASURED, path)
+    if measured is None:
+        raise ParameterError(f"{path}: missing measured column wheel_angle_deg or wheel_angle_rad")
+    try:
+        data = np.array([[float(cell) for cell in row] for row in rows[1:] if row], dtype=float)
+    except ValueError:
+        raise ParameterError(f"{path}: every value must be a number") from None
+    if data.shape[1] != len(header) or not np.all(np.isfinite(data)):
+        raise ParameterError(f"{path}: every row needs {len(header)} finite numbers")
+    time_s = data[:, time_cols[0][0]] * time_cols[0][1]
+    if np.any(np.diff(time_s) <= 0.0):
+        raise ParameterError(f"{path}: time must increase strictly from row to row")
+    in_index, in_scale = inputs[present[0]]
+    return {
+        "time_s": time_s - time_s[0],
+        "input_kind": present[0],
+        "input_rad": data[:, in_index] * in_scale,
+        "wheel_angle_rad": data[:, measured[0]] * measured[1],
+    }
+
+
+def compare_with_measurement(path: Path) -> tuple[dict[str, float | str], dict[str, np.ndarray]]:
+    """Simulate the model on the log's input; returns (metrics, traces on the measured instants)."""
+    log = read_measured_csv(path)
+    setup = mode_setup("sils")
+    dt = setup.control.sample_time_s
+    grid = np.arange(0.0, float(log["time_s"][-1]) + 0.5 * dt, dt)
+    drive = np.interp(grid, log["time_s"], log["input_rad"])
+    plant = setup.plant.numeric()
+    if log["input_kind"] == "steering_wheel_angle":
+        model_wheel = simulate_open_loop(drive, plant, dt)["wheel_angle_rad"]
+    else:
+        cascade = setup.control.numeric(setup.plant, compensate=False)
+        model_wheel = simulate_tracking(drive, plant, cascade)["wheel_angle_rad"]
+    simulated = np.interp(log["time_s"], grid, model_wheel)
+    metrics = table2_metrics(log["wheel_angle_rad"], simulated)
+    result: dict[str, float | str] = {
+        "file": str(path),
+        "input": str(log["input_kind"]),
+        "samples": int(log["time_s"].shape[0]),
+        "max_error_pct": metrics["max_error_pct"],
+        "rms_measured_rad": metrics["rms_reference"],
+        "rms_model_rad": metrics["rms_other"],
+        "rms_difference_pct": metrics["rms_difference_pct"],
+        "rms_error_rad": math.sqrt(float(np.mean((simulated - log["wheel_angle_rad"]) ** 2))),
+    }
+    traces = {"time_s": log["time_s"], "input_rad": log["input_rad"], "measured": log["wheel_angle_rad"], "model": simulated}
+    return result, traces

@@ -1,0 +1,115 @@
+"""Open-loop validation manoeuvres of paper section 3.3 and the Table 2 comparison method.
+
+Each manoeuvre is a steering-wheel angle history imposed on the plant (motor at 0 V,
+no aligning moment). The paper compares its model with its rig; the rig's data are
+not published, so here the model is compared with the emulated rig (backlash and
+link friction; encoders do not enter an open-loop run) by the paper's two numbers:
+maximum error in % of the rig's peak, and the difference of the RMS values in % of
+the rig's RMS.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from steering.parameters import load_plant_preset, load_rig_preset
+from steering.simulate import simulate_open_loop
+
+DURATION_S = 10.0
+DT_S = 1e-3
+
+# paper section 3.3 and Table 2: (max error %, RMS actual, RMS sim, RMS difference %)
+PAPER_TABLE2 = {
+    "double_lane_change": (2.35, 0.331, 0.325, 1.69),
+    "slalom": (1.81, 0.00253, 0.00257, 1.43),
+    "step_steer_90": (3.23, 0.0715, 0.0719, 0.61),
+    "step_steer_180": (3.07, 0.0772, 0.0778, 0.78),
+}
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """A steering-wheel angle history: ``kind`` in double_lane_change/slalom/step."""
+
+    name: str
+    kind: str
+    amplitude_deg: float
+    freq_hz: float = 0.5
+    start_s: float = 1.0
+    ramp_s: float = 0.2
+
+    def steering_wheel_angle(self, time_s: np.ndarray) -> np.ndarray:
+        """Steering-wheel angle [rad] at ``time_s``."""
+        amp = math.radians(self.amplitude_deg)
+        t = time_s - self.start_s
+        period = 1.0 / self.freq_hz
+        if self.kind == "step":
+            return amp * np.clip(t / self.ramp_s, 0.0, 1.0)
+        if self.kind == "slalom":
+            return np.where((t >= 0.0) & (t <= 4.0 * period), amp * np.sin(2.0 * math.pi * self.freq_hz * t), 0.0)
+        if self.kind == "double_lane_change":
+            first = (t >= 0.0) & (t <= period)
+            second_t = t - 2.0 * period
+            second = (second_t >= 0.0) & (second_t <= period)
+            wave = np.sin(2.0 * math.pi * self.freq_hz * t)
+            return amp * (np.where(first, wave, 0.0) - np.where(second, wave, 0.0))
+        raise ValueError(f"unknown manoeuvre kind {self.kind!r}")
+
+
+MANOEUVRES = (
+    Manoeuvre("double_lane_change", "double_lane_change", 90.0),
+    Manoeuvre("slalom", "slalom", 90.0),
+    Manoeuvre("step_steer_90", "step", 90.0),
+    Manoeuvre("step_steer_180", "step", 180.0),
+)
+
+
+def table2_metrics(reference: np.ndarray, other: np.ndarray) -> dict[str, float]:
+    """Paper Table 2 method: max |other - reference| and |RMS(other) - RMS(reference)|, in % of reference."""
+    peak = float(np.max(np.abs(reference)))
+    rms_ref = math.sqrt(float(np.mean(reference**2)))
+    rms_other = math.sqrt(float(np.mean(other**2)))
+    if peak <= 0.0 or rms_ref <= 0.0:
+        raise ValueError("reference signal is identically zero")
+    return {
+        "max_error_pct": 100.0 * float(np.max(np.abs(other - reference))) / peak,
+        "rms_reference": rms_ref,
+        "rms_other": rms_other,
+        "rms_difference_pct": 100.0 * abs(rms_other - rms_ref) / rms_ref,
+    }
+
+
+def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
+    """Rows of ``validation.json`` ``open_loop`` and the traces (model and emulated rig)."""
+    model = load_plant_preset("paper")[0].numeric()
+    rig = load_rig_preset("paper_rig")[0].numeric()
+    time_s = np.arange(round(DURATION_S / DT_S)) * DT_S
+    rows: list[dict] = []
+    traces: dict[str, dict[str, np.ndarray]] = {}
+    for m in MANOEUVRES:
+        sw = m.steering_wheel_angle(time_s)
+        model_run = simulate_open_loop(sw, model, DT_S)
+        rig_run = simulate_open_loop(sw, rig, DT_S)
+        wheel = model_run["wheel_angle_rad"]
+        compare = table2_metrics(rig_run["wheel_angle_rad"], wheel)
+        paper = PAPER_TABLE2[m.name]
+        peak_sw = float(np.max(np.abs(sw)))
+        peak_wheel = float(np.max(np.abs(wheel)))
+        rows.append(
+            {
+                "maneuver": m.name,
+                "peak_steering_wheel_deg": math.degrees(peak_sw),
+                "peak_wheel_angle_deg": math.degrees(peak_wheel),
+                "rms_wheel_angle_rad": math.sqrt(float(np.mean(wheel**2))),
+                "steering_ratio": peak_sw / peak_wheel,
+                "model_vs_rig_max_error_pct": compare["max_error_pct"],
+                "model_vs_rig_rms_difference_pct": compare["rms_difference_pct"],
+                "paper_max_error_pct": paper[0],
+                "paper_rms_difference_pct": paper[3],
+            }
+        )
+        traces[m.name] = {"time_s": time_s, "steering_wheel_angle_rad": sw, "model": wheel, "rig": rig_run["wheel_angle_rad"]}
+    return rows, traces

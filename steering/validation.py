@@ -1,0 +1,177 @@
+"""``foma validate``: reproduce the paper's experiments and compare with its numbers.
+
+Writes ``DIR/validation.json`` and one PNG per experiment. Outputs are first written
+to a temporary sibling folder and moved into place only when everything succeeded,
+so a failed run leaves no half-written results.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from steering import figures
+from steering.convergence import convergence_study
+from steering.experiments import MODES, PAPER_CASES, case_metrics, mode_setup, run_case
+from steering.open_loop import run_open_loop_validation
+from steering.tuning import ziegler_nichols
+
+# paper section 4.2, HILS with friction compensation: (t10, t90, overshoot %, dead time up to)
+PAPER_STEPS = {4.5: (3.07, 3.45, 11.3, 0.08), 9.0: (3.05, 3.48, 10.2, 0.08)}
+
+
+def _case_label(case) -> str:
+    return f"step_{case.amplitude_deg:g}deg" if case.kind == "step" else f"{case.kind}_{case.freq_hz:g}hz"
+
+
+def _fmt(value, digits: int = 3) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "NO"
+    return f"{value:.{digits}f}"
+
+
+def run_tracking_validation(figure_dir: Path | None) -> list[dict]:
+    """Every paper case in every mode; one figure per case when ``figure_dir`` is given."""
+    rows = []
+    setups = {mode: mode_setup(mode) for mode in MODES}
+    for case in PAPER_CASES:
+        runs = {mode: run_case(setups[mode], case) for mode in MODES}
+        for mode, traces in runs.items():
+            row = {"mode": mode, "signal": case.kind, "freq_hz": case.freq_hz, "amplitude_deg": case.amplitude_deg}
+            row.update(case_metrics(case, traces))
+            if case.kind == "step" and mode == "hils_fc":
+                t10, t90, overshoot, dead = PAPER_STEPS[case.amplitude_deg]
+                row["paper"] = {"rise_time_10_90_s": round(t90 - t10, 3), "overshoot_pct": overshoot, "dead_time_s_max": dead}
+            rows.append(row)
+        if figure_dir is not None:
+            title = f"Wheel angle, {case.kind} input" + (f" at {case.freq_hz:g} Hz" if case.freq_hz else f" of {case.amplitude_deg:g} deg")
+            figures.tracking_figure(title, runs, figure_dir / f"tracking_{_case_label(case)}.png")
+    return rows
+
+
+def build_validation(figure_dir: Path | None) -> dict:
+    """The whole validation document (and figures into ``figure_dir`` when given)."""
+    tracking = run_tracking_validation(figure_dir)
+    open_loop, open_traces = run_open_loop_validation()
+    if figure_dir is not None:
+        for name, traces in open_traces.items():
+            figures.open_loop_figure(f"Wheel angle, {name.replace('_', ' ')}", traces, figure_dir / f"open_loop_{name}.png")
+    convergence = convergence_study()
+    if figure_dir is not None:
+        figures.convergence_figure(convergence, figure_dir / "convergence.png")
+    sils = mode_setup("sils").plant
+    step90 = next(r for r in open_loop if r["maneuver"] == "step_steer_90")
+    return {
+        "tracking": tracking,
+        "open_loop": open_loop,
+        "convergence": convergence,
+        "steering_ratio": {
+            "static_column_to_wheel": sils.overall_steering_ratio,
+            "step_steer_90_deg_wheel_angle_deg": step90["peak_wheel_angle_deg"],
+            "paper": "90 deg at the steering wheel gives about 4 deg at the road wheel (Fig. 9)",
+        },
+        "ziegler_nichols": ziegler_nichols(sils).as_dict(),
+    }
+
+
+def format_report(doc: dict) -> str:
+    """Human-readable tables: ours beside the paper's wherever the paper gives a number."""
+    lines = ["Tracking (paper section 4.2): errors in % of the target peak"]
+    lines.append(
+        f"{'mode':10} {'signal':9} {'f Hz':>5} {'amp':>4} {'stable':>6} {'rms%':>7} {'ampl%':>7} {'delay s':>7} "
+        f"{'rise s':>7} {'os %':>6} {'dead s':>6}  paper (HILS with FC)"
+    )
+    for r in doc["tracking"]:
+        paper = r.get("paper")
+        paper_txt = f"rise {paper['rise_time_10_90_s']:.2f} s, os {paper['overshoot_pct']} %, dead <= {paper['dead_time_s_max']} s" if paper else ""
+        lines.append(
+            f"{r['mode']:10} {r['signal']:9} {_fmt(r['freq_hz'], 1):>5} {r['amplitude_deg']:>4.1f} {_fmt(r['stable']):>6} "
+            f"{_fmt(r['rms_error_pct'], 1):>7} {_fmt(r['amplitude_error_pct'], 1):>7} {_fmt(r['delay_s']):>7} "
+            f"{_fmt(r['rise_time_10_90_s']):>7} {_fmt(r['overshoot_pct'], 1):>6} {_fmt(r['dead_time_s']):>6}  {paper_txt}"
+        )
+    lines.append("")
+    lines.append("Open loop (paper section 3.3, Table 2 method: model against the emulated rig)")
+    lines.append(f"{'manoeuvre':20} {'sw deg':>7} {'wheel deg':>9} {'ratio':>6} {'max err %':>9} {'rms diff %':>10}  paper max err %, rms diff %")
+    for r in doc["open_loop"]:
+        lines.append(
+            f"{r['maneuver']:20} {r['peak_steering_wheel_deg']:>7.1f} {r['peak_wheel_angle_deg']:>9.2f} {r['steering_ratio']:>6.1f} "
+            f"{r['model_vs_rig_max_error_pct']:>9.3f} {r['model_vs_rig_rms_difference_pct']:>10.3f}  "
+            f"{r['paper_max_error_pct']}, {r['paper_rms_difference_pct']}"
+        )
+    c = doc["convergence"]
+    lines.append("")
+    lines.append(
+        f"Convergence: observed order {c['observed_order']:.2f} (nominal {c['nominal_order']}), "
+        f"error at the default {c['default_substeps']} sub-steps {c['error_at_default_step_rad']:.2e} rad; reference {c['reference']}"
+    )
+    zn = doc["ziegler_nichols"]
+    lines.append(
+        f"Ziegler-Nichols on the linearised model: inner K_u {zn['inner']['gain']:.1f} V/rad, T_u {zn['inner']['period_s']:.4f} s; "
+        f"outer K_u {zn['outer']['gain']:.1f}, T_u {zn['outer']['period_s']:.4f} s (paper Table 3 SILS: inner P 9.5, outer P 33)"
+    )
+    sr = doc["steering_ratio"]
+    lines.append(
+        f"Steering ratio: static {sr['static_column_to_wheel']:.2f}:1; 90 deg step steer gives "
+        f"{sr['step_steer_90_deg_wheel_angle_deg']:.2f} deg at the road wheel (paper: about 4 deg)"
+    )
+    return "\n".join(lines)
+
+
+def _atomic_output(out_dir: Path):
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    return Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+
+
+def _publish(tmp: Path, out_dir: Path) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for item in sorted(tmp.iterdir()):
+        os.replace(item, out_dir / item.name)
+    tmp.rmdir()
+
+
+def _json_default(value):
+    if hasattr(value, "item"):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool = False) -> int:
+    """Entry point of ``foma validate``; returns the exit status."""
+    out = Path(out_dir)
+    if measured_csv is not None:
+        from steering.measured import compare_with_measurement
+
+        result, traces = compare_with_measurement(Path(measured_csv))
+        tmp = _atomic_output(out)
+        try:
+            (tmp / "measured_comparison.json").write_text(json.dumps(result, indent=2, default=_json_default) + "\n")
+            figures.measured_figure(traces, tmp / "measured_comparison.png")
+            _publish(tmp, out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        print(
+            f"measured {result['file']} ({result['input']}, {result['samples']} samples): max error "
+            f"{result['max_error_pct']:.2f} %, RMS measured {result['rms_measured_rad']:.5f} rad, model "
+            f"{result['rms_model_rad']:.5f} rad, RMS difference {result['rms_difference_pct']:.2f} % -> {out}"
+        )
+        return 0
+    tmp = _atomic_output(out)
+    try:
+        doc = build_validation(tmp)
+        (tmp / "validation.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
+        _publish(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if not quiet:
+        print(format_report(doc))
+    n_figures = len(list(out.glob("*.png")))
+    unstable = [r for r in doc["tracking"] if not r["stable"]]
+    print(f"validation written to {out / 'validation.json'} with {n_figures} figures; unstable runs: {len(unstable)}")
+    return 0 if not unstable else 1
