@@ -1,12 +1,14 @@
 """Convergence study of the fixed-step plant integration against an implicit reference.
 
-The closed tracking loop (SILS mode) is run twice over the same ticks: once with the
-production integrator (:func:`steering.integrator.rk4_hold`, ``n`` RK4 sub-steps per
-1 ms tick) and once with scipy's Radau (implicit, order 5) at tight tolerances, each
-tick integrated separately with the controller's held voltage. Because the controller
-is the same discrete map in both runs, the difference is the plant integration error
-(propagated through the feedback). Halving the sub-step must divide the error by
-2**4 for classical RK4; the observed order is the least-squares slope of
+The voltage sequence of a closed SILS tracking run (a 2 Hz square wave, which drives
+the motor between the supply limits and excites the fast modes) is replayed on the
+plant with the steering wheel free: once with the production integrator
+(:func:`steering.integrator.rk4_hold`, ``n`` RK4 sub-steps per 1 ms tick) and once with
+scipy's Radau (implicit, order 5) at tight tolerances, restarted at every tick with
+the held voltage. Replaying the voltage isolates the plant integration: in closed loop
+the controller's clamping anti-windup switches on comparisons, so round-off-sized
+differences could flip a branch and blur the order. Halving the sub-step must divide
+the error by 2**4 for classical RK4; the observed order is the least-squares slope of
 log(error) against log(step).
 """
 
@@ -18,14 +20,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from steering import plant as P
-from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.experiments import TrackingCase, mode_setup
 from steering.integrator import DEFAULT_SUBSTEPS
-from steering.simulate import simulate_tracking
+from steering.simulate import run_open_loop, simulate_tracking
 
 NOMINAL_ORDER = 4
 STUDY_CASE = TrackingCase("sine", 4.5, 1.0)
-REFERENCE_RTOL = 1e-11
+REFERENCE_RTOL = 1e-12
 
 
 def _absolute_tolerances() -> np.ndarray:
@@ -36,19 +37,15 @@ def _absolute_tolerances() -> np.ndarray:
     return atol
 
 
-def radau_tracking(wheel_ref_rad: np.ndarray, plant, cascade, x0: np.ndarray) -> np.ndarray:
-    """Road-wheel angle at every tick with the plant integrated by Radau (exact sensors)."""
-    dt = cascade.sample_time_s
+def radau_replay(voltage_v: np.ndarray, plant, x0: np.ndarray, dt: float) -> np.ndarray:
+    """Road-wheel angle at every tick with the plant integrated by Radau, voltage held per tick."""
     x = np.array(x0, dtype=float)
-    s = np.zeros(N_CONTROLLER_STATES)
-    cascade_reset(s, wheel_ref_rad[0], x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], cascade)
-    u = np.zeros(P.N_INPUTS)
     atol = _absolute_tolerances()
-    wheel = np.empty(wheel_ref_rad.shape[0])
-    for k, ref in enumerate(wheel_ref_rad):
+    wheel = np.empty(voltage_v.shape[0])
+    for k, voltage in enumerate(voltage_v):
         wheel[k] = x[P.X_ROAD_WHEEL_ANGLE]
-        u[P.U_VOLTAGE] = cascade_step(ref, x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], cascade, s)[0]
-        held = u.copy()
+        held = np.zeros(P.N_INPUTS)
+        held[P.U_VOLTAGE] = voltage
         sol = solve_ivp(
             lambda t, y: P.derivatives(t, y, held, plant),
             (0.0, dt),
@@ -78,11 +75,13 @@ def convergence_study(
     time_s = np.arange(round(duration_s / dt)) * dt
     ref = STUDY_CASE.reference(time_s)
     x0 = P.neutral_state(plant)
-    reference = radau_tracking(ref, plant, cascade, x0)
+    voltage = simulate_tracking(ref, plant, cascade, x0=x0)["motor_voltage_v"]
+    reference = radau_replay(voltage, plant, x0, dt)
+    zeros = np.zeros_like(voltage)
 
     def max_error(n: int) -> float:
-        traces = simulate_tracking(ref, plant, cascade, n_substeps=n, x0=x0)
-        return float(np.max(np.abs(traces["wheel_angle_rad"] - reference)))
+        replay = run_open_loop(zeros, voltage, zeros, 0.0, x0, plant, dt, n)
+        return float(np.max(np.abs(replay[:, 0] - reference)))
 
     errors = {n: max_error(n) for n in substeps}
     steps = np.array([dt / n for n in substeps])
@@ -95,8 +94,8 @@ def convergence_study(
         "substep_s": {str(n): dt / n for n in substeps},
         "max_error_rad": {str(n): errors[n] for n in substeps},
         "reference": (
-            f"scipy solve_ivp Radau, rtol={REFERENCE_RTOL:g}, per-tick restart with the held voltage; "
-            f"SILS loop, {STUDY_CASE.kind} {STUDY_CASE.amplitude_deg} deg {STUDY_CASE.freq_hz} Hz, "
+            f"scipy solve_ivp Radau, rtol={REFERENCE_RTOL:g}, per-tick restart with the held voltage "
+            f"of a SILS run ({STUDY_CASE.kind} {STUDY_CASE.amplitude_deg} deg {STUDY_CASE.freq_hz} Hz), "
             f"{duration_s:g} s"
         ),
         "duration_s": duration_s,

@@ -124,12 +124,16 @@ def simulate_tracking(
 
 
 @njit
-def run_open_loop(steering_wheel_angle, voltage, aligning_moment, x0, p, dt, n_substeps):
-    """Steering-wheel angle imposed (paper section 3): road-wheel and column angle per tick."""
+def run_open_loop(steering_wheel_angle, voltage, aligning_moment, imposed, x0, p, dt, n_substeps):
+    """Inputs held per tick, no controller: road-wheel and column angle at every tick.
+
+    ``imposed`` = 1.0 imposes ``steering_wheel_angle`` (paper section 3); 0.0 leaves the
+    steering wheel free and ``steering_wheel_angle`` unused.
+    """
     n = steering_wheel_angle.shape[0]
     x = x0.copy()
     u = np.zeros(P.N_INPUTS)
-    u[P.U_IMPOSED] = 1.0
+    u[P.U_IMPOSED] = imposed
     work = np.zeros((5, P.N_STATES))
     out = np.empty((n, 2))
     for k in range(n):
@@ -153,7 +157,7 @@ def simulate_open_loop(
     """
     sw = np.ascontiguousarray(steering_wheel_angle_rad, dtype=float)
     zeros = np.zeros_like(sw)
-    out = run_open_loop(sw, zeros, zeros, P.neutral_state(plant), plant, float(dt), int(n_substeps))
+    out = run_open_loop(sw, zeros, zeros, 1.0, P.neutral_state(plant), plant, float(dt), int(n_substeps))
     return {
         "time_s": np.arange(sw.shape[0]) * dt,
         "steering_wheel_angle_rad": sw,

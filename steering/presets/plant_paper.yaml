@@ -21,7 +21,7 @@ column_stiffness_nm_per_rad: {value: 42000.0, source: "paper Table 1 (K_sc)"}
 column_inertia_kgm2: {value: 0.055, source: "paper Table 1 (J_sc)"}
 column_damping_nm_s_per_rad: {value: 0.26, source: "paper Table 1 (B_sc)"}
 column_coulomb_friction_nm: {value: 0.3, source: "assumed: column bearing and seal friction of a heavy-vehicle column (paper's F_c has no value)"}
-column_friction_smoothing_rad_s: {value: 0.02, source: "assumed: tanh regularisation speed of Coulomb friction, keeps the model smooth for the convergence study"}
+column_friction_smoothing_rad_s: {value: 0.1, source: "assumed: tanh regularisation speed of the column Coulomb friction; wide enough that a velocity reversal crosses the band over several 0.1 ms sub-steps, so RK4 keeps its order (MODEL_NOTES N2)"}
 universal_joint_angle_rad: {value: 0.3490658503988659, source: "paper section 2.4 and Table 1 (20 deg)"}
 torsion_bar_stiffness_nm_per_rad: {value: 35000.0, source: "paper Table 1 (K_tr)"}
 torsion_bar_damping_nm_s_per_rad: {value: 1.0, source: "assumed: about 10 % of critical damping of the torsion bar against the linkage mass reflected to the worm (M_L/G^2 = 7.9e-4 kg m^2); without it the 1.06 kHz mode is undamped and the 1 kHz controller excites it"}
@@ -35,14 +35,14 @@ pitman_arm_radius_m: {value: 0.13, source: "assumed: Project Chrono HMMWV Pitman
 linkage_mass_kg: {value: 10.0, source: "assumed: Project Chrono HMMWV steering link 3.7-9.1 kg plus Pitman arm 1.6-2.3 kg (DESIGN.md section 3)"}
 linkage_damping_n_s_per_m: {value: 100.0, source: "assumed: ball-joint and bushing damping of the drag link, light against the linkage spring"}
 linkage_coulomb_friction_n: {value: 0.5, source: "paper Table 1 (C_SL)"}
-linkage_friction_smoothing_m_s: {value: 1.0e-3, source: "assumed: tanh regularisation speed of the linkage Coulomb friction"}
+linkage_friction_smoothing_m_s: {value: 5.0e-3, source: "assumed: tanh regularisation speed of the linkage Coulomb friction (as column_friction_smoothing_rad_s)"}
 linkage_ratio_m_per_rad: {value: 0.2, source: "paper Table 1 steering arm length l_s = 0.2 m, used as N_M (linkage travel per road-wheel radian, eq. 13)"}
 linkage_stiffness_nm_per_rad: {value: 15500.0, source: "paper Table 1 (K_SL)"}
 
 wheel_inertia_kgm2: {value: 12.0, source: "assumed: one heavy road wheel (220 kg wheel and tyre, Project Chrono MROLE) with a 0.23 m radius of gyration about the steering axis"}
 wheel_damping_nm_s_per_rad: {value: 150.0, source: "assumed: kingpin bearing and tyre scrub damping, about 17 % of critical for the K_SL/J_fw mode"}
 wheel_coulomb_friction_nm: {value: 8.0, source: "assumed: kingpin bearing friction under a 4.5 t wheel load (paper's C_fw has no value)"}
-wheel_friction_smoothing_rad_s: {value: 2.0e-3, source: "assumed: tanh regularisation speed of the kingpin Coulomb friction"}
+wheel_friction_smoothing_rad_s: {value: 0.02, source: "assumed: tanh regularisation speed of the kingpin Coulomb friction (as column_friction_smoothing_rad_s)"}
 wheel_stiffness_nm_per_rad: {value: 2000.0, source: "assumed: self-centring stiffness from kingpin inclination (wheel load times a few cm of lift per radian)"}
 
 return_pressure_pa: {value: 0.0, source: "paper Table 1 (P_o, gauge)"}
