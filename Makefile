@@ -19,4 +19,4 @@ test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
 clean:
-	rm -rf $(VENV) out .pytest_cache
+	rm -rf $(VENV) out .pytest_cache $(HOME)/.cache/foma/numba

@@ -1,0 +1,127 @@
+"""``foma validate``: the full run's outputs, the --measured round trip, and bad input."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from steering.experiments import mode_setup
+from steering.open_loop import MANOEUVRES
+from steering.simulate import simulate_open_loop, simulate_tracking
+
+FOMA = [sys.executable, "-m", "scenarios.cli"]
+
+
+def run_foma(*args, cwd=None):
+    return subprocess.run([*FOMA, *args], capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def validation(tmp_path_factory):
+    out = tmp_path_factory.mktemp("validate") / "out"
+    result = run_foma("validate", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    return out, json.loads((out / "validation.json").read_text()), result.stdout
+
+
+def test_validation_document_has_the_promised_fields(validation):
+    out, doc, stdout = validation
+    tracking_keys = {
+        "mode", "signal", "freq_hz", "amplitude_deg", "stable", "rms_error_pct", "max_error_pct",
+        "amplitude_error_pct", "delay_s", "rise_time_10_90_s", "overshoot_pct", "dead_time_s",
+    }
+    assert len(doc["tracking"]) == 3 * 8
+    for row in doc["tracking"]:
+        assert tracking_keys <= set(row)
+        if row["signal"] == "step":
+            assert row["delay_s"] is None and row["rise_time_10_90_s"] is not None
+        else:
+            assert row["rise_time_10_90_s"] is None and row["overshoot_pct"] is None
+    assert {r["maneuver"] for r in doc["open_loop"]} == {m.name for m in MANOEUVRES}
+    for row in doc["open_loop"]:
+        assert {"maneuver", "peak_steering_wheel_deg", "peak_wheel_angle_deg", "rms_wheel_angle_rad"} <= set(row)
+    assert {"nominal_order", "observed_order", "error_at_default_step_rad", "reference"} <= set(doc["convergence"])
+    assert len(list(out.glob("tracking_*.png"))) == 8 and len(list(out.glob("open_loop_*.png"))) == 4
+    assert all(p.stat().st_size > 10_000 for p in out.glob("*.png"))
+    assert "paper" in stdout and "rise 0.38 s" in stdout
+    assert not list(out.parent.glob(".out.*")), "temporary folder left behind"
+
+
+def test_steering_ratio_is_that_of_a_heavy_vehicle(validation):
+    _, doc, _ = validation
+    # the paper's Fig. 9: 90 deg at the steering wheel gives about 4 deg at the road wheel
+    step90 = next(r for r in doc["open_loop"] if r["maneuver"] == "step_steer_90")
+    assert 3.5 <= step90["peak_wheel_angle_deg"] <= 4.5
+    assert 18.0 <= doc["steering_ratio"]["static_column_to_wheel"] <= 26.0
+
+
+def write_log(path, header, rows):
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+def test_measured_round_trip_open_loop(tmp_path):
+    # a "rig log" made by the model itself, sampled at 2 ms in degrees and milliseconds:
+    # the comparison must find the model again, up to linear interpolation (< 0.5 %)
+    plant = mode_setup("sils").plant.numeric()
+    t = np.arange(8000) * 1e-3
+    sw = np.radians(90.0) * np.sin(2 * math.pi * 0.5 * t)
+    wheel = simulate_open_loop(sw, plant)["wheel_angle_rad"]
+    rows = [(1e3 * t[k], math.degrees(sw[k]), math.degrees(wheel[k])) for k in range(0, 8000, 2)]
+    log = tmp_path / "rig.csv"
+    write_log(log, ["time_ms", "steering_wheel_angle_deg", "wheel_angle_deg"], rows)
+    out = tmp_path / "cmp"
+    result = run_foma("validate", "--measured", str(log), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    doc = json.loads((out / "measured_comparison.json").read_text())
+    assert doc["input"] == "steering_wheel_angle"
+    assert doc["max_error_pct"] < 0.5 and doc["rms_difference_pct"] < 0.1
+    assert (out / "measured_comparison.png").stat().st_size > 10_000
+
+
+def test_measured_round_trip_closed_loop_and_a_real_difference(tmp_path):
+    setup = mode_setup("sils")
+    t = np.arange(6000) * 1e-3
+    cmd = np.radians(4.5) * np.sin(2 * math.pi * 0.5 * t)
+    wheel = simulate_tracking(cmd, setup.plant.numeric(), setup.control.numeric(setup.plant))["wheel_angle_rad"]
+    log = tmp_path / "rig.csv"
+    write_log(log, ["time_s", "wheel_angle_cmd_rad", "wheel_angle_rad"], [(t[k], cmd[k], 1.1 * wheel[k]) for k in range(6000)])
+    result = run_foma("validate", "--measured", str(log), "--out", str(tmp_path / "cmp"))
+    assert result.returncode == 0, result.stderr
+    doc = json.loads((tmp_path / "cmp" / "measured_comparison.json").read_text())
+    # the log is the model scaled by 1.1: RMS difference 1 - 1/1.1 = 9.09 %
+    assert doc["rms_difference_pct"] == pytest.approx(100 * (1 - 1 / 1.1), abs=0.05)
+
+
+@pytest.mark.parametrize(
+    ("header", "rows", "message"),
+    [
+        (["time_s", "wheel_angle_deg"], [(0, 1), (1, 2)], "needs exactly one input column"),
+        (["time_s", "steering_wheel_angle_deg"], [(0, 1), (1, 2)], "missing measured column"),
+        (["t", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (1, 2, 2)], "time column"),
+        (["time_s", "steering_wheel_angle_grad", "wheel_angle_deg"], [(0, 1, 1), (1, 2, 2)], "unit must be deg or rad"),
+        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (0, 2, 2)], "time must increase"),
+        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (1, "x", 2)], "must be a number"),
+    ],
+)
+def test_bad_measured_logs_exit_2_with_one_line(tmp_path, header, rows, message):
+    log = tmp_path / "bad.csv"
+    write_log(log, header, rows)
+    out = tmp_path / "never"
+    result = run_foma("validate", "--measured", str(log), "--out", str(out))
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not out.exists()
+
+
+def test_missing_measured_file_exits_2(tmp_path):
+    result = run_foma("validate", "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "cannot read file" in result.stderr
+    assert not (tmp_path / "o").exists()
