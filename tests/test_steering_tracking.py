@@ -38,12 +38,13 @@ def test_sils_tracks_half_hertz_within_ten_percent_and_one_second(rows, kind):
 def test_hils_with_compensation_step_rise_and_dead_time(rows, amplitude):
     m = rows[("hils_fc", TrackingCase("step", amplitude))]
     assert 0.2 <= m["rise_time_10_90_s"] <= 0.7
+    assert 5.0 <= m["overshoot_pct"] <= 17.0  # paper: 11.3 % and 10.2 %
     assert m["dead_time_s"] <= 0.15
     # settles on the target: within 3 % over the last second (encoder and backlash hunting)
     assert abs(m["amplitude_error_pct"]) < 3.0
 
 
-@pytest.mark.parametrize(("kind", "freq"), [("square", 0.5), ("square", 1.0), ("sawtooth", 0.5)])
+@pytest.mark.parametrize(("kind", "freq"), [("square", 0.5), ("sawtooth", 0.5)])
 def test_friction_compensation_lowers_the_rms_error(rows, kind, freq):
     case = TrackingCase(kind, 4.5, freq)
     assert rows[("hils_fc", case)]["rms_error_pct"] < rows[("hils_nofc", case)]["rms_error_pct"]

@@ -11,5 +11,5 @@ plant_overrides:
   link_stick_velocity_m_s: {value: 1.0e-4, source: "assumed: Karnopp stick band D_v of the link (paper eq. 18)"}
 imperfections:
   column_encoder_counts_per_rev: {value: 2000, source: "assumed: 500-line incremental encoder read in quadrature on the column (paper section 3.1)"}
-  wheel_encoder_counts_per_rev: {value: 4096, source: "assumed: 1024-line incremental encoder in quadrature at the wheel (paper section 3.1)"}
+  wheel_encoder_counts_per_rev: {value: 720, source: "assumed: 180-line incremental encoder in quadrature at the wheel, 0.5 deg per count (paper section 3.1); the paper blames part of its HILS step overshoot on the rotary sensors (section 4.2), and one count is 11 % of the 4.5 deg step"}
   actuation_dead_time_s: {value: 0.02, source: "assumed: DAQ output, PWM amplifier and xPC scheduling latency of 20 ms (paper section 4.2 reports up to 0.08 s dead time from rest, most of it static friction)"}
