@@ -47,7 +47,7 @@ def radau_replay(voltage_v: np.ndarray, plant, x0: np.ndarray, dt: float) -> np.
         held = np.zeros(P.N_INPUTS)
         held[P.U_VOLTAGE] = voltage
         sol = solve_ivp(
-            lambda t, y: P.derivatives(t, y, held, plant),
+            lambda t, y, u=held: P.derivatives(t, y, u, plant),
             (0.0, dt),
             x,
             method="Radau",
@@ -60,9 +60,7 @@ def radau_replay(voltage_v: np.ndarray, plant, x0: np.ndarray, dt: float) -> np.
     return wheel
 
 
-def convergence_study(
-    duration_s: float = 0.5, substeps: tuple[int, ...] = (4, 6, 8, 12)
-) -> dict[str, object]:
+def convergence_study(duration_s: float = 0.5, substeps: tuple[int, ...] = (4, 6, 8, 12)) -> dict[str, object]:
     """Errors of the fixed-step loop for each sub-step count against the Radau reference.
 
     Returns the ``convergence`` block of ``validation.json``: nominal and observed order,

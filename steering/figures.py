@@ -33,7 +33,14 @@ def tracking_figure(title: str, runs: dict[str, dict], path: Path) -> None:
     ax.plot(first["time_s"], [math.degrees(v) for v in first["wheel_angle_ref_rad"]], "k:", lw=1.5, label="Target")
     for mode, traces in runs.items():
         label, colour, style = MODE_STYLE[mode]
-        ax.plot(traces["time_s"], [math.degrees(v) for v in traces["wheel_angle_rad"]], style, color=colour, lw=1.1, label=label)
+        ax.plot(
+            traces["time_s"],
+            [math.degrees(v) for v in traces["wheel_angle_rad"]],
+            style,
+            color=colour,
+            lw=1.1,
+            label=label,
+        )
     ax.set_xlabel("Time, t [s]")
     ax.set_ylabel("Wheel angle [deg]")
     _finish(fig, ax, title, path)

@@ -111,5 +111,10 @@ def compare_with_measurement(path: Path) -> tuple[dict[str, float | str], dict[s
         "rms_difference_pct": metrics["rms_difference_pct"],
         "rms_error_rad": math.sqrt(float(np.mean((simulated - log["wheel_angle_rad"]) ** 2))),
     }
-    traces = {"time_s": log["time_s"], "input_rad": log["input_rad"], "measured": log["wheel_angle_rad"], "model": simulated}
+    traces = {
+        "time_s": log["time_s"],
+        "input_rad": log["input_rad"],
+        "measured": log["wheel_angle_rad"],
+        "model": simulated,
+    }
     return result, traces

@@ -111,5 +111,10 @@ def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarr
                 "paper_rms_difference_pct": paper[3],
             }
         )
-        traces[m.name] = {"time_s": time_s, "steering_wheel_angle_rad": sw, "model": wheel, "rig": rig_run["wheel_angle_rad"]}
+        traces[m.name] = {
+            "time_s": time_s,
+            "steering_wheel_angle_rad": sw,
+            "model": wheel,
+            "rig": rig_run["wheel_angle_rad"],
+        }
     return rows, traces

@@ -123,70 +123,16 @@ class SteeringParams(FrozenParams):
         return self.worm_rad_per_linkage_m * self.linkage_ratio_m_per_rad
 
     def numeric(self) -> "PlantNumeric":
-        """Flat float tuple for the compiled dynamics (field order of :class:`PlantNumeric`)."""
-        values = self.model_dump()
-        values["worm_rad_per_linkage_m"] = self.worm_rad_per_linkage_m
-        return PlantNumeric(**{name: float(values[name]) for name in PlantNumeric._fields})
+        """Flat float tuple for the compiled dynamics (every field, plus the derived G)."""
+        values = {name: float(value) for name, value in self.model_dump().items()}
+        return PlantNumeric(**values, worm_rad_per_linkage_m=self.worm_rad_per_linkage_m)
 
 
-class PlantNumeric(NamedTuple):
-    """Numeric view of :class:`SteeringParams` used inside compiled code (same names, SI)."""
-
-    armature_resistance_ohm: float
-    armature_inductance_h: float
-    back_emf_constant_v_s_per_rad: float
-    torque_constant_nm_per_a: float
-    motor_gear_ratio: float
-    motor_inertia_kgm2: float
-    motor_damping_nm_s_per_rad: float
-    supply_voltage_v: float
-    mesh_stiffness_nm_per_rad: float
-    mesh_damping_nm_s_per_rad: float
-    backlash_rad: float
-    steering_wheel_inertia_kgm2: float
-    steering_wheel_damping_nm_s_per_rad: float
-    column_stiffness_nm_per_rad: float
-    column_inertia_kgm2: float
-    column_damping_nm_s_per_rad: float
-    column_coulomb_friction_nm: float
-    column_friction_smoothing_rad_s: float
-    universal_joint_angle_rad: float
-    torsion_bar_stiffness_nm_per_rad: float
-    torsion_bar_damping_nm_s_per_rad: float
-    forward_efficiency: float
-    backward_efficiency: float
-    pitman_arm_radius_m: float
-    worm_rad_per_linkage_m: float
-    linkage_mass_kg: float
-    linkage_damping_n_s_per_m: float
-    linkage_coulomb_friction_n: float
-    linkage_friction_smoothing_m_s: float
-    linkage_ratio_m_per_rad: float
-    linkage_stiffness_nm_per_rad: float
-    wheel_inertia_kgm2: float
-    wheel_damping_nm_s_per_rad: float
-    wheel_coulomb_friction_nm: float
-    wheel_friction_smoothing_rad_s: float
-    wheel_stiffness_nm_per_rad: float
-    return_pressure_pa: float
-    pump_flow_m3_s: float
-    piston_area_m2: float
-    cylinder_length_m: float
-    piston_lever_m_per_rad: float
-    orifice_discharge_coefficient: float
-    fluid_density_kg_m3: float
-    fluid_volume_m3: float
-    bulk_modulus_pa: float
-    orifice_area_max_m2: float
-    orifice_area_leak_m2: float
-    valve_closing_twist_rad: float
-    orifice_transition_pressure_pa: float
-    relief_pressure_pa: float
-    relief_conductance_m3_s_per_pa: float
-    link_static_friction_n: float
-    link_coulomb_friction_n: float
-    link_viscous_friction_n_s_per_m: float
-    link_stick_velocity_m_s: float
+PlantNumeric = NamedTuple(
+    "PlantNumeric",
+    [(name, float) for name in SteeringParams.model_fields] + [("worm_rad_per_linkage_m", float)],
+)
+PlantNumeric.__doc__ = "Numeric view of :class:`SteeringParams` for compiled code: same names, SI, plus G [rad/m]."
 
 
 class RigImperfections(FrozenParams):

@@ -153,9 +153,7 @@ def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
         deflection = z + b
     else:
         return 0.0
-    return p.mesh_stiffness_nm_per_rad * deflection + p.mesh_damping_nm_s_per_rad * (
-        motor_rate - column_rate
-    )
+    return p.mesh_stiffness_nm_per_rad * deflection + p.mesh_damping_nm_s_per_rad * (motor_rate - column_rate)
 
 
 @njit
@@ -167,9 +165,7 @@ def derivatives_into(x, u, p, dx):
     theta_k, uj_ratio = universal_joint(x[X_COLUMN_ANGLE], p.universal_joint_angle_rad)
     twist = theta_k - g * x[X_LINKAGE_POS]
     twist_rate = uj_ratio * x[X_COLUMN_RATE] - g * x[X_LINKAGE_VEL]
-    torsion_torque = (
-        p.torsion_bar_stiffness_nm_per_rad * twist + p.torsion_bar_damping_nm_s_per_rad * twist_rate
-    )
+    torsion_torque = p.torsion_bar_stiffness_nm_per_rad * twist + p.torsion_bar_damping_nm_s_per_rad * twist_rate
     if u[U_IMPOSED] > 0.5:
         theta_sw = u[U_STEERING_WHEEL_ANGLE]
     else:
@@ -186,9 +182,7 @@ def derivatives_into(x, u, p, dx):
     q_rr = orifice_flow(a_pos, pr - po, p)
     q_sr = orifice_flow(a_neg, ps - pr, p)
     q_lr = orifice_flow(a_neg, pl - po, p)
-    q_relief = p.relief_conductance_m3_s_per_pa * _softplus(
-        ps - p.relief_pressure_pa, p.orifice_transition_pressure_pa
-    )
+    q_relief = p.relief_conductance_m3_s_per_pa * _softplus(ps - p.relief_pressure_pa, p.orifice_transition_pressure_pa)
     v0 = p.fluid_volume_m3
     chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
     beta = p.bulk_modulus_pa
@@ -199,18 +193,14 @@ def derivatives_into(x, u, p, dx):
     # --- DC motor, electrical (eq. 3 without the N1 on the inductance: MODEL_NOTES D3)
     motor_rate = x[X_MOTOR_RATE]
     dx[X_CURRENT] = (
-        u[U_VOLTAGE]
-        - p.armature_resistance_ohm * x[X_CURRENT]
-        - p.back_emf_constant_v_s_per_rad * n1 * motor_rate
+        u[U_VOLTAGE] - p.armature_resistance_ohm * x[X_CURRENT] - p.back_emf_constant_v_s_per_rad * n1 * motor_rate
     ) / p.armature_inductance_h
     # --- motor rotor (referred to the column) and mesh
     t_mesh = mesh_torque(x[X_MOTOR_ANGLE], x[X_COLUMN_ANGLE], motor_rate, x[X_COLUMN_RATE], p)
     motor_inertia_col = n1 * n1 * p.motor_inertia_kgm2
     dx[X_MOTOR_ANGLE] = motor_rate
     dx[X_MOTOR_RATE] = (
-        n1 * p.torque_constant_nm_per_a * x[X_CURRENT]
-        - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate
-        - t_mesh
+        n1 * p.torque_constant_nm_per_a * x[X_CURRENT] - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate - t_mesh
     ) / motor_inertia_col
     # --- column (eq. 1)
     col_rate = x[X_COLUMN_RATE]
@@ -229,9 +219,7 @@ def derivatives_into(x, u, p, dx):
     else:
         dx[X_WHEEL_ANGLE_SW] = x[X_WHEEL_RATE_SW]
         dx[X_WHEEL_RATE_SW] = (
-            -column_spring
-            - p.steering_wheel_damping_nm_s_per_rad * x[X_WHEEL_RATE_SW]
-            + u[U_DRIVER_TORQUE]
+            -column_spring - p.steering_wheel_damping_nm_s_per_rad * x[X_WHEEL_RATE_SW] + u[U_DRIVER_TORQUE]
         ) / p.steering_wheel_inertia_kgm2
     # --- linkage (eq. 12, b_r term dropped: MODEL_NOTES D4)
     wheel_torque = p.linkage_stiffness_nm_per_rad * (

@@ -8,7 +8,6 @@ so a failed run leaves no half-written results.
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -47,10 +46,16 @@ def run_tracking_validation(figure_dir: Path | None) -> list[dict]:
             row.update(case_metrics(case, traces))
             if case.kind == "step" and mode == "hils_fc":
                 t10, t90, overshoot, dead = PAPER_STEPS[case.amplitude_deg]
-                row["paper"] = {"rise_time_10_90_s": round(t90 - t10, 3), "overshoot_pct": overshoot, "dead_time_s_max": dead}
+                row["paper"] = {
+                    "rise_time_10_90_s": round(t90 - t10, 3),
+                    "overshoot_pct": overshoot,
+                    "dead_time_s_max": dead,
+                }
             rows.append(row)
         if figure_dir is not None:
-            title = f"Wheel angle, {case.kind} input" + (f" at {case.freq_hz:g} Hz" if case.freq_hz else f" of {case.amplitude_deg:g} deg")
+            title = f"Wheel angle, {case.kind} input" + (
+                f" at {case.freq_hz:g} Hz" if case.freq_hz else f" of {case.amplitude_deg:g} deg"
+            )
             figures.tracking_figure(title, runs, figure_dir / f"tracking_{_case_label(case)}.png")
     return rows
 
@@ -61,7 +66,9 @@ def build_validation(figure_dir: Path | None) -> dict:
     open_loop, open_traces = run_open_loop_validation()
     if figure_dir is not None:
         for name, traces in open_traces.items():
-            figures.open_loop_figure(f"Wheel angle, {name.replace('_', ' ')}", traces, figure_dir / f"open_loop_{name}.png")
+            figures.open_loop_figure(
+                f"Wheel angle, {name.replace('_', ' ')}", traces, figure_dir / f"open_loop_{name}.png"
+            )
     convergence = convergence_study()
     if figure_dir is not None:
         figures.convergence_figure(convergence, figure_dir / "convergence.png")
@@ -89,7 +96,11 @@ def format_report(doc: dict) -> str:
     )
     for r in doc["tracking"]:
         paper = r.get("paper")
-        paper_txt = f"rise {paper['rise_time_10_90_s']:.2f} s, os {paper['overshoot_pct']} %, dead <= {paper['dead_time_s_max']} s" if paper else ""
+        paper_txt = (
+            f"rise {paper['rise_time_10_90_s']:.2f} s, os {paper['overshoot_pct']} %, dead <= {paper['dead_time_s_max']} s"
+            if paper
+            else ""
+        )
         lines.append(
             f"{r['mode']:10} {r['signal']:9} {_fmt(r['freq_hz'], 1):>5} {r['amplitude_deg']:>4.1f} {_fmt(r['stable']):>6} "
             f"{_fmt(r['rms_error_pct'], 1):>7} {_fmt(r['amplitude_error_pct'], 1):>7} {_fmt(r['delay_s']):>7} "
@@ -97,7 +108,9 @@ def format_report(doc: dict) -> str:
         )
     lines.append("")
     lines.append("Open loop (paper section 3.3, Table 2 method: model against the emulated rig)")
-    lines.append(f"{'manoeuvre':20} {'sw deg':>7} {'wheel deg':>9} {'ratio':>6} {'max err %':>9} {'rms diff %':>10}  paper max err %, rms diff %")
+    lines.append(
+        f"{'manoeuvre':20} {'sw deg':>7} {'wheel deg':>9} {'ratio':>6} {'max err %':>9} {'rms diff %':>10}  paper max err %, rms diff %"
+    )
     for r in doc["open_loop"]:
         lines.append(
             f"{r['maneuver']:20} {r['peak_steering_wheel_deg']:>7.1f} {r['peak_wheel_angle_deg']:>9.2f} {r['steering_ratio']:>6.1f} "

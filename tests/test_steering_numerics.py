@@ -18,4 +18,4 @@ def test_error_at_the_default_step_is_far_below_the_budget(study):
     # acceptance: 1e-4 rad of road-wheel angle; the study measures ~4e-12 rad
     assert study["error_at_default_step_rad"] < 1e-4
     errors = list(study["max_error_rad"].values())
-    assert all(a > b for a, b in zip(errors, errors[1:]))  # monotone in the step
+    assert all(a > b for a, b in zip(errors[:-1], errors[1:], strict=True))  # monotone in the step

@@ -61,8 +61,14 @@ def _write_variant(tmp_path, edit):
         (lambda d: d.pop("torsion_bar_stiffness_nm_per_rad"), "torsion_bar_stiffness_nm_per_rad: Field required"),
         (lambda d: d.update(spring_rate={"value": 1.0, "source": "x"}), "spring_rate: Extra inputs are not permitted"),
         (lambda d: d["armature_resistance_ohm"].update(value=float("nan")), "armature_resistance_ohm"),
-        (lambda d: d["armature_resistance_ohm"].update(value=-0.1), "armature_resistance_ohm: Input should be greater than 0"),
-        (lambda d: d["forward_efficiency"].update(value=1.2), "forward_efficiency: Input should be less than or equal to 1"),
+        (
+            lambda d: d["armature_resistance_ohm"].update(value=-0.1),
+            "armature_resistance_ohm: Input should be greater than 0",
+        ),
+        (
+            lambda d: d["forward_efficiency"].update(value=1.2),
+            "forward_efficiency: Input should be less than or equal to 1",
+        ),
         (lambda d: d["pump_flow_m3_s"].pop("source"), "pump_flow_m3_s: missing 'source'"),
         (lambda d: d["pump_flow_m3_s"].update(value="lots"), "pump_flow_m3_s: Input should be a valid number"),
     ],

@@ -41,14 +41,20 @@ def test_universal_joint_matches_cardan_formula_and_its_derivative():
     assert P.universal_joint(math.pi / 2, gamma)[1] == pytest.approx(math.cos(gamma), rel=1e-12)
     # continuous over turns: one output turn per input turn
     for t in (0.3, 2.0):
-        assert P.universal_joint(t + 2 * math.pi, gamma)[0] == pytest.approx(P.universal_joint(t, gamma)[0] + 2 * math.pi, abs=1e-12)
+        assert P.universal_joint(t + 2 * math.pi, gamma)[0] == pytest.approx(
+            P.universal_joint(t, gamma)[0] + 2 * math.pi, abs=1e-12
+        )
 
 
 def test_static_ratio_of_the_unloaded_chain_is_the_gear_train():
     # no road-wheel spring, no aligning moment: at rest the torsion bar carries no torque,
     # so delta = theta_k / (G N_M) exactly, and the column sits on the steering wheel
-    params = variant(wheel_stiffness_nm_per_rad=0.0, wheel_coulomb_friction_nm=0.0, column_coulomb_friction_nm=0.0,
-                     linkage_coulomb_friction_n=0.0)
+    params = variant(
+        wheel_stiffness_nm_per_rad=0.0,
+        wheel_coulomb_friction_nm=0.0,
+        column_coulomb_friction_nm=0.0,
+        linkage_coulomb_friction_n=0.0,
+    )
     p = params.numeric()
     u = np.zeros(P.N_INPUTS)
     u[P.U_IMPOSED] = 1.0
@@ -58,7 +64,8 @@ def test_static_ratio_of_the_unloaded_chain_is_the_gear_train():
     assert x[P.X_COLUMN_ANGLE] == pytest.approx(1.0, abs=1e-9)
     assert x[P.X_ROAD_WHEEL_ANGLE] * params.overall_steering_ratio == pytest.approx(theta_k, rel=1e-7)
     assert params.overall_steering_ratio == pytest.approx(
-        params.worm_gear_ratio / params.sector_gear_ratio * params.linkage_ratio_m_per_rad / params.pitman_arm_radius_m, rel=1e-15
+        params.worm_gear_ratio / params.sector_gear_ratio * params.linkage_ratio_m_per_rad / params.pitman_arm_radius_m,
+        rel=1e-15,
     )
 
 
@@ -66,8 +73,13 @@ def test_motor_steady_state_and_static_torque_balance_with_efficiencies():
     # constant voltage, no Coulomb friction: the rest position satisfies, in closed form,
     # i = V/R (no back-EMF at rest), T_tb * d(theta_k)/d(theta) = N1 K_t i (column statics), and
     # K_fw delta = (eta_f / eta_B) G N_M (T_tb + T_HP) (linkage and wheel statics)
-    params = variant(column_coulomb_friction_nm=0.0, linkage_coulomb_friction_n=0.0, wheel_coulomb_friction_nm=0.0,
-                     forward_efficiency=0.9, backward_efficiency=0.8)
+    params = variant(
+        column_coulomb_friction_nm=0.0,
+        linkage_coulomb_friction_n=0.0,
+        wheel_coulomb_friction_nm=0.0,
+        forward_efficiency=0.9,
+        backward_efficiency=0.8,
+    )
     p = params.numeric()
     u = np.zeros(P.N_INPUTS)
     u[P.U_VOLTAGE] = 0.4
@@ -77,7 +89,9 @@ def test_motor_steady_state_and_static_torque_balance_with_efficiencies():
     assert x[P.X_CURRENT] == pytest.approx(current, rel=1e-7)
     _, uj_ratio = P.universal_joint(x[P.X_COLUMN_ANGLE], p.universal_joint_angle_rad)
     t_tb = P.torsion_bar_torque(x, p)
-    assert t_tb * uj_ratio == pytest.approx(params.motor_gear_ratio * params.torque_constant_nm_per_a * current, rel=1e-6)
+    assert t_tb * uj_ratio == pytest.approx(
+        params.motor_gear_ratio * params.torque_constant_nm_per_a * current, rel=1e-6
+    )
     lhs = params.wheel_stiffness_nm_per_rad * x[P.X_ROAD_WHEEL_ANGLE]
     rhs = 0.9 / 0.8 * params.worm_rad_per_linkage_m * params.linkage_ratio_m_per_rad * (t_tb + P.assist_torque(x, p))
     assert lhs == pytest.approx(rhs, rel=1e-6)
@@ -109,10 +123,19 @@ def test_energy_balance_without_dissipation_except_the_armature_resistance():
     # loss is R i^2, so E(t) + int R i^2 dt = E(0). Radau at rtol 1e-11 makes the balance
     # good to ~1e-9 of E(0); 1e-7 leaves room for the finite-difference free derivatives.
     params = variant(
-        motor_damping_nm_s_per_rad=0.0, mesh_damping_nm_s_per_rad=0.0, steering_wheel_damping_nm_s_per_rad=0.0,
-        column_damping_nm_s_per_rad=0.0, column_coulomb_friction_nm=0.0, torsion_bar_damping_nm_s_per_rad=0.0,
-        linkage_damping_n_s_per_m=0.0, linkage_coulomb_friction_n=0.0, wheel_damping_nm_s_per_rad=0.0,
-        wheel_coulomb_friction_nm=0.0, forward_efficiency=1.0, backward_efficiency=1.0, piston_area_m2=1e-15,
+        motor_damping_nm_s_per_rad=0.0,
+        mesh_damping_nm_s_per_rad=0.0,
+        steering_wheel_damping_nm_s_per_rad=0.0,
+        column_damping_nm_s_per_rad=0.0,
+        column_coulomb_friction_nm=0.0,
+        torsion_bar_damping_nm_s_per_rad=0.0,
+        linkage_damping_n_s_per_m=0.0,
+        linkage_coulomb_friction_n=0.0,
+        wheel_damping_nm_s_per_rad=0.0,
+        wheel_coulomb_friction_nm=0.0,
+        forward_efficiency=1.0,
+        backward_efficiency=1.0,
+        piston_area_m2=1e-15,
     )
     p = params.numeric()
     u = np.zeros(P.N_INPUTS)

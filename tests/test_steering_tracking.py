@@ -53,7 +53,9 @@ def test_friction_compensation_lowers_the_rms_error(rows, kind, freq):
 def test_friction_compensation_reduces_the_sine_lag(rows):
     for freq in (0.5, 1.0):
         case = TrackingCase("sine", 4.5, freq)
-        assert abs(rows[("hils_fc", case)]["amplitude_error_pct"]) < abs(rows[("hils_nofc", case)]["amplitude_error_pct"])
+        assert abs(rows[("hils_fc", case)]["amplitude_error_pct"]) < abs(
+            rows[("hils_nofc", case)]["amplitude_error_pct"]
+        )
 
 
 def test_periodic_metrics_recover_a_known_gain_and_delay():

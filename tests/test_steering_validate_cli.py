@@ -31,8 +31,18 @@ def validation(tmp_path_factory):
 def test_validation_document_has_the_promised_fields(validation):
     out, doc, stdout = validation
     tracking_keys = {
-        "mode", "signal", "freq_hz", "amplitude_deg", "stable", "rms_error_pct", "max_error_pct",
-        "amplitude_error_pct", "delay_s", "rise_time_10_90_s", "overshoot_pct", "dead_time_s",
+        "mode",
+        "signal",
+        "freq_hz",
+        "amplitude_deg",
+        "stable",
+        "rms_error_pct",
+        "max_error_pct",
+        "amplitude_error_pct",
+        "delay_s",
+        "rise_time_10_90_s",
+        "overshoot_pct",
+        "dead_time_s",
     }
     assert len(doc["tracking"]) == 3 * 8
     for row in doc["tracking"]:
@@ -91,7 +101,9 @@ def test_measured_round_trip_closed_loop_and_a_real_difference(tmp_path):
     cmd = np.radians(4.5) * np.sin(2 * math.pi * 0.5 * t)
     wheel = simulate_tracking(cmd, setup.plant.numeric(), setup.control.numeric(setup.plant))["wheel_angle_rad"]
     log = tmp_path / "rig.csv"
-    write_log(log, ["time_s", "wheel_angle_cmd_rad", "wheel_angle_rad"], [(t[k], cmd[k], 1.1 * wheel[k]) for k in range(6000)])
+    write_log(
+        log, ["time_s", "wheel_angle_cmd_rad", "wheel_angle_rad"], [(t[k], cmd[k], 1.1 * wheel[k]) for k in range(6000)]
+    )
     result = run_foma("validate", "--measured", str(log), "--out", str(tmp_path / "cmp"))
     assert result.returncode == 0, result.stderr
     doc = json.loads((tmp_path / "cmp" / "measured_comparison.json").read_text())
