@@ -35,7 +35,8 @@ def format_validation_error(err: ValidationError, prefix: str = "") -> str:
     first = err.errors()[0]
     path = ".".join(str(part) for part in first["loc"])
     where = f"{prefix}.{path}" if prefix and path else (prefix or path)
-    return f"{where}: {first['msg']}"
+    message = first["msg"].removeprefix("Value error, ")
+    return f"{where}: {message}"
 
 
 def read_yaml_mapping(path: Path) -> dict[str, Any]:
