@@ -30,6 +30,19 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return run_validation_command(out_dir=args.out, measured_csv=args.measured, quiet=args.quiet)
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from scenarios.report import write_report
+
+    print(write_report(args.dir))
+    return EXIT_OK
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from scenarios.recording import open_viewer
+
+    return open_viewer(args.path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="foma", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -47,6 +60,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument("--quiet", action="store_true", help="print only the summary line")
     validate.set_defaults(func=_cmd_validate)
+
+    report = sub.add_parser("report", help="write DIR/report.html and DIR/figures/*.png from a run folder")
+    report.add_argument("dir", metavar="DIR", help="run folder written by 'foma run'")
+    report.set_defaults(func=_cmd_report)
+
+    view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
+    view.add_argument("path", metavar="DIR_OR_FILE")
+    view.set_defaults(func=_cmd_view)
     return parser
 
 

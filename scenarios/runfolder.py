@@ -406,6 +406,9 @@ def atomic_output(final: Path, *, directory: bool = False) -> Iterator[Path]:
         else:
             tmp.unlink(missing_ok=True)
         raise
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod((0o777 if directory else 0o666) & ~umask)
     if directory:
         if final.exists():
             old = final.with_name(f".{final.name}.old")
