@@ -420,3 +420,17 @@ def atomic_output(final: Path, *, directory: bool = False) -> Iterator[Path]:
             tmp.rename(final)
     else:
         os.replace(tmp, final)
+
+
+def save_run(run: RunData, folder: str | os.PathLike[str]) -> Path:
+    """Write ``summary.json`` and ``traces/<variant>.csv`` (the issue-4 layout; used by tests)."""
+    folder = Path(folder)
+    (folder / "traces").mkdir(parents=True, exist_ok=True)
+    (folder / "summary.json").write_text(json.dumps(run.summary, indent=1), encoding="utf-8")
+    for variant, cols in run.traces.items():
+        names = list(TRACE_COLUMNS)
+        data = np.column_stack([cols[c] for c in names])
+        np.savetxt(folder / "traces" / f"{variant}.csv", data, delimiter=",", header=",".join(names),
+                   comments="", fmt="%.17g")  # fmt: skip
+    run.folder = folder
+    return folder
