@@ -43,6 +43,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return open_viewer(args.path)
 
 
+def _cmd_rig(args: argparse.Namespace) -> int:
+    from hil.service import run_rig
+
+    return run_rig(args.bus, args.duration, preset=args.preset, fifo_priority=args.fifo, cpu=args.cpu, json_out=args.json)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="foma", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -68,6 +74,14 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
     view.add_argument("path", metavar="DIR_OR_FILE")
     view.set_defaults(func=_cmd_view)
+    rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus (issue 6)")
+    rig.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
+    rig.add_argument("--duration", type=float, default=None, metavar="S", help="seconds to run (default: until SIGINT/SIGTERM)")
+    rig.add_argument("--preset", default="default", help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
+    rig.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority")
+    rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
+    rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
+    rig.set_defaults(func=_cmd_rig)
     return parser
 
 

@@ -1,0 +1,170 @@
+"""The emulated rig: its ECU's protocol end, safety logic and the compiled plant step.
+
+One :meth:`RigEmulator.tick` per link cycle, with the frames received in that cycle:
+
+1. each command frame: CRC and counter through the rig's :class:`~hil.receiver.E2EReceiver`;
+   the newest good one is kept; out-of-range or non-finite angles latch the range fault;
+2. ``receiver.update(t)`` (timeout);
+3. energise iff the link is VALID, the range fault is clear and the last good command is
+   in position mode; otherwise the motor is de-energised and the cascade reset;
+4. :func:`hil.rig_step.rig_step` (sensors, rate limit, cascade, dead time, RK4);
+5. the feedback frame every cycle, the status frame every heartbeat period.
+
+Time is the tick index times the cycle: no clock is read here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hil import codec as K
+from hil.config import LinkConfig
+from hil.receiver import GOOD_VERDICTS, E2EReceiver, LinkState
+from hil.rig_step import OUT_COLUMN_MEAS, OUT_CURRENT, OUT_VOLTAGE, OUT_WHEEL_MEAS, N_OUT, RigStepState, rig_step
+from steering.integrator import DEFAULT_SUBSTEPS
+
+
+class RigEmulator:
+    """Emulated Pitman arm rig behind the CAN protocol."""
+
+    def __init__(self, cfg: LinkConfig, setup=None, trace_ticks: int = 0, n_substeps: int = DEFAULT_SUBSTEPS):
+        from steering.experiments import mode_setup
+
+        self.cfg = cfg
+        self.setup = setup if setup is not None else mode_setup(cfg.rig_mode)
+        cascade = self.setup.control.numeric(self.setup.plant, compensate=self.setup.compensate)
+        self.state = RigStepState(
+            self.setup.plant.numeric(),
+            cascade,
+            self.setup.sensors,
+            cfg.limits.wheel_angle_limit_rad,
+            cfg.limits.wheel_rate_limit_rad_per_s,
+        )
+        self.n_substeps = int(n_substeps)
+        self.codec = K.RigCodec()
+        self.receiver = E2EReceiver(cfg.rig_receiver, cfg.cycle_time_s)
+        self.command_rad = 0.0
+        self.command_mode = K.MODE_DISABLED
+        self.echo = 0
+        self.range_fault = False
+        self.range_good_run = 0
+        self.overrun_fault = False
+        self.tx_counter = 0
+        self.status_counter = 0
+        self.rejected = {"bad_crc": 0, "repeated": 0, "wrong_sequence": 0, "range": 0, "foreign": 0, "length": 0}
+        self.energised = False
+        self.faults = 0
+        self.overruns = 0
+        self.trace = np.full((trace_ticks, N_OUT + 2), np.nan) if trace_ticks else None
+
+    @property
+    def link_state(self) -> LinkState:
+        return self.receiver.state
+
+    def _on_command(self, t: float, data: bytes) -> None:
+        if len(data) != K.FRAME_LENGTH:
+            self.rejected["length"] += 1
+            return
+        cmd = self.codec.decode_command(data)
+        verdict = self.receiver.on_frame(t, cmd.counter, cmd.crc_ok)
+        if verdict not in GOOD_VERDICTS:
+            self.rejected[verdict.name.lower()] += 1
+            return
+        self.echo = cmd.counter
+        in_range = math.isfinite(cmd.wheel_angle_rad) and abs(cmd.wheel_angle_rad) <= self.cfg.limits.wheel_angle_limit_rad
+        known_mode = cmd.mode in (K.MODE_DISABLED, K.MODE_POSITION)
+        if not (in_range and known_mode):
+            self.rejected["range"] += 1
+            self.range_fault = True
+            self.range_good_run = 0
+            return
+        if self.range_fault:
+            self.range_good_run += 1
+            if self.range_good_run >= self.cfg.limits.range_clear_after_good_frames:
+                self.range_fault = False
+        self.command_rad = cmd.wheel_angle_rad
+        self.command_mode = cmd.mode
+
+    def tick(self, k: int, frames) -> list[tuple[int, bytes]]:
+        """One cycle; ``frames`` are python-can messages. Returns (id, payload) to send."""
+        t = k * self.cfg.cycle_time_s
+        for msg in frames:
+            if msg.arbitration_id == K.COMMAND_ID and not msg.is_remote_frame:
+                self._on_command(t, bytes(msg.data))
+            else:
+                self.rejected["foreign"] += 1
+        link = self.receiver.update(t)
+        faults = 0
+        if link == LinkState.TIMEOUT:
+            faults |= K.FAULT_TIMEOUT
+        elif link == LinkState.FAULT:
+            faults |= K.FAULT_E2E
+        if self.range_fault:
+            faults |= K.FAULT_RANGE
+        if self.overrun_fault:
+            faults |= K.FAULT_OVERRUN
+        energise = link == LinkState.VALID and not self.range_fault and self.command_mode == K.MODE_POSITION
+        st = self.state
+        rig_step(
+            k,
+            self.command_rad,
+            energise,
+            st.x,
+            st.u,
+            st.work,
+            st.s,
+            st.delay,
+            st.rs,
+            st.lim,
+            st.p,
+            st.c,
+            st.sensors,
+            self.n_substeps,
+            st.out,
+        )
+        self.energised = energise
+        self.faults = faults
+        if self.trace is not None and k < self.trace.shape[0]:
+            self.trace[k, :N_OUT] = st.out
+            self.trace[k, N_OUT] = int(link)
+            self.trace[k, N_OUT + 1] = faults
+        state = K.STATE_FAULT if faults else (K.STATE_ACTIVE if energise else K.STATE_DISABLED)
+        out = st.out
+        frames_out = [
+            (
+                K.FEEDBACK_ID,
+                self.codec.encode_feedback(
+                    self.tx_counter,
+                    self.echo,
+                    out[OUT_WHEEL_MEAS],
+                    out[OUT_COLUMN_MEAS],
+                    out[OUT_CURRENT],
+                    out[OUT_VOLTAGE],
+                    state,
+                    faults,
+                ),
+            )
+        ]
+        self.tx_counter = (self.tx_counter + 1) % K.COUNTER_MODULO
+        if k % self.cfg.heartbeat_period_cycles == 0:
+            frames_out.append(
+                (
+                    K.STATUS_ID,
+                    self.codec.encode_status(self.status_counter, state, faults, sum(self.rejected.values()), self.overruns),
+                )
+            )
+            self.status_counter = (self.status_counter + 1) % K.COUNTER_MODULO
+        return frames_out
+
+    def safe_stop(self) -> list[tuple[int, bytes]]:
+        """De-energise (as for a lost command) and return the last feedback and status frames."""
+        self.command_mode = K.MODE_DISABLED
+        self.state.rs[0] = 0.0
+        self.state.delay[:] = 0.0
+        self.energised = False
+        return [
+            (K.FEEDBACK_ID, self.codec.encode_feedback(self.tx_counter, self.echo, 0.0, 0.0, 0.0, 0.0, K.STATE_DISABLED, self.faults)),
+            (K.STATUS_ID, self.codec.encode_status(self.status_counter, K.STATE_DISABLED, self.faults, sum(self.rejected.values()), self.overruns)),
+        ]

@@ -1,0 +1,118 @@
+"""``foma rig``: the emulated rig in real time on a bus, with a safe stop on SIGINT/SIGTERM."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+
+import numpy as np
+
+from hil.config import load_link_preset
+from hil.realtime import apply_scheduling, run_paced
+from hil.rig import RigEmulator
+from hil.transport import Port, open_bus
+from scenarios.parameters import ParameterError
+
+EXIT_OK = 0
+
+
+def run_rig(
+    bus: str,
+    duration_s: float | None = None,
+    preset: str = "default",
+    fifo_priority: int | None = None,
+    cpu: int | None = None,
+    json_out: bool = False,
+    stream=sys.stdout,
+) -> int:
+    """Run the emulated rig for ``duration_s`` (None: until a signal); returns the exit status."""
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0.0):
+        raise ParameterError(f"duration: must be a positive number of seconds, got {duration_s}")
+    cfg, _ = load_link_preset(preset)
+    port = Port(open_bus(bus))
+    rig = RigEmulator(cfg)
+    rig.tick(0, [])  # compile and warm up before the first deadline; state re-made below
+    rig = RigEmulator(cfg)
+    stop = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    n_ticks = round(duration_s / cfg.cycle_time_s) if duration_s is not None else 10**12
+    capacity = min(n_ticks, 10**7)
+    dt = cfg.cycle_time_s
+
+    def step(k: int) -> None:
+        for mid, data in rig.tick(k, port.poll(cfg.rx_budget_frames_per_cycle)):
+            port.send(mid, data, k * dt)
+
+    try:
+        scheduling = apply_scheduling(fifo_priority, cpu)
+        report = run_paced(step, dt, capacity, should_stop=lambda: stop["signal"] is not None, scheduling=scheduling)
+    finally:
+        for mid, data in rig.safe_stop():
+            try:
+                port.send(mid, data, time.time())
+            except Exception:  # the bus may be gone; the motor is off either way
+                pass
+        port.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    summary = report.summary()
+    summary.update(
+        {
+            "stopped_by": signal.Signals(stop["signal"]).name if stop["signal"] else "duration",
+            "frames_rx": port.rx_frames,
+            "frames_tx": port.tx_frames,
+            "rx_overflow": port.overflow,
+            "rejected": rig.rejected,
+            "link_state": rig.link_state.name,
+            "motor": "de-energised",
+            "latency_note": "round-trip latency is measured by the host from the echoed counter",
+        }
+    )
+    if json_out:
+        print(json.dumps(summary), file=stream)
+    else:
+        us = 1e6
+        print(
+            f"rig: {summary['ticks']} ticks of {dt * 1e3:g} ms ({summary['scheduling']}), "
+            f"stopped by {summary['stopped_by']}, motor de-energised\n"
+            f"  lateness p50 {summary['lateness_p50_s'] * us:.1f} us  p99 {summary['lateness_p99_s'] * us:.1f} us  "
+            f"max {summary['lateness_max_s'] * us:.1f} us; overruns {summary['overruns']}\n"
+            f"  compute  p50 {summary['compute_p50_s'] * us:.1f} us  p99 {summary['compute_p99_s'] * us:.1f} us\n"
+            f"  frames rx {port.rx_frames} tx {port.tx_frames} overflow {port.overflow}; "
+            f"rejected {rig.rejected}; link {rig.link_state.name}",
+            file=stream,
+        )
+    return EXIT_OK if stop["signal"] is None else 128 + int(stop["signal"])
+
+
+def measure_rig_step(n_ticks: int = 20000) -> dict[str, float]:
+    """Per-tick compute time of the rig (codec + safety + compiled step), no bus, no pacing."""
+    cfg, _ = load_link_preset()
+    rig = RigEmulator(cfg)
+    from hil.host import HostLink
+
+    host = HostLink(cfg)
+
+    class _Msg:
+        __slots__ = ("arbitration_id", "data", "is_remote_frame")
+
+    times = np.zeros(n_ticks)
+    for k in range(n_ticks):
+        m = _Msg()
+        m.arbitration_id, m.data = host.command(k * dt_of(cfg), 0.05 if k > 100 else 0.0)
+        m.is_remote_frame = False
+        t0 = time.perf_counter_ns()
+        rig.tick(k, [m])
+        times[k] = (time.perf_counter_ns() - t0) * 1e-9
+    return {"p50_s": float(np.percentile(times[100:], 50)), "p99_s": float(np.percentile(times[100:], 99))}
+
+
+def dt_of(cfg) -> float:
+    return cfg.cycle_time_s

@@ -1,0 +1,375 @@
+"""Transports of the rig link: python-can buses opened from a ``--bus SPEC``, and a loopback stand-in.
+
+Bus SPEC (python-can's three settings: interface, channel, bitrate, plus options)::
+
+    INTERFACE[:CHANNEL][,key=value...]      e.g.  virtual:rig
+                                                  loopback:unix:/tmp/rig.sock,role=listen
+                                                  loopback:tcp:127.0.0.1:29536
+                                                  socketcan:vcan0,bitrate=500000
+
+``virtual`` is python-can's in-process bus; ``loopback`` is :class:`LoopbackBus`
+(two processes on one machine); every other python-can interface is opened through
+``can.Bus`` and imported only then. ``udp_multicast`` is refused: it sends to
+multicast groups on the host's network interface.
+
+Errors: a malformed SPEC or an unavailable interface raises
+:class:`scenarios.parameters.ParameterError`; I/O on an open bus raises python-can's
+``CanOperationError``.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import struct
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import can
+from can.bus import BusABC
+
+from scenarios.parameters import ParameterError
+
+REFUSED_INTERFACES = {"udp_multicast": "sends to multicast groups on the host network; refused"}
+LOOPBACK_HOSTS = {"127.0.0.1", "localhost", "::1"}
+
+
+@dataclass(frozen=True)
+class BusSpec:
+    interface: str
+    channel: str | None = None
+    bitrate: int | None = None
+    options: dict[str, str] = field(default_factory=dict)
+
+
+def parse_bus_spec(text: str) -> BusSpec:
+    """Parse ``INTERFACE[:CHANNEL][,key=value...]``; raises ParameterError naming the problem."""
+    if not isinstance(text, str) or not text.strip():
+        raise ParameterError("bus: empty SPEC (expected INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig)")
+    head, *rest = text.strip().split(",")
+    interface, _, channel = head.partition(":")
+    interface = interface.strip()
+    if not interface:
+        raise ParameterError(f"bus: {text!r} has no interface")
+    options: dict[str, str] = {}
+    for item in rest:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ParameterError(f"bus: option {item!r} in {text!r} is not key=value")
+        options[key.strip()] = value.strip()
+    if "interface" in options or "channel" in options:
+        raise ParameterError("bus: give interface and channel as INTERFACE:CHANNEL, not as options")
+    bitrate = None
+    if "bitrate" in options:
+        try:
+            bitrate = int(options.pop("bitrate"))
+        except ValueError:
+            raise ParameterError(f"bus: bitrate in {text!r} must be an integer (bit/s)") from None
+        if bitrate <= 0:
+            raise ParameterError(f"bus: bitrate must be positive, got {bitrate}")
+    return BusSpec(interface, channel or None, bitrate, options)
+
+
+def open_bus(spec: BusSpec | str, **overrides) -> BusABC:
+    """Open the bus of ``spec``; the backend is imported here, not at module import."""
+    if isinstance(spec, str):
+        spec = parse_bus_spec(spec)
+    options = {**spec.options, **overrides}
+    if spec.interface in REFUSED_INTERFACES:
+        raise ParameterError(f"bus: interface {spec.interface!r} {REFUSED_INTERFACES[spec.interface]}")
+    if spec.interface == "loopback":
+        if spec.channel is None:
+            raise ParameterError("bus: loopback needs a channel, unix:PATH or tcp:127.0.0.1:PORT")
+        return LoopbackBus(spec.channel, bitrate=spec.bitrate, **options)
+    from can.interfaces import VALID_INTERFACES
+
+    if spec.interface not in VALID_INTERFACES:
+        raise ParameterError(
+            f"bus: unknown interface {spec.interface!r} (loopback, virtual or a python-can interface)"
+        )
+    kwargs = dict(options)
+    if spec.bitrate is not None:
+        kwargs["bitrate"] = spec.bitrate
+    try:
+        return can.Bus(interface=spec.interface, channel=spec.channel or "rig", **kwargs)
+    except (can.CanInterfaceNotImplementedError, can.CanInitializationError, OSError, ValueError) as exc:
+        raise ParameterError(f"bus: cannot open {spec.interface}:{spec.channel}: {exc}") from None
+
+
+# --- loopback stand-in ---------------------------------------------------------------------------
+
+_RECORD = struct.Struct("<IBBxxd64s")  # id, flags, dlc, pad, timestamp, data
+_F_EXTENDED, _F_FD, _F_REMOTE, _F_ERROR = 1, 2, 4, 8
+
+
+def _pack(msg: can.Message) -> bytes:
+    flags = (
+        (_F_EXTENDED if msg.is_extended_id else 0)
+        | (_F_FD if msg.is_fd else 0)
+        | (_F_REMOTE if msg.is_remote_frame else 0)
+        | (_F_ERROR if msg.is_error_frame else 0)
+    )
+    return _RECORD.pack(msg.arbitration_id, flags, msg.dlc, msg.timestamp, bytes(msg.data))
+
+
+def _unpack(record: bytes, channel: str) -> can.Message:
+    arb, flags, dlc, stamp, data = _RECORD.unpack(record)
+    return can.Message(
+        timestamp=stamp,
+        arbitration_id=arb,
+        is_extended_id=bool(flags & _F_EXTENDED),
+        is_fd=bool(flags & _F_FD),
+        is_remote_frame=bool(flags & _F_REMOTE),
+        is_error_frame=bool(flags & _F_ERROR),
+        dlc=dlc,
+        data=data[:dlc] if not flags & _F_REMOTE else None,
+        channel=channel,
+        is_rx=True,
+    )
+
+
+def _parse_endpoint(channel: str) -> tuple[int, object]:
+    kind, _, rest = channel.partition(":")
+    if kind == "unix" and rest:
+        return socket.AF_UNIX, rest
+    if kind == "tcp":
+        host, _, port = rest.rpartition(":")
+        host = host.strip("[]")
+        if host not in LOOPBACK_HOSTS:
+            raise ParameterError(f"bus: loopback host must be 127.0.0.1 or ::1, got {host!r} (never the network)")
+        try:
+            port_number = int(port)
+        except ValueError:
+            raise ParameterError(f"bus: loopback port {port!r} is not an integer") from None
+        family = socket.AF_INET6 if host == "::1" else socket.AF_INET
+        return family, ("127.0.0.1" if host == "localhost" else host, port_number)
+    raise ParameterError(f"bus: loopback channel {channel!r} must be unix:PATH or tcp:127.0.0.1:PORT")
+
+
+class LoopbackBus(BusABC):
+    """A point-to-point CAN stand-in over a Unix socket or TCP on 127.0.0.1.
+
+    One side listens (``role=listen``), the other connects (``role=connect``); frames sent
+    on one side are received, in order and unmodified, on the other. Frames sent while no
+    peer is connected are discarded and counted in :attr:`dropped_unconnected`.
+
+    What it does not model: arbitration and priorities (frames arrive in send order; a
+    high-priority flood never starves other frames by itself), bit timing and bus load
+    (``bitrate`` is recorded, not enforced; there is no transmission delay beyond the
+    socket's), ACK, error frames and error counters, bus-off, more than two nodes, and
+    acceptance filtering in hardware (python-can's software filters apply).
+    """
+
+    def __init__(
+        self,
+        channel: str,
+        role: str = "connect",
+        bitrate: int | None = None,
+        connect_timeout_s: float | str = 5.0,
+        can_filters=None,
+        **kwargs,
+    ) -> None:
+        if role not in ("listen", "connect"):
+            raise ParameterError(f"bus: loopback role must be listen or connect, got {role!r}")
+        self.role = role
+        self.bitrate = bitrate
+        self._family, self._address = _parse_endpoint(channel)
+        self.channel_info = f"loopback {channel} ({role})"
+        self._channel = channel
+        self._server: socket.socket | None = None
+        self._sock: socket.socket | None = None
+        self._buffer = bytearray()
+        self._rx: deque[can.Message] = deque()
+        self.dropped_unconnected = 0
+        try:
+            if role == "listen":
+                self._listen()
+            else:
+                self._connect(float(connect_timeout_s))
+        except OSError as exc:
+            raise ParameterError(f"bus: loopback {channel} ({role}): {exc.strerror or exc}") from None
+        super().__init__(channel=channel, can_filters=can_filters, **kwargs)
+
+    @property
+    def address(self):
+        """The bound address (the actual port when listening on TCP port 0)."""
+        sock = self._server or self._sock
+        return sock.getsockname() if self.role == "listen" else self._address
+
+    def _listen(self) -> None:
+        server = socket.socket(self._family, socket.SOCK_STREAM)
+        if self._family == socket.AF_UNIX:
+            path = Path(self._address)
+            if path.exists() and path.is_socket():
+                path.unlink()
+        else:
+            server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        server.bind(self._address)
+        server.listen(1)
+        server.setblocking(False)
+        self._server = server
+
+    def _connect(self, timeout_s: float) -> None:
+        sock = socket.socket(self._family, socket.SOCK_STREAM)
+        sock.settimeout(timeout_s)
+        sock.connect(self._address)
+        self._adopt(sock)
+
+    def _adopt(self, sock: socket.socket) -> None:
+        if sock.family != socket.AF_UNIX:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.setblocking(False)
+        self._sock = sock
+        self._buffer.clear()
+
+    def _accept(self, timeout: float | None) -> bool:
+        if self._sock is not None:
+            return True
+        if self._server is None:
+            return False
+        ready, _, _ = select.select([self._server], [], [], timeout)
+        if not ready:
+            return False
+        sock, _ = self._server.accept()
+        self._adopt(sock)
+        return True
+
+    @property
+    def connected(self) -> bool:
+        return self._accept(0.0)
+
+    def _drop_peer(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+        self._sock = None
+        self._buffer.clear()
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if not self._accept(0.0):
+            self.dropped_unconnected += 1
+            return
+        record = _pack(msg)
+        view = memoryview(record)
+        while view:
+            try:
+                sent = self._sock.send(view)
+            except BlockingIOError:
+                _, writable, _ = select.select([], [self._sock], [], timeout)
+                if not writable:
+                    raise can.CanOperationError("loopback: send buffer full") from None
+                continue
+            except (BrokenPipeError, ConnectionResetError):
+                self._drop_peer()
+                self.dropped_unconnected += 1
+                return
+            view = view[sent:]
+
+    def _fill(self, timeout: float | None) -> None:
+        if not self._accept(timeout):
+            return
+        ready, _, _ = select.select([self._sock], [], [], timeout)
+        if not ready:
+            return
+        while True:
+            try:
+                chunk = self._sock.recv(65536)
+            except BlockingIOError:
+                break
+            except ConnectionResetError:
+                chunk = b""
+            if not chunk:
+                self._drop_peer()
+                break
+            self._buffer += chunk
+            if len(chunk) < 65536:
+                break
+        size = _RECORD.size
+        n = len(self._buffer) // size
+        for i in range(n):
+            self._rx.append(_unpack(bytes(self._buffer[i * size : (i + 1) * size]), self._channel))
+        del self._buffer[: n * size]
+
+    def _recv_internal(self, timeout: float | None):
+        if not self._rx:
+            self._fill(timeout)
+        if self._rx:
+            return self._rx.popleft(), False
+        return None, False
+
+    def fileno(self) -> int:
+        sock = self._sock or self._server
+        return sock.fileno() if sock is not None else -1
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self._drop_peer()
+        if self._server is not None:
+            self._server.close()
+            self._server = None
+            if self._family == socket.AF_UNIX and self.role == "listen":
+                try:
+                    os.unlink(self._address)
+                except OSError:
+                    pass
+
+
+# --- port: the tick-oriented view both ends use -----------------------------------------------
+
+
+class Port:
+    """A bus seen once per cycle: send frames, poll what arrived (bounded per cycle).
+
+    :meth:`poll` reads everything waiting and keeps the first ``budget`` frames, counting
+    the rest as ``overflow`` (a CAN controller's receive FIFO overrunning between two
+    services). :meth:`sync` blocks until a given number of frames have arrived: used only
+    by the lock-step simulated-time driver, so that a socket transport delivers
+    deterministically.
+    """
+
+    def __init__(self, bus: BusABC) -> None:
+        self.bus = bus
+        self.tx_frames = 0
+        self.rx_frames = 0
+        self.overflow = 0
+        self._pending: deque[can.Message] = deque()
+
+    def send(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> None:
+        msg = can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False, timestamp=timestamp)
+        self.bus.send(msg)
+        self.tx_frames += 1
+
+    def send_message(self, msg: can.Message) -> None:
+        self.bus.send(msg)
+        self.tx_frames += 1
+
+    def _drain(self, timeout: float) -> bool:
+        msg = self.bus.recv(timeout=timeout)
+        if msg is None:
+            return False
+        self._pending.append(msg)
+        self.rx_frames += 1
+        return True
+
+    def sync(self, expected_rx_total: int, timeout_s: float = 2.0) -> None:
+        """Block until ``expected_rx_total`` frames have been received in all (lock-step only)."""
+        while self.rx_frames < expected_rx_total:
+            if not self._drain(timeout_s):
+                raise can.CanOperationError(
+                    f"lock-step: {self.rx_frames} of {expected_rx_total} frames arrived within {timeout_s} s"
+                )
+
+    def poll(self, budget: int) -> list[can.Message]:
+        """Frames received since the last poll, at most ``budget``; the excess is lost."""
+        while self._drain(0.0):
+            pass
+        out = []
+        while self._pending and len(out) < budget:
+            out.append(self._pending.popleft())
+        self.overflow += len(self._pending)
+        self._pending.clear()
+        return out
+
+    def close(self) -> None:
+        self.bus.shutdown()
