@@ -6,7 +6,7 @@ order), with the rig's command conditioning and safety in front of it. Tick k at
 1. sample the encoders at t_k;
 2. if de-energising (``energise`` false): applied voltage 0, delay line cleared, the
    cascade left to be reset; if energising after being off: the rate-limited reference
-   starts at the measured wheel angle... then ``cascade_reset`` as at the start of a run;
+   starts at the measured wheel angle and ``cascade_reset`` runs as at the start of a run;
 3. rate limit, then clamp, the commanded angle -> reference r_k;
 4. ``cascade_step`` -> voltage; the voltage enters the dead-time delay line;
 5. ``out`` row: the samples, the command and the plant state at t_k;
