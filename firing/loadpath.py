@@ -29,9 +29,9 @@ LOAD_NAMES = ("fx_n", "fy_n", "fz_n", "mx_nm", "my_nm", "mz_nm")
 
 
 @njit
-def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
-    """Forces (N) and moments (N*m) at the CG from the recoil force at trunnion P."""
-    out = np.empty(6)
+def cg_loads_into(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m, out):
+    """Write the forces (N) and moments (N*m) at the CG from the recoil force at trunnion P into
+    ``out`` (6 entries, :data:`LOAD_NAMES`); no allocation, for per-tick use in compiled loops."""
     horizontal = recoil_n * math.cos(elevation_rad)
     fx = -horizontal * math.cos(azimuth_rad)
     fy = -horizontal * math.sin(azimuth_rad)
@@ -42,6 +42,13 @@ def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
     out[MX] = py_m * fz - pz_m * fy
     out[MY] = pz_m * fx - px_m * fz
     out[MZ] = px_m * fy - py_m * fx
+
+
+@njit
+def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
+    """Forces (N) and moments (N*m) at the CG from the recoil force at trunnion P."""
+    out = np.empty(6)
+    cg_loads_into(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m, out)
     return out
 
 
@@ -49,6 +56,16 @@ def cg_loads(recoil_n, azimuth_rad, elevation_rad, px_m, py_m, pz_m):
 def firing_loads(t, heading_rad, recoil, turret):
     """CG loads at time ``t`` from a :class:`firing.recoil.RecoilNumeric` shot train and a
     :class:`firing.turret.TurretNumeric` (hull heading needed by a stabilised turret)."""
+    out = np.empty(6)
+    firing_loads_into(t, heading_rad, recoil, turret, out)
+    return out
+
+
+@njit
+def firing_loads_into(t, heading_rad, recoil, turret, out):
+    """:func:`firing_loads` written into ``out``; returns the recoil force (N) at ``t``."""
     az, el = turret_angles(t, heading_rad, turret)
     px, py, pz = trunnion_position(az, turret)
-    return cg_loads(recoil_force(t, recoil), az, el, px, py, pz)
+    force = recoil_force(t, recoil)
+    cg_loads_into(force, az, el, px, py, pz, out)
+    return force

@@ -43,6 +43,45 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return open_viewer(args.path)
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from scenarios.run import cmd_run
+
+    return cmd_run(args.scenario, args.out)
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from scenarios.run import cmd_list
+
+    return cmd_list()
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from scenarios.run import cmd_check
+
+    return cmd_check(args.scenario)
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from scenarios.run import cmd_show
+
+    return cmd_show(args.scenario)
+
+
+def _add_scenario_commands(sub) -> None:
+    run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
+    run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
+    run.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>)")
+    run.set_defaults(func=_cmd_run)
+    lst = sub.add_parser("list", help="list the bundled scenarios")
+    lst.set_defaults(func=_cmd_list)
+    check = sub.add_parser("check", help="validate a scenario and build its closed loops (no run)")
+    check.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
+    check.set_defaults(func=_cmd_check)
+    show = sub.add_parser("show", help="print a scenario with every preset resolved (SI units)")
+    show.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
+    show.set_defaults(func=_cmd_show)
+
+
 def _cmd_rig(args: argparse.Namespace) -> int:
     from hil.service import run_rig
 
@@ -74,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
     view.add_argument("path", metavar="DIR_OR_FILE")
     view.set_defaults(func=_cmd_view)
+    _add_scenario_commands(sub)
     rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus (issue 6)")
     rig.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
     rig.add_argument("--duration", type=float, default=None, metavar="S", help="seconds to run (default: until SIGINT/SIGTERM)")

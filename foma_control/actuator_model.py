@@ -1,0 +1,75 @@
+"""First-order model of the SIL actuator (steering plant + SILS cascade), identified before time zero.
+
+The design models need ``1/(tau s + 1)`` from the commanded to the actual road-wheel angle. The SIL
+actuator is nonlinear (voltage limit, friction, hydraulic valve) and its speed depends on the load:
+the tyres' aligning moment acts on the road wheel like a spring of the vehicle's aligning stiffness,
+in series with the linkage compliance K_SL. :func:`identify_time_constant` runs the closed tracking
+loop (the same compiled plant, integrator and cascade as the co-simulation) for a step of the
+configured size against that spring and fits tau by least squares on the normalised response.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from scenarios.jit import njit
+from steering import plant as P
+from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
+from steering.integrator import rk4_hold
+
+
+@njit
+def loaded_step_response(step_rad, aligning_stiffness_nm_per_rad, n_ticks, p, c, x0, n_substeps):
+    """Road-wheel angle per tick for a wheel-angle step at tick 0 against ``-K_al * delta``."""
+    x = x0.copy()
+    u = np.zeros(P.N_INPUTS)
+    work = np.zeros((5, P.N_STATES))
+    s = np.zeros(N_CONTROLLER_STATES)
+    out = np.empty(n_ticks)
+    cascade_reset(s, 0.0, x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], c)
+    for k in range(n_ticks):
+        out[k] = x[P.X_ROAD_WHEEL_ANGLE]
+        voltage, _, _ = cascade_step(step_rad, x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], c, s)
+        u[P.U_VOLTAGE] = voltage
+        u[P.U_ALIGNING_MOMENT] = -aligning_stiffness_nm_per_rad * x[P.X_ROAD_WHEEL_ANGLE]
+        rk4_hold(x, u, p, c.sample_time_s, n_substeps, work)
+    return out
+
+
+@dataclass(frozen=True)
+class ActuatorIdentification:
+    """Fitted time constant, the load it was fitted under, and the response's key figures."""
+
+    time_constant_s: float
+    aligning_stiffness_nm_per_rad: float
+    step_rad: float
+    rise_63_s: float
+    overshoot: float
+    rms_fit_error: float
+
+
+def identify_time_constant(plant, cascade, aligning_stiffness_nm_per_rad: float, step_rad: float,
+                           window_s: float, n_substeps: int) -> ActuatorIdentification:
+    """Fit ``1 - exp(-t/tau)`` to the normalised loaded step response over ``window_s``."""
+    dt = cascade.sample_time_s
+    n = int(round(window_s / dt))
+    resp = loaded_step_response(float(step_rad), float(aligning_stiffness_nm_per_rad), n, plant, cascade,
+                                P.neutral_state(plant), int(n_substeps)) / step_rad
+    t = np.arange(n) * dt
+
+    def cost(tau: float) -> float:
+        return float(np.mean((resp - (1.0 - np.exp(-t / tau))) ** 2))
+
+    best = minimize_scalar(cost, bounds=(dt, window_s), method="bounded", options={"xatol": 1e-6})
+    above = np.nonzero(resp >= 1.0 - np.exp(-1.0))[0]
+    return ActuatorIdentification(
+        time_constant_s=float(best.x),
+        aligning_stiffness_nm_per_rad=float(aligning_stiffness_nm_per_rad),
+        step_rad=float(step_rad),
+        rise_63_s=float(t[above[0]]) if above.size else float("nan"),
+        overshoot=float(max(resp.max() - 1.0, 0.0)),
+        rms_fit_error=float(np.sqrt(best.fun)),
+    )

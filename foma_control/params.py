@@ -1,0 +1,163 @@
+"""Parameters of the driver model and of the FOMA controllers: frozen models and sourced presets.
+
+Presets live in ``foma_control/presets`` (``driver_<name>.yaml``, ``foma_<name>.yaml``); every value
+carries its source or the reason it was chosen (:func:`scenarios.parameters.load_sourced_yaml`).
+A scenario names a preset and may override single values by dotted path (:func:`with_overrides`).
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field
+
+from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+
+PRESET_DIR = Path(__file__).resolve().parent / "presets"
+
+
+class DriverParams(FrozenParams):
+    """Path-following driver: single-point preview (pure pursuit), reaction delay, neuromuscular lag.
+
+    The steering law is ``delta = gain * (L_eff + K_us * u^2) * 2 * y_t / l^2`` (the road-wheel
+    angle that puts the vehicle on the circle through the preview point, from the driver's internal
+    steady-state model of the vehicle: effective wheelbase and understeer gradient), with ``y_t`` the
+    lateral offset of the preview point in vehicle axes and ``l`` its distance.
+    """
+
+    period_s: float = Field(gt=0, le=0.1)
+    preview_time_s: float = Field(gt=0, le=5.0)
+    min_preview_distance_m: float = Field(gt=0, le=100.0)
+    gain: float = Field(gt=0, le=5.0)
+    reaction_delay_s: float = Field(ge=0, le=1.0)
+    neuromuscular_time_constant_s: float = Field(gt=0, le=1.0)
+    max_wheel_angle_rad: float = Field(gt=0, le=1.0)
+
+
+class CorrectionLimits(FrozenParams):
+    """Authority of the FOMA correction added to the driver's road-wheel angle."""
+
+    angle_rad: float = Field(gt=0, le=0.5)
+    rate_rad_s: float = Field(gt=0, le=10.0)
+
+
+class ActuatorModelParams(FrozenParams):
+    """First-order actuator model ``1/(tau s + 1)`` used by every design (LQR, feedforward, reference).
+
+    ``sil``: ``identified`` fits tau to the SIL actuator's step response under the scenario vehicle's
+    aligning stiffness before time zero (:mod:`foma_control.actuator_model`); ``fixed`` uses
+    ``sil_time_constant_s``. ``ideal``: the commanded angle is applied at once (no actuator state).
+    """
+
+    sil_method: Literal["identified", "fixed"]
+    sil_time_constant_s: float = Field(gt=0, le=2.0)
+    identification_step_rad: float = Field(gt=0, le=0.1)
+    identification_window_s: float = Field(gt=0, le=5.0)
+
+
+class PidGains(FrozenParams):
+    """PID on heading (P, I; the D term is the measured yaw-rate error) plus P and I on the lateral path.
+
+    ``correction = -(k_r e_r + k_psi e_psi + k_psi_i int e_psi + k_y e_y + k_y_i int e_y)``; the
+    integrals are forward-Euler sums at the controller period, frozen while the output is limited.
+    """
+
+    yaw_rate_gain_s: float = Field(ge=0, description="rad of wheel per rad/s of yaw-rate error")
+    heading_gain: float = Field(ge=0, description="rad of wheel per rad of heading error")
+    heading_integral_gain_per_s: float = Field(ge=0)
+    lateral_gain_rad_per_m: float = Field(ge=0)
+    lateral_integral_gain_rad_per_m_s: float = Field(ge=0)
+
+
+class LqrWeights(FrozenParams):
+    """Bryson's rule: each weight is 1/(acceptable maximum)^2 of its error state or of the input."""
+
+    max_lateral_velocity_m_s: float = Field(gt=0)
+    max_yaw_rate_rad_s: float = Field(gt=0)
+    max_heading_rad: float = Field(gt=0)
+    max_lateral_m: float = Field(gt=0)
+    max_actuator_rad: float = Field(gt=0)
+    max_correction_rad: float = Field(gt=0)
+
+
+class FeedforwardParams(FrozenParams):
+    """Fire-control feedforward: a corrective profile planned before the run on the linear model.
+
+    The profile minimises the predicted yaw-rate, heading and lateral deviations (each divided by its
+    scale, Bryson-style) plus the correction and its step per controller period, over the window from
+    ``lead_s`` before the first shot to ``horizon_s`` after the last, through the closed loop with the
+    variant's feedback, subject to the correction angle limit.
+    """
+
+    feedback: Literal["pid", "lqr"]
+    lead_s: float = Field(ge=0, le=5.0)
+    horizon_s: float = Field(gt=0, le=20.0)
+    yaw_rate_scale_rad_s: float = Field(gt=0)
+    heading_scale_rad: float = Field(gt=0)
+    lateral_scale_m: float = Field(gt=0)
+    correction_scale_rad: float = Field(gt=0)
+    correction_step_scale_rad: float = Field(gt=0)
+
+
+class FomaParams(FrozenParams):
+    """The FOMA outer loop: period, limits, actuator model and the three designs."""
+
+    period_s: float = Field(gt=0, le=0.1)
+    limits: CorrectionLimits
+    actuator_model: ActuatorModelParams
+    pid: PidGains
+    lqr: LqrWeights
+    feedforward: FeedforwardParams
+
+
+def _list(kind: str) -> list[str]:
+    return sorted(p.stem.removeprefix(f"{kind}_") for p in PRESET_DIR.glob(f"{kind}_*.yaml"))
+
+
+def _path(kind: str, name: str) -> Path:
+    known = _list(kind)
+    if name not in known:
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ParameterError(f"{kind} preset {name!r}: unknown{hint}; available: {', '.join(known)}")
+    return PRESET_DIR / f"{kind}_{name}.yaml"
+
+
+def list_driver_presets() -> list[str]:
+    return _list("driver")
+
+
+def list_foma_presets() -> list[str]:
+    return _list("foma")
+
+
+def load_driver_preset(name: str) -> tuple[DriverParams, dict[str, str]]:
+    """Driver preset ``foma_control/presets/driver_<name>.yaml``: (parameters, sources)."""
+    return load_sourced_yaml(_path("driver", name), DriverParams)
+
+
+def load_foma_preset(name: str) -> tuple[FomaParams, dict[str, str]]:
+    """FOMA preset ``foma_control/presets/foma_<name>.yaml``: (parameters, sources)."""
+    return load_sourced_yaml(_path("foma", name), FomaParams)
+
+
+def with_overrides(params: FrozenParams, overrides: dict[str, Any], context: str) -> FrozenParams:
+    """A re-validated copy with dotted fields replaced; unknown paths raise :class:`ParameterError`."""
+    data = params.model_dump()
+    for dotted, value in overrides.items():
+        target = data
+        parts = dotted.split(".")
+        for part in parts[:-1]:
+            if not isinstance(target, dict) or part not in target:
+                raise ParameterError(f"{context}.{dotted}: unknown field")
+            target = target[part]
+        if not isinstance(target, dict) or parts[-1] not in target:
+            close = difflib.get_close_matches(parts[-1], list(target) if isinstance(target, dict) else [], n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ParameterError(f"{context}.{dotted}: unknown field{hint}")
+        if isinstance(target[parts[-1]], dict):
+            raise ParameterError(f"{context}.{dotted}: is a group; override its fields one by one")
+        target[parts[-1]] = value
+    return validate_model(type(params), data, context)

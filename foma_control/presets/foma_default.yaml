@@ -1,0 +1,34 @@
+description: >
+  FOMA outer loop for the flagship (8x8_boxer_like at 40 km/h): period, correction authority,
+  actuator model and the gains / weights of the PID, LQR and feedforward designs.
+period_s: {value: 0.005, source: "assumed: 200 Hz chassis-controller task, five 1 ms steering-loop ticks per FOMA tick"}
+limits:
+  angle_rad: {value: 0.0698, source: "assumed: +-4 deg road-wheel authority of the overlay, enough for recoil rejection (about 1 deg needed for a 105 mm broadside) and small enough that a fault cannot steer off a lane"}
+  rate_rad_s: {value: 0.349, source: "assumed: 20 deg/s of road-wheel rate, about what a hydraulically assisted heavy steering gear delivers"}
+actuator_model:
+  sil_method: {value: identified, source: "design choice: identify the SIL actuator under the scenario vehicle's aligning stiffness before time zero, so the design model follows the load"}
+  sil_time_constant_s: {value: 0.25, source: "used only with sil_method fixed: about the identified value on the flagship"}
+  identification_step_rad: {value: 0.01745, source: "assumed: 1 deg step, the size of the corrections a 105 mm broadside needs"}
+  identification_window_s: {value: 1.5, source: "assumed: covers rise and overshoot of the loaded response"}
+pid:
+  yaw_rate_gain_s: {value: 0.25, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md): damping of the heading loop"}
+  heading_gain: {value: 1.2, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
+  heading_integral_gain_per_s: {value: 0.0, source: "tuned on the flagship: not needed against impulsive disturbances, the lateral integral removes the residual drift"}
+  lateral_gain_rad_per_m: {value: 0.02, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
+  lateral_integral_gain_rad_per_m_s: {value: 0.005, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
+lqr:
+  max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: lateral-velocity error tolerated (the shot itself gives about 0.45 m/s)"}
+  max_yaw_rate_rad_s: {value: 0.01, source: "Bryson's rule: 0.6 deg/s of yaw-rate error"}
+  max_heading_rad: {value: 0.003, source: "Bryson's rule: 0.17 deg of heading error, the aiming-relevant quantity"}
+  max_lateral_m: {value: 0.05, source: "Bryson's rule: 5 cm of path error"}
+  max_actuator_rad: {value: 0.05, source: "Bryson's rule: actuator angle error state, loose"}
+  max_correction_rad: {value: 0.002, source: "Bryson's rule: 0.11 deg of correction command; tuned on the flagship: with 1 deg the gains outrun the SIL actuator (rate limit hit, peak yaw-rate error above driver-only), 0.11 deg is the best of 0.11/0.17/0.29/1 deg for heading (foma_control/MODEL_NOTES.md)"}
+feedforward:
+  feedback: {value: lqr, source: "design choice: the feedforward rides on the LQR"}
+  lead_s: {value: 1.0, source: "assumed: the fire-control computer announces the shot 1 s ahead (about four SIL actuator time constants); on the flagship 1 s beats 0.5 s (peak heading error 0.26 against 0.27 deg)"}
+  horizon_s: {value: 3.0, source: "assumed: the vehicle's yaw and path response to a shot has settled within 3 s"}
+  yaw_rate_scale_rad_s: {value: 0.005, source: "design weight: 0.3 deg/s"}
+  heading_scale_rad: {value: 0.002, source: "design weight: 0.11 deg"}
+  lateral_scale_m: {value: 0.05, source: "design weight: 5 cm"}
+  correction_scale_rad: {value: 0.05, source: "design weight: a loose penalty on the correction itself (the limit bounds it)"}
+  correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, i.e. about 23 deg/s, at the rate limit"}

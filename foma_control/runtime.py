@@ -1,0 +1,137 @@
+"""Compiled parts of the FOMA outer loop: reference model step, errors, controller step, limiter.
+
+The reference model is the discrete (zero-order-hold at the base step) nominal linear vehicle plus
+actuator model of :func:`foma_control.design.nominal_model`, driven by the driver's road-wheel angle;
+its position follows the exact planar kinematics (trapezoidal rule), so the intended path stays
+right on curved manoeuvres where a small-heading lateral offset would not.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
+from scenarios.jit import njit
+
+# reference kinematic state slots
+R_X = 0
+R_Y = 1
+R_HEADING = 2
+N_REFERENCE_KINEMATICS = 3
+
+
+class ReferenceNumeric(NamedTuple):
+    """Discrete reference model ``x <- A x + B delta_driver`` and where its outputs sit in ``x``.
+
+    ``wheel_index`` is -1 for the ideal actuator (reference wheel angle = driver angle).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    lateral_velocity_index: int
+    yaw_rate_index: int
+    heading_index: int
+    wheel_index: int
+    speed_m_s: float
+    step_s: float
+
+
+class ControllerNumeric(NamedTuple):
+    """Discrete linear controller (errors -> correction), feedforward profile and limits.
+
+    ``correction = c.x + d.e + ff[j]``, limited in rate then angle; the state ``x <- a x + b e``
+    is updated only when the limiter did not act (conditional integration: no wind-up).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    feedforward_rad: np.ndarray
+    angle_limit_rad: float
+    rate_limit_rad_s: float
+    period_s: float
+    wheel_error_used: float
+
+
+@njit
+def reference_outputs(xr, kin, rn, driver_angle):
+    """(lateral velocity, yaw rate, heading, wheel angle) of the reference at the current tick."""
+    v = xr[rn.lateral_velocity_index]
+    r = xr[rn.yaw_rate_index]
+    wheel = driver_angle if rn.wheel_index < 0 else xr[rn.wheel_index]
+    return v, r, kin[R_HEADING], wheel
+
+
+@njit
+def reference_advance(xr, kin, rn, driver_angle, scratch):
+    """Advance the reference by one base step with the driver angle held (in place)."""
+    n = xr.shape[0]
+    v0 = xr[rn.lateral_velocity_index]
+    psi0 = kin[R_HEADING]
+    for i in range(n):
+        acc = rn.b[i] * driver_angle
+        for j in range(n):
+            acc += rn.a[i, j] * xr[j]
+        scratch[i] = acc
+    for i in range(n):
+        xr[i] = scratch[i]
+    v1 = xr[rn.lateral_velocity_index]
+    psi1 = xr[rn.heading_index]
+    u = rn.speed_m_s
+    h = rn.step_s
+    kin[R_X] += 0.5 * h * ((u * math.cos(psi0) - v0 * math.sin(psi0)) + (u * math.cos(psi1) - v1 * math.sin(psi1)))
+    kin[R_Y] += 0.5 * h * ((u * math.sin(psi0) + v0 * math.cos(psi0)) + (u * math.sin(psi1) + v1 * math.cos(psi1)))
+    kin[R_HEADING] = psi1
+
+
+@njit
+def wrap(a):
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit
+def lateral_error(x, y, kin):
+    """Offset of (x, y) from the reference position, left of the reference heading positive (m)."""
+    psi = kin[R_HEADING]
+    return -(x - kin[R_X]) * math.sin(psi) + (y - kin[R_Y]) * math.cos(psi)
+
+
+@njit
+def fill_errors(e, v_meas, r_meas, psi_meas, x_meas, y_meas, wheel_meas, v_ref, r_ref, wheel_ref, kin):
+    """Error vector (actual minus intended) in the order of :data:`foma_control.design.ERROR_NAMES`."""
+    e[E_LATERAL_VELOCITY] = v_meas - v_ref
+    e[E_YAW_RATE] = r_meas - r_ref
+    e[E_HEADING] = wrap(psi_meas - kin[R_HEADING])
+    e[E_LATERAL] = lateral_error(x_meas, y_meas, kin)
+    e[E_WHEEL] = wheel_meas - wheel_ref
+
+
+@njit
+def controller_step(xc, e, j, previous, cn, scratch):
+    """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited."""
+    n = xc.shape[0]
+    ne = e.shape[0]
+    raw = cn.feedforward_rad[j]
+    for i in range(n):
+        raw += cn.c[i] * xc[i]
+    for k in range(ne):
+        raw += cn.d[k] * e[k]
+    step = cn.rate_limit_rad_s * cn.period_s
+    out = max(previous - step, min(previous + step, raw))
+    out = max(-cn.angle_limit_rad, min(cn.angle_limit_rad, out))
+    if out == raw:
+        for i in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += cn.a[i, m] * xc[m]
+            for k in range(ne):
+                acc += cn.b[i, k] * e[k]
+            scratch[i] = acc
+        for i in range(n):
+            xc[i] = scratch[i]
+    return out, raw

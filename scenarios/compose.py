@@ -1,0 +1,268 @@
+"""The composition root: the one function that builds a closed loop from a resolved scenario.
+
+:func:`build_closed_loop` wires, for one variant, the driver model, the reference model, the FOMA
+controller (feedback design, feedforward plan, limits), the actuator (``sil``: steering plant +
+SILS cascade; ``ideal``: commanded angle applied at once), the vehicle (one parameter set per road-
+friction segment) and the firing loads, into the argument tuple of :func:`scenarios.loop.run_loop`.
+It checks the wiring (shapes, finiteness, periods) before time zero. SIL and the later HIL differ
+only in the actuator built here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import control
+import numpy as np
+
+import vehicle
+from foma_control import design as D
+from foma_control.actuator_model import identify_time_constant
+from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
+from foma_control.feedforward import _closed_loop, plan_feedforward
+from foma_control.runtime import ControllerNumeric, ReferenceNumeric
+from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
+from scenarios import loop as L
+from scenarios.jit import njit
+from scenarios.manoeuvres import build_path, path_heading_at
+from scenarios.parameters import ParameterError
+from scenarios.resolve import Resolved, VariantDef
+from steering import plant as SP
+from vehicle import model as VM
+
+#: extra path beyond the distance the vehicle covers (m): preview distance plus margin
+PATH_MARGIN_M = 60.0
+
+
+class WiringError(ParameterError):
+    """The closed loop cannot be built consistently from the scenario (checked before time zero)."""
+
+
+@dataclass
+class ClosedLoop:
+    """Everything one variant's run needs, plus what the designs report for ``summary.json``."""
+
+    variant: VariantDef
+    args: tuple
+    n_ticks: int
+    design: dict[str, Any] = field(default_factory=dict)
+
+
+@njit
+def loads_on_grid(times, headings, recoil, turret):
+    """(F_y, M_z, M_x, F_x) at the CG for each time/heading pair (for the feedforward plan)."""
+    out = np.zeros((times.shape[0], 4))
+    loads = np.zeros(6)
+    for i in range(times.shape[0]):
+        firing_loads_into(times[i], headings[i], recoil, turret, loads)
+        out[i, 0] = loads[FY]
+        out[i, 1] = loads[MZ]
+        out[i, 2] = loads[MX]
+        out[i, 3] = loads[FX]
+    return out
+
+
+def aligning_stiffness(res: Resolved) -> float:
+    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running, as configured."""
+    lin = vehicle.linearize(res.vehicle, res.speed_m_s)
+    name = "aligning_moment_nm" if res.scenario.actuator.aligning_moment == "whole_steering" else "aligning_moment_per_wheel_nm"
+    return float(-lin.D[list(lin.output_labels).index(name), 0])
+
+
+def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float, dict[str, Any]]:
+    """Design-model time constant of the actuator kind (0 for ideal) and how it was obtained."""
+    if kind == "ideal":
+        return 0.0, {"method": "ideal", "time_constant_s": 0.0}
+    am = res.foma.actuator_model
+    if am.sil_method == "fixed":
+        return am.sil_time_constant_s, {"method": "fixed", "time_constant_s": am.sil_time_constant_s}
+    key = "sil_identification"
+    if key not in cache:
+        plant, cascade = res.plant.numeric(), res.cascade.numeric(res.plant)
+        ident = identify_time_constant(plant, cascade, aligning_stiffness(res), am.identification_step_rad,
+                                       am.identification_window_s, res.scenario.actuator.substeps)
+        cache[key] = ident
+    ident = cache[key]
+    return ident.time_constant_s, {"method": "identified", **vars(ident)}
+
+
+def _driver(res: Resolved) -> tuple[DriverNumeric, Any]:
+    d = res.driver
+    sc = res.scenario
+    length = res.speed_m_s * res.duration_s + PATH_MARGIN_M + d.preview_time_s * res.speed_m_s
+    path = build_path(sc.manoeuvre, length)
+    corner = vehicle.steady_cornering(res.vehicle, res.speed_m_s)
+    empty = np.zeros(2)
+    if path is None:
+        mode = MODE_OPEN_LOOP
+        px = py = ps = empty + np.array([0.0, 1.0])
+        man = res.manoeuvre_si
+        prof_t = np.array([man["time_s"]])
+        prof_a = np.array([man["wheel_angle_rad"]])
+    else:
+        mode = MODE_PATH
+        px, py, ps = (np.ascontiguousarray(a, dtype=np.float64) for a in path)
+        prof_t = np.zeros(1)
+        prof_a = np.zeros(1)
+    dn = DriverNumeric(
+        mode=mode, preview_time_s=d.preview_time_s, min_preview_distance_m=d.min_preview_distance_m,
+        gain=d.gain, effective_wheelbase_m=corner.effective_wheelbase_m,
+        understeer_rad_per_m_s2=corner.understeer_gradient_rad_per_m_s2, max_wheel_angle_rad=d.max_wheel_angle_rad,
+        delay_ticks=int(res.reaction_delay_driver_ticks), lag_coefficient=math.exp(-d.period_s / d.neuromuscular_time_constant_s),
+        path_x_m=px, path_y_m=py, path_s_m=ps, profile_time_s=prof_t, profile_angle_rad=prof_a,
+    )
+    return dn, path
+
+
+def _predicted_heading(res: Resolved, path, model: control.StateSpace, times: np.ndarray) -> np.ndarray:
+    """Heading the fire-control computer expects at each time (for a stabilised turret's azimuth)."""
+    if path is not None:
+        return path_heading_at(path, res.speed_m_s * times)
+    man = res.manoeuvre_si
+    steer = np.where(times >= man["time_s"], man["wheel_angle_rad"], 0.0)
+    resp = control.forced_response(model[:, 0], timepts=times, inputs=steer)
+    return np.asarray(resp.outputs)[list(model.output_labels).index("heading_rad")]
+
+
+def _check(name: str, arr) -> None:
+    a = np.asarray(arr, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise WiringError(f"{name}: non-finite values in the built closed loop")
+
+
+def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = None) -> ClosedLoop:
+    """Build the closed loop of ``variant`` (``cache`` shares the actuator identification)."""
+    cache = {} if cache is None else cache
+    sc = res.scenario
+    h = res.base_step_s
+    foma = res.foma
+    period = foma.period_s
+    n = res.n_ticks
+    veh = res.vehicle
+    vps = tuple(vehicle.with_options(veh, **{"tyre.road_friction_scale": float(m)}).numeric()
+                for m in res.friction_scales)
+    xv0 = VM.initial_state(res.speed_m_s)
+    sp = res.plant.numeric()
+    scn = res.cascade.numeric(res.plant)
+    xs0 = SP.neutral_state(sp)
+    aligning_index = VM.OUT_ALIGNING_MOMENT if sc.actuator.aligning_moment == "whole_steering" else VM.OUT_ALIGNING_MOMENT_PER_WHEEL
+    kind = L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
+    tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
+
+    dn, path = _driver(res)
+
+    # reference model: nominal vehicle (with the features the vehicle has) + actuator model
+    full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
+    ref_d = control.c2d(full[:, 0], h, method="zoh")
+    labels = list(full.state_labels)
+    rn = ReferenceNumeric(
+        a=np.ascontiguousarray(ref_d.A), b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
+        lateral_velocity_index=labels.index("lateral_velocity_m_s"), yaw_rate_index=labels.index("yaw_rate_rad_s"),
+        heading_index=labels.index("heading_rad"),
+        wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
+        speed_m_s=res.speed_m_s, step_s=h,
+    )
+
+    # feedback design
+    info: dict[str, Any] = {"actuator": variant.actuator, "actuator_model": tau_info, "feedback": variant.feedback,
+                            "feedforward": variant.feedforward}
+    if variant.feedback == "none":
+        ctrl = D.no_controller(period)
+    elif variant.feedback == "pid":
+        ctrl = D.pid_controller(foma.pid, period)
+        info["pid"] = foma.pid.model_dump()
+    elif variant.feedback == "lqr":
+        lq = D.lqr_design(veh, res.speed_m_s, tau, foma.lqr, period)
+        ctrl = lq.controller
+        info["lqr"] = {"gain": lq.gain.tolist(), "design_states": list(lq.design_states),
+                       "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max())}
+    else:  # pragma: no cover - the schema restricts the names
+        raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")
+    wheel_used = variant.actuator == "sil"
+    n_f = n // res.foma_ticks + 1
+    ff = np.zeros(n_f)
+    if variant.feedforward:
+        times = np.arange(n + 1) * h
+        heading = _predicted_heading(res, path, full, times)
+        grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
+        cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
+        plan = plan_feedforward(full, ctrl, h, res.foma_ticks, np.column_stack(cols), res.shot_times_s,
+                                foma.feedforward, foma.limits.angle_rad, wheel_used)
+        ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
+        info["feedforward_plan"] = {"first_tick": plan.first_tick, "last_tick": plan.last_tick,
+                                    "start_s": plan.first_tick * period,
+                                    "peak_profile_rad": float(np.abs(ff).max()),
+                                    "predicted_peaks_feedback_only": plan.predicted_peak_without,
+                                    "predicted_peaks_with_feedforward": plan.predicted_peak_with}
+    # linear closed-loop check of the design (on the full nominal model at the FOMA period)
+    sampled = control.c2d(full[:, 0], period, method="zoh")
+    ce = np.asarray(full.C).copy()
+    if not wheel_used:
+        ce[D.E_WHEEL, :] = 0.0
+    phi = _closed_loop(np.asarray(sampled.A), np.asarray(sampled.B), ce, ctrl)[0]
+    info["linear_closed_loop_spectral_radius"] = float(np.abs(np.linalg.eigvals(phi)).max())
+
+    a_c = np.ascontiguousarray(np.atleast_2d(ctrl.A)) if ctrl.nstates else np.zeros((0, 0))
+    b_c = np.ascontiguousarray(np.atleast_2d(ctrl.B)) if ctrl.nstates else np.zeros((0, D.N_ERRORS))
+    c_c = np.ascontiguousarray(np.atleast_2d(ctrl.C)[0]) if ctrl.nstates else np.zeros(0)
+    d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
+    cn = ControllerNumeric(a=a_c, b=b_c, c=c_c, d=d_c, feedforward_rad=ff, angle_limit_rad=foma.limits.angle_rad,
+                           rate_limit_rad_s=foma.limits.rate_rad_s, period_s=period,
+                           wheel_error_used=1.0 if wheel_used else 0.0)
+
+    # seeded sensor noise, one draw per base tick and sensor, the same for every variant
+    rng = np.random.default_rng(sc.seed)
+    sd = res.sensor_noise_si
+    std = np.array([sd["yaw_rate_rad_s"], sd["heading_rad"], sd["lateral_velocity_m_s"], sd["position_m"], sd["position_m"]])
+    noise = rng.standard_normal((n + 1, L.N_NOISE)) * std
+
+    # wiring checks before time zero
+    if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
+        raise WiringError(f"variant {variant.name}: controller matrices do not match the {D.N_ERRORS} errors")
+    if rn.a.shape[0] != rn.b.shape[0]:
+        raise WiringError("reference model: A and B sizes differ")
+    for name, arr in (("reference model", rn.a), ("controller", d_c), ("feedforward profile", ff),
+                      ("sensor noise", noise), ("steering plant", xs0)):
+        _check(name, arr)
+    if not (1 <= res.driver_ticks and 1 <= res.foma_ticks and 1 <= res.cascade_ticks):
+        raise WiringError("periods must be at least one base step")
+    args = (n, h, res.driver_ticks, res.foma_ticks, res.cascade_ticks, sc.actuator.substeps,
+            vps, res.friction_ticks, xv0, kind, sp, scn, xs0, aligning_index,
+            res.recoil, res.turret, dn, rn, cn, noise)
+    return ClosedLoop(variant=variant, args=args, n_ticks=n, design=info)
+
+
+def simulate(closed: ClosedLoop) -> np.ndarray:
+    """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.loop.ALL_COLUMNS`)."""
+    traces = np.empty((closed.n_ticks + 1, L.N_COLUMNS))
+    L.run_loop(*closed.args, traces)
+    return traces
+
+
+def shimmy_check(res: Resolved) -> dict[str, Any]:
+    """Linear stability of the road wheel on the linkage compliance under the relaxed aligning moment.
+
+    With the linkage held, the plant's road wheel (J_fw, B_fw, K_SL + K_fw) carries the tyres'
+    aligning moment ``C_al * alpha'``, where the relaxed slip follows ``-delta`` with the time constant
+    ``sigma/u``: ``(J s^2 + B s + K)(tau s + 1) + C_al = 0``. A root in the right half plane is a
+    shimmy mode: the steering loop then has to stabilise the wheel, which it cannot do once its
+    voltage saturates (a limit cycle of tens of degrees). Reported before time zero.
+    """
+    p = res.plant
+    c_al = aligning_stiffness(res)
+    k = p.linkage_stiffness_nm_per_rad + p.wheel_stiffness_nm_per_rad
+    tau = res.vehicle.tyre.relaxation_length_m / res.speed_m_s if res.vehicle.tyre.relaxation_enabled else 0.0
+    poly = np.polyadd(np.polymul([p.wheel_inertia_kgm2, p.wheel_damping_nm_s_per_rad, k], [tau, 1.0]), [c_al])
+    roots = np.roots(poly)
+    osc = roots[np.argmax(np.abs(roots.imag))]
+    growth = float(roots.real.max())
+    stable = growth < 0.0
+    msg = (f"road-wheel mode {abs(osc.imag) / (2 * np.pi):.1f} Hz, growth rate {growth:+.2f} 1/s: the wheel on the "
+           f"linkage compliance K_SL = {p.linkage_stiffness_nm_per_rad:g} N m/rad shimmies under the aligning "
+           f"stiffness {c_al:.0f} N m/rad with tyre relaxation; consider actuator.plant_overrides "
+           f"wheel_damping_nm_s_per_rad (a steering damper)")
+    return {"stable": stable, "growth_rate_per_s": growth, "frequency_hz": float(abs(osc.imag) / (2 * np.pi)),
+            "aligning_stiffness_nm_per_rad": c_al, "relaxation_time_constant_s": tau,
+            "wheel_damping_nm_s_per_rad": p.wheel_damping_nm_s_per_rad, "message": msg}

@@ -1,0 +1,82 @@
+"""Manoeuvre geometry: the path a driver follows, as a polyline in world axes (X forward, Y left).
+
+The vehicle starts at the origin heading along +X. Every path begins 20 m behind the start (so the
+first projection is interior) and extends past the distance the vehicle can cover plus the preview.
+Lane changes use the cosine transition ``Y = offset * (1 - cos(pi xi))/2``, continuous in slope.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenarios.schema import ConstantRadius, DoubleLaneChange, LaneChange, SteerStep, Straight
+
+#: spacing of the path polyline (m): the chord error of a 10 m radius at 0.25 m is 0.8 mm
+PATH_SPACING_M = 0.25
+PATH_START_M = -20.0
+
+
+def _transition(x: np.ndarray, start: float, length: float) -> np.ndarray:
+    xi = np.clip((x - start) / length, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * xi))
+
+
+def _arclength(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))]) + PATH_START_M
+
+
+def build_path(manoeuvre, length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(X, Y, arclength) of the manoeuvre's path covering ``length_m`` ahead; None for open loop."""
+    if isinstance(manoeuvre, SteerStep):
+        return None
+    if isinstance(manoeuvre, ConstantRadius):
+        x0 = np.arange(PATH_START_M, manoeuvre.entry_length_m, PATH_SPACING_M)
+        y0 = np.zeros_like(x0)
+        arc = np.arange(0.0, max(length_m - manoeuvre.entry_length_m, 0.0) + 2 * PATH_SPACING_M, PATH_SPACING_M)
+        theta = arc / manoeuvre.radius_m
+        side = 1.0 if manoeuvre.direction == "left" else -1.0
+        x1 = manoeuvre.entry_length_m + manoeuvre.radius_m * np.sin(theta)
+        y1 = side * manoeuvre.radius_m * (1.0 - np.cos(theta))
+        x, y = np.concatenate([x0, x1]), np.concatenate([y0, y1])
+        return x, y, _arclength(x, y)
+    x = np.arange(PATH_START_M, length_m + 2 * PATH_SPACING_M, PATH_SPACING_M)
+    if isinstance(manoeuvre, Straight):
+        y = np.zeros_like(x)
+    elif isinstance(manoeuvre, LaneChange):
+        y = manoeuvre.offset_m * _transition(x, manoeuvre.start_m, manoeuvre.length_m)
+    elif isinstance(manoeuvre, DoubleLaneChange):
+        up = _transition(x, manoeuvre.start_m, manoeuvre.change_length_m)
+        down_start = manoeuvre.start_m + manoeuvre.change_length_m + manoeuvre.hold_length_m
+        down = _transition(x, down_start, manoeuvre.change_length_m)
+        y = manoeuvre.offset_m * (up - down)
+    else:  # pragma: no cover - the schema's union is exhaustive
+        raise TypeError(f"unknown manoeuvre {manoeuvre!r}")
+    return x, y, _arclength(x, y)
+
+
+def path_heading_at(path: tuple[np.ndarray, np.ndarray, np.ndarray], distance_m: np.ndarray) -> np.ndarray:
+    """Path tangent heading (rad, unwrapped) at arclength ``distance_m`` from the start point."""
+    x, y, s = path
+    heading = np.unwrap(np.arctan2(np.diff(y), np.diff(x)))
+    mid = 0.5 * (s[1:] + s[:-1])
+    return np.interp(distance_m, mid, heading)
+
+
+def path_errors(path, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Signed lateral distance (left positive) of each point from the polyline (vectorised, for metrics)."""
+    px, py, _ = path
+    out = np.empty(xs.shape[0])
+    j = 0
+    n = px.shape[0]
+    dx_all, dy_all = np.diff(px), np.diff(py)
+    for i in range(xs.shape[0]):
+        lo, hi = max(j - 40, 0), min(j + 400, n - 1)
+        dx, dy = dx_all[lo:hi], dy_all[lo:hi]
+        w = np.clip(((xs[i] - px[lo:hi]) * dx + (ys[i] - py[lo:hi]) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+        qx, qy = px[lo:hi] + w * dx, py[lo:hi] + w * dy
+        d2 = (xs[i] - qx) ** 2 + (ys[i] - qy) ** 2
+        m = int(np.argmin(d2))
+        j = lo + m
+        seg = np.hypot(dx[m], dy[m])
+        out[i] = ((ys[i] - py[j]) * dx[m] - (xs[i] - px[j]) * dy[m]) / seg
+    return out

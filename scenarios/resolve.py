@@ -1,0 +1,286 @@
+"""Resolution of a validated scenario: presets loaded and overridden, human units converted to SI
+(the one place where that happens), event times put on the base-step grid, rates checked.
+
+Rules (principle 6, "the loop owns time"): every period (driver, FOMA, steering cascade), the
+driver's reaction delay, the duration, every explicitly given event time (shot, friction change,
+steer step) must be a whole multiple of the base step (of the driver period for the steer step and
+the reaction delay); otherwise :class:`ParameterError` names the field. Round times of a burst
+follow from the rate of fire and are rounded to the nearest base tick (at most half a step off);
+the rounded times are what the run uses and what ``summary.json`` records.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import firing
+import vehicle
+from foma_control.params import (
+    DriverParams,
+    FomaParams,
+    load_driver_preset,
+    load_foma_preset,
+    with_overrides,
+)
+from scenarios.parameters import ParameterError
+from scenarios.schema import (
+    BUILTIN_VARIANTS,
+    FixedTurret,
+    Scenario,
+    ScheduledTurret,
+    StabilisedTurret,
+    SteerStep,
+)
+
+#: relative tolerance for "is a whole multiple": far above float round-off of decimal periods
+#: (1e-16 relative), far below any meaningful mismatch (a 1 us offset on a 1 ms step is 1e-3)
+MULTIPLE_RTOL = 1e-9
+
+#: largest plant sub-step (s): the steering plant's fastest mode is about 6.9e3 rad/s and RK4 needs
+#: |h lambda| < 2.78; 0.1 ms gives 0.69, the value established for the plant (steering.integrator)
+MAX_PLANT_SUBSTEP_S = 1.0e-4
+
+
+def deg(value: float) -> float:
+    """Degrees to radians (YAML edge)."""
+    return math.radians(value)
+
+
+def km_h(value: float) -> float:
+    """km/h to m/s (YAML edge)."""
+    return value / 3.6
+
+
+def whole_multiple(field_name: str, value_s: float, unit_s: float, unit_name: str) -> int:
+    """``value_s / unit_s`` as an int if it is a whole number (else :class:`ParameterError`)."""
+    ratio = value_s / unit_s
+    n = int(round(ratio))
+    if abs(ratio - n) > MULTIPLE_RTOL * max(1.0, abs(ratio)):
+        raise ParameterError(f"{field_name}: {value_s:g} s is not a whole multiple of {unit_name} {unit_s:g} s")
+    return n
+
+
+def positive_multiple(field_name: str, value_s: float, unit_s: float, unit_name: str) -> int:
+    n = whole_multiple(field_name, value_s, unit_s, unit_name)
+    if n < 1:
+        raise ParameterError(f"{field_name}: {value_s:g} s is shorter than {unit_name} {unit_s:g} s")
+    return n
+
+
+@dataclass(frozen=True)
+class VariantDef:
+    """One variant to run: feedback design, feedforward on/off, actuator kind."""
+
+    name: str
+    feedback: str
+    feedforward: bool
+    actuator: str
+
+
+@functools.lru_cache(maxsize=8)
+def _mechanism(gun_name: str):
+    gun = firing.load_gun(gun_name)
+    table, result = firing.mechanism_recoil(gun, shot_times_s=(0.0,))
+    return table.table_time_s, table.table_force_n
+
+
+@dataclass(frozen=True)
+class Resolved:
+    """A scenario with everything needed to build its closed loops, in SI units."""
+
+    scenario: Scenario
+    source_path: Path
+    vehicle: vehicle.VehicleParams
+    sources: dict[str, dict[str, str]]
+    speed_m_s: float
+    friction_ticks: np.ndarray
+    friction_scales: np.ndarray
+    gun: firing.GunParams
+    recoil: firing.RecoilNumeric
+    shot_times_s: np.ndarray
+    turret: firing.TurretNumeric
+    turret_si: dict[str, Any]
+    manoeuvre_si: dict[str, Any]
+    plant: Any
+    cascade: Any
+    driver: DriverParams
+    foma: FomaParams
+    sensor_noise_si: dict[str, float]
+    variants: tuple[VariantDef, ...]
+    base_step_s: float
+    n_ticks: int
+    driver_ticks: int
+    foma_ticks: int
+    cascade_ticks: int
+    reaction_delay_driver_ticks: int
+    settling_band_rad_s: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_ticks * self.base_step_s
+
+    def as_dict(self) -> dict[str, Any]:
+        """Every parameter of the run (JSON-able), as recorded in ``summary.json``."""
+        sc = self.scenario
+        return {
+            "as_written": sc.model_dump(mode="json"),
+            "source_file": str(self.source_path),
+            "schema_version": sc.schema_version,
+            "seed": sc.seed,
+            "time": {"base_step_s": self.base_step_s, "duration_s": self.duration_s, "n_ticks": self.n_ticks,
+                     "driver_period_ticks": self.driver_ticks, "foma_period_ticks": self.foma_ticks,
+                     "cascade_period_ticks": self.cascade_ticks,
+                     "driver_reaction_delay_driver_ticks": self.reaction_delay_driver_ticks},
+            "speed_m_s": self.speed_m_s,
+            "road_friction_schedule": [{"time_s": float(k * self.base_step_s), "friction_scale": float(m)}
+                                       for k, m in zip(self.friction_ticks, self.friction_scales)],
+            "manoeuvre": self.manoeuvre_si,
+            "vehicle": self.vehicle.model_dump(mode="json"),
+            "gun": self.gun.model_dump(mode="json"),
+            "recoil": {"model": sc.firing.recoil_model, "kind": float(self.recoil.kind),
+                       "impulse_per_round_ns": float(self.recoil.impulse_ns),
+                       "duration_s": float(self.recoil.duration_s), "rise_s": float(self.recoil.rise_s),
+                       "table_points": int(self.recoil.table_time_s.size)},
+            "shot_times_s": [float(t) for t in self.shot_times_s],
+            "turret": self.turret_si,
+            "actuator": {"kind": sc.actuator.kind, "aligning_moment": sc.actuator.aligning_moment,
+                         "substeps_per_base_step": sc.actuator.substeps,
+                         "plant_preset": sc.actuator.plant_preset, "control_preset": sc.actuator.control_preset,
+                         "plant_overrides": dict(sc.actuator.plant_overrides),
+                         "control_overrides": dict(sc.actuator.control_overrides),
+                         "plant": self.plant.model_dump(mode="json"),
+                         "cascade": self.cascade.model_dump(mode="json")},
+            "driver": {"preset": sc.driver.preset, **self.driver.model_dump(mode="json")},
+            "foma": {"preset": sc.controllers.preset, **self.foma.model_dump(mode="json")},
+            "sensor_noise": self.sensor_noise_si,
+            "metrics": {"yaw_rate_settling_band_rad_s": self.settling_band_rad_s},
+            "variants": [vars(v) for v in self.variants],
+            "sources": self.sources,
+        }
+
+
+def _turret(sc: Scenario) -> tuple[firing.TurretNumeric, dict[str, Any]]:
+    t = sc.turret
+    g = firing.geometry(**t.geometry.model_dump())
+    geo = t.geometry.model_dump()
+    if isinstance(t, FixedTurret):
+        return (firing.fixed_turret(g, deg(t.azimuth_deg), deg(t.elevation_deg)),
+                {"mode": "fixed", "azimuth_rad": deg(t.azimuth_deg), "elevation_rad": deg(t.elevation_deg), **geo})
+    if isinstance(t, StabilisedTurret):
+        return (firing.stabilised_turret(g, deg(t.bearing_deg), deg(t.elevation_deg)),
+                {"mode": "stabilised", "bearing_rad": deg(t.bearing_deg), "elevation_rad": deg(t.elevation_deg), **geo})
+    assert isinstance(t, ScheduledTurret)
+    sched = [(c.time_s, deg(c.azimuth_deg), deg(c.elevation_deg)) for c in t.schedule]
+    return (firing.scheduled_turret(g, sched, deg(t.azimuth_rate_deg_s), deg(t.elevation_rate_deg_s)),
+            {"mode": "scheduled", "schedule": [{"time_s": a, "azimuth_rad": b, "elevation_rad": c} for a, b, c in sched],
+             "azimuth_rate_rad_s": deg(t.azimuth_rate_deg_s), "elevation_rate_rad_s": deg(t.elevation_rate_deg_s), **geo})
+
+
+def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
+    out = []
+    for item in sc.variants:
+        if isinstance(item, str):
+            feedback, ff, actuator = BUILTIN_VARIANTS[item]
+            out.append(VariantDef(item, feedback or foma.feedforward.feedback, ff, actuator or sc.actuator.kind))
+        else:
+            out.append(VariantDef(item.name, item.feedback, item.feedforward, item.actuator or sc.actuator.kind))
+    return tuple(out)
+
+
+def resolve(sc: Scenario, source_path: Path) -> Resolved:
+    """Load every preset the scenario names and convert it to SI; errors are :class:`ParameterError`."""
+    from steering.parameters import load_plant_preset
+    from steering.tracking_config import load_control_preset
+
+    h = sc.base_step_s
+    n_ticks = positive_multiple("duration_s", sc.duration_s, h, "base_step_s")
+    base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
+    veh = vehicle.with_options(base, **dict(sc.vehicle.overrides)) if sc.vehicle.overrides else base
+    if sc.road.friction_scale is not None:
+        veh = vehicle.with_options(veh, **{"tyre.road_friction_scale": sc.road.friction_scale})
+    f_ticks = [0]
+    f_vals = [veh.tyre.road_friction_scale]
+    for i, change in enumerate(sc.road.changes):
+        k = whole_multiple(f"road.changes.{i}.time_s", change.time_s, h, "base_step_s")
+        if k >= n_ticks:
+            raise ParameterError(f"road.changes.{i}.time_s: {change.time_s:g} s is not before the end ({sc.duration_s:g} s)")
+        if k == 0:
+            f_vals[0] = change.friction_scale
+        else:
+            f_ticks.append(k)
+            f_vals.append(change.friction_scale)
+
+    gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
+    times = []
+    for i, ev in enumerate(sc.firing.events):
+        k0 = whole_multiple(f"firing.events.{i}.time_s", ev.time_s, h, "base_step_s")
+        rate = ev.rate_rounds_per_min or gun.rate_of_fire_rounds_per_min
+        burst = firing.burst_times(k0 * h, ev.rounds, rate)
+        ticks = np.rint(burst / h).astype(np.int64)
+        if ticks[-1] >= n_ticks:
+            raise ParameterError(f"firing.events.{i}: the last round at {ticks[-1] * h:g} s is not before the end "
+                                 f"({sc.duration_s:g} s)")
+        times.extend(ticks.tolist())
+    if len(set(times)) != len(times):
+        raise ParameterError("firing.events: two rounds fall on the same base tick")
+    shot_times = np.sort(np.array(times, dtype=np.int64)) * h
+    if sc.firing.recoil_model == "pulse":
+        recoil = firing.pulse_recoil(gun, shot_times_s=shot_times)
+    elif sc.firing.recoil_model == "mechanism":
+        tt, ff = _mechanism(sc.firing.gun)
+        recoil = firing.table_recoil(tt, ff, shot_times)
+    else:
+        table = Path(sc.firing.table_file)
+        if not table.is_absolute():
+            table = source_path.parent / table
+        recoil = firing.load_measured_recoil(table, shot_times)
+    turret, turret_si = _turret(sc)
+
+    plant, psources = load_plant_preset(sc.actuator.plant_preset)
+    if sc.actuator.plant_overrides:
+        plant = with_overrides(plant, dict(sc.actuator.plant_overrides), "actuator.plant_overrides")
+    cascade, csources = load_control_preset(sc.actuator.control_preset)
+    if sc.actuator.control_overrides:
+        cascade = with_overrides(cascade, dict(sc.actuator.control_overrides), "actuator.control_overrides")
+    driver, dsources = load_driver_preset(sc.driver.preset)
+    if sc.driver.overrides:
+        driver = with_overrides(driver, dict(sc.driver.overrides), "driver.overrides")
+    foma, fsources = load_foma_preset(sc.controllers.preset)
+    if sc.controllers.overrides:
+        foma = with_overrides(foma, dict(sc.controllers.overrides), "controllers.overrides")
+    driver_ticks = positive_multiple("driver.period_s", driver.period_s, h, "base_step_s")
+    foma_ticks = positive_multiple("controllers.period_s", foma.period_s, h, "base_step_s")
+    cascade_ticks = positive_multiple(f"actuator control preset {sc.actuator.control_preset!r} sample_time_s",
+                                      cascade.sample_time_s, h, "base_step_s")
+    delay_ticks = whole_multiple("driver.reaction_delay_s", driver.reaction_delay_s, driver.period_s, "driver.period_s")
+    if h / sc.actuator.substeps > MAX_PLANT_SUBSTEP_S * (1 + MULTIPLE_RTOL):
+        raise ParameterError(f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the "
+                             f"plant's stable sub-step {MAX_PLANT_SUBSTEP_S:g} s")
+
+    m = sc.manoeuvre
+    man = m.model_dump(mode="json")
+    if isinstance(m, SteerStep):
+        whole_multiple("manoeuvre.time_s", m.time_s, driver.period_s, "driver.period_s")
+        man = {"kind": m.kind, "time_s": m.time_s, "wheel_angle_rad": deg(m.wheel_angle_deg)}
+
+    noise = {"yaw_rate_rad_s": deg(sc.sensors.yaw_rate_noise_deg_s), "heading_rad": deg(sc.sensors.heading_noise_deg),
+             "lateral_velocity_m_s": sc.sensors.lateral_velocity_noise_m_s, "position_m": sc.sensors.position_noise_m}
+    return Resolved(
+        scenario=sc, source_path=source_path, vehicle=veh,
+        sources={"vehicle": vsources, "gun": gsources, "plant": psources, "cascade": csources,
+                 "driver": dsources, "foma": fsources},
+        speed_m_s=km_h(sc.speed_km_h),
+        friction_ticks=np.array(f_ticks, dtype=np.int64), friction_scales=np.array(f_vals, dtype=np.float64),
+        gun=gun, recoil=recoil, shot_times_s=shot_times, turret=turret, turret_si=turret_si, manoeuvre_si=man,
+        plant=plant, cascade=cascade, driver=driver, foma=foma, sensor_noise_si=noise,
+        variants=_variants(sc, foma), base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
+        foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,
+        settling_band_rad_s=deg(sc.metrics.yaw_rate_settling_band_deg_s),
+    )

@@ -1,0 +1,246 @@
+"""Running a scenario: every variant through the composition root and the loop, metrics, table.
+
+Also the ``foma run | list | check | show`` sub-commands (wired in :mod:`scenarios.cli`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from scenarios.compose import PATH_MARGIN_M, ClosedLoop, build_closed_loop, shimmy_check, simulate
+from scenarios.manoeuvres import build_path
+from scenarios.metrics import METRIC_NAMES, compute_metrics
+from scenarios.outputs import write_outputs
+from scenarios.resolve import Resolved, resolve
+from scenarios.schema import list_library, load_scenario
+
+#: acceptance thresholds of the flagship (issue 4)
+ACCEPT_HEADING_REDUCTION = 0.70
+ACCEPT_LATERAL_END_REDUCTION = 0.80
+ACCEPT_FF_YAW_RATE_REDUCTION = 0.30
+ACCEPT_REAL_VS_IDEAL = 0.70
+
+
+@dataclass
+class VariantResult:
+    name: str
+    metrics: dict[str, Any]
+    design: dict[str, Any]
+    traces: np.ndarray
+    wall_time_s: float
+
+
+@dataclass
+class RunResult:
+    resolved: Resolved
+    variants: list[VariantResult]
+    checks: dict[str, Any] = field(default_factory=dict)
+
+    def by_name(self) -> dict[str, VariantResult]:
+        return {v.name: v for v in self.variants}
+
+
+def load_resolved(name_or_path: str | Path) -> Resolved:
+    sc, path = load_scenario(name_or_path)
+    return resolve(sc, path)
+
+
+def run_resolved(res: Resolved) -> RunResult:
+    """Build and run every variant (the actuator identification is shared between variants)."""
+    cache: dict = {}
+    length = res.speed_m_s * res.duration_s + PATH_MARGIN_M
+    path = build_path(res.scenario.manoeuvre, length)
+    results = []
+    for variant in res.variants:
+        closed = build_closed_loop(res, variant, cache)
+        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))  # compile (or load) outside the timing
+        t0 = time.perf_counter()
+        traces = simulate(closed)
+        wall = time.perf_counter() - t0
+        m = compute_metrics(traces, float(res.shot_times_s[0]), res.foma.feedforward.lead_s, res.base_step_s,
+                            res.foma_ticks, res.settling_band_rad_s, path)
+        results.append(VariantResult(variant.name, m, closed.design, traces, wall))
+    out = RunResult(res, results)
+    out.checks = limit_checks(out)
+    out.checks["shimmy"] = shimmy_check(res)
+    return out
+
+
+def limit_checks(run: RunResult) -> dict[str, Any]:
+    """Every correction within the configured angle and rate limits (with round-off slack 1e-9 rel)."""
+    lim = run.resolved.foma.limits
+    ok = {}
+    for v in run.variants:
+        ok[v.name] = (v.metrics["peak_correction_rad"] <= lim.angle_rad * (1 + 1e-9)
+                      and v.metrics["peak_correction_rate_rad_s"] <= lim.rate_rad_s * (1 + 1e-9))
+    return {"corrections_within_limits": ok}
+
+
+def reduction(base: float, value: float) -> float:
+    return 1.0 - value / base if base > 0 else float("nan")
+
+
+def acceptance(run: RunResult) -> dict[str, Any]:
+    """The issue's acceptance figures (for scenarios that have the default variants)."""
+    v = run.by_name()
+    need = {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"}
+    if not need <= set(v):
+        return {}
+    base = v["driver_only"].metrics
+    real = ["foma_pid", "foma_lqr", "foma_ff"]
+    head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in real + ["ideal_actuator"]}
+    lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in real + ["ideal_actuator"]}
+    best = max(real, key=lambda n: head[n])
+    ff_yaw = reduction(base["peak_yaw_rate_dev_rad_s"], v["foma_ff"].metrics["peak_yaw_rate_dev_rad_s"])
+    ratio = {n: head[n] / head["ideal_actuator"] for n in real}
+    return {
+        "best_real_variant": best,
+        "heading_dev_reduction": head,
+        "lateral_dev_at_end_reduction": lat,
+        "foma_ff_yaw_rate_dev_reduction": ff_yaw,
+        "heading_reduction_vs_ideal": ratio,
+        "pass": {
+            "best_heading_reduction_ge_70pct": head[best] >= ACCEPT_HEADING_REDUCTION,
+            "best_lateral_end_reduction_ge_80pct": lat[best] >= ACCEPT_LATERAL_END_REDUCTION,
+            "foma_ff_yaw_rate_reduction_ge_30pct": ff_yaw >= ACCEPT_FF_YAW_RATE_REDUCTION,
+            "real_variants_ge_70pct_of_ideal": {n: r >= ACCEPT_REAL_VS_IDEAL for n, r in ratio.items()},
+            "corrections_within_limits": all(run.checks["corrections_within_limits"].values()),
+        },
+    }
+
+
+def summary_dict(run: RunResult) -> dict[str, Any]:
+    res = run.resolved
+    return {
+        "scenario": res.as_dict(),
+        "variants": {v.name: {"metrics": v.metrics, "design": v.design, "wall_time_s": v.wall_time_s}
+                     for v in run.variants},
+        "checks": run.checks,
+        "acceptance": acceptance(run),
+        "trace_columns_note": "traces/<variant>.csv: column_angle_rad, motor_voltage_v, motor_current_a are empty "
+                              "(NaN) for the ideal actuator, which has no steering column or motor",
+    }
+
+
+def _fmt(value, scale: float = 1.0, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    return f"{value * scale:.{digits}f}"
+
+
+TABLE = (  # (metric, header, scale to human units, digits)
+    ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3),
+    ("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
+    ("peak_lateral_dev_m", "lat dev m", 1.0, 3),
+    ("lateral_dev_at_end_m", "lat end m", 1.0, 3),
+    ("peak_sideslip_rad", "beta deg", 180 / math.pi, 3),
+    ("peak_lateral_accel_m_s2", "a_y m/s2", 1.0, 2),
+    ("peak_correction_rad", "corr deg", 180 / math.pi, 2),
+    ("peak_correction_rate_rad_s", "corr deg/s", 180 / math.pi, 1),
+    ("yaw_rate_settling_time_s", "settle s", 1.0, 2),
+    ("peak_path_error_m", "path m", 1.0, 3),
+)
+
+
+def format_table(run: RunResult) -> str:
+    """The comparison table (human units) with the reduction against ``driver_only``."""
+    names = [v.name for v in run.variants]
+    width = max(14, max(len(n) for n in names) + 1)
+    head = f"{'variant':<{width}}" + "".join(f"{h:>12}" for _, h, _, _ in TABLE) + f"{'wall ms':>9}"
+    lines = [head, "-" * len(head)]
+    base = run.by_name().get("driver_only")
+    for v in run.variants:
+        lines.append(f"{v.name:<{width}}" + "".join(f"{_fmt(v.metrics[m], s, d):>12}" for m, _, s, d in TABLE)
+                     + f"{v.wall_time_s * 1e3:>9.0f}")
+    if base is not None:
+        lines.append("")
+        lines.append("reduction against driver_only (peak r dev / peak psi dev / lat dev at end):")
+        for v in run.variants:
+            if v.name == "driver_only":
+                continue
+            r = [reduction(base.metrics[m], v.metrics[m]) for m in
+                 ("peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "lateral_dev_at_end_m")]
+            lines.append(f"  {v.name:<{width}} " + " / ".join(f"{100 * x:5.1f} %" for x in r))
+    return "\n".join(lines)
+
+
+def format_acceptance(acc: dict[str, Any]) -> str:
+    if not acc:
+        return ""
+    p = acc["pass"]
+    best = acc["best_real_variant"]
+    lines = [
+        "acceptance (issue 4):",
+        f"  best real-actuator variant {best}: peak heading dev -{100 * acc['heading_dev_reduction'][best]:.1f} % "
+        f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), lateral dev at end "
+        f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % (>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",
+        f"  foma_ff peak yaw-rate dev -{100 * acc['foma_ff_yaw_rate_dev_reduction']:.1f} % "
+        f"(>= 30 %: {'yes' if p['foma_ff_yaw_rate_reduction_ge_30pct'] else 'NO'})",
+        "  heading-dev reduction relative to ideal_actuator: " + ", ".join(
+            f"{n} {100 * r:.0f} %{'' if p['real_variants_ge_70pct_of_ideal'][n] else ' (<70 %)'}"
+            for n, r in acc["heading_reduction_vs_ideal"].items()),
+        f"  all corrections within the limits: {'yes' if p['corrections_within_limits'] else 'NO'}",
+    ]
+    return "\n".join(lines)
+
+
+# --- sub-commands ---------------------------------------------------------------------------------
+
+def cmd_run(scenario: str, out: str | None) -> int:
+    res = load_resolved(scenario)
+    run = run_resolved(res)
+    shim = run.checks["shimmy"]
+    if not shim["stable"]:
+        print(f"foma run: warning: {shim['message']}", file=sys.stderr)
+    out_dir = Path(out) if out else Path("out") / res.scenario.name
+    target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
+    sc = res.scenario
+    print(f"{sc.name}: {sc.vehicle.preset}, {sc.speed_km_h:g} km/h, {sc.manoeuvre.kind}, "
+          f"{len(res.shot_times_s)} round(s) of {res.gun.name} from {res.shot_times_s[0]:g} s, "
+          f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms")
+    print(format_table(run))
+    acc = acceptance(run)
+    if acc:
+        print(format_acceptance(acc))
+    print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
+    return 0
+
+
+def cmd_list() -> int:
+    for name, desc in list_library():
+        print(f"{name:<34} {desc}")
+    return 0
+
+
+def cmd_check(scenario: str) -> int:
+    res = load_resolved(scenario)
+    cache: dict = {}
+    for variant in res.variants:
+        build_closed_loop(res, variant, cache)
+    shim = shimmy_check(res)
+    note = "" if shim["stable"] else f"; warning: {shim['message']}"
+    print(f"{res.source_path}: ok ({len(res.variants)} variant(s), {len(res.shot_times_s)} round(s), "
+          f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms){note}")
+    return 0
+
+
+def cmd_show(scenario: str) -> int:
+    res = load_resolved(scenario)
+    data = res.as_dict()
+    data.pop("sources")
+    print(yaml.safe_dump(_plain(data), sort_keys=False, width=110), end="")
+    return 0
+
+
+def _plain(obj):
+    from scenarios.outputs import _clean
+
+    return _clean(obj)
