@@ -107,7 +107,7 @@ def variant_root(variant: str) -> str:
 
 
 def _shade(rgb: tuple[int, int, int], lightness: float) -> list[int]:
-    return [int(round(c + (255 - c) * lightness)) for c in rgb]
+    return [round(c + (255 - c) * lightness) for c in rgb]
 
 
 def _flip(points: np.ndarray) -> np.ndarray:
@@ -242,14 +242,16 @@ def _send_shots(rec: rr.RecordingStream, variant: str, shots: list[tuple[float, 
     rr.send_columns(
         f"{variant_root(variant)}/topdown/recoil",
         indexes=[rr.TimeColumn(TIMELINE, duration=times)],
-        columns=rr.Arrows2D.columns(origins=np.concatenate(origins), vectors=np.concatenate(vectors)).partition(lengths),
+        columns=rr.Arrows2D.columns(origins=np.concatenate(origins), vectors=np.concatenate(vectors)).partition(
+            lengths
+        ),
         recording=rec,
     )
 
 
 def _decimation(times_s: np.ndarray) -> int:
     dt = float(np.median(np.diff(times_s))) if times_s.size > 1 else PATH_POINT_SPACING_S
-    return max(1, int(round(PATH_POINT_SPACING_S / dt)))
+    return max(1, round(PATH_POINT_SPACING_S / dt))
 
 
 def log_run(rec: rr.RecordingStream, run: RunData) -> None:
@@ -264,7 +266,7 @@ def log_run(rec: rr.RecordingStream, run: RunData) -> None:
         _send_samples(rec, variant, cols, derived, gun, hull_polygons(run.summary, cols))
         t = cols["time_s"]
         step = _decimation(t)
-        block = max(1, int(round(BLOCK_S / float(np.median(np.diff(t))))))
+        block = max(1, round(BLOCK_S / float(np.median(np.diff(t)))))
         ends = list(range(block, t.size, block))
         if not ends or ends[-1] != t.size - 1:
             ends.append(t.size - 1)
@@ -273,7 +275,9 @@ def log_run(rec: rr.RecordingStream, run: RunData) -> None:
         paths = [np.vstack((xy[: e + 1 : step], xy[e])) for e in ends]
         refs = [np.vstack((ref[: e + 1 : step], ref[e])) for e in ends]
         _send_paths(rec, variant, t[ends], paths, refs)
-        shots = [(float(t[k]), xy[k].copy(), _world_force(cols, int(k), gun)) for k in shot_indices(cols["recoil_force_n"])]
+        shots = [
+            (float(t[k]), xy[k].copy(), _world_force(cols, int(k), gun)) for k in shot_indices(cols["recoil_force_n"])
+        ]
         _send_shots(rec, variant, shots, scale)
 
 
@@ -350,11 +354,11 @@ class LiveSink:
         self.summary = summary or {}
         self.columns: tuple[str, ...] = TRACE_COLUMNS + tuple(c for c in extra_columns if c not in TRACE_COLUMNS)
         self.index = {c: i for i, c in enumerate(self.columns)}
-        self.capacity = max(1, int(round(block_s / base_step_s)))
+        self.capacity = max(1, round(block_s / base_step_s))
         self._buf = np.zeros((self.capacity, len(self.columns)))
         self._n = 0
         self._tracker = ReferenceTracker()
-        self._path_step = max(1, int(round(PATH_POINT_SPACING_S / base_step_s)))
+        self._path_step = max(1, round(PATH_POINT_SPACING_S / base_step_s))
         self._path_cap = 4096
         self._path = np.zeros((self._path_cap, 2))
         self._ref = np.zeros((self._path_cap, 2))
@@ -471,7 +475,7 @@ def synthetic_run(duration_s: float = 10.0, step_s: float = 1e-3, variants: Sequ
                   shot_times_s: Sequence[float] = (2.0,)) -> RunData:  # fmt: skip
     """A physically plausible run (40 km/h straight, broadside shots), for tests and timing."""
     variants = list(variants or ("driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"))
-    t = np.arange(int(round(duration_s / step_s)) + 1) * step_s
+    t = np.arange(round(duration_s / step_s) + 1) * step_s
     speed = 40 / 3.6
     traces = {}
     for i, v in enumerate(variants):
@@ -522,12 +526,39 @@ def measure_logging_share(out: str | os.PathLike[str], simulation_s: float | Non
     return result
 
 
+def measure_scenario(scenario: str, out: str | os.PathLike[str]) -> dict[str, float]:
+    """Run a scenario with ``scenarios.run`` (issue 4) and time the recording of its in-memory traces."""
+    from scenarios.loop import ALL_COLUMNS
+    from scenarios.run import load_resolved, run_resolved, summary_dict
+
+    t0 = time.perf_counter()
+    result = run_resolved(load_resolved(scenario))
+    total_s = time.perf_counter() - t0
+    simulation_s = sum(v.wall_time_s for v in result.variants)
+    traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T)) for v in result.variants}
+    t1 = time.perf_counter()
+    write_recording(traces=traces, summary=summary_dict(result), out=out)
+    log_s = time.perf_counter() - t1
+    return {"logging_s": log_s, "simulation_s": simulation_s, "run_total_s": total_s,
+            "share": log_s / (log_s + simulation_s), "share_of_command": log_s / (log_s + total_s),
+            "file_mb": Path(out).stat().st_size / 1e6}  # fmt: skip
+
+
 def _main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="time the run.rrd logging of a 10 s, 1 ms, 5-variant run")
     parser.add_argument("--out", default="/tmp/foma_logging_benchmark.rrd")
+    parser.add_argument("--scenario", default=None, help="run this scenario (foma run) and log its traces")
     parser.add_argument("--simulation-s", type=float, default=None,
                         help="wall time of the simulation of the same run, for the share")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.scenario:
+        r = measure_scenario(args.scenario, args.out)
+        print(
+            f"logging {r['logging_s']:.3f} s ({r['file_mb']:.1f} MB); simulation loops {r['simulation_s']:.3f} s, "
+            f"whole run incl. design and compile {r['run_total_s']:.2f} s; logging share "
+            f"{100 * r['share']:.1f} % of loops+logging, {100 * r['share_of_command']:.1f} % of run+logging"
+        )
+        return 0
     r = measure_logging_share(args.out, args.simulation_s)
     line = f"logging {r['logging_s']:.3f} s, {r['file_mb']:.1f} MB"
     if "share" in r:

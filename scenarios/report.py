@@ -256,4 +256,3 @@ def write_report(folder: str | os.PathLike[str] | RunData) -> Path:
             (tmp_dir / f"{name}.png").write_bytes(data)
         tmp_html.write_text(text, encoding="utf-8")
     return run.folder / REPORT_NAME
-

@@ -56,7 +56,11 @@ _KNOWN_COLOURS: dict[str, tuple[int, int, int]] = {
     "ideal_actuator": (148, 103, 189),
 }
 _EXTRA_COLOURS: tuple[tuple[int, int, int], ...] = (
-    (214, 39, 40), (140, 86, 75), (227, 119, 194), (188, 189, 34), (23, 190, 207),
+    (214, 39, 40),
+    (140, 86, 75),
+    (227, 119, 194),
+    (188, 189, 34),
+    (23, 190, 207),
 )
 
 Traces = dict[str, np.ndarray]

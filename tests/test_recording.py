@@ -199,7 +199,7 @@ def test_bad_run_folders(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert "yaw_rate_rad_s" in _expect_bad(d, capsys)
     d = copy("non_numeric")
     lines = (d / "traces" / "driver_only.csv").read_text().splitlines()
-    lines[3] = "abc" + lines[3][lines[3].index(","):]
+    lines[3] = "abc" + lines[3][lines[3].index(",") :]
     (d / "traces" / "driver_only.csv").write_text("\n".join(lines))
     assert "non-numeric" in _expect_bad(d, capsys)
     d = copy("no_traces")
