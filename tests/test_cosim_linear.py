@@ -1,0 +1,124 @@
+"""Ideal-actuator linear case against python-control's simulation of the same linear system.
+
+Vehicle with linear tyres (relaxation and roll on: both linear), ideal actuator, open-loop steer step
+by the "driver" and a 105 mm shot, FOMA LQR in the loop. The oracle is built from
+:func:`vehicle.linearize` only: the plant sampled at the FOMA period with a zero-order hold for the
+steering input (exact: the ideal actuator holds the command between FOMA ticks, the driver's ticks
+are FOMA ticks) and a first-order hold for the recoil loads (exact: the catalogue trapezoid is
+linear between its corners at 0, 5, 40, 45 ms after the shot, all on FOMA ticks), the static LQR
+gain closed around the error outputs, and ``control.forced_response``.
+
+By linearity the errors against the intended motion (the nominal model's response to the driver's
+steering) are the closed loop's response to the recoil alone, and the total motion is the intended
+one plus the errors.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+import vehicle
+from foma_control.design import lqr_design
+from scenarios.compose import build_closed_loop, simulate
+from scenarios.loop import COL
+from scenarios.resolve import resolve
+from scenarios.schema import parse_scenario
+
+GEOMETRY = {"ring_centre_x_m": 0.5, "ring_centre_y_m": 0.0, "ring_centre_z_m": 0.9,
+            "trunnion_forward_m": 0.0, "trunnion_height_m": 0.0}
+STEER_DEG = 0.1
+SHOT_S = 1.0
+
+
+@pytest.fixture(scope="module")
+def case():
+    data = {
+        "schema_version": 1, "name": "linear_oracle",
+        "vehicle": {"preset": "8x8_boxer_like", "overrides": {"tyre.model": "linear"}}, "speed_km_h": 40.0,
+        "manoeuvre": {"kind": "steer_step", "time_s": 0.5, "wheel_angle_deg": STEER_DEG},
+        "turret": {"mode": "fixed", "geometry": GEOMETRY, "azimuth_deg": 90.0},
+        "firing": {"gun": "105mm_class", "recoil_model": "pulse", "events": [{"time_s": SHOT_S}]},
+        "actuator": {"kind": "ideal"},
+        # wide limits: the oracle is linear, so the limiter must never act
+        "controllers": {"overrides": {"limits.angle_rad": 0.5, "limits.rate_rad_s": 10.0}},
+        "variants": [{"name": "lqr_ideal", "feedback": "lqr", "actuator": "ideal"}],
+        "duration_s": 3.0, "seed": 0,
+    }
+    res = resolve(parse_scenario(data, "oracle"), Path("oracle.yaml"))
+    traces = simulate(build_closed_loop(res, res.variants[0]))
+    return res, traces
+
+
+def _oracle(res):
+    veh, u, period = res.vehicle, res.speed_m_s, res.foma.period_s
+    lin = vehicle.linearize(veh, u, tyre_relaxation=True, roll=True, path=True)
+    outs = ["lateral_velocity_m_s", "yaw_rate_rad_s", "heading_rad", "lateral_offset_m"]
+    rows = [list(lin.output_labels).index(o) for o in outs]
+    lin = control.ss(lin.A, lin.B, np.asarray(lin.C)[rows], np.asarray(lin.D)[rows])
+    steer = control.c2d(lin[:, 0], period, method="zoh")
+    dist = control.c2d(lin[:, 1:], period, method="foh")
+    gain = lqr_design(veh, u, 0.0, res.foma.lqr, period).gain  # u = -K e, e over `outs`
+    n1, n2 = steer.nstates, dist.nstates
+    a = np.block([[steer.A, np.zeros((n1, n2))], [np.zeros((n2, n1)), dist.A]])
+    c = np.hstack([steer.C, dist.C])
+    b_c = np.vstack([steer.B, np.zeros((n2, 1))])
+    b_d = np.vstack([np.zeros((n1, 3)), dist.B])
+    # closed loop on the errors: c_k = -K e_k, e_k = C x_k + D_d d_k
+    k_row = gain.reshape(1, -1)
+    a_cl = a - b_c @ k_row @ c
+    b_cl = b_d - b_c @ k_row @ np.asarray(dist.D)
+    c_cl = np.vstack([c, -k_row @ c])
+    d_cl = np.vstack([np.asarray(dist.D), -k_row @ np.asarray(dist.D)])
+    closed = control.ss(a_cl, b_cl, c_cl, d_cl, period)
+    t = np.arange(int(round(res.duration_s / period)) + 1) * period
+    from firing import firing_loads
+    from firing.loadpath import FY, MX, MZ
+
+    loads = np.array([firing_loads(tk, 0.0, res.recoil, res.turret) for tk in t])
+    d = np.vstack([loads[:, FY], loads[:, MZ], loads[:, MX]])
+    err = control.forced_response(closed, timepts=t, inputs=d)
+    driver = np.where(t >= 0.5 - 1e-12, np.radians(STEER_DEG), 0.0)
+    intended = control.forced_response(steer, timepts=t, inputs=driver)
+    return t, np.asarray(err.outputs), np.asarray(intended.outputs)
+
+
+def test_loop_matches_python_control(case):
+    res, tr = case
+    t, err, intended = _oracle(res)
+    rows = np.arange(t.size) * res.foma_ticks
+    assert np.allclose(tr[rows, COL["time_s"]], t, rtol=0, atol=1e-12)
+    loop = {
+        "yaw_rate_error": tr[rows, COL["yaw_rate_rad_s"]] - tr[rows, COL["yaw_rate_ref_rad_s"]],
+        "heading_error": tr[rows, COL["heading_dev_rad"]],
+        "lateral_velocity": tr[rows, COL["lateral_velocity_m_s"]],
+        "yaw_rate": tr[rows, COL["yaw_rate_rad_s"]],
+        "correction": tr[rows, COL["foma_correction_rad"]],
+        "lateral_error": tr[rows, COL["lateral_dev_m"]],
+    }
+    oracle = {
+        "yaw_rate_error": err[1], "heading_error": err[2], "lateral_velocity": err[0] + intended[0],
+        "yaw_rate": err[1] + intended[1], "correction": err[4], "lateral_error": err[3],
+    }
+    # The limiter never acted (a linear oracle needs that).
+    assert np.abs(loop["correction"]).max() < 0.5 * res.foma.limits.angle_rad
+    # Tolerance: the loop integrates exact planar kinematics (world X/Y with cos/sin of the heading)
+    # and measures the lateral error in the intended path's frame; python-control's model is the
+    # small-heading linearisation. With |heading| <= 0.02 rad here the two differ by O(psi^2/2) =
+    # 2e-4 of the lateral quantities, and through the LQR's lateral gain by the same order in the rest.
+    # RK4 at 1 ms (|h lambda| <= 0.015 for the fastest, relaxation, mode) contributes < 1e-9.
+    assert np.abs(tr[:, COL["heading_rad"]]).max() < 0.02
+    for name in loop:
+        scale = np.abs(oracle[name]).max()
+        assert scale > 0.0, name
+        rel = np.abs(loop[name] - oracle[name]).max() / scale
+        print(f"{name}: max relative difference {rel:.2e}")
+        assert rel <= 2e-4, name
+    # Before the shot the errors vanish: the reference model is the plant's own linear model, sampled
+    # exactly (zero-order hold), while the plant is integrated with RK4 at 1 ms; RK4's global error on
+    # the 0.1 deg steer response is of order (h lambda)^4 ~ 1e-8 of the yaw rate.
+    pre = t < SHOT_S - 1e-9
+    assert np.abs(loop["yaw_rate_error"][pre]).max() <= 1e-7 * np.abs(loop["yaw_rate"]).max()
