@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/foma validate --out out/validation
+	$(VENV)/bin/foma run scenarios/library/broadside_105mm_8x8.yaml --out out/broadside_105mm_8x8 --report
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

@@ -46,7 +46,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from scenarios.run import cmd_run
 
-    return cmd_run(args.scenario, args.out)
+    return cmd_run(args.scenario, args.out, rrd=not args.no_rrd, view=args.view, report=args.report)
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -71,6 +71,9 @@ def _add_scenario_commands(sub) -> None:
     run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
     run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
     run.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>)")
+    run.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording DIR/run.rrd")
+    run.add_argument("--view", action="store_true", help="open the recording in the Rerun viewer afterwards")
+    run.add_argument("--report", action="store_true", help="also write DIR/report.html and DIR/figures/*.png")
     run.set_defaults(func=_cmd_run)
     lst = sub.add_parser("list", help="list the bundled scenarios")
     lst.set_defaults(func=_cmd_list)

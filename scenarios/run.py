@@ -194,7 +194,12 @@ def format_acceptance(acc: dict[str, Any]) -> str:
 
 # --- sub-commands ---------------------------------------------------------------------------------
 
-def cmd_run(scenario: str, out: str | None) -> int:
+def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False) -> int:
+    """``foma run``: run every variant, write summary and traces, then the recording and report.
+
+    The recording (``run.rrd``) and the report are written after the traces, each
+    atomically, from the in-memory traces (so they hold the exact deviation columns).
+    """
     res = load_resolved(scenario)
     run = run_resolved(res)
     shim = run.checks["shimmy"]
@@ -211,6 +216,21 @@ def cmd_run(scenario: str, out: str | None) -> int:
     if acc:
         print(format_acceptance(acc))
     print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
+    if rrd or view:
+        from scenarios.loop import ALL_COLUMNS
+        from scenarios.recording import write_recording
+
+        traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
+        write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")
+        print(f"wrote {target}/run.rrd")
+    if report:
+        from scenarios.report import write_report
+
+        print(f"wrote {write_report(target)}")
+    if view:
+        from scenarios.recording import open_viewer
+
+        return open_viewer(target / "run.rrd")
     return 0
 
 
