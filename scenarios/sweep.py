@@ -1,0 +1,845 @@
+"""Scenario sweeps: a base scenario plus parameters varied by dotted path, run in parallel, resumable.
+
+A sweep file (YAML, validated like the scenarios: unknown keys rejected, the field path in every
+error) names a base scenario, fixed ``overrides`` applied to every run, and ``parameters``, each a
+dotted path into the scenario as written (``turret.azimuth_deg``, ``road.friction_scale``,
+``actuator.plant_overrides.wheel_damping_nm_s_per_rad``, ``firing.events.0.time_s``: an integer
+segment indexes a list). The runs are
+
+- ``grid``: the Cartesian product of every parameter's ``values`` (or ``linspace``), the first
+  parameter varying slowest;
+- ``lhs``: a seeded Latin hypercube (:class:`scipy.stats.qmc.LatinHypercube`) of ``samples`` points;
+- ``random``: ``samples`` independent uniform points from ``numpy.random.default_rng(seed)``.
+
+For sampling, ``low``/``high`` give a continuous uniform range (``integer: true`` rounds it) and
+``values``/``linspace`` a discrete set drawn with equal probability. The same seed gives the same
+runs.
+
+Every run executes every variant of its scenario through :func:`scenarios.run.run_resolved` (the
+same code and metrics as ``foma run``). Its **run id** is a SHA-256 over the validated scenario
+(every default filled in), the bytes of the recoil table it names, and the bytes of every preset
+data file of the project: the same inputs give the same id, a changed preset gives a new one.
+
+Output ``DIR/results.parquet``: one row per completed run (sorted by ``run_index``): ``run_id``,
+``run_index``, one column per parameter (named by its path), ``error`` (null, or the one-line reason
+a run could not be built), ``wall_time_s``, ``source_digest`` (code version), and
+``<variant>.<metric>`` for every variant and metric (SI units, as in ``summary.json``). Completed
+rows are written in chunks; each chunk rewrites the table to a temporary file that is then renamed
+over ``results.parquet``, so the file is always a complete, consistent table of finished runs, also
+after an interruption (Ctrl-C, a killed process: at most the rows of the last unfinished chunk are
+lost). Running the same sweep into the same folder again skips every run whose id is in the table.
+
+Executors: ``local`` (:class:`concurrent.futures.ProcessPoolExecutor`, ``spawn`` start method,
+one BLAS thread per worker; each worker loads the compiled loop once in its initializer and keeps
+it; ``--workers 0`` runs in this process) and ``dask`` (``distributed``; ``--scheduler ADDRESS`` for
+an existing cluster, whose workers must have foma installed, else a ``LocalCluster`` on 127.0.0.1).
+Both run the same function on the same inputs, so the results are identical.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+import typing
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from scenarios.parameters import ParameterError, read_yaml_mapping
+
+SWEEP_SCHEMA_VERSION = 1
+SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
+RESULTS_FILE = "results.parquet"
+#: metric keys of :func:`scenarios.metrics.compute_metrics`, in table order
+METRIC_KEYS = (
+    "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_lateral_dev_m", "lateral_dev_at_end_m",
+    "peak_sideslip_rad", "peak_lateral_accel_m_s2", "peak_correction_rad", "peak_correction_rate_rad_s",
+    "yaw_rate_settling_time_s", "peak_path_error_m", "path_error_at_end_m",
+)
+#: per-variant extras besides the metrics
+VARIANT_EXTRAS = ("wall_time_s", "corrections_within_limits")
+#: project data files hashed into every run id (presets and tables a scenario can name)
+_DATA_PACKAGES = ("steering", "vehicle", "firing", "foma_control")
+_DATA_SUFFIXES = (".yaml", ".yml", ".csv")
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+Scalar = Union[bool, int, float, str]
+
+
+# --------------------------------------------------------------------------------- schema
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+class Linspace(_Strict):
+    start: float
+    stop: float
+    num: int = Field(ge=1, le=1_000_000)
+
+    def values(self) -> list[float]:
+        return [float(v) for v in np.linspace(self.start, self.stop, self.num)]
+
+
+class SweepParameter(_Strict):
+    path: str = Field(pattern=r"^[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*$")
+    values: list[Scalar] | None = Field(default=None, min_length=1)
+    linspace: Linspace | None = None
+    low: float | None = None
+    high: float | None = None
+    integer: bool = False
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> "SweepParameter":
+        kinds = [self.values is not None, self.linspace is not None, self.low is not None or self.high is not None]
+        if sum(kinds) != 1:
+            raise ValueError("give exactly one of values, linspace or low/high")
+        if kinds[2]:
+            if self.low is None or self.high is None:
+                raise ValueError("low and high go together")
+            if not self.high > self.low:
+                raise ValueError("high must be greater than low")
+        elif self.integer:
+            raise ValueError("integer: only with low/high")
+        return self
+
+    @property
+    def continuous(self) -> bool:
+        return self.low is not None
+
+    def choices(self) -> list[Any]:
+        return list(self.values) if self.values is not None else self.linspace.values()
+
+
+class Sampling(_Strict):
+    method: Literal["grid", "lhs", "random"] = "grid"
+    samples: int | None = Field(default=None, ge=1, le=1_000_000)
+    seed: int | None = Field(default=None, ge=0, le=2**63 - 1)
+
+    @model_validator(mode="after")
+    def _needs(self) -> "Sampling":
+        if self.method == "grid" and (self.samples is not None or self.seed is not None):
+            raise ValueError("samples and seed are for lhs and random sampling, not grid")
+        if self.method != "grid" and (self.samples is None or self.seed is None):
+            raise ValueError(f"{self.method} sampling needs samples and seed")
+        return self
+
+
+class Sweep(_Strict):
+    """A sweep file, as written in YAML."""
+
+    schema_version: int
+    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$")
+    description: str = ""
+    base: str = Field(description="scenario file, relative to the sweep file, or a bundled scenario's name")
+    overrides: dict[str, Any] = Field(default_factory=dict, description="dotted path -> value, every run")
+    parameters: list[SweepParameter] = Field(min_length=1)
+    sampling: Sampling = Field(default_factory=Sampling)
+    max_runs: int = Field(default=100_000, ge=1, le=10_000_000, description="refuse plans larger than this")
+
+    @field_validator("schema_version")
+    @classmethod
+    def _version(cls, v: int) -> int:
+        if v != SWEEP_SCHEMA_VERSION:
+            raise ValueError(f"unsupported sweep schema version {v} (this foma reads {SWEEP_SCHEMA_VERSION})")
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Sweep":
+        paths = [p.path for p in self.parameters]
+        dup = sorted({p for p in paths if paths.count(p) > 1})
+        if dup:
+            raise ValueError(f"parameters: duplicate path(s) {dup}")
+        if self.sampling.method == "grid":
+            for i, p in enumerate(self.parameters):
+                if p.continuous:
+                    raise ValueError(f"parameters.{i}: grid sampling needs values or linspace (low/high are "
+                                     f"for lhs and random)")
+        for p in paths:
+            if p == "variants" or p.startswith("variants."):
+                raise ValueError("parameters: the variants cannot vary within a sweep (one table layout)")
+        return self
+
+
+def _models_in(annotation):
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        yield annotation
+    for arg in typing.get_args(annotation):
+        yield from _models_in(arg)
+
+
+def _sweep_vocabulary() -> list[str]:
+    out: set[str] = set()
+    todo = [Sweep]
+    while todo:
+        model = todo.pop()
+        for name, f in model.model_fields.items():
+            out.add(name)
+            todo.extend(m for m in _models_in(f.annotation) if m is not model)
+    return sorted(out)
+
+
+def format_sweep_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = [str(p) for p in first["loc"]]
+    path = ".".join(loc) or "(top level)"
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        close = difflib.get_close_matches(loc[-1], _sweep_vocabulary(), n=1) if loc else []
+        msg = "unknown key" + (f" (did you mean {close[0]!r}?)" if close else "")
+    elif first["type"] == "missing":
+        msg = "required field missing"
+    text = f"{path}: {msg}"
+    if first["type"] not in ("missing", "extra_forbidden") and "input" in first:
+        shown = repr(first["input"])
+        if len(shown) <= 40 and not isinstance(first["input"], dict):
+            text += f" (got {shown})"
+    return " ".join(text.split())
+
+
+# ------------------------------------------------------------------------- dotted paths
+
+def set_path(data: dict, path: str, value: Any, where: str) -> None:
+    """Set ``data[a][b]...= value`` for ``path = "a.b..."`` (integer segments index lists)."""
+    parts = path.split(".")
+    node: Any = data
+    for i, key in enumerate(parts):
+        last = i == len(parts) - 1
+        here = ".".join(parts[: i + 1])
+        if isinstance(node, list):
+            if not key.isdigit():
+                raise ParameterError(f"{where}: {path}: {here[: -len(key) - 1] or key} is a list, "
+                                     f"{key!r} is not an index")
+            idx = int(key)
+            if idx >= len(node):
+                raise ParameterError(f"{where}: {path}: index {idx} out of range (the list has {len(node)} item(s))")
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+        elif isinstance(node, dict):
+            if last:
+                node[key] = value
+            else:
+                if key not in node or node[key] is None:
+                    node[key] = {}
+                node = node[key]
+        else:
+            raise ParameterError(f"{where}: {path}: {'.'.join(parts[:i])} is a value, not a section")
+
+
+# --------------------------------------------------------------------------------- plan
+
+@dataclass(frozen=True)
+class RunSpec:
+    index: int
+    run_id: str
+    inputs: dict[str, Any]
+    scenario: dict[str, Any]  # validated scenario, JSON-able (model_dump)
+
+
+@dataclass(frozen=True)
+class Plan:
+    sweep: Sweep
+    sweep_path: Path
+    base_path: Path
+    runs: tuple[RunSpec, ...]
+    variants: tuple[str, ...]
+
+    @property
+    def parameter_paths(self) -> tuple[str, ...]:
+        return tuple(p.path for p in self.sweep.parameters)
+
+
+def load_sweep(path: str | Path) -> tuple[Sweep, Path]:
+    p = Path(path)
+    if not p.is_file() and p.suffix == "" and p.parent == Path(".") and (SWEEP_LIBRARY_DIR / f"{p}.yaml").is_file():
+        p = SWEEP_LIBRARY_DIR / f"{p}.yaml"
+    if not p.is_file():
+        raise ParameterError(f"{path}: no such file")
+    data = read_yaml_mapping(p)
+    try:
+        return Sweep.model_validate(data), p.resolve()
+    except ValidationError as err:
+        raise ParameterError(f"{p}: {format_sweep_error(err)}") from None
+
+
+def _base_path(sweep: Sweep, sweep_path: Path) -> Path:
+    from scenarios.schema import scenario_path
+
+    rel = sweep_path.parent / sweep.base
+    if rel.is_file():
+        return rel.resolve()
+    try:
+        return scenario_path(sweep.base).resolve()
+    except ParameterError:
+        raise ParameterError(f"{sweep_path}: base: no scenario file {sweep.base!r} (relative to the sweep file) "
+                             f"and no bundled scenario of that name") from None
+
+
+def sample_points(sweep: Sweep) -> list[tuple[Any, ...]]:
+    """The parameter values of every run, in run order (reproducible from the seed)."""
+    params = sweep.parameters
+    s = sweep.sampling
+    if s.method == "grid":
+        sizes = [len(p.choices()) for p in params]
+        if math.prod(sizes) > sweep.max_runs:
+            raise ParameterError(f"the grid has {math.prod(sizes)} runs, more than max_runs {sweep.max_runs}")
+        return list(itertools.product(*(p.choices() for p in params)))
+    if s.samples > sweep.max_runs:
+        raise ParameterError(f"sampling.samples {s.samples} is more than max_runs {sweep.max_runs}")
+    if s.method == "lhs":
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=len(params), seed=np.random.default_rng(s.seed)).random(s.samples)
+    else:
+        u = np.random.default_rng(s.seed).random((s.samples, len(params)))
+    points = []
+    for row in u:
+        point = []
+        for p, x in zip(params, row):
+            if p.continuous:
+                v = p.low + float(x) * (p.high - p.low)
+                point.append(int(min(round(v), math.floor(p.high))) if p.integer else float(v))
+            else:
+                ch = p.choices()
+                point.append(ch[min(int(x * len(ch)), len(ch) - 1)])
+        points.append(tuple(point))
+    return points
+
+
+_DATA_DIGEST: str | None = None
+
+
+def data_digest() -> str:
+    """SHA-256 over every preset/table file of the packages a scenario names presets from."""
+    global _DATA_DIGEST
+    if _DATA_DIGEST is None:
+        root = Path(__file__).resolve().parent.parent
+        h = hashlib.sha256()
+        for pkg in _DATA_PACKAGES:
+            for f in sorted((root / pkg).rglob("*")):
+                if f.suffix in _DATA_SUFFIXES and f.is_file() and "__pycache__" not in f.parts:
+                    h.update(str(f.relative_to(root)).encode())
+                    h.update(f.read_bytes())
+        _DATA_DIGEST = h.hexdigest()
+    return _DATA_DIGEST
+
+
+def run_id_of(scenario: dict[str, Any], base_path: Path) -> str:
+    h = hashlib.sha256()
+    h.update(json.dumps(scenario, sort_keys=True, separators=(",", ":")).encode())
+    table = (scenario.get("firing") or {}).get("table_file")
+    if table:
+        tp = Path(table) if Path(table).is_absolute() else base_path.parent / table
+        if tp.is_file():
+            h.update(tp.read_bytes())
+    h.update(data_digest().encode())
+    return h.hexdigest()[:20]
+
+
+def _describe(paths: Iterable[str], values: Iterable[Any]) -> str:
+    return ", ".join(f"{p}={v!r}" for p, v in zip(paths, values))
+
+
+def expand(sweep: Sweep, sweep_path: Path) -> Plan:
+    """Every run of the sweep, each validated as a scenario (the first failure is a one-line error)."""
+    from scenarios.schema import DEFAULT_VARIANTS, parse_scenario
+
+    base_path = _base_path(sweep, sweep_path)
+    base = read_yaml_mapping(base_path)
+    for key, value in sweep.overrides.items():
+        set_path(base, key, value, f"{sweep_path}: overrides")
+    paths = [p.path for p in sweep.parameters]
+    runs = []
+    seen: dict[str, int] = {}
+    variants: tuple[str, ...] | None = None
+    for index, point in enumerate(sample_points(sweep)):
+        data = json.loads(json.dumps(base))
+        for i, (path, value) in enumerate(zip(paths, point)):
+            set_path(data, path, value, f"{sweep_path}: parameters.{i}.path")
+        try:
+            sc = parse_scenario(data, base_path.name)
+        except ParameterError as exc:
+            raise ParameterError(f"{sweep_path}: run {index} ({_describe(paths, point)}): {exc}") from None
+        dumped = sc.model_dump(mode="json")
+        rid = run_id_of(dumped, base_path)
+        if rid in seen:
+            continue  # a repeated point (e.g. integer rounding): one run
+        seen[rid] = index
+        names = tuple(v if isinstance(v, str) else v["name"] for v in dumped["variants"]) or DEFAULT_VARIANTS
+        variants = names if variants is None else variants
+        runs.append(RunSpec(index=len(runs), run_id=rid, inputs=dict(zip(paths, point)), scenario=dumped))
+    return Plan(sweep=sweep, sweep_path=sweep_path, base_path=base_path, runs=tuple(runs), variants=variants or ())
+
+
+def load_plan(path: str | Path) -> Plan:
+    sweep, p = load_sweep(path)
+    return expand(sweep, p)
+
+
+# ------------------------------------------------------------------------------ one run
+
+def _task(plan: Plan, spec: RunSpec) -> dict[str, Any]:
+    return {"run_id": spec.run_id, "index": spec.index, "scenario": spec.scenario, "source": str(plan.base_path)}
+
+
+def run_task(task: dict[str, Any]) -> dict[str, Any]:
+    """Run every variant of one sweep run (picklable; the same function for every executor)."""
+    from scenarios.resolve import resolve
+    from scenarios.run import run_resolved
+    from scenarios.schema import parse_scenario
+
+    t0 = time.perf_counter()
+    out: dict[str, Any] = {"run_id": task["run_id"], "index": task["index"], "error": None, "metrics": {}}
+    try:
+        sc = parse_scenario(task["scenario"], task["source"])
+        res = resolve(sc, Path(task["source"]))
+        run = run_resolved(res)
+    except ParameterError as exc:  # a run that cannot be built: recorded, not fatal for the sweep
+        out["error"] = str(exc)
+    else:
+        within = run.checks.get("corrections_within_limits", {})
+        for v in run.variants:
+            for key in METRIC_KEYS:
+                out["metrics"][f"{v.name}.{key}"] = v.metrics.get(key)
+            out["metrics"][f"{v.name}.wall_time_s"] = v.wall_time_s
+            out["metrics"][f"{v.name}.corrections_within_limits"] = bool(within.get(v.name, False))
+    out["wall_time_s"] = time.perf_counter() - t0
+    return out
+
+
+def _single_thread_env() -> dict[str, str]:
+    return {k: "1" for k in _THREAD_VARIABLES}
+
+
+def _worker_init(warm_task: dict[str, Any] | None) -> None:
+    """Worker start: one BLAS thread, then load the compiled loop once (kept for every later run)."""
+    for k, v in _single_thread_env().items():
+        os.environ.setdefault(k, v)
+    if warm_task is None:
+        return
+    from scenarios.compose import ClosedLoop, build_closed_loop, simulate
+    from scenarios.resolve import resolve
+    from scenarios.schema import parse_scenario
+
+    try:
+        res = resolve(parse_scenario(warm_task["scenario"], warm_task["source"]), Path(warm_task["source"]))
+        closed = build_closed_loop(res, res.variants[0], {})
+        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))
+    except ParameterError:
+        pass  # the run itself reports it
+
+
+# ----------------------------------------------------------------------------- executors
+
+@contextlib.contextmanager
+def _env(values: dict[str, str]):
+    old = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _iter_inline(tasks: list[dict[str, Any]]) -> Iterator[dict[str, Any]]:
+    for t in tasks:
+        yield run_task(t)
+
+
+def _iter_local(tasks: list[dict[str, Any]], workers: int) -> Iterator[dict[str, Any]]:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    ctx = multiprocessing.get_context("spawn")
+    with _env(_single_thread_env()):
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                   initargs=(tasks[0],))
+        futures = [pool.submit(run_task, t) for t in tasks]
+    try:
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _iter_dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ParameterError("--executor dask: the 'distributed' package is not installed "
+                             "(pip install dask distributed)") from None
+    cluster = None
+    with _env(_single_thread_env()):
+        if scheduler:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        else:
+            cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1, host="127.0.0.1",
+                                   dashboard_address=None, processes=True)
+            client = Client(cluster)
+    try:
+        client.run(_worker_init, tasks[0])
+        futures = client.map(run_task, tasks, pure=False)
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        finally:
+            client.cancel(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ------------------------------------------------------------------------------- table
+
+def _source_digest() -> str:
+    from scenarios.jit import source_digest
+
+    return source_digest()
+
+
+def _column_type(values: list[Any]):
+    import pyarrow as pa
+
+    if all(isinstance(v, bool) for v in values):
+        return pa.bool_()
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        return pa.int64()
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return pa.float64()
+    return pa.string()
+
+
+def table_schema(plan: Plan):
+    import pyarrow as pa
+
+    fields = [pa.field("run_id", pa.string(), nullable=False), pa.field("run_index", pa.int64(), nullable=False)]
+    for path in plan.parameter_paths:
+        fields.append(pa.field(path, _column_type([r.inputs[path] for r in plan.runs])))
+    fields += [pa.field("error", pa.string()), pa.field("wall_time_s", pa.float64()),
+               pa.field("source_digest", pa.string())]
+    for v in plan.variants:
+        for key in METRIC_KEYS + ("wall_time_s",):
+            fields.append(pa.field(f"{v}.{key}", pa.float64()))
+        fields.append(pa.field(f"{v}.corrections_within_limits", pa.bool_()))
+    meta = {"foma_sweep": json.dumps({"name": plan.sweep.name, "sweep_file": str(plan.sweep_path),
+                                      "base": str(plan.base_path), "runs": len(plan.runs),
+                                      "variants": list(plan.variants),
+                                      "parameters": list(plan.parameter_paths),
+                                      "sweep": plan.sweep.model_dump(mode="json")})}
+    return pa.schema(fields, metadata=meta)
+
+
+def _row(plan_runs: dict[str, RunSpec], result: dict[str, Any], digest: str) -> dict[str, Any]:
+    spec = plan_runs[result["run_id"]]
+    row = {"run_id": spec.run_id, "run_index": spec.index, **spec.inputs, "error": result["error"],
+           "wall_time_s": result["wall_time_s"], "source_digest": digest}
+    row.update(result["metrics"])
+    return row
+
+
+def _coerce(value: Any, typ) -> Any:
+    import pyarrow as pa
+
+    if value is None:
+        return None
+    if typ == pa.string() and not isinstance(value, str):
+        return json.dumps(value)
+    if typ == pa.float64():
+        return float(value)
+    return value
+
+
+def write_table(path: Path, rows: list[dict[str, Any]], schema) -> None:
+    """All ``rows`` (sorted by run index) to ``path`` atomically (temporary file, fsync, rename)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rows = sorted(rows, key=lambda r: r["run_index"])
+    cols = {f.name: pa.array([_coerce(r.get(f.name), f.type) for r in rows], type=f.type) for f in schema}
+    table = pa.Table.from_pydict(cols, schema=schema)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(path).to_pylist()
+
+
+# ------------------------------------------------------------------------------ progress
+
+class Progress:
+    """A plain-text progress bar on stderr (redrawn in place on a terminal, else a line per 10 %)."""
+
+    def __init__(self, total: int, done: int, stream=None, width: int = 30) -> None:
+        self.total, self.start_done, self.done, self.failed = total, done, done, 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.width = width
+        self.t0 = time.perf_counter()
+        self._last_decile = -1
+
+    def line(self) -> str:
+        frac = self.done / self.total if self.total else 1.0
+        bar = "#" * int(round(frac * self.width))
+        elapsed = time.perf_counter() - self.t0
+        new = self.done - self.start_done
+        rate = new / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
+        fail = f", {self.failed} failed" if self.failed else ""
+        eta_s = f"{eta:.0f} s" if math.isfinite(eta) else "?"
+        return (f"[{bar:<{self.width}}] {self.done}/{self.total} runs{fail}  {rate:.2f} runs/s  "
+                f"elapsed {elapsed:.0f} s  eta {eta_s}")
+
+    def update(self, failed: bool = False) -> None:
+        self.done += 1
+        self.failed += int(failed)
+        if self.tty:
+            print("\r" + self.line(), end="", file=self.stream, flush=True)
+        else:
+            decile = int(10 * self.done / self.total) if self.total else 10
+            if decile != self._last_decile:
+                self._last_decile = decile
+                print(self.line(), file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.tty:
+            print(file=self.stream, flush=True)
+
+
+# ----------------------------------------------------------------------------- the sweep
+
+@dataclass
+class SweepOutcome:
+    out_dir: Path
+    total: int
+    computed: int
+    skipped: int
+    failed: int
+    wall_time_s: float
+    figures: list[Path]
+
+    @property
+    def runs_per_s(self) -> float:
+        return self.computed / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+
+
+def _existing(path: Path, plan: Plan) -> list[dict[str, Any]]:
+    if not path.exists():
+        return []
+    try:
+        rows = read_rows(path)
+    except Exception as exc:  # noqa: BLE001 - a foreign or damaged file: refuse loudly
+        raise ParameterError(f"{path}: cannot read the existing results ({type(exc).__name__}); "
+                             f"use another --out") from None
+    ids = {r.run_id for r in plan.runs}
+    foreign = [r for r in rows if r.get("run_id") not in ids]
+    if foreign:
+        raise ParameterError(f"{path}: holds {len(foreign)} run(s) that are not in this sweep (another sweep, or "
+                             f"changed inputs or presets); use another --out")
+    return rows
+
+
+def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, executor: str = "local",
+              scheduler: str | None = None, chunk_rows: int | None = None, chunk_seconds: float = 10.0,
+              figures: bool = True, progress_stream=None,
+              on_result: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
+    """Run the plan's missing runs into ``out_dir/results.parquet`` (see the module docstring).
+
+    ``on_result`` is called with each finished run's result after it is buffered (tests use it to
+    interrupt a sweep at a chosen point).
+    """
+    if executor not in ("local", "dask"):
+        raise ParameterError(f"--executor: {executor!r} is not one of local, dask")
+    if scheduler and executor != "dask":
+        raise ParameterError("--scheduler: only with --executor dask")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers < 0:
+        raise ParameterError("--workers: must be 0 (in this process) or more")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table_path = out / RESULTS_FILE
+    schema = table_schema(plan)
+    rows = _existing(table_path, plan)
+    done = {r["run_id"] for r in rows}
+    todo = [_task(plan, r) for r in plan.runs if r.run_id not in done]
+    by_id = {r.run_id: r for r in plan.runs}
+    digest = _source_digest()
+    chunk = chunk_rows or max(8, 4 * max(workers, 1))
+    progress = Progress(len(plan.runs), len(done), progress_stream)
+    t0 = time.perf_counter()
+    computed = failed = 0
+    pending = 0
+    last_flush = time.perf_counter()
+    if not table_path.exists():
+        write_table(table_path, rows, schema)  # an empty, valid table from the start
+    try:
+        if todo:
+            if executor == "dask":
+                results = _iter_dask(todo, workers, scheduler)
+            elif workers == 0:
+                results = _iter_inline(todo)
+            else:
+                results = _iter_local(todo, workers)
+            try:
+                for result in results:
+                    rows.append(_row(by_id, result, digest))
+                    computed += 1
+                    pending += 1
+                    failed += result["error"] is not None
+                    progress.update(result["error"] is not None)
+                    if pending >= chunk or time.perf_counter() - last_flush >= chunk_seconds:
+                        write_table(table_path, rows, schema)
+                        pending, last_flush = 0, time.perf_counter()
+                    if on_result is not None:
+                        on_result(result)
+            finally:
+                close = getattr(results, "close", None)
+                if close is not None:
+                    close()
+    finally:
+        if pending:
+            write_table(table_path, rows, schema)
+        progress.close()
+    wall = time.perf_counter() - t0
+    figs = write_figures(plan, rows, out / "figures") if figures and rows else []
+    return SweepOutcome(out, len(plan.runs), computed, len(done), failed, wall, figs)
+
+
+# ------------------------------------------------------------------------------- figures
+
+_AZIMUTH_SUFFIXES = ("azimuth_deg", "bearing_deg")
+
+
+def _numeric(rows: list[dict[str, Any]], key: str) -> np.ndarray:
+    return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=float)
+
+
+def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list[Path]:
+    """Summary figures (matplotlib Agg), rewritten as one folder atomically.
+
+    - ``heading_dev_polar.png``: peak heading deviation (deg) over turret azimuth, one curve per
+      variant (driver_only = FOMA off), the worst case over the other parameters;
+    - ``metrics_over_<path>.png``: peak heading deviation and lateral deviation at the end over every
+      other numeric parameter, one marker set per variant.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from scenarios.runfolder import atomic_output, variant_colour_mpl
+
+    ok = [r for r in rows if r.get("error") is None]
+    if not ok:
+        return []
+    variants = list(plan.variants)
+    numeric = [p for p in plan.parameter_paths
+               if all(isinstance(r.inputs[p], (int, float)) and not isinstance(r.inputs[p], bool) for r in plan.runs)]
+    names: list[str] = []
+    with atomic_output(fig_dir, directory=True) as tmp:
+        for p in numeric:
+            if p.endswith(_AZIMUTH_SUFFIXES):
+                az = _numeric(ok, p)
+                order = np.unique(az)
+                fig = plt.figure(figsize=(6.4, 6.4))
+                ax = fig.add_subplot(projection="polar")
+                ax.set_theta_zero_location("N")
+                for v in variants:
+                    val = np.degrees(_numeric(ok, f"{v}.peak_heading_dev_rad"))
+                    worst = np.array([np.nanmax(val[az == a]) for a in order])
+                    th = np.radians(np.append(order, order[0]))
+                    ax.plot(th, np.append(worst, worst[0]), marker="o", ms=3, label=v,
+                            color=variant_colour_mpl(v, variants))
+                others = len(plan.parameter_paths) > 1
+                ax.set_title(f"peak heading deviation (deg) over {p}" + ("\n(worst over the other parameters)"
+                                                                       if others else ""), fontsize=10)
+                ax.legend(loc="lower left", bbox_to_anchor=(-0.12, -0.12), fontsize=8)
+                fig.tight_layout()
+                name = "heading_dev_polar.png" if "heading_dev_polar.png" not in names else f"heading_dev_polar_{p}.png"
+                fig.savefig(tmp / name, dpi=110)
+                plt.close(fig)
+                names.append(name)
+            else:
+                x = _numeric(ok, p)
+                fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+                for ax, (key, scale, label) in zip(axes, (
+                        ("peak_heading_dev_rad", 180 / math.pi, "peak heading deviation (deg)"),
+                        ("lateral_dev_at_end_m", 1.0, "lateral deviation at the end (m)"))):
+                    for v in variants:
+                        ax.plot(x, _numeric(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
+                                color=variant_colour_mpl(v, variants))
+                    ax.set_xlabel(p)
+                    ax.set_ylabel(label)
+                    ax.grid(True, alpha=0.3)
+                axes[0].legend(fontsize=8)
+                fig.suptitle(f"metrics over {p}", fontsize=10)
+                fig.tight_layout()
+                name = f"metrics_over_{p}.png"
+                fig.savefig(tmp / name, dpi=110)
+                plt.close(fig)
+                names.append(name)
+    return [fig_dir / n for n in names]
+
+
+# ------------------------------------------------------------------------------ command
+
+def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, scheduler: str | None) -> int:
+    plan = load_plan(sweep_file)
+    if not plan.runs:
+        raise ParameterError(f"{sweep_file}: the sweep has no runs")
+    # resolve the first run here, so preset and timing errors are one line before any worker starts
+    from scenarios.resolve import resolve
+    from scenarios.schema import parse_scenario
+
+    first = plan.runs[0]
+    try:
+        resolve(parse_scenario(first.scenario, str(plan.base_path)), plan.base_path)
+    except ParameterError as exc:
+        raise ParameterError(f"{plan.sweep_path}: run 0 ({_describe(first.inputs, first.inputs.values())}): "
+                             f"{exc}") from None
+    where = f"dask ({scheduler or 'LocalCluster on 127.0.0.1'})" if executor == "dask" else "local"
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
+    print(f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "
+          f"{plan.sweep.sampling.method} sampling, executor {where}, {n_workers} worker(s)", file=sys.stderr)
+    outcome = run_sweep(plan, out, workers=workers, executor=executor, scheduler=scheduler)
+    print(f"{outcome.computed} run(s) computed, {outcome.skipped} already in the table, {outcome.failed} failed; "
+          f"{outcome.wall_time_s:.1f} s ({outcome.runs_per_s:.2f} runs/s)")
+    print(f"wrote {outcome.out_dir / RESULTS_FILE}" + (f" and {len(outcome.figures)} figure(s) in "
+                                                        f"{outcome.out_dir / 'figures'}" if outcome.figures else ""))
+    if outcome.failed:
+        rows = read_rows(outcome.out_dir / RESULTS_FILE)
+        first_err = next(r for r in rows if r["error"] is not None)
+        print(f"foma sweep: {outcome.failed} run(s) failed; first (run {first_err['run_index']}): "
+              f"{first_err['error']}", file=sys.stderr)
+        return 1
+    return 0
