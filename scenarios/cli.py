@@ -85,6 +85,33 @@ def _add_scenario_commands(sub) -> None:
     show.set_defaults(func=_cmd_show)
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from scenarios.sweep import cmd_sweep
+
+    return cmd_sweep(args.sweep, args.out, args.workers, args.executor, args.scheduler)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from scenarios.bench import cmd_bench
+
+    return cmd_bench(json_path=args.json, smoke=args.smoke, workers=args.workers)
+
+
+def _add_sweep_bench_commands(sub) -> None:
+    sweep = sub.add_parser("sweep", help="run a scenario over a grid or a sample of parameters (issue 7)")
+    sweep.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (or the name of a bundled one)")
+    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder (DIR/results.parquet, DIR/figures)")
+    sweep.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs (default: CPU count; 0: in this process)")
+    sweep.add_argument("--executor", choices=("local", "dask"), default="local", help="default: %(default)s")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)")
+    sweep.set_defaults(func=_cmd_sweep)
+    bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference (issue 7)")
+    bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")
+    bench.add_argument("--smoke", action="store_true", help="a 1 s case and a tiny sweep (CI)")
+    bench.add_argument("--workers", type=int, default=2, metavar="N", help="workers of the sweep-throughput run (default: %(default)s)")
+    bench.set_defaults(func=_cmd_bench)
+
+
 def _cmd_rig(args: argparse.Namespace) -> int:
     from hil.service import run_rig
 
@@ -117,6 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("path", metavar="DIR_OR_FILE")
     view.set_defaults(func=_cmd_view)
     _add_scenario_commands(sub)
+    _add_sweep_bench_commands(sub)
     rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus (issue 6)")
     rig.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
     rig.add_argument("--duration", type=float, default=None, metavar="S", help="seconds to run (default: until SIGINT/SIGTERM)")

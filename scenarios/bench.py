@@ -1,0 +1,340 @@
+"""``foma bench``: speed of the flagship per variant, a Radau accuracy reference, sweep throughput.
+
+What it measures (printed, and written as JSON with ``--json FILE``):
+
+- **per variant**: wall time of the compiled loop for the whole run (best of a few repeats, after
+  compilation), real-time factor = simulated time / wall time, and the closed-loop build time
+  (composition root: designs, feedforward plan) separately;
+- **compilation**: the first call of the loop in this process (a numba cache load when the cache
+  is warm) and, except in ``--smoke``, a cold compilation in a subprocess with an empty cache;
+- **Radau reference**: the same coupled continuous equations (vehicle :func:`vehicle.model.
+  evaluate_into` + steering plant :func:`steering.plant.derivatives_into`, recoil loads at the exact
+  time, the aligning moment fed back continuously) advanced by ``scipy.integrate.solve_ivp``
+  (Radau, rtol 1e-10) tick by tick with the discrete inputs held as the fast loop computed them
+  (armature voltage for the SIL actuator, road-wheel command for the ideal one), as
+  :func:`steering.convergence.radau_replay` does for the plant alone. Reported: its wall time, the
+  speed ratio (Radau wall / loop wall) and the largest difference in yaw rate and road-wheel angle
+  over every tick. Holding the loop's own discrete inputs isolates the integration and coupling error
+  (the loop's RK4 sub-steps and its extrapolated aligning-moment hold) from branch flips of the
+  controllers' limiters;
+- **sweep throughput**: a small azimuth sweep of the flagship through :func:`scenarios.sweep.run_sweep`
+  with the local executor, runs per second including the workers' start-up and per-run builds.
+
+Not measured here (issue 7, other parts): python-control ``input_output_response`` on an
+``as_nlsys()`` export and the HIL per-tick compute (``foma hil``). The benchmark is not a timed
+test: CI runs ``--smoke`` (a 1 s case) only to check that it works.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
+from scenarios.jit import njit
+from scenarios.parameters import ParameterError
+from steering import plant as SP
+from vehicle import model as VM
+
+FLAGSHIP = "broadside_105mm_8x8"
+RADAU_RTOL = 1e-10
+SMOKE_OVERRIDES = {"duration_s": 1.0, "firing.events.0.time_s": 0.5}
+#: Radau window in --smoke (s): the SIL reference costs about 30 s of wall per simulated second
+SMOKE_RADAU_WINDOW_S = 0.1
+REPEATS = 3
+
+
+@njit
+def coupled_rhs(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, dy):
+    """d/dt of [vehicle state, steering plant state (SIL only)] with the discrete inputs held."""
+    nv = VM.N_STATES
+    xv = y[:nv]
+    firing_loads_into(t, xv[VM.HEADING], recoil, turret, loads)
+    uv[VM.DISTURBANCE_FX] = loads[FX]
+    uv[VM.DISTURBANCE_FY] = loads[FY]
+    uv[VM.DISTURBANCE_MX] = loads[MX]
+    uv[VM.DISTURBANCE_MZ] = loads[MZ]
+    uv[VM.ROAD_WHEEL_ANGLE] = y[nv + SP.X_ROAD_WHEEL_ANGLE] if sil else wheel_cmd
+    VM.evaluate_into(t, xv, uv, p, dy[:nv], yv)
+    if sil:
+        us[SP.U_VOLTAGE] = voltage
+        us[SP.U_ALIGNING_MOMENT] = yv[aligning_index]
+        SP.derivatives_into(y[nv:], us, sp, dy[nv:])
+
+
+@njit
+def coupled_jac(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f0, f1, jac):
+    """Forward-difference Jacobian of :func:`coupled_rhs` (one compiled call instead of n Python calls)."""
+    coupled_rhs(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f0)
+    yy = y.copy()
+    n = y.shape[0]
+    for j in range(n):
+        dj = 1.49e-8 * max(abs(y[j]), 1e-3)
+        yy[j] = y[j] + dj
+        coupled_rhs(t, yy, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f1)
+        for i in range(n):
+            jac[i, j] = (f1[i] - f0[i]) / dj
+        yy[j] = y[j]
+
+
+def _atol(sil: bool) -> np.ndarray:
+    from steering import plant as SP
+    from vehicle import model as VM
+
+    atol = np.full(VM.N_STATES, 1e-10)
+    atol[VM.WORLD_X] = atol[VM.WORLD_Y] = 1e-8  # m over hundreds of metres
+    if not sil:
+        return atol
+    sa = np.full(SP.N_STATES, 1e-12)
+    for i in (SP.X_SUPPLY_PRESSURE, SP.X_LEFT_PRESSURE, SP.X_RIGHT_PRESSURE):
+        sa[i] = 1e-4  # Pa: 1e-10 of the 1e6 Pa working pressures (as steering.convergence)
+    sa[SP.X_CURRENT] = 1e-9
+    return np.concatenate([atol, sa])
+
+
+def radau_reference(closed, traces: np.ndarray, rtol: float = RADAU_RTOL, n_ticks: int | None = None) -> dict[str, Any]:
+    """The closed loop's continuous part by Radau, tick by tick with the loop's held discrete inputs.
+
+    Over the first ``n_ticks`` ticks (default: the whole run); returns the yaw rate and road-wheel
+    angle at ticks ``0..n_ticks`` and the wall time.
+    """
+    from scipy.integrate import solve_ivp
+
+    from scenarios import loop as L
+    from steering import plant as SP
+    from vehicle import model as VM
+
+    (n, h, _, _, _, _, vps, fticks, xv0, kind, sp, _, xs0, ai, recoil, turret) = closed.args[:16]
+    sil = kind == L.ACTUATOR_SIL
+    n = n if n_ticks is None else min(n, n_ticks)
+    nv = VM.N_STATES
+    y = np.concatenate([xv0, xs0]) if sil else np.array(xv0, dtype=float)
+    voltage = traces[:, L.COL["motor_voltage_v"]]
+    cmd = traces[:, L.COL["wheel_angle_cmd_rad"]]
+    scratch = (np.zeros(6), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(SP.N_INPUTS))
+    atol = _atol(sil)
+    f0, f1 = np.empty(y.shape[0]), np.empty(y.shape[0])
+    r = np.empty(n + 1)
+    delta = np.empty(n + 1)
+    seg = 0
+    step = None
+    t0 = time.perf_counter()
+    for k in range(n + 1):
+        r[k] = y[VM.YAW_RATE]
+        delta[k] = y[nv + SP.X_ROAD_WHEEL_ANGLE] if sil else cmd[k]
+        if k == n:
+            break
+        while seg + 1 < fticks.shape[0] and fticks[seg + 1] <= k:
+            seg += 1
+        p = vps[seg]
+        v_k = float(voltage[k]) if sil else 0.0
+        c_k = float(cmd[k])
+
+        def fun(t, yy, p=p, v_k=v_k, c_k=c_k):
+            dy = np.empty_like(yy)
+            coupled_rhs(t, yy, sil, v_k, c_k, p, sp, recoil, turret, ai, *scratch, dy)
+            return dy
+
+        def jac(t, yy, p=p, v_k=v_k, c_k=c_k):
+            out = np.empty((yy.shape[0], yy.shape[0]))
+            coupled_jac(t, yy, sil, v_k, c_k, p, sp, recoil, turret, ai, *scratch, f0, f1, out)
+            return out
+
+        ta, tb = k * h, (k + 1) * h
+        sol = solve_ivp(fun, (ta, tb), y, method="Radau", rtol=rtol, atol=atol, jac=jac,
+                        first_step=None if step is None else min(step, tb - ta))
+        if not sol.success:
+            raise RuntimeError(f"Radau reference failed at tick {k}: {sol.message}")
+        y = sol.y[:, -1]
+        step = float(np.diff(sol.t)[-1])
+    wall = time.perf_counter() - t0
+    return {"yaw_rate_rad_s": r, "road_wheel_angle_rad": delta, "wall_time_s": wall}
+
+
+def _scenario(smoke: bool):
+    from scenarios.resolve import resolve
+    from scenarios.schema import parse_scenario, scenario_path
+    from scenarios.parameters import read_yaml_mapping
+    from scenarios.sweep import set_path
+
+    path = scenario_path(FLAGSHIP).resolve()
+    data = read_yaml_mapping(path)
+    if smoke:
+        for key, value in SMOKE_OVERRIDES.items():
+            set_path(data, key, value, "bench smoke overrides")
+    return resolve(parse_scenario(data, str(path)), path), path, data
+
+
+def _cold_compile_s() -> float | None:
+    """Wall time of a first call of the loop in a fresh process with an empty numba cache."""
+    code = ("import time; t0 = time.perf_counter()\n"
+            "from scenarios.run import load_resolved\n"
+            "from scenarios.compose import build_closed_loop, simulate, ClosedLoop\n"
+            f"res = load_resolved({FLAGSHIP!r}); cl = build_closed_loop(res, res.variants[0], {{}})\n"
+            "t1 = time.perf_counter(); simulate(ClosedLoop(cl.variant, (0,) + cl.args[1:], 0))\n"
+            "print(time.perf_counter() - t1)\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
+        try:
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600,
+                                 cwd=str(Path(__file__).resolve().parent.parent), check=True)
+        except (subprocess.SubprocessError, OSError):
+            return None
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def _throughput(data: dict, base_path: Path, smoke: bool, workers: int) -> dict[str, Any]:
+    from scenarios.sweep import Sweep, expand, run_sweep
+
+    runs = 4 if smoke else 40
+    variant = "driver_only" if smoke else "foma_ff"
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(tmp) / "base.yaml"
+        base.write_text(json.dumps(data), encoding="utf-8")  # JSON is YAML
+        sweep = Sweep.model_validate({
+            "schema_version": 1, "name": "bench_throughput", "base": str(base),
+            "overrides": {"variants": [variant]},
+            "parameters": [{"path": "turret.azimuth_deg", "linspace": {"start": 0.0, "stop": 360.0 * (runs - 1) / runs,
+                                                                        "num": runs}}]})
+        plan = expand(sweep, Path(tmp) / "bench.yaml")
+        with open(os.devnull, "w") as quiet:
+            outcome = run_sweep(plan, Path(tmp) / "out", workers=workers, figures=False, progress_stream=quiet)
+    return {"runs": outcome.computed, "workers": workers, "variant": variant,
+            "duration_s": float(data["duration_s"]), "wall_time_s": outcome.wall_time_s,
+            "runs_per_s": outcome.runs_per_s, "failed": outcome.failed,
+            "includes": "worker start-up (spawn, imports, compiled-loop load), per-run resolve, closed-loop build "
+                        "(designs, feedforward plan), the loop and the metrics"}
+
+
+def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None = None) -> dict[str, Any]:
+    import numba
+    import scipy
+
+    from scenarios import loop as L
+    from scenarios.compose import ClosedLoop, build_closed_loop, simulate
+
+    res, path, data = _scenario(smoke)
+    duration = res.duration_s
+    cache: dict = {}
+    variants: dict[str, Any] = {}
+    closed_by: dict[str, Any] = {}
+    traces_by: dict[str, np.ndarray] = {}
+    first_call = None
+    for v in res.variants:
+        t0 = time.perf_counter()
+        closed = build_closed_loop(res, v, cache)
+        build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))
+        call0 = time.perf_counter() - t0
+        first_call = call0 if first_call is None else first_call
+        walls = []
+        for _ in range(1 if smoke else REPEATS):
+            t0 = time.perf_counter()
+            traces = simulate(closed)
+            walls.append(time.perf_counter() - t0)
+        wall = min(walls)
+        variants[v.name] = {"actuator": v.actuator, "build_s": build, "wall_time_s": wall,
+                            "wall_times_s": walls, "real_time_factor": duration / wall,
+                            "ticks": res.n_ticks, "us_per_tick": wall / res.n_ticks * 1e6}
+        closed_by[v.name] = closed
+        traces_by[v.name] = traces
+    stats = getattr(L.run_loop, "stats", None)
+    compile_info = {
+        "first_call_in_process_s": first_call,
+        "numba_cache_hits": int(sum(stats.cache_hits.values())) if stats is not None else None,
+        "numba_cache_misses": int(sum(stats.cache_misses.values())) if stats is not None else None,
+        "cold_compile_s": None,
+        "note": "first call in this process is a cache load when numba_cache_hits > 0; cold_compile_s is a first "
+                "call in a fresh process with an empty NUMBA_CACHE_DIR",
+    }
+    if cold_compile if cold_compile is not None else not smoke:
+        compile_info["cold_compile_s"] = _cold_compile_s()
+
+    radau: dict[str, Any] = {}
+    ref_variants = [n for n in ("foma_ff", "ideal_actuator") if n in variants] or [next(iter(variants))]
+    window = min(SMOKE_RADAU_WINDOW_S, duration) if smoke else duration
+    n_ref = int(round(window / res.base_step_s))
+    for name in ref_variants:
+        ref = radau_reference(closed_by[name], traces_by[name], n_ticks=n_ref)
+        tr = traces_by[name][: n_ref + 1]
+        dr = np.abs(tr[:, L.COL["yaw_rate_rad_s"]] - ref["yaw_rate_rad_s"])
+        dd = np.abs(tr[:, L.COL["wheel_angle_rad"]] - ref["road_wheel_angle_rad"])
+        loop_wall = variants[name]["wall_time_s"] * n_ref / res.n_ticks
+        radau[name] = {"window_s": window, "wall_time_s": ref["wall_time_s"],
+                       "speed_ratio": ref["wall_time_s"] / loop_wall,
+                       "max_abs_diff_yaw_rate_rad_s": float(dr.max()),
+                       "max_abs_diff_road_wheel_angle_rad": float(dd.max()),
+                       "time_of_max_yaw_rate_diff_s": float(np.argmax(dr) * res.base_step_s),
+                       "within_1e-4": bool(dr.max() <= 1e-4 and dd.max() <= 1e-4)}
+    throughput = _throughput(data, path, smoke, workers)
+    return {
+        "foma_bench_version": 1,
+        "smoke": smoke,
+        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                    "cpu_count": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+                    "numba": numba.__version__, "scipy": scipy.__version__},
+        "scenario": {"name": res.scenario.name, "file": str(path), "duration_s": duration,
+                     "base_step_s": res.base_step_s, "plant_substeps": res.scenario.actuator.substeps,
+                     "overrides": SMOKE_OVERRIDES if smoke else {}},
+        "variants": variants,
+        "compile": compile_info,
+        "radau_reference": {"method": "scipy solve_ivp Radau, per-tick restart with the loop's held discrete "
+                                      "inputs (SIL: armature voltage; ideal: road-wheel command), aligning moment "
+                                      "coupled continuously",
+                            "rtol": RADAU_RTOL, "variants": radau},
+        "sweep_throughput": throughput,
+        "not_measured": ["python-control input_output_response on as_nlsys() (not exported yet)",
+                         "HIL per-tick compute p50/p99 (foma hil)"],
+    }
+
+
+def format_bench(b: dict[str, Any]) -> str:
+    sc = b["scenario"]
+    lines = [f"foma bench{' (smoke)' if b['smoke'] else ''}: {sc['name']}, {sc['duration_s']:g} s at "
+             f"{sc['base_step_s'] * 1e3:g} ms, {b['machine']['cpu_count']} CPU(s), {b['machine']['processor']}",
+             f"{'variant':<16}{'wall ms':>10}{'RTF':>9}{'us/tick':>9}{'build s':>9}"]
+    for name, v in b["variants"].items():
+        lines.append(f"{name:<16}{v['wall_time_s'] * 1e3:>10.1f}{v['real_time_factor']:>9.1f}"
+                     f"{v['us_per_tick']:>9.2f}{v['build_s']:>9.2f}")
+    c = b["compile"]
+    cold = "n/a" if c["cold_compile_s"] is None else f"{c['cold_compile_s']:.1f} s"
+    lines.append(f"compile: first call {c['first_call_in_process_s']:.2f} s (numba cache hits "
+                 f"{c['numba_cache_hits']}), cold {cold}")
+    for name, r in b["radau_reference"]["variants"].items():
+        lines.append(f"Radau reference {name} over {r['window_s']:g} s: {r['wall_time_s']:.1f} s "
+                     f"({r['speed_ratio']:.0f}x the loop), max |dr| "
+                     f"{r['max_abs_diff_yaw_rate_rad_s']:.2e} rad/s, max |d delta| "
+                     f"{r['max_abs_diff_road_wheel_angle_rad']:.2e} rad (<= 1e-4: "
+                     f"{'yes' if r['within_1e-4'] else 'NO'})")
+    t = b["sweep_throughput"]
+    lines.append(f"sweep throughput: {t['runs']} run(s) of {t['duration_s']:g} s ({t['variant']}) on {t['workers']} "
+                 f"worker(s) in {t['wall_time_s']:.1f} s = {t['runs_per_s']:.2f} runs/s")
+    lines.append("not measured: " + "; ".join(b["not_measured"]))
+    return "\n".join(lines)
+
+
+def cmd_bench(json_path: str | None = None, smoke: bool = False, workers: int = 2) -> int:
+    if workers < 1:
+        raise ParameterError("--workers: at least 1")
+    b = run_bench(smoke=smoke, workers=workers)
+    print(format_bench(b))
+    if json_path:
+        from scenarios.outputs import _clean
+        from scenarios.runfolder import atomic_output
+
+        target = Path(json_path)
+        with atomic_output(target) as tmp:
+            tmp.write_text(json.dumps(_clean(b), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        print(f"wrote {target}")
+    return 0 if all(math.isfinite(v["wall_time_s"]) for v in b["variants"].values()) else 1
