@@ -98,6 +98,7 @@ class Command:
     mode: int
     wheel_angle_rad: float  # NaN when the sender marked it SNA
     crc_ok: bool
+    load_moment_nm: float = 0.0  # load-simulator set point (0 from a host that sends none)
 
 
 @dataclass(frozen=True)
@@ -148,14 +149,19 @@ class RigCodec:
         self._cmd_limit = self._cmd.get_signal_by_name("WheelAngleCmd").maximum
 
     # --- command ---------------------------------------------------------------------------
-    def encode_command(self, counter: int, mode: int, wheel_angle_rad: float) -> bytes:
-        """Command payload. NaN/inf or beyond the signal's field -> SNA (the rig rejects both)."""
+    def encode_command(self, counter: int, mode: int, wheel_angle_rad: float, load_moment_nm: float = 0.0) -> bytes:
+        """Command payload. NaN/inf or beyond the signal's field -> SNA (the rig rejects both).
+
+        ``load_moment_nm`` (load-simulator set point) saturates at its field; non-finite -> 0.
+        """
         if math.isfinite(wheel_angle_rad) and abs(wheel_angle_rad) <= self._cmd_limit:
             angle: float | str = wheel_angle_rad
         else:
             angle = "SNA"
         data = self._cmd.encode(
-            {"E2E_CRC": 0, "E2E_Counter": _counter(counter), "Mode": int(mode), "WheelAngleCmd": angle},
+            {"E2E_CRC": 0, "E2E_Counter": _counter(counter), "Mode": int(mode), "WheelAngleCmd": angle,
+             "LoadMomentCmd": _clamp_to_signal(self._cmd, "LoadMomentCmd", load_moment_nm)
+             if math.isfinite(load_moment_nm) else 0.0},
             padding=False,
         )
         return protect(COMMAND_ID, data)
@@ -165,7 +171,8 @@ class RigCodec:
         values = self._cmd.decode(bytes(data), decode_choices=False)
         raw = int.from_bytes(bytes(data[2:6]), "little", signed=True)
         angle = math.nan if raw == self._sna_raw else float(values["WheelAngleCmd"])
-        return Command(int(values["E2E_Counter"]), int(values["Mode"]), angle, crc_ok(COMMAND_ID, data))
+        return Command(int(values["E2E_Counter"]), int(values["Mode"]), angle, crc_ok(COMMAND_ID, data),
+                       float(values["LoadMomentCmd"]))
 
     # --- feedback --------------------------------------------------------------------------
     def encode_feedback(

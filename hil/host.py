@@ -32,7 +32,8 @@ class HostLink:
         self.rejected = {"bad_crc": 0, "repeated": 0, "wrong_sequence": 0, "foreign": 0}
         self._last_echo: int | None = None
 
-    def command(self, t: float, wheel_angle_rad: float, enable: bool = True) -> tuple[int, bytes]:
+    def command(self, t: float, wheel_angle_rad: float, enable: bool = True,
+                load_moment_nm: float = 0.0) -> tuple[int, bytes]:
         """The command frame for time ``t``: host-side rate and angle limits, then encode."""
         lim = self.cfg.limits
         step = lim.wheel_rate_limit_rad_per_s * self.cfg.cycle_time_s
@@ -42,7 +43,8 @@ class HostLink:
         else:
             angle, enable = self._last_sent, False
         self._last_sent = angle
-        data = self.codec.encode_command(self.counter, K.MODE_POSITION if enable else K.MODE_DISABLED, angle)
+        data = self.codec.encode_command(self.counter, K.MODE_POSITION if enable else K.MODE_DISABLED, angle,
+                                         load_moment_nm if enable else 0.0)
         self._sent_at[self.counter] = t
         self.counter = (self.counter + 1) % K.COUNTER_MODULO
         return K.COMMAND_ID, data

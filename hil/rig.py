@@ -47,6 +47,7 @@ class RigEmulator:
         self.receiver = E2EReceiver(cfg.rig_receiver, cfg.cycle_time_s)
         self.command_rad = 0.0
         self.command_mode = K.MODE_DISABLED
+        self.load_moment_nm = 0.0  # load-simulator set point of the last good command (unused here)
         self.echo = 0
         self.range_fault = False
         self.range_good_run = 0
@@ -86,6 +87,7 @@ class RigEmulator:
                 self.range_fault = False
         self.command_rad = cmd.wheel_angle_rad
         self.command_mode = cmd.mode
+        self.load_moment_nm = cmd.load_moment_nm
 
     def tick(self, k: int, frames) -> list[tuple[int, bytes]]:
         """One cycle; ``frames`` are python-can messages. Returns (id, payload) to send."""

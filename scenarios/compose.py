@@ -4,8 +4,10 @@
 controller (feedback design, feedforward plan, limits), the actuator (``sil``: steering plant +
 SILS cascade; ``ideal``: commanded angle applied at once), the vehicle (one parameter set per road-
 friction segment) and the firing loads, into the argument tuple of :func:`scenarios.loop.run_loop`.
-It checks the wiring (shapes, finiteness, periods) before time zero. SIL and the later HIL differ
-only in the actuator built here.
+It checks the wiring (shapes, finiteness, periods) before time zero. SIL and HIL differ
+only in the actuator built here: ``actuator="rig"`` (``foma hil``) wires the same loop with the
+road-wheel angle coming from the rig over CAN (:data:`scenarios.loop.ACTUATOR_RIG`); the FOMA's
+design model of the actuator is then the SIL plant's (the rig emulates the same steering).
 """
 
 from __future__ import annotations
@@ -132,9 +134,21 @@ def _check(name: str, arr) -> None:
         raise WiringError(f"{name}: non-finite values in the built closed loop")
 
 
-def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = None) -> ClosedLoop:
-    """Build the closed loop of ``variant`` (``cache`` shares the actuator identification)."""
+def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = None,
+                      actuator: str | None = None) -> ClosedLoop:
+    """Build the closed loop of ``variant`` (``cache`` shares the actuator identification).
+
+    ``actuator`` replaces the variant's actuator kind: ``"rig"`` for the HIL host (only for variants
+    whose actuator is ``sil``: the ideal bound has nothing to put on a rig).
+    """
     cache = {} if cache is None else cache
+    if actuator is not None:
+        if actuator not in ("sil", "ideal", "rig"):
+            raise WiringError(f"variant {variant.name}: unknown actuator {actuator!r} (sil, ideal or rig)")
+        if actuator == "rig" and variant.actuator != "sil":
+            raise WiringError(f"variant {variant.name}: actuator {variant.actuator!r} cannot run on the rig "
+                              "(only sil variants have a steering actuator to put on it)")
+    on_rig = actuator == "rig"
     sc = res.scenario
     h = res.base_step_s
     foma = res.foma
@@ -148,7 +162,7 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
     scn = res.cascade.numeric(res.plant)
     xs0 = SP.neutral_state(sp)
     aligning_index = VM.OUT_ALIGNING_MOMENT if sc.actuator.aligning_moment == "whole_steering" else VM.OUT_ALIGNING_MOMENT_PER_WHEEL
-    kind = L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
+    kind = L.ACTUATOR_RIG if on_rig else (L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL)
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
 
     dn, path = _driver(res)
@@ -166,7 +180,7 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
     )
 
     # feedback design
-    info: dict[str, Any] = {"actuator": variant.actuator, "actuator_model": tau_info, "feedback": variant.feedback,
+    info: dict[str, Any] = {"actuator": "rig" if on_rig else variant.actuator, "actuator_model": tau_info, "feedback": variant.feedback,
                             "feedforward": variant.feedforward}
     if variant.feedback == "none":
         ctrl = D.no_controller(period)
