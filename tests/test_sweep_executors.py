@@ -1,0 +1,61 @@
+"""The same small sweep through the in-process, local process-pool and Dask executors: identical tables.
+
+The Dask cluster is a ``LocalCluster`` on 127.0.0.1 with one in-process worker thread (light on the
+2-core machine); the local pool spawns two processes. Wall-time columns differ by nature and are
+left out of the comparison; every input and metric column must be equal bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from scenarios.sweep import RESULTS_FILE, load_plan, run_sweep
+
+LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
+
+
+def _plan(tmp_path: Path):
+    doc = {"schema_version": 1, "name": "executors", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+           "overrides": {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only", "foma_lqr"]},
+           "parameters": [{"path": "turret.azimuth_deg", "low": 0.0, "high": 360.0},
+                          {"path": "speed_km_h", "low": 20.0, "high": 60.0}],
+           "sampling": {"method": "lhs", "samples": 4, "seed": 11}}
+    path = tmp_path / "sweep.yaml"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    return load_plan(path)
+
+
+def _table(out: Path):
+    t = pq.read_table(out / RESULTS_FILE)
+    return t.select([c for c in t.column_names if not c.endswith("wall_time_s")]).to_pylist()
+
+
+@pytest.fixture(scope="module")
+def plan_and_reference(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("executors")
+    plan = _plan(tmp)
+    run_sweep(plan, tmp / "inline", workers=0, figures=False)
+    return plan, _table(tmp / "inline")
+
+
+def test_local_process_pool_matches_in_process(plan_and_reference, tmp_path):
+    plan, reference = plan_and_reference
+    outcome = run_sweep(plan, tmp_path / "local", workers=2, executor="local", figures=False)
+    assert outcome.computed == 4 and outcome.failed == 0
+    assert _table(tmp_path / "local") == reference
+
+
+def test_dask_local_cluster_matches_in_process(plan_and_reference, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
+    plan, reference = plan_and_reference
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+                                  host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        outcome = run_sweep(plan, tmp_path / "dask", executor="dask", scheduler=cluster.scheduler_address,
+                            figures=False)
+    assert outcome.computed == 4 and outcome.failed == 0
+    assert _table(tmp_path / "dask") == reference
