@@ -112,6 +112,13 @@ def _add_sweep_bench_commands(sub) -> None:
     bench.set_defaults(func=_cmd_bench)
 
 
+def _cmd_hil(args: argparse.Namespace) -> int:
+    from hil.command import run_hil
+
+    return run_hil(args.scenario, args.bus, rig=args.rig, out=args.out, duration_s=args.duration,
+                   faults=args.fault, live=args.live, lockstep=args.lockstep, rrd=not args.no_rrd, report=args.report)
+
+
 def _cmd_rig(args: argparse.Namespace) -> int:
     from hil.service import run_rig
 
@@ -153,6 +160,18 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
     rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
     rig.set_defaults(func=_cmd_rig)
+    hil = sub.add_parser("hil", help="run a scenario's variants in real time with the steering rig over CAN (issue 6)")
+    hil.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
+    hil.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig")
+    hil.add_argument("--rig", choices=("emulated", "none"), default="emulated", help="start the emulated rig (default) or use the one on the bus")
+    hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
+    hil.add_argument("--duration", type=float, default=None, metavar="S", help="run only the first S seconds of each variant")
+    hil.add_argument("--fault", action="append", default=[], metavar="SPEC", help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
+    hil.add_argument("--live", action="store_true", help="stream to a running Rerun viewer")
+    hil.add_argument("--lockstep", action="store_true", help="simulated time, cycle by cycle (no pacing; deterministic)")
+    hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
+    hil.add_argument("--report", action="store_true", help="also write DIR/report.html")
+    hil.set_defaults(func=_cmd_hil)
     return parser
 
 
