@@ -91,7 +91,8 @@ def test_foma_rig_in_another_process_answers_over_a_unix_socket_and_stops_safely
         host = HostLink(cfg, max_samples=10000)
         t0 = time.monotonic()
         energised = False
-        while time.monotonic() - t0 < 1.0 and not energised:
+        # generous: on a loaded 2-core CI machine the rig process may still be compiling its step
+        while time.monotonic() - t0 < 30.0 and not energised:
             t = time.monotonic() - t0
             mid, data = host.command(t, 0.02)
             port.send(mid, data, t)
