@@ -154,6 +154,19 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
     return host, block
 
 
+def _metrics(tr: np.ndarray, res) -> dict[str, Any]:
+    """The metrics of ``foma run``; those of the window after the shot are NaN if the run ended before it."""
+    from scenarios.metrics import compute_metrics, window_start_tick
+
+    shot = float(res.shot_times_s[0])
+    lead = res.foma.feedforward.lead_s
+    if len(tr) > max(window_start_tick(shot, lead, res.base_step_s), int(round(shot / res.base_step_s))):
+        return compute_metrics(tr, shot, lead, res.base_step_s, res.foma_ticks, res.settling_band_rad_s, None)
+    m = compute_metrics(tr, 0.0, 0.0, res.base_step_s, res.foma_ticks, res.settling_band_rad_s, None)
+    keep = ("peak_correction_rad", "peak_correction_rate_rad_s")
+    return {k: (v if k in keep else math.nan) for k, v in m.items()}  # NaN: "n/a" in the table, null in JSON
+
+
 def yaw_rms_difference(hil: np.ndarray, sil: np.ndarray) -> float:
     from scenarios.loop import COL
 
@@ -167,7 +180,6 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             report: bool = False, stream=sys.stdout) -> int:
     """``foma hil`` (see the module docstring); returns the exit status."""
     from scenarios.compose import build_closed_loop, simulate
-    from scenarios.metrics import compute_metrics
     from scenarios.outputs import write_outputs
     from scenarios.run import RunResult, VariantResult, acceptance, format_table, limit_checks, load_resolved, \
         reduction, summary_dict
@@ -215,13 +227,11 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
                                       duration_ticks=dur_ticks, sink=sink)
             tr = host.kept_traces()
             n = len(tr)
-            m = compute_metrics(tr, float(res.shot_times_s[0]), res.foma.feedforward.lead_s, res.base_step_s,
-                                res.foma_ticks, res.settling_band_rad_s, None)
-            ms = compute_metrics(sil_tr[:n], float(res.shot_times_s[0]), res.foma.feedforward.lead_s,
-                                 res.base_step_s, res.foma_ticks, res.settling_band_rad_s, None)
+            m = _metrics(tr, res)
+            ms = _metrics(sil_tr[:n], res)
             dr = sil_tr[:n, COL["yaw_rate_rad_s"]] - sil_tr[:n, COL["yaw_rate_ref_rad_s"]]
             peak = float(np.abs(dr).max())
-            rms = yaw_rms_difference(tr, sil_tr)
+            rms = yaw_rms_difference(tr, sil_tr)  # over the rows the HIL run has
             hil_results.append(VariantResult(v.name, m, closed.design, tr, float(block["cycles"] * res.base_step_s)))
             sil_results.append(VariantResult(v.name, ms, sil_closed.design, sil_tr[:n], 0.0))
             timing[v.name] = block
@@ -241,7 +251,8 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
     srun = RunResult(res, sil_results)
     base_h, base_s = hrun.by_name().get("driver_only"), srun.by_name().get("driver_only")
     for v in hil_results:
-        if base_h is not None and v.name != "driver_only" and not hil_info[v.name]["aborted"]:
+        if (base_h is not None and v.name != "driver_only" and not hil_info[v.name]["aborted"]
+                and math.isfinite(base_h.metrics["peak_yaw_rate_dev_rad_s"])):
             key = "peak_yaw_rate_dev_rad_s"
             imp_h = reduction(base_h.metrics[key], v.metrics[key])
             imp_s = reduction(base_s.metrics[key], srun.by_name()[v.name].metrics[key])
@@ -262,8 +273,9 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
     print("\nHIL vs SIL (same scenario and controller):", file=stream)
     for v in hil_results:
         i = hil_info[v.name]
+        frac = i["yaw_rate_rms_difference_vs_sil_fraction"]
         line = (f"  {v.name:<16} yaw-rate RMS difference {math.degrees(i['yaw_rate_rms_difference_vs_sil_rad_s']):.4f} "
-                f"deg/s = {100 * i['yaw_rate_rms_difference_vs_sil_fraction']:.2f} % of the SIL peak deviation")
+                f"deg/s = " + ("n/a" if frac is None else f"{100 * frac:.2f} %") + " of the SIL peak deviation")
         if "yaw_rate_dev_reduction_hil" in i:
             line += (f"; peak r dev reduction HIL {100 * i['yaw_rate_dev_reduction_hil']:.1f} % / "
                      f"SIL {100 * i['yaw_rate_dev_reduction_sil']:.1f} %")

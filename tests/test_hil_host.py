@@ -1,0 +1,164 @@
+"""foma hil host: HIL vs SIL on the emulated rig, every fault to the host's safe state, two transports.
+
+Lock-step simulated time (no clock, no sleeps): the host's cycle, then the rig's tick, with
+``Port.sync`` so that socket delivery is deterministic. Sockets only in the test's tmp dir.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hil.command import run_variant
+from hil.config import load_link_preset
+from hil.faults import FaultSpec
+from scenarios.cli import main
+from scenarios.compose import build_closed_loop
+from scenarios.loop import COL
+from scenarios.run import load_resolved
+
+CFG, _ = load_link_preset()
+RX = CFG.rig_receiver
+DT = CFG.cycle_time_s
+DEMO = "hil_broadside_demo"
+
+
+@pytest.fixture(scope="module")
+def demo():
+    res = load_resolved(DEMO)
+    cache = {}
+    ff = next(v for v in res.variants if v.name == "foma_ff")
+    return res, build_closed_loop(res, ff, cache, actuator="rig")
+
+
+def test_demo_hil_matches_sil_and_keeps_the_foma_improvement(tmp_path):
+    """Acceptance of issue 6 on the emulated rig (lock-step, the whole 6 s demo)."""
+    out = tmp_path / "run"
+    assert main(["hil", DEMO, "--bus", "virtual:hil-accept", "--lockstep", "--out", str(out), "--no-rrd"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    v = s["hil"]["variants"]
+    # below 10 % of the SIL peak yaw-rate deviation (the issue's bound), for every variant
+    for name in ("driver_only", "foma_ff"):
+        assert v[name]["yaw_rate_rms_difference_vs_sil_fraction"] < 0.10, name
+        assert not v[name]["aborted"]
+    # the FOMA's improvement within 10 percentage points of SIL
+    assert abs(v["foma_ff"]["yaw_rate_dev_reduction_hil"] - v["foma_ff"]["yaw_rate_dev_reduction_sil"]) < 0.10
+    assert v["foma_ff"]["yaw_rate_dev_reduction_hil"] > 0.2
+    t = s["timing"]["foma_ff"]
+    assert t["frames_sent"] == 6001 and sum(t["rejected"].values()) == 0
+    # lock-step: feedback of rig tick k is read in host cycle k+1, so the round trip is one cycle
+    assert t["round_trip_latency"]["p50_s"] == pytest.approx(DT) and t["round_trip_latency"]["p99_s"] == pytest.approx(DT)
+    header = (out / "traces" / "foma_ff.csv").read_text().splitlines()[0]
+    assert header.startswith("time_s,") and len((out / "traces" / "foma_ff.csv").read_text().splitlines()) == 6002
+
+
+FAULT_AT_S = 0.3
+# the rig detects (contract suite), reports in its feedback, the host reads it one cycle later
+FAULTS = {
+    "corrupt_crc": (FaultSpec(kind="corrupt_crc", start_s=FAULT_AT_S), RX.fault_after_bad_frames + 2),
+    "freeze_counter": (FaultSpec(kind="freeze_counter", start_s=FAULT_AT_S, counter=0), RX.fault_after_bad_frames + 3),
+    "silence": (FaultSpec(kind="silence", start_s=FAULT_AT_S), RX.timeout_cycles + 2),
+    "drop_all": (FaultSpec(kind="drop", start_s=FAULT_AT_S, fraction=1.0), RX.timeout_cycles + 2),
+    "delay": (FaultSpec(kind="delay", start_s=FAULT_AT_S, cycles=RX.timeout_cycles + 3), RX.timeout_cycles + 2),
+    "reorder": (FaultSpec(kind="reorder", start_s=FAULT_AT_S), RX.fault_after_bad_frames + 3),
+    "out_of_range": (FaultSpec(kind="out_of_range", start_s=FAULT_AT_S, value_rad=1.0), 2),
+    "nan": (FaultSpec(kind="nan", start_s=FAULT_AT_S), 2),
+    "flood": (FaultSpec(kind="flood", start_s=FAULT_AT_S, frames_per_cycle=100), RX.timeout_cycles + 2),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FAULTS))
+def test_each_fault_reaches_the_host_safe_state_within_the_configured_cycles(demo, name):
+    res, closed = demo
+    spec, within = FAULTS[name]
+    n = round((FAULT_AT_S + 0.3) / DT)
+    host, block = run_variant(res, closed, CFG, f"virtual:fault-{name}", "emulated", [spec], True, {},
+                              seed=1, duration_ticks=n)
+    k0 = round(FAULT_AT_S / DT)
+    assert host.aborted and host.abort_reason, name
+    assert k0 <= host.safe_since <= k0 + within, (name, host.safe_since - k0, host.abort_reason)
+    tr = host.kept_traces()
+    # every row up to the end of the ramp-out is complete; the correction ramps to zero
+    assert len(tr) == host.safe_since + host.ramp_ticks + 1
+    assert np.all(np.isfinite(tr[:, COL["yaw_rate_rad_s"]])) and np.all(np.isfinite(tr[:, COL["wheel_angle_rad"]]))
+    assert tr[-1, COL["foma_correction_rad"]] == 0.0
+    assert block["cycles"] == len(tr)
+
+
+def test_feedback_silence_times_out_on_the_host(demo, monkeypatch):
+    """Faults on the rig's side: no feedback -> host timeout within its configured cycles."""
+    import hil.command as C
+
+    res, closed = demo
+    real = C.emulated_rig
+
+    class SilentAfter:
+        def __init__(self, rig, k_stop):
+            self.rig, self.k_stop = rig, k_stop
+
+        def tick(self, k, frames):
+            out = self.rig.tick(k, frames)
+            return out if k < self.k_stop else []
+
+        def __getattr__(self, name):
+            return getattr(self.rig, name)
+
+    k0 = round(FAULT_AT_S / DT)
+    monkeypatch.setattr(C, "emulated_rig", lambda *a, **kw: SilentAfter(real(*a, **kw), k0))
+    # lock-step needs a frame count to sync on; a silent rig sends none, so run paced on a fake clock
+    from hil.realtime import SimulatedClock
+
+    clock = SimulatedClock()
+    monkeypatch.setattr(C, "run_paced", lambda step, dt, n, should_stop: __import__("hil.realtime").realtime.run_paced(
+        step, dt, n, clock_ns=clock.clock_ns, sleep=clock.sleep, should_stop=should_stop))
+    monkeypatch.setattr(C.time, "perf_counter", lambda: clock.now_ns * 1e-9)
+    host, _ = run_variant(res, closed, CFG, "virtual:fb-silence", "emulated", [], False, {}, duration_ticks=k0 + 100)
+    assert host.aborted and "timeout" in host.abort_reason
+    assert host.safe_since - k0 <= CFG.host_receiver.timeout_cycles + 1
+
+
+def test_loopback_transport_gives_the_same_run_as_virtual(demo, tmp_path):
+    res, closed = demo
+    n = 800
+    spec = FaultSpec(kind="silence", start_s=0.6)
+    a, _ = run_variant(res, closed, CFG, "virtual:same", "emulated", [spec], True, {}, duration_ticks=n)
+    b, _ = run_variant(res, closed, CFG, f"loopback:unix:{tmp_path / 'rig.sock'}", "emulated", [spec], True, {},
+                       duration_ticks=n)
+    c, _ = run_variant(res, closed, CFG, "loopback:tcp:127.0.0.1:0", "emulated", [spec], True, {}, duration_ticks=n)
+    np.testing.assert_array_equal(a.kept_traces(), b.kept_traces())
+    np.testing.assert_array_equal(a.kept_traces(), c.kept_traces())
+    assert a.abort_reason == b.abort_reason == c.abort_reason and a.safe_since == b.safe_since
+
+
+def test_cli_fault_exits_3_with_the_traces_up_to_the_fault(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["hil", DEMO, "--bus", "virtual:cli-fault", "--lockstep", "--duration", "0.5", "--fault", "nan@0.2",
+               "--out", str(out), "--no-rrd"])
+    assert rc == 3
+    s = json.loads((out / "summary.json").read_text())
+    assert s["hil"]["aborted"] and "range" in s["hil"]["abort_reason"]
+    rows = (out / "traces" / "driver_only.csv").read_text().splitlines()
+    k = s["hil"]["variants"]["driver_only"]["safe_state_cycle"]
+    assert 200 <= k <= 202 and len(rows) == 1 + s["hil"]["variants"]["driver_only"]["rows_written"]
+    assert "aborted" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["--bus", "nosuch:x"], ["--bus", "virtual:x", "--fault", "bogus"], ["--bus", "virtual:x", "--duration", "-1"],
+    ["--bus", "udp_multicast:239.0.0.1"],
+])
+def test_bad_input_is_one_line_and_exit_2(argv, capsys, tmp_path):
+    assert main(["hil", DEMO, *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("foma hil: error:")
+    assert not (tmp_path / "o").exists()
+
+
+def test_real_time_smoke(tmp_path):
+    """One short paced run (0.3 s): the timing block is there; figures are reported, not asserted."""
+    out = tmp_path / "rt"
+    assert main(["hil", DEMO, "--bus", "virtual:rt", "--duration", "0.3", "--out", str(out), "--no-rrd"]) == 0
+    t = json.loads((out / "summary.json").read_text())["timing"]["driver_only"]
+    assert t["loop_period_s"] == DT and t["ticks_paced"] == 301 and t["overruns"] >= 0
+    assert math.isfinite(t["lateness_p99_s"]) and t["round_trip_latency"]["p50_s"] > 0
