@@ -410,6 +410,8 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         run = run_resolved(res)
     except ParameterError as exc:  # a run that cannot be built: recorded, not fatal for the sweep
         out["error"] = str(exc)
+    except Exception as exc:  # noqa: BLE001 - one failing case (numerics) must not end a long sweep
+        out["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
     else:
         within = run.checks.get("corrections_within_limits", {})
         for v in run.variants:
