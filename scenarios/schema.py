@@ -249,19 +249,21 @@ class Scenario(Strict):
         return v
 
 
-def _models_in(annotation):
+def models_in(annotation):
+    """Every pydantic model class inside a field annotation (unions, lists, optionals)."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         yield annotation
     for arg in typing.get_args(annotation):
-        yield from _models_in(arg)
+        yield from models_in(arg)
 
 
-def _vocabulary(model: type[BaseModel], out: set[str]) -> set[str]:
+def field_vocabulary(model: type[BaseModel], out: set[str]) -> set[str]:
+    """Add every field name of ``model`` and its nested models to ``out`` (for close-match hints)."""
     for name, field in model.model_fields.items():
         out.add(name)
-        for sub in _models_in(field.annotation):
+        for sub in models_in(field.annotation):
             if sub is not model:
-                _vocabulary(sub, out)
+                field_vocabulary(sub, out)
     return out
 
 
@@ -270,7 +272,7 @@ _VOCABULARY: set[str] = set()
 
 def _field_hint(name: str) -> str:
     if not _VOCABULARY:
-        _vocabulary(Scenario, _VOCABULARY)
+        field_vocabulary(Scenario, _VOCABULARY)
     close = difflib.get_close_matches(name, sorted(_VOCABULARY), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 

@@ -48,7 +48,6 @@ import multiprocessing
 import os
 import sys
 import time
-import typing
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,6 +57,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from scenarios.parameters import ParameterError, read_yaml_mapping
+from scenarios.schema import field_vocabulary
 
 SWEEP_SCHEMA_VERSION = 1
 SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
@@ -173,22 +173,8 @@ class Sweep(_Strict):
         return self
 
 
-def _models_in(annotation):
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        yield annotation
-    for arg in typing.get_args(annotation):
-        yield from _models_in(arg)
-
-
 def _sweep_vocabulary() -> list[str]:
-    out: set[str] = set()
-    todo = [Sweep]
-    while todo:
-        model = todo.pop()
-        for name, f in model.model_fields.items():
-            out.add(name)
-            todo.extend(m for m in _models_in(f.annotation) if m is not model)
-    return sorted(out)
+    return sorted(field_vocabulary(Sweep, set()))
 
 
 def format_sweep_error(err: ValidationError) -> str:
