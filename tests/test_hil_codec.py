@@ -79,3 +79,93 @@ def test_feedback_round_trip_and_saturation():
 def test_wrong_length_is_a_codec_error():
     with pytest.raises(K.CodecError):
         K.RigCodec().decode_command(b"\x00" * 7)
+
+
+# --- fast codec against the cantools reference ----------------------------------------------------
+
+N_RANDOM = 3000
+
+
+def _random_in(rng, sig):
+    """A value over the signal's range, including its ends and exact multiples of the scale."""
+    lo, hi = sig.minimum, sig.maximum
+    pick = rng.random()
+    if pick < 0.05:
+        return lo
+    if pick < 0.10:
+        return hi
+    if pick < 0.30:  # exact counts, and half counts (rounding ties)
+        raw = rng.integers(round((lo - sig.offset) / sig.scale), round((hi - sig.offset) / sig.scale) + 1)
+        value = raw * sig.scale + sig.offset + (0.5 * sig.scale if pick < 0.2 else 0.0)
+        return min(max(value, lo), hi)
+    return lo + (hi - lo) * rng.random()
+
+
+def test_fast_crc_table_is_the_cantools_profile2_crc():
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    for _ in range(N_RANDOM):
+        data = rng.integers(0, 256, 8, dtype=np.uint8).tobytes()
+        data_id = int(rng.integers(0, 256))
+        word = int.from_bytes(data, "little")
+        assert K._crc_of_word(word, data_id) == K.compute_profile2_crc(data, data_id)
+
+
+@pytest.mark.parametrize("message_id", [K.COMMAND_ID, K.FEEDBACK_ID, K.STATUS_ID])
+def test_fast_codec_frames_are_byte_identical_to_cantools_for_random_values(message_id):
+    import numpy as np
+
+    rng = np.random.default_rng(message_id)
+    fast, ref = K.RigCodec(), K.CantoolsCodec()
+    msg = K.load_database().get_message_by_frame_id(message_id)
+    sig = {s.name: s for s in msg.signals}
+    for _ in range(N_RANDOM):
+        v = {name: _random_in(rng, s) for name, s in sig.items()}
+        ints = {name: int(round(v[name])) for name in sig}
+        if message_id == K.COMMAND_ID:
+            angle = v["WheelAngleCmd"] if rng.random() > 0.02 else float(rng.choice([math.nan, math.inf, 5.0]))
+            moment = v["LoadMomentCmd"] if rng.random() > 0.02 else float(rng.choice([math.nan, 1e6, -1e6]))
+            args = (ints["E2E_Counter"] + 16 * int(rng.integers(0, 3)), ints["Mode"], angle, moment)
+            a, b = fast.encode_command(*args), ref.encode_command(*args)
+            da, db = fast.decode_command(a), ref.decode_command(b)
+        elif message_id == K.FEEDBACK_ID:
+            over = 1.5 if rng.random() < 0.05 else 1.0  # beyond the field: both saturate
+            args = (ints["E2E_Counter"], ints["CmdCounterEcho"], over * v["WheelAngle"], over * v["ColumnAngle"],
+                    over * v["MotorCurrent"], over * v["MotorVoltage"], ints["State"], ints["Faults"])
+            a, b = fast.encode_feedback(*args), ref.encode_feedback(*args)
+            da, db = fast.decode_feedback(a), ref.decode_feedback(b)
+        else:
+            args = (ints["E2E_Counter"], ints["State"], ints["Faults"], ints["RxRejected"] + int(rng.integers(0, 2)) * 70000,
+                    ints["Overruns"])
+            a, b = fast.encode_status(*args), ref.encode_status(*args)
+            da, db = fast.decode_status(a), ref.decode_status(b)
+        assert a == b, (args, a.hex(), b.hex())
+        assert _same(da, db), (args, da, db)
+
+
+def _same(a, b) -> bool:
+    from dataclasses import astuple
+
+    return all((x == y and type(x) is type(y)) or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+               for x, y in zip(astuple(a), astuple(b), strict=True))
+
+
+@pytest.mark.parametrize("message_id", [K.COMMAND_ID, K.FEEDBACK_ID, K.STATUS_ID])
+def test_fast_codec_decodes_random_payloads_like_cantools(message_id):
+    """Any 8 bytes (bad CRC, SNA, every raw value): the same decoded values and CRC verdict."""
+    import numpy as np
+
+    rng = np.random.default_rng(100 + message_id)
+    fast, ref = K.RigCodec(), K.CantoolsCodec()
+    name = {K.COMMAND_ID: "command", K.FEEDBACK_ID: "feedback", K.STATUS_ID: "status"}[message_id]
+    for i in range(N_RANDOM):
+        data = bytearray(rng.integers(0, 256, 8, dtype=np.uint8).tobytes())
+        if i % 3 == 0:
+            data = bytearray(K.protect(message_id, data))  # a valid CRC too
+        if message_id == K.COMMAND_ID and i % 7 == 0:
+            data[2:6] = (-(2**31)).to_bytes(4, "little", signed=True)
+            data = bytearray(K.protect(message_id, data))
+        da = getattr(fast, f"decode_{name}")(bytes(data))
+        db = getattr(ref, f"decode_{name}")(bytes(data))
+        assert _same(da, db), (data.hex(), da, db)
