@@ -28,6 +28,7 @@ from foma_control.params import (
     load_foma_preset,
     with_overrides,
 )
+from scenarios.numerics import aligning_stiffness_of, plant_substep_bound
 from scenarios.parameters import ParameterError
 from scenarios.schema import (
     BUILTIN_VARIANTS,
@@ -42,9 +43,8 @@ from scenarios.schema import (
 #: (1e-16 relative), far below any meaningful mismatch (a 1 us offset on a 1 ms step is 1e-3)
 MULTIPLE_RTOL = 1e-9
 
-#: largest plant sub-step (s): the steering plant's fastest mode is about 6.9e3 rad/s and RK4 needs
-#: |h lambda| < 2.78; 0.1 ms gives 0.69, the value established for the plant (steering.integrator)
-MAX_PLANT_SUBSTEP_S = 1.0e-4
+#: the largest plant sub-step is derived per scenario from the plant's fastest mode
+#: (:func:`scenarios.numerics.plant_substep_bound`: 0.75 x 2.78 / max |lambda|, at rest and loaded)
 
 
 def deg(value: float) -> float:
@@ -260,9 +260,13 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
     cascade_ticks = positive_multiple(f"actuator control preset {sc.actuator.control_preset!r} sample_time_s",
                                       cascade.sample_time_s, h, "base_step_s")
     delay_ticks = whole_multiple("driver.reaction_delay_s", driver.reaction_delay_s, driver.period_s, "driver.period_s")
-    if h / sc.actuator.substeps > MAX_PLANT_SUBSTEP_S * (1 + MULTIPLE_RTOL):
-        raise ParameterError(f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the "
-                             f"plant's stable sub-step {MAX_PLANT_SUBSTEP_S:g} s")
+    bound = plant_substep_bound(plant, aligning_stiffness_of(veh, km_h(sc.speed_km_h), sc.actuator.aligning_moment))
+    if h / sc.actuator.substeps > bound["max_substep_s"] * (1 + MULTIPLE_RTOL):
+        raise ParameterError(
+            f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the plant's stable "
+            f"RK4 sub-step {bound['max_substep_s']:.3g} s ({bound['safety_factor']:g} x {bound['rk4_stability_limit']:g}"
+            f" / {bound['max_abs_eigenvalue_per_s']:.4g} rad/s, its fastest mode); use at least "
+            f"{2 * math.ceil(h / bound['max_substep_s'] / 2)} sub-steps")
 
     m = sc.manoeuvre
     man = m.model_dump(mode="json")

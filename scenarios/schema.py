@@ -160,7 +160,7 @@ class ActuatorSection(Strict):
     plant_preset: str = "paper"
     control_preset: str = "sils"
     aligning_moment: Literal["whole_steering", "per_wheel"] = "whole_steering"
-    substeps: int = Field(default=10, ge=2, le=1000)
+    substeps: int = Field(default=4, ge=2, le=1000)
     plant_overrides: dict[str, float] = Field(default_factory=dict,
                                               description="steering plant parameters replaced by name")
     control_overrides: dict[str, Union[float, bool]] = Field(default_factory=dict,

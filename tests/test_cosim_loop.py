@@ -69,8 +69,8 @@ def test_periods_must_be_whole_multiples_of_the_base_step():
 def test_declared_rates_become_tick_counts():
     res = resolved(base_step_s=0.0005, actuator={"kind": "sil", "substeps": 6})
     assert (res.driver_ticks, res.foma_ticks, res.cascade_ticks) == (20, 10, 2)
-    with pytest.raises(ParameterError, match="substeps"):  # 1 ms / 6 sub-steps is above the plant's 0.1 ms
-        resolved(actuator={"kind": "sil", "substeps": 6})
+    with pytest.raises(ParameterError, match="substeps"):  # 1 ms / 2 = 0.5 ms is above the plant's 0.31 ms
+        resolved(actuator={"kind": "sil", "substeps": 2})
 
 
 def test_discrete_outputs_are_held_between_their_ticks(base):
