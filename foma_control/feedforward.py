@@ -24,11 +24,12 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
-from scipy.linalg import toeplitz
+from scipy.linalg import cho_factor, cho_solve, toeplitz
 from scipy.optimize import lsq_linear
 
 from foma_control.design import E_HEADING, E_LATERAL, E_YAW_RATE, N_ERRORS
 from foma_control.params import FeedforwardParams
+from scenarios.jit import njit
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,78 @@ def disturbance_response(model: control.StateSpace, base_times_s: np.ndarray, lo
     """Open-loop state response (rows = base ticks) of ``model`` to the disturbance inputs ``loads``."""
     resp = control.forced_response(model[:, 1:], timepts=base_times_s, inputs=loads.T, return_states=True)
     return np.asarray(resp.states).T
+
+
+def _stacked_system(g, e0, scales, nv, params):
+    """The least-squares system ``mat @ f ~ vec`` (rows: scaled errors, effort, effort steps)."""
+    blocks, rhs = [], []
+    for idx, scale in scales.items():
+        blocks.append(toeplitz(g[:, idx], np.zeros(nv)) / scale)
+        rhs.append(-e0[:, idx] / scale)
+    blocks.append(np.eye(nv) / params.correction_scale_rad)
+    rhs.append(np.zeros(nv))
+    blocks.append((np.eye(nv) - np.eye(nv, k=-1)) / params.correction_step_scale_rad)
+    rhs.append(np.zeros(nv))
+    return np.vstack(blocks), np.concatenate(rhs)
+
+
+@njit
+def toeplitz_gram(g, nv):
+    """``T.T @ T`` for ``T = toeplitz(g, zeros(nv))`` (``len(g)`` x ``nv``, lower triangular) in
+    O(nv len(g)): entry (j-d, j) is ``sum_{m < len(g)-j} g[m] g[m+d]``, a running sum over j."""
+    no = g.shape[0]
+    out = np.zeros((nv, nv))
+    for d in range(nv):
+        s = 0.0
+        m = 0
+        for j in range(nv - 1, d - 1, -1):
+            top = no - j
+            while m < top:
+                s += g[m] * g[m + d]
+                m += 1
+            out[j - d, j] = s
+            out[j, j - d] = s
+    return out
+
+
+@njit
+def toeplitz_transpose_apply(g, v, nv):
+    """``T.T @ v`` for the same ``T``: ``sum_{k >= j} g[k-j] v[k]``."""
+    no = g.shape[0]
+    out = np.zeros(nv)
+    for j in range(nv):
+        s = 0.0
+        for k in range(j, no):
+            s += g[k - j] * v[k]
+        out[j] = s
+    return out
+
+
+def _solve_normal_equations(g, e0, scales, nv, params):
+    """The unbounded least-squares profile from the normal equations, by Cholesky.
+
+    Same minimiser as ``lstsq`` on :func:`_stacked_system` (the effort rows make the matrix full
+    rank; its condition number is 12-19 on the flagship, so squaring it costs nothing measurable:
+    the profiles agree to 1e-12 of their peak, ``tests/test_foma_feedforward_solver.py``). The Gram
+    matrix of each Toeplitz block comes from :func:`toeplitz_gram` without forming the block:
+    0.9 s per plan with ``lstsq`` (5 800 x 800), a few ms here.
+    """
+    gram = np.zeros((nv, nv))
+    rhs = np.zeros(nv)
+    for idx, scale in scales.items():
+        col = np.ascontiguousarray(g[:, idx])
+        gram += toeplitz_gram(col, nv) / scale ** 2
+        rhs -= toeplitz_transpose_apply(col, np.ascontiguousarray(e0[:, idx]), nv) / scale ** 2
+    # effort (identity) and effort steps (first difference D: D.T D is tridiagonal)
+    diag = np.full(nv, 1.0 / params.correction_scale_rad ** 2)
+    s2 = 1.0 / params.correction_step_scale_rad ** 2
+    dtd = np.full(nv, 2.0 * s2)
+    dtd[-1] = s2
+    gram[np.arange(nv), np.arange(nv)] += diag + dtd
+    off = np.arange(nv - 1)
+    gram[off, off + 1] -= s2
+    gram[off + 1, off] -= s2
+    return cho_solve(cho_factor(gram, lower=True), rhs)
 
 
 def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, base_step_s: float,
@@ -106,23 +179,13 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
 
     scales = {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
               E_LATERAL: params.lateral_scale_m}
-    blocks, rhs = [], []
-    for idx, scale in scales.items():
-        blocks.append(toeplitz(g[:, idx], np.zeros(nv)) / scale)
-        rhs.append(-e0[first:last_obj, idx] / scale)
-    blocks.append(np.eye(nv) / params.correction_scale_rad)
-    rhs.append(np.zeros(nv))
-    diff = (np.eye(nv) - np.eye(nv, k=-1)) / params.correction_step_scale_rad
-    blocks.append(diff)
-    rhs.append(np.zeros(nv))
-    mat = np.vstack(blocks)
-    vec = np.concatenate(rhs)
-    x = np.linalg.lstsq(mat, vec, rcond=None)[0]
-    if np.abs(x).max() > angle_limit_rad:  # the bound is active: bounded least squares
+    x = _solve_normal_equations(g, e0[first:last_obj], scales, nv, params)
+    if np.abs(x).max() > angle_limit_rad:  # the bound is active: bounded least squares on the full matrix
+        mat, vec = _stacked_system(g, e0[first:last_obj], scales, nv, params)
         x = lsq_linear(mat, vec, bounds=(-angle_limit_rad, angle_limit_rad), method="bvls", tol=1e-12).x
     f = np.zeros(n_f)
     f[first:last_var] = x
-    e_with = e0[first:last_obj] + np.stack([toeplitz(g[:, i], np.zeros(nv)) @ x for i in range(N_ERRORS)], axis=1)
+    e_with = e0[first:last_obj] + np.stack([np.convolve(g[:, i], x)[:no] for i in range(N_ERRORS)], axis=1)
 
     def peaks(e: np.ndarray) -> dict[str, float]:
         return {"yaw_rate_rad_s": float(np.abs(e[:, E_YAW_RATE]).max()),

@@ -10,6 +10,8 @@ sources, so reports can cite them.
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from pathlib import Path
 from typing import Any, TypeVar
@@ -39,6 +41,14 @@ def format_validation_error(err: ValidationError, prefix: str = "") -> str:
     return f"{where}: {message}"
 
 
+@functools.lru_cache(maxsize=256)
+def _parse_yaml(text: str) -> Any:
+    """YAML parsed once per distinct text (keyed by the file's content, so an edited file is reparsed;
+    callers get a deep copy). A sweep worker reads the same presets for every run: parsing them was
+    0.13-0.25 s of each run."""
+    return yaml.safe_load(text)
+
+
 def read_yaml_mapping(path: Path) -> dict[str, Any]:
     """Read a YAML file that must hold a mapping; errors name the file."""
     try:
@@ -46,7 +56,7 @@ def read_yaml_mapping(path: Path) -> dict[str, Any]:
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = copy.deepcopy(_parse_yaml(text))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
