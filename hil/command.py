@@ -32,7 +32,7 @@ from hil.config import load_link_preset
 from hil.emulated import emulated_rig
 from hil.faults import FaultInjector, parse_fault
 from hil.hostloop import HilHost
-from hil.realtime import run_paced
+from hil.realtime import apply_scheduling, current_scheduling, restore_scheduling, run_paced
 from hil.transport import Port, open_bus, parse_bus_spec
 from scenarios.parameters import ParameterError
 
@@ -47,9 +47,15 @@ def _percentiles(a: np.ndarray) -> dict[str, float | None]:
 
 
 def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockstep: bool,
-                stop: dict, seed: int = 0, duration_ticks: int | None = None, sink=None) -> tuple[HilHost, dict[str, Any]]:
-    """One variant over the link; returns the host (traces, link) and its timing block."""
+                stop: dict, seed: int = 0, duration_ticks: int | None = None, sink=None, rig_faults: list = (),
+                scheduling: str = "default scheduler") -> tuple[HilHost, dict[str, Any]]:
+    """One variant over the link; returns the host (traces, link) and its timing block.
+
+    ``faults`` act on the host's frames (host->rig), ``rig_faults`` on the emulated rig's (rig->host).
+    """
     spec = parse_bus_spec(bus)
+    if rig_faults and rig_kind != "emulated":
+        raise ParameterError("rig faults act on the emulated rig's frames: use --rig emulated (or foma rig --fault)")
     host = HilHost(closed, cfg)
     HilHost.warm_up(closed)
     n_cycles = host.n_ticks + 1 if duration_ticks is None else min(host.n_ticks + 1, duration_ticks + 1)
@@ -73,6 +79,7 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
         host_bus = open_bus(spec)
     host_port = Port(host_bus)
     inj = FaultInjector(faults, seed=seed, cycle_time_s=cfg.cycle_time_s) if faults else None
+    rig_inj = FaultInjector(rig_faults, seed=seed + 1, cycle_time_s=cfg.cycle_time_s) if rig_faults else None
     budget = cfg.rx_budget_frames_per_cycle
     dt = cfg.cycle_time_s
     t0 = [None]
@@ -100,7 +107,10 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
         if rig is not None:
             if lockstep:
                 rig_port.sync(host_port.tx_frames)
-            for mid, data in rig.tick(k, rig_port.poll(budget)):
+            rig_out = rig.tick(k, rig_port.poll(budget), t_link)
+            if rig_inj is not None:
+                rig_out = rig_inj.process(k * dt, rig_out)
+            for mid, data in rig_out:
                 rig_port.send(mid, data, k * dt)
             if lockstep:
                 host_port.sync(rig_port.tx_frames)
@@ -113,7 +123,7 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
                 k += 1
             timing = None
         else:
-            timing = run_paced(step, dt, n_cycles, should_stop=lambda: host.done)
+            timing = run_paced(step, dt, n_cycles, should_stop=lambda: host.done, scheduling=scheduling)
     finally:
         if rig is not None:
             for mid, data in rig.safe_stop():
@@ -141,6 +151,9 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
         "rejected": dict(host.link.rejected),
         "round_trip_latency": _percentiles(host.link.latencies()),
     }
+    if inj is not None or rig_inj is not None:
+        block["faults_injected"] = {"host_to_rig": dict(inj.counts) if inj is not None else {},
+                                    "rig_to_host": dict(rig_inj.counts) if rig_inj is not None else {}}
     if timing is not None:
         s = timing.summary()
         block.update({"ticks_paced": s["ticks"], "lateness_p50_s": s["lateness_p50_s"],
@@ -177,7 +190,8 @@ def yaw_rms_difference(hil: np.ndarray, sil: np.ndarray) -> float:
 
 def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = None, duration_s: float | None = None,
             faults: list[str] = (), live: bool = False, lockstep: bool = False, rrd: bool = True,
-            report: bool = False, stream=sys.stdout) -> int:
+            report: bool = False, rig_faults: list[str] = (), fifo_priority: int | None = None,
+            cpu: int | None = None, live_recording=None, stream=sys.stdout) -> int:
     """``foma hil`` (see the module docstring); returns the exit status."""
     from scenarios.compose import build_closed_loop, simulate
     from scenarios.outputs import write_outputs
@@ -189,6 +203,9 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError(f"duration: must be a positive number of seconds, got {duration_s}")
     specs = [parse_fault(f) for f in faults]
+    rig_specs = [parse_fault(f) for f in rig_faults]
+    if rig_specs and rig != "emulated":
+        raise ParameterError("rig-fault: acts on the emulated rig's frames, needs --rig emulated (or use foma rig --fault)")
     parse_bus_spec(bus)
     cfg, _ = load_link_preset()
     res = load_resolved(scenario)
@@ -207,12 +224,14 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
 
     hil_results, sil_results, timing, hil_info = [], [], {}, {}
     aborted = None
-    rec = None
-    if live:
+    rec = live_recording  # tests: a recording stream saving to a file
+    if live and rec is None:
         import rerun as rr
 
         rec = rr.RecordingStream("foma_hil")
         rec.connect_grpc()  # a running viewer (never spawned here)
+    saved_scheduling = current_scheduling()
+    scheduling = "lock-step (none)" if lockstep else apply_scheduling(fifo_priority, cpu)
     try:
         for v in variants:
             sink = None
@@ -224,7 +243,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             sil_tr = simulate(sil_closed)
             closed = build_closed_loop(res, v, cache, actuator="rig")
             host, block = run_variant(res, closed, cfg, bus, rig, specs, lockstep, stop, seed=res.scenario.seed,
-                                      duration_ticks=dur_ticks, sink=sink)
+                                      duration_ticks=dur_ticks, sink=sink, rig_faults=rig_specs, scheduling=scheduling)
             tr = host.kept_traces()
             n = len(tr)
             m = _metrics(tr, res)
@@ -236,7 +255,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             sil_results.append(VariantResult(v.name, ms, sil_closed.design, sil_tr[:n], 0.0))
             timing[v.name] = block
             hil_info[v.name] = {"aborted": host.aborted, "abort_reason": host.abort_reason,
-                                "safe_state_cycle": host.safe_since, "rows_written": n,
+                                "safe_state_cycle": host.safe_since, "rows_written": n, "armed": host.armed,
                                 "yaw_rate_rms_difference_vs_sil_rad_s": rms,
                                 "sil_peak_yaw_rate_dev_rad_s": peak,
                                 "yaw_rate_rms_difference_vs_sil_fraction": rms / peak if peak > 0 else None}
@@ -244,6 +263,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
                 aborted = f"{v.name}: {host.abort_reason}"
                 break
     finally:
+        restore_scheduling(saved_scheduling)
         for s, handler in previous.items():
             signal.signal(s, handler)
     hrun = RunResult(res, hil_results)
@@ -260,7 +280,8 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             hil_info[v.name]["yaw_rate_dev_reduction_sil"] = imp_s
     summary = summary_dict(hrun)
     summary["acceptance"] = acceptance(hrun)
-    summary["hil"] = {"bus": bus, "rig": rig, "faults": list(faults), "link": cfg.model_dump(mode="json"),
+    summary["hil"] = {"bus": bus, "rig": rig, "faults": list(faults), "rig_faults": list(rig_faults),
+                      "scheduling": scheduling, "link": cfg.model_dump(mode="json"),
                       "aborted": aborted is not None, "abort_reason": aborted, "variants": hil_info,
                       "stopped_by": stop["signal"]}
     summary["timing"] = timing
@@ -286,7 +307,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
         if "lateness_p99_s" in b:
             extra = (f"lateness p50 {b['lateness_p50_s'] * 1e6:.0f} us p99 {b['lateness_p99_s'] * 1e6:.0f} us "
                      f"max {b['lateness_max_s'] * 1e6:.0f} us, overruns {b['overruns']} "
-                     f"({100 * b['overrun_fraction']:.3f} %), ")
+                     f"({100 * b['overrun_fraction']:.3f} %) [{b['scheduling']}], ")
         p50 = "n/a" if lat["p50_s"] is None else f"{lat['p50_s'] * 1e3:.3f}"
         p99 = "n/a" if lat["p99_s"] is None else f"{lat['p99_s'] * 1e3:.3f}"
         print(f"  timing {name}: {extra}round trip p50 {p50} ms p99 {p99} ms, frames sent {b['frames_sent']} "

@@ -32,9 +32,9 @@ class LoadedRig(RigEmulator):
         kwargs = {} if n_substeps is None else {"n_substeps": n_substeps}
         super().__init__(cfg, setup=setup, trace_ticks=trace_ticks, **kwargs)
 
-    def tick(self, k, frames):
+    def tick(self, k, frames, t=None):
         # the set point received in tick k acts from the plant step of tick k+1 on
-        out = super().tick(k, frames)
+        out = super().tick(k, frames, t)
         self.state.u[SP.U_ALIGNING_MOMENT] = self.load_moment_nm if self.energised else 0.0
         return out
 

@@ -14,7 +14,9 @@ The rig acts on command k in its tick k, so the measured angle the host uses in 
 rig's sample of tick k-1: one cycle of transport latency on top of the rig's own dead time.
 
 Safety (fail safe, lose nothing). The host is *armed* once a valid feedback frame reports the rig
-active without faults (a rig that is not armed within ``startup_cycles`` aborts the run). Armed, any
+active without faults (a rig that is not armed within ``startup_cycles`` aborts the run; heartbeats
+received before arming are discarded: a rig started before the host reports its command timeout
+there until the host's first commands arrive). Armed, any
 of: the feedback link leaving VALID (timeout: no valid frame for ``timeout_cycles``; E2E fault after
 ``fault_after_bad_frames`` bad frames), a fault bit or the fault state in a valid feedback or status
 frame, or a non-finite command puts the host into the **safe state** at that cycle: the rig is
@@ -107,6 +109,7 @@ class HilHost:
         if not self.armed:
             if link.receiver.usable and fb is not None and fb.state == K.STATE_ACTIVE and fb.faults == 0:
                 self.armed = True
+                link.status = None  # a heartbeat from before the rig went active is stale (e.g. its start-up timeout)
             elif k >= self.startup_cycles:
                 return f"rig not active within {self.startup_cycles} cycles (link {link.receiver.state.name})"
             return None

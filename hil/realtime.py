@@ -67,6 +67,26 @@ def apply_scheduling(fifo_priority: int | None, cpu: int | None) -> str:
     return ", ".join(notes) or "default scheduler"
 
 
+def current_scheduling() -> tuple:
+    """(policy, priority, affinity) of this process, for :func:`restore_scheduling`."""
+    try:
+        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.sched_getaffinity(0)
+    except (OSError, AttributeError):
+        return None, None, None
+
+
+def restore_scheduling(saved: tuple) -> None:
+    """Put back what :func:`current_scheduling` saw (best effort, never raises)."""
+    policy, priority, cpus = saved
+    try:
+        if policy is not None:
+            os.sched_setscheduler(0, policy, os.sched_param(priority))
+        if cpus is not None:
+            os.sched_setaffinity(0, cpus)
+    except (OSError, AttributeError):
+        pass
+
+
 def run_paced(
     step: Callable[[int], None],
     period_s: float,

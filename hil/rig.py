@@ -10,7 +10,8 @@ One :meth:`RigEmulator.tick` per link cycle, with the frames received in that cy
 4. :func:`hil.rig_step.rig_step` (sensors, rate limit, cascade, dead time, RK4);
 5. the feedback frame every cycle, the status frame every heartbeat period.
 
-Time is the tick index times the cycle: no clock is read here.
+Time is the tick index times the cycle unless the caller passes its clock's time: no clock is
+read here.
 """
 
 from __future__ import annotations
@@ -89,9 +90,14 @@ class RigEmulator:
         self.command_mode = cmd.mode
         self.load_moment_nm = cmd.load_moment_nm
 
-    def tick(self, k: int, frames) -> list[tuple[int, bytes]]:
-        """One cycle; ``frames`` are python-can messages. Returns (id, payload) to send."""
-        t = k * self.cfg.cycle_time_s
+    def tick(self, k: int, frames, t: float | None = None) -> list[tuple[int, bytes]]:
+        """One cycle; ``frames`` are python-can messages. Returns (id, payload) to send.
+
+        ``t`` is the receiver's time stamp (default ``k`` cycles). A real-time runner passes its
+        clock's time since the start: after a late tick the paced loop runs the missed ticks back to
+        back, and on tick time those would count as cycles without a command (a false timeout).
+        """
+        t = k * self.cfg.cycle_time_s if t is None else t
         for msg in frames:
             if msg.arbitration_id == K.COMMAND_ID and not msg.is_remote_frame:
                 self._on_command(t, bytes(msg.data))

@@ -1,4 +1,18 @@
-"""``foma rig``: the emulated rig in real time on a bus, with a safe stop on SIGINT/SIGTERM."""
+"""``foma rig``: the emulated rig in real time on a bus, with a safe stop on SIGINT/SIGTERM.
+
+Which rig:
+
+- without ``--scenario``: :class:`hil.rig.RigEmulator` on the link preset's bench (``rig_mode``);
+- with ``--scenario SCENARIO.yaml``: :func:`hil.emulated.emulated_rig` of that scenario, i.e. the
+  same loaded steering rig (scenario plant and cascade, load simulator) that ``foma hil --rig
+  emulated`` runs in-process, so ``foma rig --scenario S --bus loopback:unix:P,role=listen`` and
+  ``foma hil S --bus loopback:unix:P --rig none`` are one HIL run in two processes. The rig keeps
+  its state between host connections (a real rig does too): the second variant of a ``foma hil``
+  run starts from where the first left the wheel, after the rig's command timeout and re-arming.
+
+``faults`` (``--fault``, same SPEC as ``foma hil --fault``) act on the frames the rig sends
+(feedback and status), through :class:`hil.faults.FaultInjector` seeded by ``seed``.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +25,7 @@ import time
 import numpy as np
 
 from hil.config import load_link_preset
+from hil.faults import FaultInjector, parse_fault
 from hil.realtime import apply_scheduling, run_paced
 from hil.rig import RigEmulator
 from hil.transport import Port, open_bus
@@ -26,16 +41,35 @@ def run_rig(
     fifo_priority: int | None = None,
     cpu: int | None = None,
     json_out: bool = False,
+    scenario: str | None = None,
+    faults: list[str] = (),
+    seed: int = 0,
     stream=sys.stdout,
 ) -> int:
     """Run the emulated rig for ``duration_s`` (None: until a signal); returns the exit status."""
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0.0):
         raise ParameterError(f"duration: must be a positive number of seconds, got {duration_s}")
     cfg, _ = load_link_preset(preset)
-    port = Port(open_bus(bus))
-    rig = RigEmulator(cfg)
+    specs = [parse_fault(f) for f in faults]
+    if scenario is not None:
+        from hil.emulated import emulated_rig
+        from scenarios.run import load_resolved
+
+        res = load_resolved(scenario)
+        if abs(res.base_step_s - cfg.cycle_time_s) > 1e-12:
+            raise ParameterError(f"scenario {res.scenario.name}: base_step_s {res.base_step_s} must equal the link "
+                                 f"cycle {cfg.cycle_time_s} s")
+
+        def make_rig():
+            return emulated_rig(res, cfg)
+    else:
+        def make_rig():
+            return RigEmulator(cfg)
+    rig = make_rig()
     rig.tick(0, [])  # compile and warm up before the first deadline; state re-made below
-    rig = RigEmulator(cfg)
+    rig = make_rig()
+    inj = FaultInjector(specs, seed=seed, cycle_time_s=cfg.cycle_time_s) if specs else None
+    port = Port(open_bus(bus))
     stop = {"signal": None}
 
     def on_signal(signum, _frame):
@@ -46,8 +80,16 @@ def run_rig(
     capacity = min(n_ticks, 10**7)
     dt = cfg.cycle_time_s
 
+    t0 = [None]
+
     def step(k: int) -> None:
-        for mid, data in rig.tick(k, port.poll(cfg.rx_budget_frames_per_cycle)):
+        now = time.perf_counter()
+        if t0[0] is None:
+            t0[0] = now
+        out = rig.tick(k, port.poll(cfg.rx_budget_frames_per_cycle), now - t0[0])  # clock time: see RigEmulator.tick
+        if inj is not None:
+            out = inj.process(k * dt, out)
+        for mid, data in out:
             port.send(mid, data, k * dt)
 
     try:
@@ -70,6 +112,8 @@ def run_rig(
             "frames_tx": port.tx_frames,
             "rx_overflow": port.overflow,
             "rejected": rig.rejected,
+            "rig": "scenario " + res.scenario.name if scenario is not None else f"bench ({cfg.rig_mode})",
+            "faults_injected": dict(inj.counts) if inj is not None else {},
             "link_state": rig.link_state.name,
             "motor": "de-energised",
             "latency_note": "round-trip latency is measured by the host from the echoed counter",

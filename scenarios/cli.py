@@ -116,13 +116,15 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     from hil.command import run_hil
 
     return run_hil(args.scenario, args.bus, rig=args.rig, out=args.out, duration_s=args.duration,
-                   faults=args.fault, live=args.live, lockstep=args.lockstep, rrd=not args.no_rrd, report=args.report)
+                   faults=args.fault, live=args.live, lockstep=args.lockstep, rrd=not args.no_rrd, report=args.report,
+                   rig_faults=args.rig_fault, fifo_priority=args.fifo, cpu=args.cpu)
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
     from hil.service import run_rig
 
-    return run_rig(args.bus, args.duration, preset=args.preset, fifo_priority=args.fifo, cpu=args.cpu, json_out=args.json)
+    return run_rig(args.bus, args.duration, preset=args.preset, fifo_priority=args.fifo, cpu=args.cpu, json_out=args.json,
+                   scenario=args.scenario, faults=args.fault)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority")
     rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
     rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
+    rig.add_argument("--scenario", default=None, metavar="SCENARIO.yaml", help="emulate that scenario's loaded steering rig (as foma hil --rig emulated) instead of the preset's bench")
+    rig.add_argument("--fault", action="append", default=[], metavar="SPEC", help="inject a fault on the rig's feedback/status frames, KIND[@START[-END]][,key=value...] (repeatable)")
     rig.set_defaults(func=_cmd_rig)
     hil = sub.add_parser("hil", help="run a scenario's variants in real time with the steering rig over CAN")
     hil.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
@@ -167,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
     hil.add_argument("--duration", type=float, default=None, metavar="S", help="run only the first S seconds of each variant")
     hil.add_argument("--fault", action="append", default=[], metavar="SPEC", help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
+    hil.add_argument("--rig-fault", action="append", default=[], metavar="SPEC", help="inject a fault rig->host on the emulated rig's frames (repeatable)")
+    hil.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority (refusal reported)")
+    hil.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N (refusal reported)")
     hil.add_argument("--live", action="store_true", help="stream to a running Rerun viewer")
     hil.add_argument("--lockstep", action="store_true", help="simulated time, cycle by cycle (no pacing; deterministic)")
     hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")

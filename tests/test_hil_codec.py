@@ -122,7 +122,7 @@ def test_fast_codec_frames_are_byte_identical_to_cantools_for_random_values(mess
     sig = {s.name: s for s in msg.signals}
     for _ in range(N_RANDOM):
         v = {name: _random_in(rng, s) for name, s in sig.items()}
-        ints = {name: int(round(v[name])) for name in sig}
+        ints = {name: round(v[name]) for name in sig}
         if message_id == K.COMMAND_ID:
             angle = v["WheelAngleCmd"] if rng.random() > 0.02 else float(rng.choice([math.nan, math.inf, 5.0]))
             moment = v["LoadMomentCmd"] if rng.random() > 0.02 else float(rng.choice([math.nan, 1e6, -1e6]))

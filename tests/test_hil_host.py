@@ -97,8 +97,8 @@ def test_feedback_silence_times_out_on_the_host(demo, monkeypatch):
         def __init__(self, rig, k_stop):
             self.rig, self.k_stop = rig, k_stop
 
-        def tick(self, k, frames):
-            out = self.rig.tick(k, frames)
+        def tick(self, k, frames, t=None):
+            out = self.rig.tick(k, frames, t)
             return out if k < self.k_stop else []
 
         def __getattr__(self, name):
@@ -110,8 +110,8 @@ def test_feedback_silence_times_out_on_the_host(demo, monkeypatch):
     from hil.realtime import SimulatedClock
 
     clock = SimulatedClock()
-    monkeypatch.setattr(C, "run_paced", lambda step, dt, n, should_stop: __import__("hil.realtime").realtime.run_paced(
-        step, dt, n, clock_ns=clock.clock_ns, sleep=clock.sleep, should_stop=should_stop))
+    monkeypatch.setattr(C, "run_paced", lambda step, dt, n, should_stop, **kw: __import__("hil.realtime").realtime.run_paced(
+        step, dt, n, clock_ns=clock.clock_ns, sleep=clock.sleep, should_stop=should_stop, **kw))
     monkeypatch.setattr(C.time, "perf_counter", lambda: clock.now_ns * 1e-9)
     host, _ = run_variant(res, closed, CFG, "virtual:fb-silence", "emulated", [], False, {}, duration_ticks=k0 + 100)
     assert host.aborted and "timeout" in host.abort_reason
@@ -162,3 +162,74 @@ def test_real_time_smoke(tmp_path):
     t = json.loads((out / "summary.json").read_text())["timing"]["driver_only"]
     assert t["loop_period_s"] == DT and t["ticks_paced"] == 301 and t["overruns"] >= 0
     assert math.isfinite(t["lateness_p99_s"]) and t["round_trip_latency"]["p50_s"] > 0
+
+
+HX = CFG.host_receiver
+# faults on the rig's frames (feedback and status): the host's own receiver catches them
+RIG_FAULTS = {
+    "corrupt_crc": (FaultSpec(kind="corrupt_crc", start_s=FAULT_AT_S), HX.fault_after_bad_frames + 1),
+    "freeze_counter": (FaultSpec(kind="freeze_counter", start_s=FAULT_AT_S, counter=0), HX.fault_after_bad_frames + 2),
+    "silence": (FaultSpec(kind="silence", start_s=FAULT_AT_S), HX.timeout_cycles + 1),
+    "delay": (FaultSpec(kind="delay", start_s=FAULT_AT_S, cycles=50), HX.timeout_cycles + 1),
+}
+
+
+@pytest.mark.parametrize("name", sorted(RIG_FAULTS))
+def test_each_rig_side_fault_reaches_the_host_safe_state(demo, name):
+    res, closed = demo
+    spec, within = RIG_FAULTS[name]
+    n = round((FAULT_AT_S + 0.3) / DT)
+    host, block = run_variant(res, closed, CFG, f"virtual:rigfault-{name}", "emulated", [], True, {},
+                              seed=1, duration_ticks=n, rig_faults=[spec])
+    k0 = round(FAULT_AT_S / DT)
+    assert host.aborted and k0 <= host.safe_since <= k0 + within, (name, host.safe_since - k0, host.abort_reason)
+    assert "feedback" in host.abort_reason
+    assert len(host.kept_traces()) == host.safe_since + host.ramp_ticks + 1
+    assert sum(block["faults_injected"]["rig_to_host"].values()) > 0 and not block["faults_injected"]["host_to_rig"]
+
+
+def test_cli_rig_fault_exits_3_and_needs_the_emulated_rig(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["hil", DEMO, "--bus", "virtual:cli-rigfault", "--lockstep", "--duration", "0.5",
+               "--rig-fault", "silence@0.2", "--out", str(out), "--no-rrd"])
+    assert rc == 3
+    s = json.loads((out / "summary.json").read_text())
+    assert "feedback timeout" in s["hil"]["abort_reason"] and s["hil"]["rig_faults"] == ["silence@0.2"]
+    capsys.readouterr()
+    assert main(["hil", DEMO, "--bus", "virtual:x", "--rig", "none", "--rig-fault", "silence",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.strip().startswith("foma hil: error:")
+
+
+def test_fifo_and_cpu_refusals_are_reported_not_raised(tmp_path):
+    """Out-of-range requests are refused by the kernel on any machine: reported in the summary."""
+    import os
+
+    before = os.sched_getaffinity(0), os.sched_getscheduler(0)
+    out = tmp_path / "rt"
+    assert main(["hil", DEMO, "--bus", "virtual:sched", "--duration", "0.05", "--fifo", "100", "--cpu", "4096",
+                 "--out", str(out), "--no-rrd"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert "affinity refused" in s["hil"]["scheduling"] and "SCHED_FIFO refused" in s["hil"]["scheduling"]
+    assert s["timing"]["driver_only"]["scheduling"] == s["hil"]["scheduling"]
+    assert (os.sched_getaffinity(0), os.sched_getscheduler(0)) == before  # restored after the run
+
+
+def test_live_sink_run_saved_to_a_file(tmp_path):
+    """``--live`` path with the recording stream saving to a file instead of a viewer."""
+    from rerun.chunk import RrdReader
+
+    from hil.command import run_hil
+    from scenarios.recording import new_recording, variant_root
+
+    rec = new_recording()
+    rec.save(tmp_path / "live.rrd")
+    rc = run_hil(DEMO, "virtual:live", duration_s=0.35, live=True, live_recording=rec, lockstep=True,
+                 out=str(tmp_path / "run"), rrd=False)
+    rec.flush()
+    rec.disconnect()
+    assert rc == 0
+    entities = {c.entity_path for c in RrdReader(tmp_path / "live.rrd").stream() if not c.is_static}
+    for name in ("driver_only", "foma_ff"):
+        assert any(e.startswith(variant_root(name)) for e in entities), (name, sorted(entities)[:5])
+    assert (tmp_path / "run" / "run.rrd").is_file()  # --live also writes the whole-run recording

@@ -110,3 +110,47 @@ def test_foma_rig_in_another_process_answers_over_a_unix_socket_and_stops_safely
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary["stopped_by"] == "SIGTERM" and summary["motor"] == "de-energised"
     assert summary["frames_rx"] > 0 and summary["ticks"] > 0
+
+
+def test_foma_rig_with_a_scenario_and_foma_hil_run_as_two_processes(tmp_path):
+    """``foma rig --scenario`` + ``foma hil --rig none`` over a Unix socket, each its own process.
+
+    Real time on a shared 2-core machine: the host must reach the rig (arm on its active
+    feedback) and write its outputs; the run may still end in the safe state if the machine
+    stalls one side for longer than the 5-cycle timeout (exit 3, reported, not a failure here).
+    """
+    path = tmp_path / "rig.sock"
+    out = tmp_path / "hil"
+    demo = "hil_broadside_demo"
+    rig = subprocess.Popen(
+        [sys.executable, "-m", "scenarios.cli", "rig", "--scenario", demo, "--bus", f"loopback:unix:{path},role=listen",
+         "--json", "--duration", "120"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        deadline = time.monotonic() + 90.0  # the rig compiles before it listens
+        while not path.exists():
+            assert rig.poll() is None, rig.stderr.read()
+            assert time.monotonic() < deadline
+            time.sleep(0.05)  # waiting for another process, not pacing a unit
+        host = subprocess.run(
+            [sys.executable, "-m", "scenarios.cli", "hil", demo, "--bus", f"loopback:unix:{path}", "--rig", "none",
+             "--duration", "0.5", "--out", str(out), "--no-rrd"],
+            capture_output=True, text=True, timeout=180, check=False,
+        )
+        rig.send_signal(signal.SIGTERM)
+        rig_out, rig_err = rig.communicate(timeout=30)
+    finally:
+        if rig.poll() is None:
+            rig.kill()
+    assert host.returncode in (0, 3), host.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for name, info in summary["hil"]["variants"].items():
+        assert info["armed"], (name, info["abort_reason"])  # the host reached the rig and it went active
+        assert info["rows_written"] > 0 and (out / "traces").is_dir()
+        t = summary["timing"][name]
+        assert t["frames_received"] > 0 and t["round_trip_latency"]["p50_s"] > 0
+    assert summary["hil"]["rig"] == "none"
+    assert rig.returncode == 128 + signal.SIGTERM, rig_err
+    rs = json.loads(rig_out.strip().splitlines()[-1])
+    assert rs["rig"] == f"scenario {demo}" and rs["frames_rx"] > 0 and rs["motor"] == "de-energised"
