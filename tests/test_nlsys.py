@@ -1,0 +1,55 @@
+"""``as_nlsys()`` against the project's own loop on a short case (the flagship's shot, 1 s run).
+
+The loop's discrete inputs (SIL: the held armature voltage; ideal: the held road-wheel command) are
+replayed as zero-order holds (two time points per tick), the recoil loads evaluated on a 0.1 ms grid
+with the loop's heading; ``control.input_output_response`` (solve_ivp LSODA, rtol 1e-9) then
+reproduces the loop's yaw rate to 1e-5 rad/s (ideal actuator; measured 4e-6) and, SIL, yaw rate and road-wheel
+angle to 1e-4 (the issue's loop-vs-reference bound; measured 1.6e-5; the differences are
+the loop's RK4 steps, its extrapolated aligning-moment hold and the load grid's interpolation).
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
+from scenarios.bench import _scenario
+from scenarios.compose import build_closed_loop, simulate
+from scenarios.loop import COL
+from scenarios.nlsys import DISTURBANCE_NAMES, as_nlsys, initial_state
+
+TOL = {"ideal_actuator": 1e-5, "foma_ff": 1e-4}
+WINDOW_S = 0.7
+
+
+@pytest.mark.parametrize("variant, first", [("ideal_actuator", "road_wheel_angle_rad"),
+                                            ("foma_ff", "armature_voltage_v")])
+def test_as_nlsys_matches_the_loop(variant, first):
+    res, _, _ = _scenario(True)
+    closed = build_closed_loop(res, next(v for v in res.variants if v.name == variant), {})
+    tr = simulate(closed)
+    sys = as_nlsys(closed)
+    assert sys.input_labels == [first, *DISTURBANCE_NAMES]
+    assert "yaw_rate_rad_s" in sys.output_labels and "road_wheel_angle_rad" in sys.output_labels
+    h = res.base_step_s
+    n = int(round(WINDOW_S / h))
+    held = tr[:n, COL["motor_voltage_v" if first == "armature_voltage_v" else "wheel_angle_cmd_rad"]]
+    ticks = np.arange(n + 1) * h
+    fine = np.unique(np.concatenate([np.arange(n * 10 + 1) * (h / 10), ticks[1:] - 1e-9]))
+    u0 = held[np.minimum(np.floor(fine / h + 1e-6).astype(int), n - 1)]
+    heading = np.interp(fine, tr[:, 0], tr[:, COL["heading_rad"]])
+    loads = np.zeros(6)
+    dist = np.zeros((4, fine.size))
+    for i, t in enumerate(fine):
+        firing_loads_into(t, heading[i], res.recoil, res.turret, loads)
+        dist[:, i] = loads[FX], loads[FY], loads[MX], loads[MZ]
+    resp = control.input_output_response(sys, fine, np.vstack([u0, dist]), initial_state(closed),
+                                         solve_ivp_method="LSODA", solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-10,
+                                                                                      "max_step": h / 4})
+    at_ticks = np.searchsorted(fine, ticks - 1e-12)
+    out = {name: np.asarray(resp.outputs)[i][at_ticks] for i, name in enumerate(sys.output_labels)}
+    assert np.abs(tr[: n + 1, COL["yaw_rate_rad_s"]] - out["yaw_rate_rad_s"]).max() <= TOL[variant]
+    if first == "armature_voltage_v":  # the ideal wheel angle is the input itself
+        assert np.abs(tr[: n + 1, COL["wheel_angle_rad"]] - out["road_wheel_angle_rad"]).max() <= TOL[variant]
