@@ -7,9 +7,14 @@ Per variant: the composition root builds the closed loop with ``actuator="rig"``
   host's paced step right after the host has sent (one Python thread: a second thread at 1 kHz would
   contend for the GIL and its spin would delay the host by up to the interpreter's switch interval);
 - ``--rig emulated`` on ``loopback``: the same rig in this process on the listening end of the
-  socket (not a separate ``foma rig`` process yet: that one runs the link preset's bench rig, not the
-  scenario's loaded steering);
-- ``--rig none``: a rig already on the bus (a real one, or ``foma rig``).
+  socket;
+- ``--rig none``: a rig already on the bus (a real one, or ``foma rig --scenario SCENARIO`` in
+  another process, which runs the same loaded rig as ``--rig emulated``).
+
+``--fault`` acts on the host's frames, ``--rig-fault`` on the in-process emulated rig's frames
+(``foma rig --fault`` for a rig process). ``--fifo``/``--cpu`` are tried before the variants run;
+the outcome (granted or refused) is in ``hil.scheduling`` and each timing block, and the previous
+scheduling is restored afterwards. Measured figures: ``hil/NOTES.md``.
 
 Real-time pacing by :func:`hil.realtime.run_paced`; ``lockstep=True`` (tests) runs cycle by cycle
 without a clock (``Port.sync`` makes socket delivery deterministic). Outputs are those of ``foma run``
