@@ -7,7 +7,6 @@ Positive force = rearward along the bore (on the vehicle).
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from firing.catalogue import GunParams
 from scenarios.jit import njit
-from scenarios.parameters import ParameterError
+from scenarios.parameters import ParameterError, read_csv_rows
 
 KIND_HALF_SINE = 0.0
 KIND_TRAPEZOID = 1.0
@@ -136,12 +135,7 @@ def load_measured_recoil(path: Path | str, shot_times_s=(0.0,)) -> RecoilNumeric
     ``force_kn``), in any order; other columns are rejected. Values are converted to SI here.
     """
     path = Path(path)
-    try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
-    rows = [r for r in rows if r and any(c.strip() for c in r)]
+    rows = [r for r in read_csv_rows(path) if r and any(c.strip() for c in r)]
     if not rows:
         raise ParameterError(f"{path}: empty file")
     header = [h.strip().lower() for h in rows[0]]

@@ -11,6 +11,7 @@ sources, so reports can cite them.
 from __future__ import annotations
 
 import copy
+import csv
 import functools
 import math
 from pathlib import Path
@@ -64,6 +65,17 @@ def read_yaml_mapping(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: expected a mapping at the top level")
     return data
+
+
+def read_csv_rows(path: Path) -> list[list[str]]:
+    """All rows of a UTF-8 CSV file; unreadable or malformed files raise :class:`ParameterError`."""
+    try:
+        with Path(path).open(newline="", encoding="utf-8") as handle:
+            return list(csv.reader(handle))
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    except (csv.Error, UnicodeDecodeError):
+        raise ParameterError(f"{path}: malformed CSV") from None
 
 
 def split_sourced(data: dict[str, Any], context: str) -> tuple[dict[str, Any], dict[str, str]]:

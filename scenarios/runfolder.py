@@ -16,7 +16,6 @@ and moves it there only when complete.
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import math
 import os
@@ -29,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.parameters import ParameterError
+from scenarios.parameters import ParameterError, read_csv_rows
 
 #: columns every ``traces/<variant>.csv`` must carry (issue 4)
 TRACE_COLUMNS: tuple[str, ...] = (
@@ -124,18 +123,11 @@ def check_traces(variant: str, cols: Mapping[str, Any], where: str = "") -> Trac
 
 
 def read_trace_csv(path: Path, variant: str) -> Traces:
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            if not header:
-                raise ParameterError(f"{path}: empty file")
-            header = [h.strip() for h in header]
-            rows = [row for row in reader if row]
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
-    except (csv.Error, UnicodeDecodeError):
-        raise ParameterError(f"{path}: malformed CSV") from None
+    all_rows = read_csv_rows(path)
+    if not all_rows or not all_rows[0]:
+        raise ParameterError(f"{path}: empty file")
+    header = [h.strip() for h in all_rows[0]]
+    rows = [row for row in all_rows[1:] if row]
     if len(set(header)) != len(header):
         raise ParameterError(f"{path}: duplicate column names")
     try:

@@ -15,13 +15,12 @@ measured instants. The metrics are those of paper Table 2 (:func:`table2_metrics
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
-from scenarios.parameters import ParameterError
+from scenarios.parameters import ParameterError, read_csv_rows
 from steering.experiments import mode_setup
 from steering.open_loop import table2_metrics
 from steering.simulate import simulate_open_loop, simulate_tracking
@@ -48,11 +47,7 @@ def _angle_column(header: list[str], stem: str, path: Path) -> tuple[int, float]
 def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
     """Parse and check a rig log; returns time_s, input_rad, input_kind, wheel_angle_rad."""
     path = Path(path)
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    rows = read_csv_rows(path)
     if len(rows) < 3:
         raise ParameterError(f"{path}: needs a header row and at least two samples")
     header = [name.strip() for name in rows[0]]
