@@ -2,7 +2,8 @@
 
 numba's on-disk cache is invalidated only by changes to the decorated function's own
 file, not to the jitted functions it calls in other modules. Keying the cache folder
-by a digest of every source file of the project makes any edit start a fresh cache.
+by a digest of every source file of the project makes any edit start a fresh cache; the digest
+also covers :func:`scenarios.vecmath.backend`, which cached machine code embeds.
 Set ``NUMBA_CACHE_DIR`` to override the location.
 
 Two decorators:
@@ -24,13 +25,15 @@ from pathlib import Path
 
 import numba
 
+from scenarios import vecmath
+
 _ROOT = Path(__file__).resolve().parent.parent
 _PACKAGES = ("steering", "vehicle", "firing", "foma_control", "hil", "scenarios")
 
 
 def source_digest() -> str:
-    """Short SHA-256 over the project's Python sources (path and content)."""
-    digest = hashlib.sha256()
+    """Short SHA-256 over the project's Python sources (path and content) and the vector-math backend."""
+    digest = hashlib.sha256(vecmath.backend().encode())
     for package in _PACKAGES:
         for path in sorted((_ROOT / package).rglob("*.py")):
             digest.update(str(path.relative_to(_ROOT)).encode())

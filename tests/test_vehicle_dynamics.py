@@ -269,5 +269,8 @@ def test_derivatives_alone_equal_those_of_the_full_evaluation(tyre):
         alone, scratch = np.zeros(model.N_STATES), np.full(model.N_OUTPUTS, 7.0)
         model.derivatives_into(0.0, x, u, p, alone, scratch)
         np.testing.assert_array_equal(alone, full)
-        assert np.all(scratch == 7.0)  # not written
+        # scratch is working storage: it holds the same per-axle slip, force and transfer as the outputs
+        axles = [slot + i for slot in (model.OUT_AXLE_SLIP_0, model.OUT_AXLE_FORCE_0, model.OUT_AXLE_TRANSFER_0)
+                 for i in range(p.axle_x_m.shape[0])]
+        np.testing.assert_array_equal(scratch[axles], y[axles])
         assert y[model.OUT_ALIGNING_MOMENT] != 0.0  # the full evaluation did compute the moments

@@ -34,7 +34,7 @@ import numpy as np
 
 from scenarios.jit import kernel, njit
 from vehicle.params import MAX_AXLES
-from vehicle.tyre import mf_force, mf_moment
+from vehicle.tyre import mf_force4, mf_moment
 
 LATERAL_VELOCITY = 0
 YAW_RATE = 1
@@ -145,12 +145,66 @@ def evaluate_into(t, x, u, p, dx, y):
 @kernel
 def derivatives_into(t, x, u, p, dx, scratch):
     """Write the derivatives alone into ``dx``: as :func:`evaluate_into`, without the aligning moments
-    and the outputs (RK4 stages that need no output); ``scratch`` (``N_OUTPUTS``) is not written."""
+    and the outputs (RK4 stages that need no output); ``scratch`` (``N_OUTPUTS``) is working storage."""
     _evaluate(x, u, p, dx, scratch, False)
 
 
 @kernel
+def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
+    """Magic Formula forces of axles ``i`` and ``i + 1`` (when it exists), four tyres per evaluation.
+
+    Reads each axle's slip angle and elastic load transfer from ``y``'s per-axle slots, writes its
+    lateral force and final load transfer there (``LOAD_TRANSFER_PASSES`` when ``passes`` > 1, see
+    the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
+    """
+    c = p.mf_coefficients
+    h_rc = p.roll_centre_height_m
+    j = i + 1
+    pair = j < p.axle_x_m.shape[0]
+    alpha_i = y[OUT_AXLE_SLIP_0 + i]
+    elastic_i = y[OUT_AXLE_TRANSFER_0 + i]
+    half_i = 0.5 * p.axle_static_load_n[i]
+    alpha_j = y[OUT_AXLE_SLIP_0 + j] if pair else 0.0
+    elastic_j = y[OUT_AXLE_TRANSFER_0 + j] if pair else 0.0
+    half_j = 0.5 * p.axle_static_load_n[j] if pair else 0.0
+    transfer_i = elastic_i
+    transfer_j = elastic_j
+    fy_i = 0.0
+    fy_j = 0.0
+    fl_i = fr_i = fl_j = fr_j = 0.0
+    fzl_i = fzr_i = fzl_j = fzr_j = 0.0
+    for k in range(passes):
+        if k > 0:
+            transfer_i = elastic_i + h_rc * fy_i / p.axle_track_m[i]
+            if pair:
+                transfer_j = elastic_j + h_rc * fy_j / p.axle_track_m[j]
+        fzl_i = max(half_i - transfer_i, 0.0)
+        fzr_i = max(half_i + transfer_i, 0.0)
+        fzl_j = max(half_j - transfer_j, 0.0)
+        fzr_j = max(half_j + transfer_j, 0.0)
+        # the right tyre of each axle is the mirrored left one: -F_y(-alpha)
+        fl_i, fr_i, fl_j, fr_j = mf_force4((alpha_i, -alpha_i, alpha_j, -alpha_j), (fzl_i, fzr_i, fzl_j, fzr_j), c, mu)
+        fy_i = fl_i - fr_i
+        fy_j = fl_j - fr_j
+    y[OUT_AXLE_FORCE_0 + i] = fy_i
+    y[OUT_AXLE_TRANSFER_0 + i] = transfer_i
+    aligning = 0.0
+    ki = p.axle_steer_ratio[i]
+    if ki != 0.0 and with_outputs:
+        aligning += ki * (mf_moment(alpha_i, fzl_i, fl_i, c, mu) - mf_moment(-alpha_i, fzr_i, fr_i, c, mu))
+    if pair:
+        y[OUT_AXLE_FORCE_0 + j] = fy_j
+        y[OUT_AXLE_TRANSFER_0 + j] = transfer_j
+        kj = p.axle_steer_ratio[j]
+        if kj != 0.0 and with_outputs:
+            aligning += kj * (mf_moment(alpha_j, fzl_j, fl_j, c, mu) - mf_moment(-alpha_j, fzr_j, fr_j, c, mu))
+    return aligning
+
+
+@kernel
 def _evaluate(x, u, p, dx, y, with_outputs):
+    """Derivatives into ``dx``; ``y`` holds the per-axle slip, force and transfer (the outputs' slots)
+    during the evaluation and, ``with_outputs``, receives every output."""
     dx[:] = 0.0
     if with_outputs:
         y[:] = 0.0
@@ -165,18 +219,11 @@ def _evaluate(x, u, p, dx, y, with_outputs):
     fy_dist = u[DISTURBANCE_FY]
     roll_on = p.roll_enabled > 0.5
     relax_on = p.relaxation_enabled > 0.5
-    mf_on = p.tyre_model > 0.5
-    mu = p.road_friction_scale
     h_rc = p.roll_centre_height_m
-    sum_f = 0.0
-    sum_m = 0.0
-    aligning = 0.0
     k_roll = 0.0
     c_roll = 0.0
     for i in range(n):
-        xi = p.axle_x_m[i]
-        ki = p.axle_steer_ratio[i]
-        alpha_geo = (vy + xi * r) / speed - ki * delta
+        alpha_geo = (vy + p.axle_x_m[i] * r) / speed - p.axle_steer_ratio[i] * delta
         if relax_on:
             alpha = x[TRANSIENT_SLIP_0 + i]
             dx[TRANSIENT_SLIP_0 + i] = speed / p.relaxation_length_m * (alpha_geo - alpha)
@@ -188,39 +235,27 @@ def _evaluate(x, u, p, dx, y, with_outputs):
             c_roll += p.axle_roll_damping_nms_per_rad[i]
             elastic = (p.axle_roll_stiffness_nm_per_rad[i] * phi
                        + p.axle_roll_damping_nms_per_rad[i] * phid) / p.axle_track_m[i]
-        transfer = elastic
-        if mf_on:
-            half = 0.5 * p.axle_static_load_n[i]
-            passes = LOAD_TRANSFER_PASSES if roll_on else 1
-            c = p.mf_coefficients
-            fy = 0.0
-            f_left = 0.0
-            f_right = 0.0
-            fz_left = half
-            fz_right = half
-            for j in range(passes):
-                if j > 0:
-                    transfer = elastic + h_rc * fy / p.axle_track_m[i]
-                fz_left = max(half - transfer, 0.0)
-                fz_right = max(half + transfer, 0.0)
-                f_left = mf_force(alpha, fz_left, c, mu)
-                f_right = mf_force(-alpha, fz_right, c, mu)  # mirrored right tyre: -F_y(-alpha)
-                fy = f_left - f_right
-            mz = 0.0
-            if ki != 0.0 and with_outputs:
-                mz = mf_moment(alpha, fz_left, f_left, c, mu) - mf_moment(-alpha, fz_right, f_right, c, mu)
-        else:
+        y[OUT_AXLE_SLIP_0 + i] = alpha
+        y[OUT_AXLE_TRANSFER_0 + i] = elastic
+    aligning = 0.0
+    if p.tyre_model > 0.5:
+        passes = LOAD_TRANSFER_PASSES if roll_on else 1
+        for i in range(0, n, 2):
+            aligning += _mf_axle_pair(i, p, p.road_friction_scale, passes, with_outputs, y)
+    else:
+        for i in range(n):
+            alpha = y[OUT_AXLE_SLIP_0 + i]
             fy = -p.axle_cornering_stiffness_n_per_rad[i] * alpha
-            mz = p.axle_aligning_stiffness_nm_per_rad[i] * alpha
-            if roll_on:
-                transfer = elastic + h_rc * fy / p.axle_track_m[i]
-        sum_f += fy
-        sum_m += xi * fy
-        aligning += ki * mz
-        if with_outputs:
-            y[OUT_AXLE_SLIP_0 + i] = alpha
+            aligning += p.axle_steer_ratio[i] * p.axle_aligning_stiffness_nm_per_rad[i] * alpha
             y[OUT_AXLE_FORCE_0 + i] = fy
-            y[OUT_AXLE_TRANSFER_0 + i] = transfer
+            if roll_on:
+                y[OUT_AXLE_TRANSFER_0 + i] += h_rc * fy / p.axle_track_m[i]
+    sum_f = 0.0
+    sum_m = 0.0
+    for i in range(n):
+        fy = y[OUT_AXLE_FORCE_0 + i]
+        sum_f += fy
+        sum_m += p.axle_x_m[i] * fy
     m = p.mass_kg
     force = sum_f + fy_dist
     if roll_on:

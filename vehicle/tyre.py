@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from scenarios.jit import kernel
+from scenarios.vecmath import atan4, sin4
 
 MF_FNOMIN_N = 0
 MF_R0_M = 1
@@ -78,6 +79,30 @@ def symmetrised(c: np.ndarray) -> np.ndarray:
     return out
 
 
+@kernel(inline="always")
+def _mf_force_terms(alpha_rad, fz_n, c, mu_scale):
+    """Load-dependent terms of :func:`mf_force`: ``(D_y, C_y, E_y, B_y alpha_y, S_Vy)``.
+
+    ``F_y = D_y sin(C_y atan(B alpha - E_y (B alpha - atan(B alpha)))) + S_Vy``; all zero but ``C_y``
+    for ``fz_n <= 0``, which makes that expression exactly 0.
+    """
+    cy = c[MF_PCY1]
+    if fz_n <= 0.0:
+        return 0.0, cy, 0.0, 0.0, 0.0
+    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
+    dfz = (fz_n - fz0) / fz0
+    alpha_y = alpha_rad + c[MF_PHY1] + c[MF_PHY2] * dfz
+    svy = fz_n * (c[MF_PVY1] + c[MF_PVY2] * dfz) * mu_scale
+    dy = (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n
+    sgn = 1.0 if alpha_y >= 0.0 else -1.0
+    ey = (c[MF_PEY1] + c[MF_PEY2] * dfz) * (1.0 - c[MF_PEY3] * sgn)
+    if ey > 1.0:
+        ey = 1.0
+    q = fz_n / (c[MF_PKY2] * fz0)
+    kya = c[MF_PKY1] * fz0 * 2.0 * q / (1.0 + q * q)
+    return dy, cy, ey, kya / (cy * dy) * alpha_y, svy
+
+
 @kernel
 def mf_force(alpha_rad, fz_n, c, mu_scale):
     """PAC2002 pure-slip lateral force of one tyre (N, ISO sign).
@@ -90,20 +115,25 @@ def mf_force(alpha_rad, fz_n, c, mu_scale):
     """
     if fz_n <= 0.0:
         return 0.0
-    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
-    dfz = (fz_n - fz0) / fz0
-    alpha_y = alpha_rad + c[MF_PHY1] + c[MF_PHY2] * dfz
-    svy = fz_n * (c[MF_PVY1] + c[MF_PVY2] * dfz) * mu_scale
-    cy = c[MF_PCY1]
-    dy = (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n
-    sgn = 1.0 if alpha_y >= 0.0 else -1.0
-    ey = (c[MF_PEY1] + c[MF_PEY2] * dfz) * (1.0 - c[MF_PEY3] * sgn)
-    if ey > 1.0:
-        ey = 1.0
-    q = fz_n / (c[MF_PKY2] * fz0)
-    kya = c[MF_PKY1] * fz0 * 2.0 * q / (1.0 + q * q)
-    bay = kya / (cy * dy) * alpha_y
+    dy, cy, ey, bay, svy = _mf_force_terms(alpha_rad, fz_n, c, mu_scale)
     return dy * math.sin(cy * math.atan(bay - ey * (bay - math.atan(bay)))) + svy
+
+
+@kernel
+def mf_force4(alpha_rad, fz_n, c, mu_scale):
+    """:func:`mf_force` of four tyres at once (4-tuples of slip angles in rad and loads in N).
+
+    The same terms; the three elementary functions are evaluated four lanes per call
+    (:mod:`scenarios.vecmath`), so the forces agree with :func:`mf_force` to a few ulp.
+    """
+    d0, c0, e0, b0, s0 = _mf_force_terms(alpha_rad[0], fz_n[0], c, mu_scale)
+    d1, c1, e1, b1, s1 = _mf_force_terms(alpha_rad[1], fz_n[1], c, mu_scale)
+    d2, c2, e2, b2, s2 = _mf_force_terms(alpha_rad[2], fz_n[2], c, mu_scale)
+    d3, c3, e3, b3, s3 = _mf_force_terms(alpha_rad[3], fz_n[3], c, mu_scale)
+    a0, a1, a2, a3 = atan4((b0, b1, b2, b3))
+    w0, w1, w2, w3 = atan4((b0 - e0 * (b0 - a0), b1 - e1 * (b1 - a1), b2 - e2 * (b2 - a2), b3 - e3 * (b3 - a3)))
+    n0, n1, n2, n3 = sin4((c0 * w0, c1 * w1, c2 * w2, c3 * w3))
+    return d0 * n0 + s0, d1 * n1 + s1, d2 * n2 + s2, d3 * n3 + s3
 
 
 @kernel

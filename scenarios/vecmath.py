@@ -1,0 +1,91 @@
+"""Four-lane ``atan`` and ``sin`` for compiled code, from glibc's vector math library (libmvec).
+
+numba calls libm once per scalar; the PAC2002 tyre needs two ``atan`` and one ``sin`` per tyre and
+evaluation, about a quarter of a SIL tick. glibc (2.22+ for ``sin``, 2.35+ for ``atan``) ships AVX2
+variants that evaluate four doubles in one call (``_ZGVdN4v_atan``, ``_ZGVdN4v_sin``, x86-64 vector
+function ABI: argument and result in one ymm register). :func:`atan4` and :func:`sin4` take and
+return a 4-tuple of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by
+lane (``"libm"``). libmvec's results are within a few ulp of libm's, not bit-equal
+(``tests/test_vecmath.py`` bounds the difference).
+
+The backend is chosen once per process: libmvec when the library is found, the CPU has AVX2 and
+numba compiles for the host CPU; ``FOMA_VECMATH=libm`` forces the scalar lanes. The choice is part
+of the numba cache key (:func:`scenarios.jit.source_digest`), since cached machine code embeds it.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import functools
+import math
+import os
+
+import numba
+from llvmlite import binding as ll
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+_LANES = 4
+_SYMBOLS = {"atan": "_ZGVdN4v_atan", "sin": "_ZGVdN4v_sin"}
+
+
+@functools.cache
+def backend() -> str:
+    """``"libmvec"`` (AVX2 vector calls) or ``"libm"`` (one scalar call per lane) for this process."""
+    if os.environ.get("FOMA_VECMATH", "").strip().lower() == "libm":
+        return "libm"
+    if numba.config.CPU_NAME not in (None, "host") or not ll.get_host_cpu_features().get("avx2", False):
+        return "libm"
+    path = ctypes.util.find_library("mvec")
+    if path is None:
+        return "libm"
+    try:
+        lib = ctypes.CDLL(path)
+        if not all(hasattr(lib, symbol) for symbol in _SYMBOLS.values()):
+            return "libm"
+        ll.load_library_permanently(path)
+    except OSError:
+        return "libm"
+    return "libmvec"
+
+
+def _vector_call(symbol: str):
+    """numba intrinsic: ``symbol`` (``<4 x double> -> <4 x double>``) applied to a 4-tuple of floats."""
+
+    @intrinsic
+    def call(typingctx, lanes):
+        if not (isinstance(lanes, types.UniTuple) and lanes.count == _LANES and lanes.dtype == types.float64):
+            return None
+        signature = types.UniTuple(types.float64, _LANES)(lanes)
+
+        def codegen(context, builder, sig, args):
+            vector = ir.VectorType(ir.DoubleType(), _LANES)
+            function = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vector, [vector]), symbol)
+            packed = ir.Constant(vector, ir.Undefined)
+            for i in range(_LANES):
+                packed = builder.insert_element(packed, builder.extract_value(args[0], i), ir.IntType(32)(i))
+            result = builder.call(function, [packed])
+            values = [builder.extract_element(result, ir.IntType(32)(i)) for i in range(_LANES)]
+            return context.make_tuple(builder, sig.return_type, values)
+
+        return signature, codegen
+
+    return call
+
+
+if backend() == "libmvec":
+    atan4 = _vector_call(_SYMBOLS["atan"])
+    sin4 = _vector_call(_SYMBOLS["sin"])
+else:
+
+    @numba.njit(inline="always")
+    def atan4(x):
+        """``atan`` of each of four floats (a 4-tuple), in rad."""
+        return math.atan(x[0]), math.atan(x[1]), math.atan(x[2]), math.atan(x[3])
+
+    @numba.njit(inline="always")
+    def sin4(x):
+        """``sin`` of each of four floats (a 4-tuple of angles in rad)."""
+        return math.sin(x[0]), math.sin(x[1]), math.sin(x[2]), math.sin(x[3])
