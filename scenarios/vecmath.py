@@ -1,12 +1,13 @@
-"""Four-lane ``atan`` and ``sin`` for compiled code, from glibc's vector math library (libmvec).
+"""Four-lane elementary functions for compiled code, from glibc's vector math library (libmvec).
 
-numba calls libm once per scalar; the PAC2002 tyre needs two ``atan`` and one ``sin`` per tyre and
-evaluation, about a quarter of a SIL tick. glibc (2.22+ for ``sin``, 2.35+ for ``atan``) ships AVX2
-variants that evaluate four doubles in one call (``_ZGVdN4v_atan``, ``_ZGVdN4v_sin``, x86-64 vector
-function ABI: argument and result in one ymm register). :func:`atan4` and :func:`sin4` take and
-return a 4-tuple of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by
-lane (``"libm"``). libmvec's results are within a few ulp of libm's, not bit-equal
-(``tests/test_vecmath.py`` bounds the difference).
+numba calls libm once per scalar. The PAC2002 tyre needs two ``atan`` and one ``sin`` per tyre and
+evaluation, the steering plant three ``tanh`` and a few ``exp``/``log1p`` per derivative: together
+about half of a SIL tick. glibc (2.35+) ships AVX2 variants that evaluate four doubles in one call
+(``_ZGVdN4v_atan`` etc., x86-64 vector function ABI: argument and result in one ymm register).
+:func:`atan4`, :func:`sin4`, :func:`tanh4`, :func:`exp4` and :func:`log1p4` take and return a 4-tuple
+of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``).
+libmvec's results are within a few ulp of libm's, not bit-equal (``tests/test_vecmath.py`` bounds
+the difference).
 
 The backend is chosen once per process: libmvec when the library is found, the CPU has AVX2 and
 numba compiles for the host CPU; ``FOMA_VECMATH=libm`` forces the scalar lanes. The choice is part
@@ -28,7 +29,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 _LANES = 4
-_SYMBOLS = {"atan": "_ZGVdN4v_atan", "sin": "_ZGVdN4v_sin"}
+_SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("atan", "sin", "tanh", "exp", "log1p")}
 
 
 @functools.cache
@@ -78,6 +79,9 @@ def _vector_call(symbol: str):
 if backend() == "libmvec":
     atan4 = _vector_call(_SYMBOLS["atan"])
     sin4 = _vector_call(_SYMBOLS["sin"])
+    tanh4 = _vector_call(_SYMBOLS["tanh"])
+    exp4 = _vector_call(_SYMBOLS["exp"])
+    log1p4 = _vector_call(_SYMBOLS["log1p"])
 else:
 
     @numba.njit(inline="always")
@@ -89,3 +93,18 @@ else:
     def sin4(x):
         """``sin`` of each of four floats (a 4-tuple of angles in rad)."""
         return math.sin(x[0]), math.sin(x[1]), math.sin(x[2]), math.sin(x[3])
+
+    @numba.njit(inline="always")
+    def tanh4(x):
+        """``tanh`` of each of four floats (a 4-tuple)."""
+        return math.tanh(x[0]), math.tanh(x[1]), math.tanh(x[2]), math.tanh(x[3])
+
+    @numba.njit(inline="always")
+    def exp4(x):
+        """``exp`` of each of four floats (a 4-tuple); overflow gives ``inf``."""
+        return math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), math.exp(x[3])
+
+    @numba.njit(inline="always")
+    def log1p4(x):
+        """``log1p`` of each of four floats (a 4-tuple) > -1."""
+        return math.log1p(x[0]), math.log1p(x[1]), math.log1p(x[2]), math.log1p(x[3])

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from scenarios.jit import kernel, njit
+from scenarios.vecmath import exp4, log1p4, tanh4
 
 # ---- state indices (SI) --------------------------------------------------
 X_CURRENT = 0  # armature current [A]
@@ -109,16 +110,35 @@ def orifice_flow(area, dp, p):
     )
 
 
-@kernel
-def _softplus(x, scale):
-    """``scale * log(1 + exp(x / scale))``; in the far tails it equals ``x`` (z > 30) or
-    ``scale * exp(z)`` (z < -37, where ``log1p(e) == e`` in double precision) without ``log1p``."""
-    z = x / scale
+@kernel(inline="always")
+def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
+    """``scale * log(1 + exp(x / scale))`` from ``z = x / scale``, ``exp(z)`` and ``log1p(exp(z))``.
+
+    In the far tails it equals ``x`` (z > 30) or ``scale * exp(z)`` (z < -37, where
+    ``log1p(e) == e`` in double precision); ``exp`` may have overflowed there (z > 709).
+    """
     if z > 30.0:
         return x
     if z < -37.0:
-        return scale * math.exp(z)
-    return scale * math.log1p(math.exp(z))
+        return scale * exp_z
+    return scale * log1p_exp_z
+
+
+@kernel
+def _softplus(x, scale):
+    """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`)."""
+    z = x / scale
+    e = math.exp(z)
+    return _softplus_of(x, z, scale, e, math.log1p(e))
+
+
+@kernel(inline="always")
+def _edge_area(softplus_closing, p):
+    """Metering-edge area [m^2] from the softplus of its closing twist (see :func:`metering_area`)."""
+    s = softplus_closing / p.valve_closing_twist_rad
+    a_max = p.orifice_area_max_m2
+    a_leak = p.orifice_area_leak_m2
+    return a_leak + (a_max - a_leak) / (1.0 + s * s)
 
 
 @kernel
@@ -128,11 +148,7 @@ def metering_area(closing_twist, p):
     Fully open (orifice_area_max) at and beyond neutral in the opening direction,
     half closed at ``valve_closing_twist_rad``, tending to the leakage area.
     """
-    tc = p.valve_closing_twist_rad
-    s = _softplus(closing_twist, 0.1 * tc) / tc
-    a_max = p.orifice_area_max_m2
-    a_leak = p.orifice_area_leak_m2
-    return a_leak + (a_max - a_leak) / (1.0 + s * s)
+    return _edge_area(_softplus(closing_twist, 0.1 * p.valve_closing_twist_rad), p)
 
 
 @kernel
@@ -185,13 +201,26 @@ def derivatives_into(x, u, p, dx):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    a_pos = metering_area(-twist, p)  # open for positive twist
-    a_neg = metering_area(twist, p)  # closes for positive twist
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.vecmath)
+    edge_scale = 0.1 * p.valve_closing_twist_rad
+    pt = p.orifice_transition_pressure_pa
+    relief_excess = ps - p.relief_pressure_pa
+    z_pos, z_neg, z_relief = -twist / edge_scale, twist / edge_scale, relief_excess / pt
+    e_pos, e_neg, e_relief, _ = exp4((z_pos, z_neg, z_relief, 0.0))
+    l_pos, l_neg, l_relief, _ = log1p4((e_pos, e_neg, e_relief, 0.0))
+    col_rate = x[X_COLUMN_RATE]
+    v_l = x[X_LINKAGE_VEL]
+    w = x[X_ROAD_WHEEL_RATE]
+    tanh_col, tanh_link, tanh_wheel, _ = tanh4((
+        col_rate / p.column_friction_smoothing_rad_s, v_l / p.linkage_friction_smoothing_m_s,
+        w / p.wheel_friction_smoothing_rad_s, 0.0))
+    a_pos = _edge_area(_softplus_of(-twist, z_pos, edge_scale, e_pos, l_pos), p)  # open for positive twist
+    a_neg = _edge_area(_softplus_of(twist, z_neg, edge_scale, e_neg, l_neg), p)  # closes for positive twist
     q_sl = orifice_flow(a_pos, ps - pl, p)
     q_rr = orifice_flow(a_pos, pr - po, p)
     q_sr = orifice_flow(a_neg, ps - pr, p)
     q_lr = orifice_flow(a_neg, pl - po, p)
-    q_relief = p.relief_conductance_m3_s_per_pa * _softplus(ps - p.relief_pressure_pa, p.orifice_transition_pressure_pa)
+    q_relief = p.relief_conductance_m3_s_per_pa * _softplus_of(relief_excess, z_relief, pt, e_relief, l_relief)
     v0 = p.fluid_volume_m3
     chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
     beta = p.bulk_modulus_pa
@@ -212,14 +241,13 @@ def derivatives_into(x, u, p, dx):
         n1 * p.torque_constant_nm_per_a * x[X_CURRENT] - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate - t_mesh
     ) / motor_inertia_col
     # --- column (eq. 1)
-    col_rate = x[X_COLUMN_RATE]
     dx[X_COLUMN_ANGLE] = col_rate
     dx[X_COLUMN_RATE] = (
         t_mesh
         + column_spring
         - uj_ratio * torsion_torque
         - p.column_damping_nm_s_per_rad * col_rate
-        - p.column_coulomb_friction_nm * math.tanh(col_rate / p.column_friction_smoothing_rad_s)
+        - p.column_coulomb_friction_nm * tanh_col
     ) / p.column_inertia_kgm2
     # --- steering wheel
     if u[U_IMPOSED] > 0.5:
@@ -234,12 +262,11 @@ def derivatives_into(x, u, p, dx):
     wheel_torque = p.linkage_stiffness_nm_per_rad * (
         x[X_LINKAGE_POS] / p.linkage_ratio_m_per_rad - x[X_ROAD_WHEEL_ANGLE]
     )
-    v_l = x[X_LINKAGE_VEL]
     applied = (
         p.forward_efficiency * g * (torsion_torque + assist_torque)
         - p.backward_efficiency * wheel_torque / p.linkage_ratio_m_per_rad
         - p.linkage_damping_n_s_per_m * v_l
-        - p.linkage_coulomb_friction_n * math.tanh(v_l / p.linkage_friction_smoothing_m_s)
+        - p.linkage_coulomb_friction_n * tanh_link
     )
     link_friction = 0.0
     if p.link_static_friction_n > 0.0 or p.link_coulomb_friction_n > 0.0:
@@ -254,13 +281,12 @@ def derivatives_into(x, u, p, dx):
     dx[X_LINKAGE_POS] = v_l
     dx[X_LINKAGE_VEL] = (applied + link_friction) / p.linkage_mass_kg
     # --- road wheel (eq. 13)
-    w = x[X_ROAD_WHEEL_RATE]
     dx[X_ROAD_WHEEL_ANGLE] = w
     dx[X_ROAD_WHEEL_RATE] = (
         wheel_torque
         + u[U_ALIGNING_MOMENT]
         - p.wheel_damping_nm_s_per_rad * w
-        - p.wheel_coulomb_friction_nm * math.tanh(w / p.wheel_friction_smoothing_rad_s)
+        - p.wheel_coulomb_friction_nm * tanh_wheel
         - p.wheel_stiffness_nm_per_rad * x[X_ROAD_WHEEL_ANGLE]
     ) / p.wheel_inertia_kgm2
 

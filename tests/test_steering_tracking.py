@@ -44,10 +44,10 @@ def test_hils_with_compensation_step_rise_and_dead_time(rows, amplitude):
     assert abs(m["amplitude_error_pct"]) < 3.0
 
 
-# Issue 2 acceptance: at both frequencies. Not met at 1 Hz nor for sawtooth at 0.5 Hz (MODEL_NOTES
-# C6): on the emulated rig the HILS cascade holds the voltage at the supply rail in 97 % of the ticks,
-# so the compensator's sign of effect is incidental (a one-ulp change of the orifice law flips the
-# sawtooth 0.5 Hz case; square 0.5 Hz passes, by C6's reasoning just as incidentally). strict: an
+# Issue 2 acceptance: at both frequencies. Not met at 1 Hz (MODEL_NOTES C6): on the emulated rig the
+# HILS cascade holds the voltage at the supply rail in 97 % of the ticks, so the compensator's sign of
+# effect is incidental. The 0.5 Hz cases pass just as incidentally: round-off alone (the orifice law's
+# fourth root, then libmvec's elementary functions) has flipped sawtooth 0.5 Hz twice. strict: an
 # unexpected pass fails the suite, so the finding is revisited.
 _NOT_MET = pytest.mark.xfail(strict=True, reason="MODEL_NOTES C6: HILS cascade saturated, FC cannot act")
 
@@ -56,7 +56,7 @@ _NOT_MET = pytest.mark.xfail(strict=True, reason="MODEL_NOTES C6: HILS cascade s
     ("kind", "freq"),
     [
         ("square", 0.5),
-        pytest.param("sawtooth", 0.5, marks=_NOT_MET),
+        ("sawtooth", 0.5),
         pytest.param("square", 1.0, marks=_NOT_MET),
         pytest.param("sawtooth", 1.0, marks=_NOT_MET),
     ],

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import subprocess
@@ -15,7 +14,7 @@ import pytest
 
 from scenarios import vecmath
 from scenarios.jit import source_digest
-from scenarios.vecmath import atan4, sin4
+from scenarios.vecmath import atan4, exp4, log1p4, sin4, tanh4
 from vehicle import load_preset
 from vehicle.tyre import MF_PDY1, mf_force, mf_force4
 
@@ -25,20 +24,21 @@ ROOT = Path(__file__).resolve().parent.parent
 ULP_BOUND = 5
 
 
-@numba.njit
-def _atan_lanes(xs):
-    out = np.empty_like(xs)
-    for i in range(0, xs.size, 4):
-        out[i], out[i + 1], out[i + 2], out[i + 3] = atan4((xs[i], xs[i + 1], xs[i + 2], xs[i + 3]))
-    return out
+def _lanes(function):
+    """Compiled ``xs -> function applied four lanes at a time`` (``xs.size`` a multiple of 4)."""
+
+    @numba.njit
+    def apply(xs):
+        out = np.empty_like(xs)
+        for i in range(0, xs.size, 4):
+            out[i], out[i + 1], out[i + 2], out[i + 3] = function((xs[i], xs[i + 1], xs[i + 2], xs[i + 3]))
+        return out
+
+    return apply
 
 
-@numba.njit
-def _sin_lanes(xs):
-    out = np.empty_like(xs)
-    for i in range(0, xs.size, 4):
-        out[i], out[i + 1], out[i + 2], out[i + 3] = sin4((xs[i], xs[i + 1], xs[i + 2], xs[i + 3]))
-    return out
+_atan_lanes = _lanes(atan4)
+_sin_lanes = _lanes(sin4)
 
 
 @numba.njit
@@ -81,6 +81,26 @@ def test_sin_lanes_agree_with_libm():
     assert np.all(np.abs(got - ref) <= np.maximum(ULP_BOUND * np.spacing(np.abs(ref)), 1e-16))
 
 
+_OVERFLOW = [np.inf, -np.inf, 800.0, 0.0]
+
+
+@pytest.mark.parametrize(("function", "reference", "xs", "edges"), [
+    (tanh4, np.tanh, np.concatenate([np.linspace(-25.0, 25.0, 40_000), 10.0 ** np.linspace(-300.0, 2.0, 40_000)]),
+     _OVERFLOW),
+    (exp4, np.exp, np.linspace(-745.0, 709.0, 80_000), _OVERFLOW),
+    (log1p4, np.log1p, np.concatenate([np.linspace(-0.999, 10.0, 40_000), 10.0 ** np.linspace(-300.0, 300.0, 40_000)]),
+     [np.inf, 0.0, -0.0, 1e-300]),
+], ids=["tanh", "exp", "log1p"])
+def test_plant_lanes_agree_with_libm(function, reference, xs, edges):
+    ref = reference(xs)
+    got = _lanes(function)(xs)
+    nonzero = ref != 0.0
+    assert np.all(got[~nonzero] == 0.0)
+    assert _ulps(got[nonzero], ref[nonzero]).max() <= ULP_BOUND
+    with np.errstate(over="ignore"):
+        np.testing.assert_array_equal(_lanes(function)(np.array(edges)), reference(np.array(edges)))
+
+
 def test_four_tyre_force_equals_the_scalar_force():
     p = load_preset("8x8_boxer_like").numeric()
     c = p.mf_coefficients
@@ -98,30 +118,73 @@ def test_four_tyre_force_equals_the_scalar_force():
         assert np.all(np.abs(lanes - scalar) <= 1e-14 * peak)
 
 
-def _probe(env_extra: dict[str, str]) -> dict:
-    code = (
-        "import json, math; import numpy as np; from scenarios import vecmath; from scenarios.jit import source_digest;"
-        "from tests.test_vecmath import _atan_lanes, _forces; from vehicle import load_preset;"
-        "xs = np.linspace(-20.0, 20.0, 4000); a = _atan_lanes(xs);"
-        "p = load_preset('8x8_boxer_like').numeric(); al = np.linspace(-0.3, 0.3, 400); fz = np.linspace(-1e3, 5e4, 400);"
-        "l, s = _forces(al, fz, p.mf_coefficients, 1.0);"
-        "print(json.dumps({'backend': vecmath.backend(), 'digest': source_digest(),"
-        " 'atan_exact': bool(np.array_equal(a, [math.atan(x) for x in xs])), 'tyre_exact': bool(np.array_equal(l, s))}))"
-    )
-    env = {**os.environ, **env_extra, "PYTHONPATH": str(ROOT)}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT, timeout=600, check=False)
+def backend_outputs(path: str) -> None:
+    """Write this process's backend, cache digest and a set of model evaluations to ``path`` (npz).
+
+    Run in subprocesses with and without ``FOMA_VECMATH=libm`` (the backend is fixed at import).
+    """
+    from steering import plant as SP
+    from steering.parameters import load_plant_preset
+    from vehicle import model as VM
+
+    rng = np.random.default_rng(5)
+    xs = np.concatenate([np.linspace(-20.0, 20.0, 4000), rng.normal(0.0, 30.0, 4000)])
+    vehicle_p = load_preset("8x8_boxer_like").numeric()
+    plant_p = load_plant_preset("paper")[0].numeric()
+    x0 = SP.neutral_state(plant_p)
+    plant_dx, vehicle_dx = [], []
+    for _ in range(200):
+        xp = x0 + rng.normal(0.0, 1.0, SP.N_STATES) * np.maximum(np.abs(x0), 1e-2) * 0.3
+        up = np.array([rng.normal(0.0, 12.0), 0.0, rng.normal(0.0, 2.0), rng.normal(0.0, 50.0), 0.0])
+        plant_dx.append(SP.derivatives(0.0, xp, up, plant_p))
+        xv = VM.initial_state(12.0)
+        xv[:VM.FORWARD_SPEED] += rng.normal(0.0, [0.5, 0.1, 1.0, 1.0, 1.0])
+        xv[VM.ROLL_ANGLE:] = rng.normal(0.0, 0.03, VM.N_STATES - VM.ROLL_ANGLE)
+        uv = rng.normal(0.0, [0.05, 1e4, 2e4, 1e4, 3e4, 0.5])
+        vehicle_dx.append(np.concatenate(VM.evaluate(0.0, xv, uv, vehicle_p)))
+    al = np.linspace(-0.3, 0.3, 400)
+    fz = np.linspace(-1e3, 5e4, 400)
+    lanes, scalar = _forces(al, fz, vehicle_p.mf_coefficients, 1.0)
+    np.savez(path, backend=vecmath.backend(), digest=source_digest(), xs=xs, atan=_atan_lanes(xs),
+             sin=_sin_lanes(xs), tyre_lanes=lanes, tyre_scalar=scalar, plant=np.array(plant_dx),
+             vehicle=np.array(vehicle_dx))
+
+
+def _outputs_in_subprocess(tmp_path: Path, name: str, env_extra: dict[str, str]) -> dict[str, np.ndarray]:
+    path = tmp_path / f"{name}.npz"
+    code = f"from tests.test_vecmath import backend_outputs; backend_outputs({str(path)!r})"
+    env = {key: value for key, value in os.environ.items() if key != "FOMA_VECMATH"}
+    env.update(env_extra, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
+                         timeout=600, check=False)
     assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
 
 
-def test_forcing_the_scalar_backend_gives_libm_bit_for_bit_and_its_own_cache():
-    scalar = _probe({"FOMA_VECMATH": "libm"})
-    assert scalar["backend"] == "libm"
-    assert scalar["atan_exact"] and scalar["tyre_exact"]
+@pytest.fixture(scope="module")
+def scalar_backend(tmp_path_factory) -> dict[str, np.ndarray]:
+    return _outputs_in_subprocess(tmp_path_factory.mktemp("libm"), "libm", {"FOMA_VECMATH": "libm"})
+
+
+def test_forcing_the_scalar_backend_gives_libm_bit_for_bit_and_its_own_cache(scalar_backend):
+    assert str(scalar_backend["backend"]) == "libm"
+    xs = scalar_backend["xs"]
+    np.testing.assert_array_equal(scalar_backend["atan"], [math.atan(x) for x in xs])
+    np.testing.assert_array_equal(scalar_backend["sin"], [math.sin(x) for x in xs])
+    np.testing.assert_array_equal(scalar_backend["tyre_lanes"], scalar_backend["tyre_scalar"])
     if vecmath.backend() == "libmvec":
-        assert scalar["digest"] != source_digest()
+        assert str(scalar_backend["digest"]) != source_digest()
 
 
 @pytest.mark.skipif(vecmath.backend() != "libmvec", reason="libmvec (glibc >= 2.35, AVX2) not available here")
-def test_the_vector_backend_is_used_where_available():
-    assert _probe({})["backend"] == "libmvec"
+def test_the_models_agree_across_backends(scalar_backend, tmp_path):
+    vector = _outputs_in_subprocess(tmp_path, "libmvec", {})
+    assert str(vector["backend"]) == "libmvec"
+    # each derivative is a sum of terms with a few elementary functions of <= ULP_BOUND ulp each:
+    # the difference is round-off, 1e-13 of the largest magnitude of that component over the set
+    for key in ("plant", "vehicle"):
+        a, b = scalar_backend[key], vector[key]
+        scale = np.abs(a).max(axis=0) + 1e-300
+        assert np.all(np.abs(a - b) <= 1e-13 * scale), key
+        assert not np.array_equal(a, b)  # the vector path was taken
