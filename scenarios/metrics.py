@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.loop import COL
-from scenarios.manoeuvres import path_errors
-
-METRIC_NAMES = (
+#: every key :func:`compute_metrics` returns, in table order (SI units as named; lower is better for
+#: each): the source of the ``<variant>.<metric>`` columns of ``results.parquet``, of ``foma tune``'s
+#: per-case metrics and of the report's column order. The path errors are None for open-loop manoeuvres.
+METRIC_NAMES: tuple[str, ...] = (
     "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_lateral_dev_m", "lateral_dev_at_end_m",
     "peak_sideslip_rad", "peak_lateral_accel_m_s2", "peak_correction_rad", "peak_correction_rate_rad_s",
-    "yaw_rate_settling_time_s",
+    "yaw_rate_settling_time_s", "peak_path_error_m", "path_error_at_end_m",
 )
 #: path errors are evaluated every this many base ticks (10 ms at 1 ms): the path error changes on
 #: the time scale of the vehicle's lateral motion (seconds)
@@ -35,7 +35,14 @@ def window_start_tick(first_shot_s: float, lead_s: float, base_step_s: float) ->
 
 def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base_step_s: float,
                     foma_period_ticks: int, settling_band_rad_s: float, path) -> dict[str, Any]:
-    """The metrics of :data:`METRIC_NAMES` (SI) plus ``peak_path_error_m``, ``path_error_at_end_m``."""
+    """The metrics of :data:`METRIC_NAMES` (SI), keyed by name.
+
+    The loop's column map and the path errors are imported here, not with the module: run folders,
+    reports and sweep tables read :data:`METRIC_NAMES` without loading the compiled loop.
+    """
+    from scenarios.loop import COL
+    from scenarios.manoeuvres import path_errors
+
     k0 = window_start_tick(first_shot_s, lead_s, base_step_s)
     w = traces[k0:]
     dr = w[:, COL["yaw_rate_rad_s"]] - w[:, COL["yaw_rate_ref_rad_s"]]

@@ -23,10 +23,10 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from scenarios.metrics import METRIC_NAMES
 from scenarios.parameters import ParameterError
 from scenarios.runfolder import (
     BASELINE,
-    METRIC_NAMES,
     RunData,
     atomic_output,
     derived_signals,
@@ -48,6 +48,8 @@ _METRIC_LABELS = {
     "peak_correction_rad": "peak correction [rad]",
     "peak_correction_rate_rad_s": "peak correction rate [rad/s]",
     "yaw_rate_settling_time_s": "yaw-rate settling time [s]",
+    "peak_path_error_m": "peak path error [m]",
+    "path_error_at_end_m": "path error at end [m]",
 }
 
 

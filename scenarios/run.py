@@ -17,7 +17,7 @@ import yaml
 
 from scenarios.compose import PATH_MARGIN_M, ClosedLoop, build_closed_loop, shimmy_check, simulate
 from scenarios.manoeuvres import build_path
-from scenarios.metrics import METRIC_NAMES, compute_metrics
+from scenarios.metrics import compute_metrics
 from scenarios.outputs import write_outputs
 from scenarios.resolve import Resolved, resolve
 from scenarios.schema import list_library, load_scenario

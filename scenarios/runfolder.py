@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.metrics import METRIC_NAMES
 from scenarios.parameters import ParameterError, read_csv_rows
 
 #: columns every ``traces/<variant>.csv`` must carry (issue 4)
@@ -36,13 +37,6 @@ TRACE_COLUMNS: tuple[str, ...] = (
     "sideslip_rad", "lateral_accel_m_s2", "driver_wheel_angle_rad", "foma_correction_rad",
     "wheel_angle_cmd_rad", "wheel_angle_rad", "column_angle_rad", "motor_voltage_v", "motor_current_a",
     "recoil_force_n", "dist_fx_n", "dist_fy_n", "dist_mz_nm",
-)  # fmt: skip
-
-#: the metrics of issue 4, lower is better for every one of them
-METRIC_NAMES: tuple[str, ...] = (
-    "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_lateral_dev_m", "lateral_dev_at_end_m",
-    "peak_sideslip_rad", "peak_lateral_accel_m_s2", "peak_correction_rad", "peak_correction_rate_rad_s",
-    "yaw_rate_settling_time_s",
 )  # fmt: skip
 
 BASELINE = "driver_only"

@@ -58,18 +58,13 @@ from typing import Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from scenarios.metrics import METRIC_NAMES
 from scenarios.parameters import ParameterError, read_yaml_mapping
 from scenarios.schema import field_vocabulary
 
 SWEEP_SCHEMA_VERSION = 1
 SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
 RESULTS_FILE = "results.parquet"
-#: metric keys of :func:`scenarios.metrics.compute_metrics`, in table order
-METRIC_KEYS = (
-    "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_lateral_dev_m", "lateral_dev_at_end_m",
-    "peak_sideslip_rad", "peak_lateral_accel_m_s2", "peak_correction_rad", "peak_correction_rate_rad_s",
-    "yaw_rate_settling_time_s", "peak_path_error_m", "path_error_at_end_m",
-)
 #: per-variant extras besides the metrics
 VARIANT_EXTRAS = ("wall_time_s", "corrections_within_limits")
 #: project data files hashed into every run id (presets and tables a scenario can name)
@@ -474,7 +469,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     else:
         within = run.checks.get("corrections_within_limits", {})
         for v in run.variants:
-            for key in METRIC_KEYS:
+            for key in METRIC_NAMES:
                 out["metrics"][f"{v.name}.{key}"] = v.metrics.get(key)
             out["metrics"][f"{v.name}.wall_time_s"] = v.wall_time_s
             out["metrics"][f"{v.name}.corrections_within_limits"] = bool(within.get(v.name, False))
@@ -610,7 +605,7 @@ def table_schema(plan: Plan):
     fields += [pa.field("error", pa.string()), pa.field("wall_time_s", pa.float64()),
                pa.field("source_digest", pa.string())]
     for v in plan.variants:
-        for key in METRIC_KEYS + ("wall_time_s",):
+        for key in METRIC_NAMES + ("wall_time_s",):
             fields.append(pa.field(f"{v}.{key}", pa.float64()))
         fields.append(pa.field(f"{v}.corrections_within_limits", pa.bool_()))
     meta = {"foma_sweep": json.dumps({"name": plan.sweep.name, "sweep_file": str(plan.sweep_path),

@@ -75,9 +75,9 @@ import yaml
 from pydantic import ValidationError
 
 from foma_control.params import PRESET_FILE_SUFFIXES, FomaParams, with_overrides
+from scenarios.metrics import METRIC_NAMES
 from scenarios.parameters import ParameterError
 from scenarios.sweep import (
-    METRIC_KEYS,
     Plan,
     TuneCost,
     TuneParameter,
@@ -402,7 +402,7 @@ class CaseRunner:
             if r["error"] is not None:
                 out.append({"error": r["error"]})
             else:
-                out.append({k: r["metrics"][f"{variant}.{k}"] for k in METRIC_KEYS})
+                out.append({k: r["metrics"][f"{variant}.{k}"] for k in METRIC_NAMES})
         return out
 
 

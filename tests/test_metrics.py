@@ -1,0 +1,81 @@
+"""One metric list, :data:`scenarios.metrics.METRIC_NAMES`: what is computed, tabled and reported.
+
+``compute_metrics`` must return exactly the listed keys (a metric added there and not to the list
+would silently miss the sweep table and ``foma tune``); the sweep table has one column per listed
+metric and variant; the report labels every one and orders its columns by the list. The modules that
+only read the names (run folders, report, sweep) must not load the compiled loop.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scenarios.loop import COL, N_COLUMNS
+from scenarios.manoeuvres import build_path
+from scenarios.metrics import METRIC_NAMES, compute_metrics
+from scenarios.runfolder import RunData
+from scenarios.schema import Straight
+from scenarios.sweep import load_plan, table_schema
+
+LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
+ROOT = Path(__file__).resolve().parent.parent
+OFFSET_M = 0.3
+
+
+def _traces(h: float = 1e-3) -> np.ndarray:
+    """2 s along +x at 10 m/s, 0.3 m to the left of the road from 1 s on; a yaw-rate deviation pulse."""
+    t = np.arange(2001) * h
+    tr = np.zeros((t.size, N_COLUMNS))
+    tr[:, COL["x_m"]] = 5.0 + 10.0 * t
+    tr[:, COL["y_m"]] = np.where(t >= 1.0, OFFSET_M, 0.0)
+    tr[:, COL["yaw_rate_rad_s"]] = 0.02 * np.exp(-(((t - 0.8) / 0.05) ** 2))
+    return tr
+
+
+@pytest.mark.parametrize("road", [None, Straight(kind="straight")], ids=["open_loop", "straight_road"])
+def test_compute_metrics_returns_exactly_the_listed_keys(road):
+    path = None if road is None else build_path(road, 40.0)
+    m = compute_metrics(_traces(), first_shot_s=0.5, lead_s=0.1, base_step_s=1e-3, foma_period_ticks=5,
+                        settling_band_rad_s=1e-3, path=path)
+    assert tuple(m) == METRIC_NAMES  # the same keys in the same (table) order
+    assert m["peak_yaw_rate_dev_rad_s"] == pytest.approx(0.02, rel=1e-9)  # the pulse peaks on a tick
+    if road is None:
+        assert m["peak_path_error_m"] is None and m["path_error_at_end_m"] is None
+    else:  # the road is the x axis: the path error is the offset (to round-off)
+        assert m["peak_path_error_m"] == pytest.approx(OFFSET_M, abs=1e-12)
+        assert m["path_error_at_end_m"] == pytest.approx(OFFSET_M, abs=1e-12)
+
+
+def test_the_sweep_table_has_one_column_per_metric_and_variant(tmp_path):
+    doc = {"schema_version": 1, "name": "columns", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+           "overrides": {"variants": ["driver_only", "foma_pid"]},
+           "parameters": [{"path": "turret.azimuth_deg", "values": [90]}]}
+    path = tmp_path / "sweep.yaml"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    names = table_schema(load_plan(path)).names
+    for v in ("driver_only", "foma_pid"):
+        assert [n.removeprefix(f"{v}.") for n in names if n.startswith(f"{v}.")] == [
+            *METRIC_NAMES, "wall_time_s", "corrections_within_limits"]
+
+
+def test_the_report_labels_every_metric_and_orders_by_the_list():
+    from scenarios.report import _METRIC_LABELS, metrics_table
+
+    assert set(METRIC_NAMES) <= set(_METRIC_LABELS)
+    shuffled = {k: 1.0 for k in reversed(METRIC_NAMES)} | {"an_extra_metric": 2.0}
+    run = RunData(summary={}, traces={"driver_only": {}}, metrics={"driver_only": shuffled})
+    names, _, computed = metrics_table(run)
+    assert names == [*METRIC_NAMES, "an_extra_metric"] and not computed
+
+
+def test_reading_the_names_does_not_load_the_loop():
+    code = ("import sys, scenarios.runfolder, scenarios.report, scenarios.sweep, scenarios.metrics; "
+            "print('scenarios.loop' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
