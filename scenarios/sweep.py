@@ -65,6 +65,8 @@ from scenarios.schema import field_vocabulary
 SWEEP_SCHEMA_VERSION = 1
 SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
 RESULTS_FILE = "results.parquet"
+#: where runs execute (``--executor``)
+EXECUTORS = ("local", "dask")
 #: per-variant extras besides the metrics
 VARIANT_EXTRAS = ("wall_time_s", "corrections_within_limits")
 #: project data files hashed into every run id (presets and tables a scenario can name)
@@ -545,9 +547,27 @@ def _iter_local(tasks: list[dict[str, Any]], workers: int) -> Iterator[dict[str,
             yield f.result()
 
 
-def _iter_dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+def check_executor(executor: str, scheduler: str | None) -> None:
+    """Refuse an unknown ``--executor`` or a ``--scheduler`` without Dask (one line naming the flag)."""
+    if executor not in EXECUTORS:
+        raise ParameterError(f"--executor: {executor!r} is not one of {', '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise ParameterError("--scheduler: only with --executor dask")
+
+
+def executor_label(executor: str, scheduler: str | None) -> str:
+    """Where the runs go, for the start-up line: ``local`` or ``dask (ADDRESS | LocalCluster ...)``."""
+    return f"dask ({scheduler or 'LocalCluster on 127.0.0.1'})" if executor == "dask" else "local"
+
+
+@contextlib.contextmanager
+def dask_client(workers: int, scheduler: str | None, warm_task: dict[str, Any] | None):
+    """A ``distributed.Client`` on the cluster at ``scheduler``, else on a ``LocalCluster`` of
+    ``max(workers, 1)`` one-thread worker processes on 127.0.0.1; every worker runs
+    :func:`_worker_init` before it gets a task. Closed (with its LocalCluster) on exit. A missing
+    package or an unreachable or malformed scheduler address is a :class:`ParameterError`."""
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster
     except ImportError:
         raise ParameterError("--executor dask: the 'distributed' package is not installed "
                              "(pip install dask distributed)") from None
@@ -556,24 +576,31 @@ def _iter_dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None)
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError) as exc:
                 raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         else:
             cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1, host="127.0.0.1",
                                    dashboard_address=None, processes=True)
             client = Client(cluster)
     try:
-        client.run(_worker_init, tasks[0])
+        client.run(_worker_init, warm_task)
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _iter_dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+    with dask_client(workers, scheduler, tasks[0]) as client:
+        from distributed import as_completed
+
         futures = client.map(run_task, tasks, pure=False)
         try:
             for f in as_completed(futures):
                 yield f.result()
         finally:
             client.cancel(futures)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 # ------------------------------------------------------------------------------- table
@@ -743,10 +770,7 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
     ``on_result`` is called with each finished run's result after it is buffered (tests use it to
     interrupt a sweep at a chosen point).
     """
-    if executor not in ("local", "dask"):
-        raise ParameterError(f"--executor: {executor!r} is not one of local, dask")
-    if scheduler and executor != "dask":
-        raise ParameterError("--scheduler: only with --executor dask")
+    check_executor(executor, scheduler)
     if workers is None:
         workers = os.cpu_count() or 1
     if workers < 0:
@@ -893,7 +917,7 @@ def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, sch
     except ParameterError as exc:
         raise ParameterError(f"{plan.sweep_path}: run 0 ({_describe(first.inputs, first.inputs.values())}): "
                              f"{exc}") from None
-    where = f"dask ({scheduler or 'LocalCluster on 127.0.0.1'})" if executor == "dask" else "local"
+    where = executor_label(executor, scheduler)
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     print(f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "
           f"{plan.sweep.sampling.method} sampling, executor {where}, {n_workers} worker(s)", file=sys.stderr)

@@ -1,7 +1,7 @@
 """The same small sweep through the in-process, local process-pool and Dask executors: identical tables.
 
-The Dask cluster is a ``LocalCluster`` on 127.0.0.1 with one in-process worker thread (light on the
-2-core machine); the local pool spawns two processes. Wall-time columns differ by nature and are
+The Dask cluster is the ``dask_cluster`` fixture (``conftest.py``: a ``LocalCluster`` on 127.0.0.1
+with one in-process worker thread, light on the 2-core machine); the local pool spawns two processes. Wall-time columns differ by nature and are
 left out of the comparison; every input and metric column must be equal bit for bit.
 """
 
@@ -13,6 +13,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
+from scenarios.parameters import ParameterError
 from scenarios.sweep import RESULTS_FILE, load_plan, run_sweep
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
@@ -49,13 +50,16 @@ def test_local_process_pool_matches_in_process(plan_and_reference, tmp_path):
     assert _table(tmp_path / "local") == reference
 
 
-def test_dask_local_cluster_matches_in_process(plan_and_reference, tmp_path):
-    distributed = pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
+def test_dask_local_cluster_matches_in_process(plan_and_reference, tmp_path, dask_cluster):
     plan, reference = plan_and_reference
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
-                                  host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
-        outcome = run_sweep(plan, tmp_path / "dask", executor="dask", scheduler=cluster.scheduler_address,
-                            figures=False)
+    outcome = run_sweep(plan, tmp_path / "dask", executor="dask", scheduler=dask_cluster.scheduler_address,
+                        figures=False)
     assert outcome.computed == 4 and outcome.failed == 0
     assert _table(tmp_path / "dask") == reference
+
+
+def test_a_malformed_scheduler_address_is_a_parameter_error(plan_and_reference, tmp_path):
+    pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
+    plan, _ = plan_and_reference
+    with pytest.raises(ParameterError, match=r"^--scheduler nonsense://x: cannot connect \(unknown address scheme"):
+        run_sweep(plan, tmp_path / "bad", executor="dask", scheduler="nonsense://x", figures=False)
