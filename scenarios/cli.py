@@ -95,7 +95,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from scenarios.tune import cmd_tune
 
     return cmd_tune(args.sweep, args.out, variant=args.variant, method=args.method, maxiter=args.maxiter,
-                    max_evaluations=args.max_evaluations, seed=args.seed, workers=args.workers)
+                    max_evaluations=args.max_evaluations, seed=args.seed, workers=args.workers,
+                    executor=args.executor, scheduler=args.scheduler)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -122,6 +123,8 @@ def _add_sweep_bench_commands(sub) -> None:
     tune.add_argument("--max-evaluations", type=int, default=None, metavar="N", help="cost evaluations, each runs every case (default: the tune section's, else 40)")
     tune.add_argument("--seed", type=int, default=None, metavar="N", help="seed of differential-evolution (default: the tune section's, else 0)")
     tune.add_argument("--workers", type=int, default=None, metavar="N", help="parallel cases (default: min(CPUs, cases); 0: in this process)")
+    tune.add_argument("--executor", choices=("local", "dask"), default="local", help="where the cases run (default: %(default)s)")
+    tune.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster of --workers processes)")
     tune.set_defaults(func=_cmd_tune)
     bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference")
     bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")

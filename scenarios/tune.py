@@ -42,8 +42,12 @@ the first evaluation is the start, candidates are rounded to :data:`SIGNIFICANT_
 digits (the values written) and a repeated candidate is looked up, not re-run; the result is the
 best candidate evaluated, so J(tuned) <= J(start). Every method is deterministic for a fixed
 ``seed`` (the simulations are: their noise is seeded by the scenario). The cases of one evaluation
-run in parallel on one local process pool kept for the whole tuning (:func:`scenarios.sweep.local_pool`;
-``--workers``, default min(CPUs, cases), 1 or 0 runs in this process); Dask is not offered here.
+run in parallel on one executor kept for the whole tuning (:class:`CaseRunner`), as in ``foma sweep``:
+``--executor local`` (default; a process pool, :func:`scenarios.sweep.local_pool`; ``--workers``,
+default min(CPUs, cases), 1 or 0 runs in this process) or ``--executor dask`` (``--scheduler
+ADDRESS`` of an existing cluster whose workers have foma installed, else a ``LocalCluster`` of
+``--workers`` processes on 127.0.0.1). Every executor runs the same function on the same inputs and
+the optimiser gets the costs in case order, so the preset and the history do not depend on it.
 
 **Output**: ``PRESET.yaml``, a complete FOMA preset, every field ``{value, source}``: the tuned ones
 "tuned by foma tune over SWEEP ... on DATE, cost J0 → J1", the others keep the source of the initial
@@ -83,8 +87,13 @@ from scenarios.sweep import (
     TuneParameter,
     TuneSection,
     _describe,
+    _task,
+    check_executor,
+    dask_client,
+    executor_label,
     expand,
     load_sweep,
+    local_pool,
     run_task,
 )
 
@@ -373,19 +382,26 @@ def load_problem(sweep_file: str, variant: str | None = None, method: str | None
 
 
 class CaseRunner:
-    """Runs one batch of case scenarios (in order) inline or on a persistent local pool."""
+    """Runs one batch of case scenarios (results in order) on an executor kept for the whole tuning.
 
-    def __init__(self, plan: Plan, workers: int) -> None:
-        self.plan, self.workers = plan, workers
+    ``executor="local"``: in this process (``workers`` 0 or 1) or on a persistent local process
+    pool (:func:`scenarios.sweep.local_pool`); ``"dask"``: on a ``distributed`` client
+    (:func:`scenarios.sweep.dask_client`: the cluster at ``scheduler``, else a LocalCluster of
+    ``workers`` processes). Every executor runs :func:`scenarios.sweep.run_task` on the same inputs.
+    """
+
+    def __init__(self, plan: Plan, workers: int, executor: str = "local", scheduler: str | None = None) -> None:
+        check_executor(executor, scheduler)
+        self.plan, self.workers, self.executor, self.scheduler = plan, workers, executor, scheduler
         self._pool = None
+        self._client = None
         self._stack = contextlib.ExitStack()
 
     def __enter__(self) -> Self:
-        if self.workers > 1:
-            from scenarios.sweep import local_pool
-
-            warm = {"run_id": "warm", "index": 0, "scenario": self.plan.runs[0].scenario,
-                    "source": str(self.plan.base_path)}
+        warm = _task(self.plan, self.plan.runs[0])  # each worker loads the compiled loop on it once
+        if self.executor == "dask":
+            self._client = self._stack.enter_context(dask_client(self.workers, self.scheduler, warm))
+        elif self.workers > 1:
             self._pool = self._stack.enter_context(local_pool(self.workers, warm))
         return self
 
@@ -396,7 +412,12 @@ class CaseRunner:
         """Metrics (unprefixed keys) of ``variant`` per scenario, or ``{"error": ...}``."""
         tasks = [{"run_id": f"case{i}", "index": i, "scenario": s, "source": str(self.plan.base_path)}
                  for i, s in enumerate(scenarios)]
-        results = list(self._pool.map(run_task, tasks)) if self._pool is not None else [run_task(t) for t in tasks]
+        if self._client is not None:
+            results = self._client.gather(self._client.map(run_task, tasks, pure=False))
+        elif self._pool is not None:
+            results = list(self._pool.map(run_task, tasks))
+        else:
+            results = [run_task(t) for t in tasks]
         out = []
         for r in results:
             if r["error"] is not None:
@@ -487,35 +508,37 @@ def format_table(problem: TuneProblem, before: list[dict], after: list[dict]) ->
 
 # --------------------------------------------------------------------------------- command
 
-def tune(problem: TuneProblem, workers: int, progress=None) -> dict[str, Any]:
-    """Run the tuning; returns the report (JSON-able) with ``tuned`` values and per-case results."""
+def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, Any]:
+    """Run the tuning; returns the report (JSON-able) with ``tuned`` values and per-case results.
+
+    ``runner`` (entered) runs the cases; the report is the same for every executor but for ``wall_time_s``.
+    """
     progress = progress if progress is not None else sys.stderr
     s = problem.section
     paths = [k.path for k in problem.knobs]
     per_eval: dict[tuple[float, ...], list[dict[str, Any]]] = {}
     limits = problem.foma.limits
     t0 = time.perf_counter()
-    with CaseRunner(problem.plan, workers) as runner:
-        base = baseline_metrics(problem, runner)
+    base = baseline_metrics(problem, runner)
 
-        def cost(values: tuple[float, ...]) -> float:
-            cand = dict(zip(paths, values))
-            scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
-            cases = []
-            for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base):
-                j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
-                cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
-                              **({"error": m["error"]} if "error" in m else {})})
-            errors = [c["error"] for c in cases if "error" in c]
-            if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
-                raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
-            per_eval[values] = cases
-            j = float(np.mean([c["cost"] for c in cases]))
-            print(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  " + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()),
-                  file=progress, flush=True)
-            return j
+    def cost(values: tuple[float, ...]) -> float:
+        cand = dict(zip(paths, values))
+        scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
+        cases = []
+        for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base):
+            j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
+            cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
+                          **({"error": m["error"]} if "error" in m else {})})
+        errors = [c["error"] for c in cases if "error" in c]
+        if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
+            raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
+        per_eval[values] = cases
+        j = float(np.mean([c["cost"] for c in cases]))
+        print(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  " + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()),
+              file=progress, flush=True)
+        return j
 
-        opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
+    opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
     start = tuple(k.initial for k in problem.knobs)
     return {
         "sweep_file": str(problem.plan.sweep_path), "sweep": problem.plan.sweep.name,
@@ -549,8 +572,13 @@ def _check_writable(out_path: Path) -> None:
 
 
 def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None, maxiter: int | None,
-             max_evaluations: int | None, seed: int | None, workers: int | None) -> int:
-    """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json."""
+             max_evaluations: int | None, seed: int | None, workers: int | None, executor: str = "local",
+             scheduler: str | None = None) -> int:
+    """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json.
+
+    ``executor`` ``local`` or ``dask``, ``scheduler`` a Dask address (only with ``dask``; default: a
+    LocalCluster of ``workers`` processes on 127.0.0.1).
+    """
     from scenarios.runfolder import atomic_output
 
     out_path = Path(out)
@@ -558,15 +586,19 @@ def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None,
         raise ParameterError(f"--out: {out}: must end in .yaml or .yml (a scenario names a preset file by it)")
     if workers is not None and workers < 0:
         raise ParameterError("--workers: must be 0 (in this process) or more")
+    check_executor(executor, scheduler)
     _check_writable(out_path)
     problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
     n_cases = len(problem.plan.runs)
     n_workers = min(os.cpu_count() or 1, n_cases) if workers is None else workers
     s = problem.section
-    print(f"{problem.plan.sweep.name}: tuning {problem.variant} ({', '.join(k.path for k in problem.knobs)}) over "
-          f"{n_cases} case(s) of {problem.plan.base_path.name}, {s.method}, at most {s.max_evaluations} evaluation(s), "
-          f"{n_workers} worker(s)", file=sys.stderr)
-    report = tune(problem, 0 if n_workers <= 1 else n_workers)
+    where = executor_label(executor, scheduler) + ("" if scheduler else f", {n_workers} worker(s)")
+    # started before the first line is printed, so an unreachable scheduler is a one-line error
+    with CaseRunner(problem.plan, 0 if n_workers <= 1 else n_workers, executor, scheduler) as runner:
+        print(f"{problem.plan.sweep.name}: tuning {problem.variant} ({', '.join(k.path for k in problem.knobs)}) "
+              f"over {n_cases} case(s) of {problem.plan.base_path.name}, {s.method}, at most {s.max_evaluations} "
+              f"evaluation(s), executor {where}", file=sys.stderr)
+        report = tune(problem, runner)
     j0, j1 = report["cost_initial"], report["cost_tuned"]
     today = datetime.date.today().isoformat()
     source = (f"tuned by foma tune over {problem.plan.sweep.name} ({problem.plan.sweep_path.name}, {n_cases} case(s)) "

@@ -3,6 +3,8 @@
 The optimiser tests use analytic costs (no simulation). The end-to-end test tunes the flagship's PID
 over two 1 s cases (shot at 0.2 s) with five cost evaluations in this process, then runs a scenario
 that names the written preset: the machinery, not the quality of the optimum, is under test here.
+The same tuning on a Dask ``LocalCluster`` (the ``dask_cluster`` fixture, ``conftest.py``) must
+write the same preset and history.
 """
 
 from __future__ import annotations
@@ -159,6 +161,9 @@ def _run_bad(capsys, argv: list[str]) -> str:
     ({"variant": "driver_only"}, [], ["tune.variant", "nothing to tune"]),
     ({"variant": "foma_pid", "methd": "powell"}, [], ["tune.methd", "unknown key", "method"]),
     ({"variant": "foma_pid"}, ["--maxiter", "0"], ["--maxiter", "greater than or equal to 1"]),
+    ({"variant": "foma_pid"}, ["--scheduler", "tcp://127.0.0.1:8786"], ["--scheduler", "only with --executor dask"]),
+    ({"variant": "foma_pid"}, ["--executor", "dask", "--scheduler", "nonsense://x"],
+     ["--scheduler nonsense://x", "cannot connect", "unknown address scheme"]),
 ])
 def test_bad_input_is_one_line_naming_the_field(tmp_path, capsys, tune, argv, expected):
     out = tmp_path / "tuned.yaml"
@@ -296,6 +301,24 @@ def test_tune_writes_a_preset_a_scenario_can_name(tuned):
                      params.limits.rate_rad_s, w)
     # the scenario run reproduces the tuned case (same code, inputs and seed: to round-off)
     assert j == pytest.approx(report["cases"][0]["tuned"]["cost"], rel=1e-9)
+
+
+def test_dask_executor_gives_the_same_preset_and_history(tuned, dask_cluster):
+    tmp, out, report, _ = tuned
+    dask_out = tmp / "dask" / out.name
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["tune", report["sweep_file"], "--out", str(dask_out), "--executor", "dask",
+                     "--scheduler", dask_cluster.scheduler_address]) == 0
+    # every case ran on the cluster: the baseline and each evaluation, once per case
+    runs = dask_cluster.scheduler.task_prefixes["run_task"].state_counts["memory"]
+    assert runs == len(report["cases"]) * (1 + report["evaluations"])
+    dask_report = json.loads(report_path(dask_out).read_text(encoding="utf-8"))
+    assert dask_report["history"] == report["history"]
+    assert dask_report["cases"] == report["cases"]
+    assert dask_report["tuned"] == report["tuned"] and dask_report["stop"] == report["stop"]
+    if dask_report["date"] == report["date"]:  # the preset's sources name the day
+        assert dask_out.read_text(encoding="utf-8") == out.read_text(encoding="utf-8")
+    assert load_foma_preset(str(dask_out))[0] == load_foma_preset(str(out))[0]
 
 
 def test_tune_prints_the_cost_per_case(tuned):
