@@ -24,14 +24,15 @@ Two implementations of one interface:
 
 - :class:`CantoolsCodec`, the **reference**: every frame through ``cantools`` ``Message.encode``/
   ``decode`` and :func:`cantools.autosar.compute_profile2_crc` (20-40 us per frame);
-- :class:`RigCodec`, the **fast path** used by host, rig and fault injector: straight-line
-  bit-packing generated at load time from the signal layout that cantools parsed from the DBC
-  (start bit, length, signedness, scale, offset, range: no number is repeated here), the 64-bit
-  payload as one Python ``int``, and a 256-entry CRC-8/AUTOSAR table. It reproduces cantools'
-  rounding (``round`` of ``(v - offset) / scale``; the ``divmod`` path for integer scales) and
-  decoding (``raw * scale + offset``), so frames are byte-identical and decoded values equal;
-  ``tests/test_hil_codec.py`` checks that for random values over each signal's range. Only
-  little-endian integer signals are supported (the loader refuses anything else).
+- :class:`RigCodec`, the **fast path** used by host, rig and fault injector: compiled kernels
+  (:func:`encode_feedback_word`, :func:`decode_feedback_word`, ... on a uint64 payload, also called
+  from the host's compiled cycle, :mod:`hil.hostloop`) over the signal layout that cantools parsed
+  from the DBC (:func:`layouts`: start bit, length, signedness, scale, offset, range; no number is
+  repeated here) and a 256-entry CRC-8/AUTOSAR table. They reproduce cantools' rounding (``round``
+  of ``(v - offset) / scale``, half to even) and decoding (``raw * scale + offset``), so frames are
+  byte-identical and decoded values equal; ``tests/test_hil_codec.py`` checks that for random
+  values over each signal's range and for random payloads. Only little-endian integer signals of
+  up to 63 bits are supported (the loader refuses anything else).
 """
 
 from __future__ import annotations
@@ -42,7 +43,11 @@ from pathlib import Path
 from typing import NamedTuple
 
 import cantools
+import numpy as np
 from cantools.autosar import compute_profile2_crc
+
+from hil.fastcall import bind_trailing
+from scenarios.jit import kernel
 
 DBC_PATH = Path(__file__).with_name("rig.dbc")
 
@@ -265,10 +270,33 @@ class CantoolsCodec:
         return self.decode_command(self.encode_command(0, MODE_POSITION, wheel_angle_rad)).wheel_angle_rad
 
 
-# --- fast path: bit-packing generated from the DBC layout ----------------------------------------
+# --- fast path: compiled bit-packing over the DBC layout -----------------------------------------
+
+# columns of a message layout (one row per signal, in DBC order; :func:`message_layout`)
+LAY_START = 0
+LAY_LENGTH = 1
+LAY_SIGNED = 2
+LAY_SCALE = 3
+LAY_OFFSET = 4
+LAY_MIN = 5
+LAY_MAX = 6
+N_LAY = 7
+
+#: signal order per message that the compiled encoders and decoders index (checked against the DBC)
+SIGNAL_ORDER = {
+    COMMAND_ID: ("E2E_CRC", "E2E_Counter", "Mode", "WheelAngleCmd", "LoadMomentCmd"),
+    FEEDBACK_ID: ("E2E_CRC", "E2E_Counter", "CmdCounterEcho", "WheelAngle", "ColumnAngle", "MotorCurrent",
+                  "MotorVoltage", "State", "Faults"),
+    STATUS_ID: ("E2E_CRC", "E2E_Counter", "State", "Faults", "RxRejected", "Overruns"),
+}
+#: signals decoded as raw integers (scale 1, offset 0 required)
+INTEGER_SIGNALS = frozenset({"E2E_CRC", "E2E_Counter", "Mode", "CmdCounterEcho", "State", "Faults", "RxRejected",
+                             "Overruns"})
+#: raw value of WheelAngleCmd that means "signal not available" (NaN)
+SNA_RAW = -(2**31)
 
 
-def _crc8_table() -> tuple[int, ...]:
+def _crc8_table() -> np.ndarray:
     """CRC-8/AUTOSAR (poly 0x2F, MSB first) table for one byte."""
     table = []
     for byte in range(256):
@@ -276,162 +304,210 @@ def _crc8_table() -> tuple[int, ...]:
         for _ in range(8):
             crc = ((crc << 1) ^ 0x2F) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
         table.append(crc)
-    return tuple(table)
+    return np.array(table, dtype=np.int64)
 
 
 CRC8_TABLE = _crc8_table()
+# DataIDList rows of the command, feedback and status frames (indexed by the counter)
+_DATA_IDS = np.array([DATA_ID_LISTS[mid] for mid in (COMMAND_ID, FEEDBACK_ID, STATUS_ID)], dtype=np.int64)
+_ROW_COMMAND, _ROW_FEEDBACK, _ROW_STATUS = 0, 1, 2
+_U8, _U64_ONES = np.uint64(0xFF), np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
-def _crc_of_word(word: int, data_id: int, table=CRC8_TABLE) -> int:
-    """Profile-2 CRC of a payload given as a little-endian 64-bit int (bytes 1..7, then the Data-ID)."""
-    crc = 0xFF
-    for shift in (8, 16, 24, 32, 40, 48, 56):
-        crc = table[crc ^ ((word >> shift) & 0xFF)]
-    return table[crc ^ data_id] ^ 0xFF
-
-
-def _layout(message) -> list[tuple]:
-    """(name, start, length, signed, scale, offset, minimum, maximum, integer_scale) per signal."""
+def message_layout(message) -> np.ndarray:
+    """(start, length, signed, scale, offset, minimum, maximum) per signal of a cantools message, float64."""
     rows = []
     for sig in message.signals:
         if sig.byte_order != "little_endian" or sig.is_float or sig.is_multiplexer or sig.multiplexer_ids:
             raise CodecError(f"{message.name}.{sig.name}: the fast codec supports plain little-endian integer signals")
-        integer_scale = isinstance(sig.scale, int) and isinstance(sig.offset, int)
-        rows.append((sig.name, sig.start, sig.length, sig.is_signed, sig.scale, sig.offset,
-                     sig.minimum, sig.maximum, integer_scale))
-    return rows
+        if sig.length > 63:
+            raise CodecError(f"{message.name}.{sig.name}: the fast codec supports signals of up to 63 bits")
+        if sig.name in INTEGER_SIGNALS and (sig.scale != 1 or sig.offset != 0):
+            raise CodecError(f"{message.name}.{sig.name}: an integer signal needs scale 1 and offset 0")
+        rows.append((sig.start, sig.length, float(sig.is_signed), sig.scale, sig.offset, sig.minimum, sig.maximum))
+    return np.array(rows, dtype=np.float64)
 
 
-def _generate(message) -> tuple:
-    """Source-generated ``pack(*scaled) -> int`` and ``unpack(int) -> tuple`` for one message.
+@kernel
+def crc_of_word(word, data_id):
+    """Profile-2 CRC of a payload given as a little-endian uint64 (bytes 1..7, then the Data-ID)."""
+    w = np.uint64(word)
+    crc = 0xFF
+    for shift in range(8, 64, 8):
+        crc = CRC8_TABLE[crc ^ np.int64((w >> np.uint64(shift)) & _U8)]
+    return CRC8_TABLE[crc ^ data_id] ^ 0xFF
 
-    ``pack`` takes the signals in DBC order, already within range (the callers clamp, as for
-    cantools, whose ``strict`` encode refuses out-of-range values); a value of ``None`` passes
-    a raw value through unchanged from the keyword ``raw_<name>`` (used for SNA).
+
+@kernel
+def _finish(word, row):
+    """``word`` with the CRC of its counter's Data-ID in byte 0."""
+    counter = np.int64((word >> np.uint64(8)) & np.uint64(0x0F))
+    return word | np.uint64(crc_of_word(word, _DATA_IDS[row, counter]))
+
+
+@kernel
+def _crc_matches(word, row):
+    counter = np.int64((word >> np.uint64(8)) & np.uint64(0x0F))
+    return np.int64(word & _U8) == crc_of_word(word, _DATA_IDS[row, counter])
+
+
+@kernel
+def _raw_bits(raw, layout, i):
+    """Integer ``raw`` of signal ``i`` (two's complement when negative) at its place in the payload."""
+    length = int(layout[i, LAY_LENGTH])
+    mask = _U64_ONES >> np.uint64(64 - length)
+    return (np.uint64(raw) & mask) << np.uint64(int(layout[i, LAY_START]))
+
+
+@kernel
+def _bits(value, layout, i):
+    """Signal ``i`` scaled to its raw value as cantools does (``round((v - offset) / scale)``, half to even).
+
+    ``value`` must lie within the signal's range (the callers clamp); NaN raises ValueError as in Python.
     """
-    rows = _layout(message)
-    args = ", ".join(f"v{i}" for i in range(len(rows)))
-    pack = [f"def pack({args}):", "    w = 0"]
-    unpack = ["def unpack(w):"]
-    outs = []
-    for i, (_name, start, length, signed, scale, offset, _lo, _hi, integer_scale) in enumerate(rows):
-        mask = (1 << length) - 1
-        if scale == 1 and offset == 0:
-            to_raw = f"round(v{i})"
-        elif integer_scale:
-            to_raw = f"_int_raw(v{i}, {offset!r}, {scale!r})"
-        else:
-            to_raw = f"round((v{i} - {offset!r}) / {scale!r})"
-        pack.append(f"    w |= ({to_raw} & {mask}) << {start}")
-        unpack.append(f"    r{i} = (w >> {start}) & {mask}")
-        if signed:
-            unpack.append(f"    if r{i} >= {1 << (length - 1)}: r{i} -= {1 << length}")
-        outs.append(f"r{i}" if scale == 1 and offset == 0 else f"r{i} * {scale!r} + {offset!r}")
-    pack.append("    return w")
-    unpack.append(f"    return ({', '.join(outs)},)")
-    namespace = {"_int_raw": _int_raw}
-    exec("\n".join(pack) + "\n\n" + "\n".join(unpack), namespace)  # noqa: S102 - source built from the DBC above
-    return namespace["pack"], namespace["unpack"], rows
+    if value != value:
+        raise ValueError("cannot convert float NaN to integer")
+    return _raw_bits(round((value - layout[i, LAY_OFFSET]) / layout[i, LAY_SCALE]), layout, i)
 
 
-def _int_raw(value: float, offset: int, scale: int) -> int:
-    """cantools' LinearIntegerConversion.numeric_scaled_to_raw."""
-    raw = value - offset
-    quotient, remainder = divmod(raw, scale)
-    return round(quotient if remainder == 0 else raw / scale)
+@kernel
+def _raw(word, layout, i):
+    """Raw integer of signal ``i`` in ``word`` (sign-extended when signed)."""
+    length = int(layout[i, LAY_LENGTH])
+    r = np.int64((word >> np.uint64(int(layout[i, LAY_START]))) & (_U64_ONES >> np.uint64(64 - length)))
+    if layout[i, LAY_SIGNED] > 0.5 and r >= 1 << (length - 1):
+        r -= 1 << length
+    return r
+
+
+@kernel
+def _physical(word, layout, i):
+    """Signal ``i`` in physical units (``raw * scale + offset``)."""
+    return _raw(word, layout, i) * layout[i, LAY_SCALE] + layout[i, LAY_OFFSET]
+
+
+@kernel
+def _clamp(value, layout, i):
+    return min(max(value, layout[i, LAY_MIN]), layout[i, LAY_MAX])
+
+
+@kernel
+def encode_command_word(counter, mode, wheel_angle_rad, load_moment_nm, layout):
+    """Command payload (uint64, CRC set). Non-finite or beyond the field: the angle is SNA; the moment saturates, 0 if non-finite."""
+    moment = _clamp(load_moment_nm, layout, 4) if math.isfinite(load_moment_nm) else 0.0
+    word = _bits(counter % COUNTER_MODULO, layout, 1) | _bits(mode, layout, 2) | _bits(moment, layout, 4)
+    if math.isfinite(wheel_angle_rad) and abs(wheel_angle_rad) <= layout[3, LAY_MAX]:
+        word |= _bits(wheel_angle_rad, layout, 3)
+    else:
+        word |= _raw_bits(SNA_RAW, layout, 3)
+    return _finish(word, _ROW_COMMAND)
+
+
+@kernel
+def decode_command_word(word, layout):
+    """(counter, mode, wheel_angle_rad (NaN for SNA), crc_ok, load_moment_nm) of a command payload."""
+    raw_angle = _raw(word, layout, 3)
+    angle = math.nan if raw_angle == SNA_RAW else raw_angle * layout[3, LAY_SCALE] + layout[3, LAY_OFFSET]
+    return (_raw(word, layout, 1), _raw(word, layout, 2), angle, _crc_matches(word, _ROW_COMMAND),
+            _physical(word, layout, 4))
+
+
+@kernel
+def encode_feedback_word(counter, command_counter_echo, wheel_angle_rad, column_angle_rad, motor_current_a,
+                         motor_voltage_v, state, faults, layout):
+    """Feedback payload (uint64, CRC set); the four measurements saturate at their fields."""
+    word = (_bits(counter % COUNTER_MODULO, layout, 1) | _bits(command_counter_echo % COUNTER_MODULO, layout, 2)
+            | _bits(_clamp(wheel_angle_rad, layout, 3), layout, 3) | _bits(_clamp(column_angle_rad, layout, 4), layout, 4)
+            | _bits(_clamp(motor_current_a, layout, 5), layout, 5) | _bits(_clamp(motor_voltage_v, layout, 6), layout, 6)
+            | _bits(state, layout, 7) | _bits(faults & 0x0F, layout, 8))
+    return _finish(word, _ROW_FEEDBACK)
+
+
+@kernel
+def decode_feedback_word(word, layout):
+    """The fields of :class:`Feedback` (in its order) of a feedback payload."""
+    return (_raw(word, layout, 1), _raw(word, layout, 2), _physical(word, layout, 3), _physical(word, layout, 4),
+            _physical(word, layout, 5), _physical(word, layout, 6), _raw(word, layout, 7), _raw(word, layout, 8),
+            _crc_matches(word, _ROW_FEEDBACK))
+
+
+@kernel
+def encode_status_word(counter, state, faults, rx_rejected, overruns, layout):
+    """Status payload (uint64, CRC set); the diagnostic counters saturate at 0xFFFF."""
+    word = (_bits(counter % COUNTER_MODULO, layout, 1) | _bits(state, layout, 2) | _bits(faults & 0xFF, layout, 3)
+            | _bits(min(rx_rejected, 0xFFFF), layout, 4) | _bits(min(overruns, 0xFFFF), layout, 5))
+    return _finish(word, _ROW_STATUS)
+
+
+@kernel
+def decode_status_word(word, layout):
+    """The fields of :class:`Status` (in its order) of a status payload."""
+    return (_raw(word, layout, 1), _raw(word, layout, 2), _raw(word, layout, 3), _raw(word, layout, 4),
+            _raw(word, layout, 5), _crc_matches(word, _ROW_STATUS))
+
+
+@lru_cache(maxsize=1)
+def layouts() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Layouts of the command, feedback and status frames from the DBC, signal order checked (cached, read-only)."""
+    db = load_database()
+    out = []
+    for mid in (COMMAND_ID, FEEDBACK_ID, STATUS_ID):
+        message = db.get_message_by_frame_id(mid)
+        names = tuple(sig.name for sig in message.signals)
+        if names != SIGNAL_ORDER[mid]:
+            raise CodecError(f"frame 0x{mid:03X}: DBC signal order {list(names)} is not {list(SIGNAL_ORDER[mid])}")
+        layout = message_layout(message)
+        layout.flags.writeable = False
+        out.append(layout)
+    return tuple(out)
+
+
+def _word(message_id: int, data) -> int:
+    if len(data) != FRAME_LENGTH:
+        raise CodecError(f"frame 0x{message_id:03X}: expected {FRAME_LENGTH} bytes, got {len(data)}")
+    return int.from_bytes(data, "little")
 
 
 class RigCodec:
     """Fast codec of the three rig frames (see the module docstring); same interface as :class:`CantoolsCodec`.
 
-    Encoders return ``bytes`` of length 8; decoders accept ``bytes``/``bytearray``/``memoryview``.
+    Encoders return ``bytes`` of length 8; decoders accept ``bytes``/``bytearray``/``memoryview``. Counters,
+    mode, state and fault bits are integers (a float is truncated, as ``int()`` does).
     """
 
     def __init__(self) -> None:
-        db = load_database()
-        cmd, fb, st = (db.get_message_by_frame_id(i) for i in (COMMAND_ID, FEEDBACK_ID, STATUS_ID))
-        self._pack_cmd, self._unpack_cmd, rows_cmd = _generate(cmd)
-        self._pack_fb, self._unpack_fb, rows_fb = _generate(fb)
-        self._pack_st, self._unpack_st, rows_st = _generate(st)
-        names = {r[0]: r for r in rows_cmd}
-        expected = {
-            COMMAND_ID: ("E2E_CRC", "E2E_Counter", "Mode", "WheelAngleCmd", "LoadMomentCmd"),
-            FEEDBACK_ID: ("E2E_CRC", "E2E_Counter", "CmdCounterEcho", "WheelAngle", "ColumnAngle", "MotorCurrent",
-                          "MotorVoltage", "State", "Faults"),
-            STATUS_ID: ("E2E_CRC", "E2E_Counter", "State", "Faults", "RxRejected", "Overruns"),
-        }
-        for mid, rows in ((COMMAND_ID, rows_cmd), (FEEDBACK_ID, rows_fb), (STATUS_ID, rows_st)):
-            if tuple(r[0] for r in rows) != expected[mid]:
-                raise CodecError(f"frame 0x{mid:03X}: DBC signal order {[r[0] for r in rows]} is not {expected[mid]}")
-        angle = names["WheelAngleCmd"]
-        self._angle_start, self._angle_mask = angle[1], (1 << angle[2]) - 1
-        self._cmd_limit = angle[7]
-        self._sna_raw = -(2**31)
-        self._moment_lo, self._moment_hi = names["LoadMomentCmd"][6], names["LoadMomentCmd"][7]
-        self._fb_ranges = tuple((r[6], r[7]) for r in rows_fb[3:7])
-
-    @staticmethod
-    def _finish(message_id: int, word: int) -> bytes:
-        crc = _crc_of_word(word, DATA_ID_LISTS[message_id][(word >> 8) & 0x0F])
-        return (word | crc).to_bytes(FRAME_LENGTH, "little")
-
-    @staticmethod
-    def _word(message_id: int, data) -> int:
-        if len(data) != FRAME_LENGTH:
-            raise CodecError(f"frame 0x{message_id:03X}: expected {FRAME_LENGTH} bytes, got {len(data)}")
-        return int.from_bytes(data, "little")
-
-    @staticmethod
-    def _crc_ok(message_id: int, word: int) -> bool:
-        return (word & 0xFF) == _crc_of_word(word, DATA_ID_LISTS[message_id][(word >> 8) & 0x0F])
+        self.layout_command, self.layout_feedback, self.layout_status = layouts()
+        # the compiled encoders and decoders on their entry points, the layout bound (hil.fastcall)
+        self._enc_cmd = bind_trailing(encode_command_word, (0, 0, 0.0, 0.0), self.layout_command)
+        self._dec_cmd = bind_trailing(decode_command_word, (np.uint64(0),), self.layout_command)
+        self._enc_fb = bind_trailing(encode_feedback_word, (0, 0, 0.0, 0.0, 0.0, 0.0, 0, 0), self.layout_feedback)
+        self._dec_fb = bind_trailing(decode_feedback_word, (np.uint64(0),), self.layout_feedback)
+        self._enc_st = bind_trailing(encode_status_word, (0, 0, 0, 0, 0), self.layout_status)
+        self._dec_st = bind_trailing(decode_status_word, (np.uint64(0),), self.layout_status)
 
     # --- command ---------------------------------------------------------------------------
     def encode_command(self, counter: int, mode: int, wheel_angle_rad: float, load_moment_nm: float = 0.0) -> bytes:
-        if math.isfinite(load_moment_nm):
-            moment = min(max(load_moment_nm, self._moment_lo), self._moment_hi)
-        else:
-            moment = 0.0
-        if math.isfinite(wheel_angle_rad) and abs(wheel_angle_rad) <= self._cmd_limit:
-            word = self._pack_cmd(0, int(counter) % COUNTER_MODULO, int(mode), wheel_angle_rad, moment)
-        else:
-            word = self._pack_cmd(0, int(counter) % COUNTER_MODULO, int(mode), 0.0, moment)
-            word |= (self._sna_raw & self._angle_mask) << self._angle_start
-        return self._finish(COMMAND_ID, word)
+        return self._enc_cmd(counter, mode, wheel_angle_rad, load_moment_nm).to_bytes(FRAME_LENGTH, "little")
 
     def decode_command(self, data) -> Command:
-        word = self._word(COMMAND_ID, data)
-        _, counter, mode, angle, moment = self._unpack_cmd(word)
-        if ((word >> self._angle_start) & self._angle_mask) == (self._sna_raw & self._angle_mask):
-            angle = math.nan
-        return Command(counter, mode, float(angle), self._crc_ok(COMMAND_ID, word), float(moment))
+        return Command(*self._dec_cmd(_word(COMMAND_ID, data)))
 
     # --- feedback --------------------------------------------------------------------------
     def encode_feedback(self, counter: int, command_counter_echo: int, wheel_angle_rad: float, column_angle_rad: float,
                         motor_current_a: float, motor_voltage_v: float, state: int, faults: int) -> bytes:
-        (w0, w1), (c0, c1), (i0, i1), (u0, u1) = self._fb_ranges
-        word = self._pack_fb(
-            0, int(counter) % COUNTER_MODULO, int(command_counter_echo) % COUNTER_MODULO,
-            min(max(wheel_angle_rad, w0), w1), min(max(column_angle_rad, c0), c1),
-            min(max(motor_current_a, i0), i1), min(max(motor_voltage_v, u0), u1),
-            int(state), int(faults) & 0x0F,
-        )
-        return self._finish(FEEDBACK_ID, word)
+        word = self._enc_fb(counter, command_counter_echo, wheel_angle_rad, column_angle_rad, motor_current_a,
+                            motor_voltage_v, state, faults)
+        return word.to_bytes(FRAME_LENGTH, "little")
 
     def decode_feedback(self, data) -> Feedback:
-        word = self._word(FEEDBACK_ID, data)
-        _, c, e, w, col, i, u, state, faults = self._unpack_fb(word)
-        return Feedback(c, e, float(w), float(col), float(i), float(u), state, faults, self._crc_ok(FEEDBACK_ID, word))
+        return Feedback(*self._dec_fb(_word(FEEDBACK_ID, data)))
 
     # --- status ----------------------------------------------------------------------------
     def encode_status(self, counter: int, state: int, faults: int, rx_rejected: int, overruns: int) -> bytes:
-        word = self._pack_st(0, int(counter) % COUNTER_MODULO, int(state), int(faults) & 0xFF,
-                             min(int(rx_rejected), 0xFFFF), min(int(overruns), 0xFFFF))
-        return self._finish(STATUS_ID, word)
+        return self._enc_st(counter, state, faults, rx_rejected, overruns).to_bytes(FRAME_LENGTH, "little")
 
     def decode_status(self, data) -> Status:
-        word = self._word(STATUS_ID, data)
-        _, c, state, faults, rej, ovr = self._unpack_st(word)
-        return Status(c, state, faults, rej, ovr, self._crc_ok(STATUS_ID, word))
+        return Status(*self._dec_st(_word(STATUS_ID, data)))
 
     def quantise_command(self, wheel_angle_rad: float) -> float:
         """The angle the rig will decode for ``wheel_angle_rad`` (round trip through the DBC)."""

@@ -109,7 +109,7 @@ def test_fast_crc_table_is_the_cantools_profile2_crc():
         data = rng.integers(0, 256, 8, dtype=np.uint8).tobytes()
         data_id = int(rng.integers(0, 256))
         word = int.from_bytes(data, "little")
-        assert K._crc_of_word(word, data_id) == K.compute_profile2_crc(data, data_id)
+        assert K.crc_of_word(np.uint64(word), data_id) == K.compute_profile2_crc(data, data_id)
 
 
 @pytest.mark.parametrize("message_id", [K.COMMAND_ID, K.FEEDBACK_ID, K.STATUS_ID])
@@ -168,3 +168,19 @@ def test_fast_codec_decodes_random_payloads_like_cantools(message_id):
         da = getattr(fast, f"decode_{name}")(bytes(data))
         db = getattr(ref, f"decode_{name}")(bytes(data))
         assert _same(da, db), (data.hex(), da, db)
+
+
+def test_the_compiled_codec_refuses_layouts_it_does_not_support():
+    from cantools.database.can import Message, Signal
+    from cantools.database.conversion import BaseConversion
+
+    scaled = BaseConversion.factory(scale=2, offset=0)
+    for sig, why in ((Signal("Big", 7, 8, byte_order="big_endian"), "little-endian"), (Signal("Wide", 0, 64), "63 bits"),
+                     (Signal("State", 0, 8, conversion=scaled), "scale 1")):
+        with pytest.raises(K.CodecError, match=why):
+            K.message_layout(Message(0x1, "M", 8, [sig]))
+
+
+def test_a_nan_measurement_cannot_be_encoded():
+    with pytest.raises(ValueError):
+        K.RigCodec().encode_feedback(0, 0, math.nan, 0.0, 0.0, 0.0, K.STATE_ACTIVE, 0)
