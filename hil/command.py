@@ -108,7 +108,7 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
     if rig_faults and not emulated:
         raise ParameterError("rig faults act on the emulated rig's frames: use --rig emulated (or foma rig --fault)")
     host = HilHost(closed, cfg)
-    HilHost.warm_up(closed)
+    HilHost.warm_up(closed, cfg)
     n_cycles = host.n_ticks + 1 if duration_ticks is None else min(host.n_ticks + 1, duration_ticks + 1)
     rig = None
     rig_port = None

@@ -1,9 +1,14 @@
-"""The host's protocol end of the rig link (to be driven by ``foma hil`` once it exists).
+"""The host's protocol end of the rig link.
 
 :class:`HostLink` sends command frames (counter, CRC, limits applied on the host side
 too) and checks feedback frames with its own :class:`~hil.receiver.E2EReceiver`. The
 round-trip latency comes from the echoed command counter: the send time of each of the
 16 counter values is kept, so latencies of 16 cycles or more alias (reported as is).
+
+The work per frame and per command is compiled (:func:`link_receive`, :func:`link_command`)
+over the link's preallocated arrays, so that the host's compiled cycle (:mod:`hil.hostloop`)
+runs the same code; :class:`HostLink` is its Python face. Received frames are staged as
+(identifier, length, payload as a little-endian uint64) in the arrays of :class:`FrameStage`.
 """
 
 from __future__ import annotations
@@ -14,7 +19,146 @@ import numpy as np
 
 from hil import codec as K
 from hil.config import LinkConfig
-from hil.receiver import COUNT_KEY, GOOD_VERDICTS, E2EReceiver
+from hil.fastcall import bind_trailing
+from hil.receiver import (
+    _BAD_CRC,
+    _INITIAL,
+    _REPEATED,
+    _WRONG_SEQUENCE,
+    RX_STATE,
+    E2EReceiver,
+    LinkState,
+    receiver_on_frame,
+    receiver_update,
+)
+from scenarios.jit import kernel
+
+# link state array ``hl`` (float64; integers exact; "none yet" as -1)
+HL_COUNTER = 0  # counter of the next command frame
+HL_LAST_SENT = 1  # angle of the last command sent [rad]
+HL_LAST_ECHO = 2  # last echoed command counter seen, -1: none
+HL_N_LATENCY = 3  # latency samples written
+HL_HAS_FEEDBACK = 4  # 1 once a valid feedback frame was kept
+HL_FEEDBACK = 5  # the kept feedback frame's fields, K.Feedback order without crc_ok (8 values)
+HL_HAS_STATUS = 13  # 1 while a status frame with a good CRC is kept
+HL_STATUS = 14  # the kept status frame's fields, K.Status order without crc_ok (5 values)
+HL_REJECTED = 19  # rejected frames: repeated, wrong_sequence, bad_crc (verdict order), then foreign
+N_HL = HL_REJECTED + 4
+
+# the feedback fields within hl (K.Feedback order)
+FB_COUNTER, FB_ECHO, FB_WHEEL, FB_COLUMN, FB_CURRENT, FB_VOLTAGE, FB_STATE, FB_FAULTS = range(HL_FEEDBACK, HL_FEEDBACK + 8)
+ST_COUNTER, ST_STATE, ST_FAULTS, ST_RX_REJECTED, ST_OVERRUNS = range(HL_STATUS, HL_STATUS + 5)
+_REJ_FOREIGN = HL_REJECTED + 3
+#: the key and index in hl of each rejected count, in the order of the run's summary
+REJECTED_KEYS = (("bad_crc", HL_REJECTED + _BAD_CRC - _REPEATED), ("repeated", HL_REJECTED),
+                 ("wrong_sequence", HL_REJECTED + _WRONG_SEQUENCE - _REPEATED), ("foreign", _REJ_FOREIGN))
+
+# link parameter array ``hlp``
+HLP_STEP = 0  # rate limit times the cycle [rad per cycle]
+HLP_ANGLE_LIMIT = 1  # [rad]
+N_HLP = 2
+
+
+@kernel
+def _py_min(a, b):
+    """Python's ``min(a, b)`` (``a`` on ties)."""
+    return b if b < a else a
+
+
+@kernel
+def _py_max(a, b):
+    """Python's ``max(a, b)`` (``a`` on ties)."""
+    return b if b > a else a
+
+
+@kernel
+def link_receive(t, n, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout):
+    """Staged frames 0..n-1 at time ``t`` [s]: E2E check, keep the newest good feedback and status, latency.
+
+    The receiver's timeout check (:func:`hil.receiver.receiver_update`) is the caller's, once per cycle.
+    """
+    for i in range(n):
+        if ids[i] == K.FEEDBACK_ID and lens[i] == K.FRAME_LENGTH:
+            (counter, echo, wheel, column, current, voltage, state, faults,
+             crc_ok) = K.decode_feedback_word(words[i], fb_layout)
+            verdict = receiver_on_frame(t, counter, crc_ok, rx, rxp)
+            if verdict > _INITIAL:
+                hl[HL_REJECTED + verdict - _REPEATED] += 1.0
+                continue
+            hl[HL_HAS_FEEDBACK] = 1.0
+            hl[FB_COUNTER] = counter
+            hl[FB_ECHO] = echo
+            hl[FB_WHEEL] = wheel
+            hl[FB_COLUMN] = column
+            hl[FB_CURRENT] = current
+            hl[FB_VOLTAGE] = voltage
+            hl[FB_STATE] = state
+            hl[FB_FAULTS] = faults
+            if echo != hl[HL_LAST_ECHO]:
+                hl[HL_LAST_ECHO] = echo
+                sent = sent_at[echo]
+                j = int(hl[HL_N_LATENCY])
+                if j < latency_s.shape[0] and math.isfinite(sent):
+                    latency_s[j] = t - sent
+                    hl[HL_N_LATENCY] = j + 1
+        elif ids[i] == K.STATUS_ID and lens[i] == K.FRAME_LENGTH:
+            counter, state, faults, rejected, overruns, crc_ok = K.decode_status_word(words[i], st_layout)
+            if crc_ok:
+                hl[HL_HAS_STATUS] = 1.0
+                hl[ST_COUNTER] = counter
+                hl[ST_STATE] = state
+                hl[ST_FAULTS] = faults
+                hl[ST_RX_REJECTED] = rejected
+                hl[ST_OVERRUNS] = overruns
+            else:
+                hl[HL_REJECTED + _BAD_CRC - _REPEATED] += 1.0
+        else:
+            hl[_REJ_FOREIGN] += 1.0
+
+
+@kernel
+def link_command(t, wheel_angle_rad, enable, load_moment_nm, hl, hlp, sent_at, cmd_layout):
+    """The command payload for time ``t`` [s] (uint64): host-side rate and angle limits, then encode.
+
+    A non-finite angle holds the last one sent and disables the rig.
+    """
+    step = hlp[HLP_STEP]
+    limit = hlp[HLP_ANGLE_LIMIT]
+    last = hl[HL_LAST_SENT]
+    if math.isfinite(wheel_angle_rad):
+        target = _py_max(-limit, _py_min(limit, wheel_angle_rad))
+        angle = last + _py_max(-step, _py_min(step, target - last))
+    else:
+        angle, enable = last, False
+    hl[HL_LAST_SENT] = angle
+    counter = int(hl[HL_COUNTER])
+    word = K.encode_command_word(counter, K.MODE_POSITION if enable else K.MODE_DISABLED, angle,
+                                 load_moment_nm if enable else 0.0, cmd_layout)
+    sent_at[counter] = t
+    hl[HL_COUNTER] = (counter + 1) % K.COUNTER_MODULO
+    return word
+
+
+class FrameStage:
+    """Preallocated arrays for ``capacity`` received frames: identifier, data length, payload (uint64, 0 unless 8 bytes)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.ids = np.zeros(capacity, dtype=np.int64)
+        self.lens = np.zeros(capacity, dtype=np.int64)
+        self.words = np.zeros(capacity, dtype=np.uint64)
+
+    def load(self, frames) -> int:
+        """Copy python-can messages into the arrays (at most ``capacity``); returns how many."""
+        ids, lens, words = self.ids, self.lens, self.words
+        n = 0
+        for msg in frames:
+            data = msg.data
+            size = len(data)
+            ids[n] = msg.arbitration_id
+            lens[n] = size
+            words[n] = int.from_bytes(data, "little") if size == K.FRAME_LENGTH else 0
+            n += 1
+        return n
 
 
 class HostLink:
@@ -22,58 +166,81 @@ class HostLink:
         self.cfg = cfg
         self.codec = K.RigCodec()
         self.receiver = E2EReceiver(cfg.host_receiver, cfg.cycle_time_s)
-        self.counter = 0
-        self._sent_at = np.full(K.COUNTER_MODULO, np.nan)
-        self._last_sent = 0.0
+        self.hl = np.zeros(N_HL)
+        self.hl[HL_LAST_ECHO] = -1.0
+        self.hlp = np.zeros(N_HLP)
+        self.hlp[HLP_STEP] = cfg.limits.wheel_rate_limit_rad_per_s * cfg.cycle_time_s
+        self.hlp[HLP_ANGLE_LIMIT] = cfg.limits.wheel_angle_limit_rad
+        self.sent_at = np.full(K.COUNTER_MODULO, np.nan)
         self.latency_s = np.full(max_samples, np.nan)
-        self._n_latency = 0
-        self.feedback: K.Feedback | None = None
-        self.status: K.Status | None = None
-        self.rejected = {"bad_crc": 0, "repeated": 0, "wrong_sequence": 0, "foreign": 0}
-        self._last_echo: int | None = None
+        self.stage = FrameStage(cfg.rx_budget_frames_per_cycle)
+        rx, rxp = self.receiver.rx, self.receiver.rxp
+        st = self.stage
+        # the kernels on their entry points, the arrays bound (hil.fastcall)
+        self._receive = bind_trailing(link_receive, (0.0, 0), st.ids, st.lens, st.words, self.hl, self.sent_at,
+                                      self.latency_s, rx, rxp, self.codec.layout_feedback, self.codec.layout_status)
+        self._update = bind_trailing(receiver_update, (0.0,), rx, rxp)
+        self._command = bind_trailing(link_command, (0.0, 0.0, True, 0.0), self.hl, self.hlp, self.sent_at,
+                                      self.codec.layout_command)
+
+    # the link's state, from its arrays
+    @property
+    def counter(self) -> int:
+        """Counter of the next command frame."""
+        return int(self.hl[HL_COUNTER])
+
+    @counter.setter
+    def counter(self, value: int) -> None:
+        self.hl[HL_COUNTER] = int(value) % K.COUNTER_MODULO
+
+    @property
+    def feedback(self) -> K.Feedback | None:
+        """The newest valid feedback frame (None before the first)."""
+        if not self.hl[HL_HAS_FEEDBACK]:
+            return None
+        f = self.hl[HL_FEEDBACK:HL_FEEDBACK + 8]
+        return K.Feedback(int(f[0]), int(f[1]), float(f[2]), float(f[3]), float(f[4]), float(f[5]), int(f[6]),
+                          int(f[7]), True)
+
+    @property
+    def status(self) -> K.Status | None:
+        """The newest status frame with a good CRC (None before the first, or once discarded)."""
+        if not self.hl[HL_HAS_STATUS]:
+            return None
+        s = self.hl[HL_STATUS:HL_STATUS + 5]
+        return K.Status(int(s[0]), int(s[1]), int(s[2]), int(s[3]), int(s[4]), True)
+
+    def discard_status(self) -> None:
+        self.hl[HL_HAS_STATUS] = 0.0
+
+    @property
+    def rejected(self) -> dict[str, int]:
+        return {key: int(self.hl[i]) for key, i in REJECTED_KEYS}
+
+    @property
+    def link_state(self) -> LinkState:
+        return LinkState(int(self.receiver.rx[RX_STATE]))
 
     def command(self, t: float, wheel_angle_rad: float, enable: bool = True,
                 load_moment_nm: float = 0.0) -> tuple[int, bytes]:
         """The command frame for time ``t``: host-side rate and angle limits, then encode."""
-        lim = self.cfg.limits
-        step = lim.wheel_rate_limit_rad_per_s * self.cfg.cycle_time_s
-        target = max(-lim.wheel_angle_limit_rad, min(lim.wheel_angle_limit_rad, wheel_angle_rad))
-        if math.isfinite(wheel_angle_rad):
-            angle = self._last_sent + max(-step, min(step, target - self._last_sent))
-        else:
-            angle, enable = self._last_sent, False
-        self._last_sent = angle
-        data = self.codec.encode_command(self.counter, K.MODE_POSITION if enable else K.MODE_DISABLED, angle,
-                                         load_moment_nm if enable else 0.0)
-        self._sent_at[self.counter] = t
-        self.counter = (self.counter + 1) % K.COUNTER_MODULO
-        return K.COMMAND_ID, data
+        word = self._command(t, wheel_angle_rad, enable, load_moment_nm)
+        return K.COMMAND_ID, word.to_bytes(K.FRAME_LENGTH, "little")
+
+    def stage_frames(self, t: float, frames) -> int:
+        """Stage ``frames`` for :func:`link_receive`; full stages beyond the capacity are received here. Returns the staged count."""
+        cap = self.stage.ids.shape[0]
+        if not isinstance(frames, (list, tuple)):
+            frames = list(frames)
+        while len(frames) > cap:
+            self._receive(t, self.stage.load(frames[:cap]))
+            frames = frames[cap:]
+        return self.stage.load(frames)
 
     def receive(self, t: float, frames) -> None:
-        for msg in frames:
-            data = bytes(msg.data)
-            if msg.arbitration_id == K.FEEDBACK_ID and len(data) == K.FRAME_LENGTH:
-                fb = self.codec.decode_feedback(data)
-                verdict = self.receiver.on_frame(t, fb.counter, fb.crc_ok)
-                if verdict not in GOOD_VERDICTS:
-                    self.rejected[COUNT_KEY[verdict]] += 1
-                    continue
-                self.feedback = fb
-                if fb.command_counter_echo != self._last_echo:
-                    self._last_echo = fb.command_counter_echo
-                    sent = self._sent_at[fb.command_counter_echo]
-                    if self._n_latency < self.latency_s.shape[0] and math.isfinite(sent):
-                        self.latency_s[self._n_latency] = t - sent
-                        self._n_latency += 1
-            elif msg.arbitration_id == K.STATUS_ID and len(data) == K.FRAME_LENGTH:
-                st = self.codec.decode_status(data)
-                if st.crc_ok:
-                    self.status = st
-                else:
-                    self.rejected["bad_crc"] += 1
-            else:
-                self.rejected["foreign"] += 1
-        self.receiver.update(t)
+        """Check and keep the frames received at ``t`` [s], then the receiver's timeout check."""
+        self._receive(t, self.stage_frames(t, frames))
+        self._update(t)
 
     def latencies(self) -> np.ndarray:
-        return self.latency_s[: self._n_latency]
+        return self.latency_s[: int(self.hl[HL_N_LATENCY])]

@@ -25,6 +25,11 @@ commanded to *disabled* from then on, the FOMA correction is ramped linearly to 
 command, no rig in the path), and the run ends when the ramp is done, marked aborted with the
 reason. Every trace row up to the last cycle run is kept. A stop request (SIGINT/SIGTERM) takes the
 same path, with the reason ``signal``.
+
+Steps 1-4 run in one compiled call, :func:`host_cycle`, over preallocated arrays (the link's, the
+receiver's, the host's ``hc``); Python stages the received frames (:class:`hil.host.FrameStage`)
+and turns the returned command payload into bytes. The safety verdict is a reason code
+(:func:`safety_check`), worded once when the reason is read (:attr:`HilHost.abort_reason`).
 """
 
 from __future__ import annotations
@@ -36,20 +41,114 @@ import numpy as np
 from hil import codec as K
 from hil.config import LinkConfig
 from hil.fastcall import bind_trailing
-from hil.host import HostLink
-from hil.receiver import LinkState
+from hil.host import FB_FAULTS, FB_STATE, FB_WHEEL, HL_HAS_FEEDBACK, HL_HAS_STATUS, ST_FAULTS, ST_STATE, HostLink, \
+    _py_max, link_command, link_receive
+from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
 from scenarios import loop as L
+from scenarios.jit import kernel
 
 #: seconds over which the FOMA correction is ramped out in the safe state
 DEFAULT_RAMP_S = 0.1
 #: cycles the rig has to become active at the start
 DEFAULT_STARTUP_CYCLES = 500
 
+# host state array ``hc`` (float64; integers exact; "none" as -1)
+HC_ARMED = 0
+HC_SAFE_SINCE = 1  # cycle the safe state was entered, -1: not entered
+HC_DONE = 2
+HC_STOP = 3  # 1: a stop was requested (signal)
+HC_LAST_TICK = 4  # last cycle run, -1: none
+HC_REASON = 5  # reason code (REASON_*) of the safe state
+HC_REASON_DETAIL = 6  # the link state (REASON_NOT_ACTIVE) or the fault bits (REASON_RIG_FAULT, REASON_STATUS_FAULT)
+N_HC = 7
+
+# host parameter array ``hcp``
+HCP_RAMP_TICKS = 0
+HCP_STARTUP_CYCLES = 1
+HCP_N_TICKS = 2
+N_HCP = 3
+
+# reasons for the safe state
+REASON_NONE = 0
+REASON_NOT_ACTIVE = 1  # not armed within the start-up cycles
+REASON_FEEDBACK_TIMEOUT = 2
+REASON_FEEDBACK_FAULT = 3
+REASON_RIG_FAULT = 4  # fault bits or fault state in the feedback
+REASON_STATUS_FAULT = 5  # fault bits or fault state in the status heartbeat
+REASON_NONFINITE_COMMAND = 6
+REASON_STOP = 7  # stop requested (signal)
+REASON_EXTERNAL = 8  # HilHost.enter_safe_state
+
 
 def _fault_names(bits: int) -> str:
     names = [n for b, n in ((K.FAULT_TIMEOUT, "command timeout"), (K.FAULT_E2E, "command E2E"),
                             (K.FAULT_RANGE, "command range"), (K.FAULT_OVERRUN, "rig overrun")) if bits & b]
     return ", ".join(names) or f"state fault (bits {bits:#x})"
+
+
+@kernel
+def safety_check(k, command_rad, hc, hcp, hl, rx):
+    """Reason code (``REASON_*``) for the safe state in cycle ``k``, given the last command [rad]; REASON_NONE if none.
+
+    Not yet armed: arms on a valid feedback frame that reports the rig active without faults (and
+    discards the status kept so far), or fails after the start-up cycles. Writes the detail into hc.
+    """
+    if hc[HC_ARMED] < 0.5:
+        if (rx[RX_STATE] == _VALID and hl[HL_HAS_FEEDBACK] > 0.5 and hl[FB_STATE] == K.STATE_ACTIVE
+                and hl[FB_FAULTS] == 0.0):
+            hc[HC_ARMED] = 1.0
+            hl[HL_HAS_STATUS] = 0.0  # a heartbeat from before the rig went active is stale (e.g. its start-up timeout)
+        elif k >= hcp[HCP_STARTUP_CYCLES]:
+            hc[HC_REASON_DETAIL] = rx[RX_STATE]
+            return REASON_NOT_ACTIVE
+        return REASON_NONE
+    state = rx[RX_STATE]
+    if state == _TIMEOUT:
+        return REASON_FEEDBACK_TIMEOUT
+    if state == _FAULT:
+        return REASON_FEEDBACK_FAULT
+    if hl[FB_FAULTS] != 0.0 or hl[FB_STATE] == K.STATE_FAULT:
+        hc[HC_REASON_DETAIL] = hl[FB_FAULTS]
+        return REASON_RIG_FAULT
+    if hl[HL_HAS_STATUS] > 0.5 and (hl[ST_FAULTS] != 0.0 or hl[ST_STATE] == K.STATE_FAULT):
+        hc[HC_REASON_DETAIL] = hl[ST_FAULTS]
+        return REASON_STATUS_FAULT
+    if not math.isfinite(command_rad):
+        return REASON_NONFINITE_COMMAND
+    return REASON_NONE
+
+
+@kernel
+def host_cycle(k, t, n_frames, hc, hcp, io, ids, lens, words, hl, hlp, sent_at, latency_s, rx, rxp,
+               cmd_layout, fb_layout, st_layout, tick_args):
+    """Host cycle ``k`` at link time ``t`` [s] with ``n_frames`` staged frames (module docstring, steps 1-4).
+
+    ``tick_args``: the arguments of :func:`scenarios.loop.loop_tick` after ``k`` (``io`` is the
+    workspace's port array). Returns the command payload (uint64).
+    """
+    link_receive(t, n_frames, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout)
+    receiver_update(t, rx, rxp)
+    if hc[HC_SAFE_SINCE] < 0.0:
+        reason = safety_check(k, io[L.IO_COMMAND], hc, hcp, hl, rx)
+        if reason == REASON_NONE and hc[HC_STOP] > 0.5:
+            reason = REASON_STOP
+        if reason != REASON_NONE:
+            hc[HC_SAFE_SINCE] = k
+            hc[HC_REASON] = reason
+    safe_since = hc[HC_SAFE_SINCE]
+    if safe_since < 0.0:
+        if hl[HL_HAS_FEEDBACK] > 0.5 and rx[RX_STATE] == _VALID:
+            io[L.IO_WHEEL_IN] = hl[FB_WHEEL]
+    else:
+        # the rig is disabled: the driver's mechanical steering (last cycle's command) steers
+        if k > safe_since and math.isfinite(io[L.IO_COMMAND]):
+            io[L.IO_WHEEL_IN] = io[L.IO_COMMAND]
+        io[L.IO_CORRECTION_SCALE] = _py_max(0.0, 1.0 - (k - safe_since) / hcp[HCP_RAMP_TICKS])
+    L.loop_tick(k, *tick_args)
+    hc[HC_LAST_TICK] = k
+    if k >= hcp[HCP_N_TICKS] or (safe_since >= 0.0 and k - safe_since >= hcp[HCP_RAMP_TICKS]):
+        hc[HC_DONE] = 1.0
+    return link_command(t, io[L.IO_COMMAND], safe_since < 0.0, io[L.IO_ALIGNING], hl, hlp, sent_at, cmd_layout)
 
 
 class HilHost:
@@ -74,60 +173,89 @@ class HilHost:
         L.loop_start(kind, sc, self.ws)
         self.io = self.ws[-1]
         self.traces = np.full((self.n_ticks + 1, L.N_COLUMNS), np.nan)
-        # loop_tick(k, ...) on its compiled entry point, everything but k bound (hil.fastcall)
-        self._tick = bind_trailing(L.loop_tick, (0,), *self._tick_args, self.ws, self.traces)
         self.link = HostLink(cfg, max_samples=self.n_ticks + 1)
         self.ramp_ticks = max(1, round(ramp_s / self.h))
         self.startup_cycles = int(startup_cycles)
-        self.armed = False
-        self.safe_since: int | None = None
-        self.abort_reason: str | None = None
-        self.last_tick = -1
-        self.done = False
-        self.stop_requested: str | None = None
+        self.hc = np.zeros(N_HC)
+        self.hc[HC_SAFE_SINCE] = self.hc[HC_LAST_TICK] = -1.0
+        self.hcp = np.array([self.ramp_ticks, self.startup_cycles, self.n_ticks], dtype=np.float64)
+        self._stop_requested: str | None = None
+        self._abort_reason: str | None = None
+        link, rx = self.link, self.link.receiver
+        st, codec = link.stage, link.codec
+        # host_cycle(k, t, n_frames, ...) on its compiled entry point, everything else bound (hil.fastcall)
+        self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.hc, self.hcp, self.io, st.ids, st.lens, st.words,
+                                    link.hl, link.hlp, link.sent_at, link.latency_s, rx.rx, rx.rxp,
+                                    codec.layout_command, codec.layout_feedback, codec.layout_status,
+                                    (*self._tick_args, self.ws, self.traces))
 
     @staticmethod
-    def warm_up(closed) -> None:
-        """Compile (or load) the tick before the first deadline, on a throw-away workspace."""
-        (n, h, dd, df, da, nsub, vps, fticks, xv0, kind, sp, sc, xs0, ai,
-         recoil, turret, dn, rn, cn, noise) = closed.args
-        ws = L.loop_workspace(xv0, xs0, dn, rn, cn)
-        L.loop_start(kind, sc, ws)
-        tr = np.empty((2, L.N_COLUMNS))
-        L.loop_tick(0, 1, h, dd, df, da, nsub, vps, fticks, kind, sp, sc, ai, recoil, turret, dn, rn, cn, noise, ws, tr)
+    def warm_up(closed, cfg: LinkConfig) -> None:
+        """Compile (or load) the host cycle and run it once before the first deadline, on a throw-away host."""
+        HilHost(closed, cfg).cycle(0, [])
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.hc[HC_ARMED])
+
+    @property
+    def safe_since(self) -> int | None:
+        """Cycle the safe state was entered (None: not entered)."""
+        k = self.hc[HC_SAFE_SINCE]
+        return None if k < 0.0 else int(k)
+
+    @property
+    def done(self) -> bool:
+        return bool(self.hc[HC_DONE])
+
+    @property
+    def last_tick(self) -> int:
+        return int(self.hc[HC_LAST_TICK])
+
+    @property
+    def stop_requested(self) -> str | None:
+        return self._stop_requested
+
+    @stop_requested.setter
+    def stop_requested(self, reason: str | None) -> None:
+        """A stop request (e.g. ``"signal SIGINT"``): the next cycle enters the safe state with this reason."""
+        self._stop_requested = reason
+        self.hc[HC_STOP] = 1.0 if reason else 0.0
+
+    @property
+    def abort_reason(self) -> str | None:
+        if self._abort_reason is None and self.hc[HC_REASON] != REASON_NONE:
+            self._abort_reason = self._reason_text(int(self.hc[HC_REASON]), int(self.hc[HC_REASON_DETAIL]))
+        return self._abort_reason
+
+    def _reason_text(self, code: int, detail: int) -> str:
+        rc = self.cfg.host_receiver
+        if code == REASON_NOT_ACTIVE:
+            return f"rig not active within {self.startup_cycles} cycles (link {LinkState(detail).name})"
+        if code == REASON_FEEDBACK_TIMEOUT:
+            return f"feedback timeout: no valid feedback frame for {rc.timeout_cycles} cycles"
+        if code == REASON_FEEDBACK_FAULT:
+            return f"feedback E2E fault: {rc.fault_after_bad_frames} bad frames in a row"
+        if code == REASON_RIG_FAULT:
+            return f"rig fault: {_fault_names(detail)}"
+        if code == REASON_STATUS_FAULT:
+            return f"rig status fault: {_fault_names(detail)}"
+        if code == REASON_NONFINITE_COMMAND:
+            return "non-finite wheel-angle command from the controller"
+        if code == REASON_STOP:
+            return str(self._stop_requested)
+        raise ValueError(f"unknown safe-state reason code {code}")
 
     @property
     def aborted(self) -> bool:
         return self.abort_reason is not None
 
     def enter_safe_state(self, k: int, reason: str) -> None:
-        if self.safe_since is None:
-            self.safe_since = k
-            self.abort_reason = reason
-
-    def _check(self, k: int) -> str | None:
-        link = self.link
-        fb = link.feedback
-        st = link.status
-        if not self.armed:
-            if link.receiver.usable and fb is not None and fb.state == K.STATE_ACTIVE and fb.faults == 0:
-                self.armed = True
-                link.status = None  # a heartbeat from before the rig went active is stale (e.g. its start-up timeout)
-            elif k >= self.startup_cycles:
-                return f"rig not active within {self.startup_cycles} cycles (link {link.receiver.state.name})"
-            return None
-        state = link.receiver.state
-        if state == LinkState.TIMEOUT:
-            return f"feedback timeout: no valid feedback frame for {self.cfg.host_receiver.timeout_cycles} cycles"
-        if state == LinkState.FAULT:
-            return f"feedback E2E fault: {self.cfg.host_receiver.fault_after_bad_frames} bad frames in a row"
-        if fb.faults or fb.state == K.STATE_FAULT:
-            return f"rig fault: {_fault_names(fb.faults)}"
-        if st is not None and (st.faults or st.state == K.STATE_FAULT):
-            return f"rig status fault: {_fault_names(st.faults)}"
-        if not math.isfinite(self.io[L.IO_COMMAND]):
-            return "non-finite wheel-angle command from the controller"
-        return None
+        """Enter the safe state from cycle ``k`` on with ``reason`` (no-op if already in it)."""
+        if self.hc[HC_SAFE_SINCE] < 0.0:
+            self.hc[HC_SAFE_SINCE] = k
+            self.hc[HC_REASON] = REASON_EXTERNAL
+            self._abort_reason = reason
 
     def cycle(self, k: int, frames, t_link: float | None = None) -> list[tuple[int, bytes]]:
         """Host cycle ``k`` with the frames received since the last one; returns the frames to send.
@@ -136,29 +264,8 @@ class HilHost:
         real-time runner passes the clock's time since the start).
         """
         t = k * self.h if t_link is None else t_link
-        self.link.receive(t, frames)
-        if self.safe_since is None:
-            reason = self._check(k)
-            if reason is None and self.stop_requested:
-                reason = self.stop_requested
-            if reason is not None:
-                self.enter_safe_state(k, reason)
-        io = self.io
-        if self.safe_since is None:
-            fb = self.link.feedback
-            if fb is not None and self.link.receiver.usable:
-                io[L.IO_WHEEL_IN] = fb.wheel_angle_rad
-        else:
-            # the rig is disabled: the driver's mechanical steering (last cycle's command) steers
-            if k > self.safe_since and math.isfinite(io[L.IO_COMMAND]):
-                io[L.IO_WHEEL_IN] = io[L.IO_COMMAND]
-            io[L.IO_CORRECTION_SCALE] = max(0.0, 1.0 - (k - self.safe_since) / self.ramp_ticks)
-        self._tick(int(k))
-        self.last_tick = k
-        if k >= self.n_ticks or (self.safe_since is not None and k - self.safe_since >= self.ramp_ticks):
-            self.done = True
-        enable = self.safe_since is None
-        return [self.link.command(t, float(io[L.IO_COMMAND]), enable=enable, load_moment_nm=float(io[L.IO_ALIGNING]))]
+        word = self._cycle(int(k), t, self.link.stage_frames(t, frames))
+        return [(K.COMMAND_ID, word.to_bytes(K.FRAME_LENGTH, "little"))]
 
     def kept_traces(self) -> np.ndarray:
         """Trace rows 0..last cycle run (complete rows only)."""
