@@ -108,27 +108,41 @@ def open_bus(spec: BusSpec | str, **overrides) -> BusABC:
 
 
 class FastVirtualBus(VirtualBus):
-    """python-can's ``virtual`` bus with a cheaper send; channels, queues and ordering are python-can's.
+    """python-can's ``virtual`` bus with a cheaper send and poll; channels, queues and ordering are python-can's.
 
     python-can deep-copies the frame for each receiver (``copy.deepcopy`` of its bytearray through the
     copy module, about 10 us per frame); this builds the same copy field by field (data in a new
-    bytearray) in about 1 us. Buses of both classes on one channel receive each other's frames.
-    A receive with a zero timeout (a poll) returns at once when the queue is empty. Opened directly,
-    not through ``can.Bus``: python-can's configuration files and ``CAN_*`` variables do not apply.
+    bytearray) in about 1 us, and :meth:`send_frame` builds it from the identifier and data without a
+    sender's message (what :class:`Port` sends). A poll (``recv`` with a zero timeout) on a bus without
+    filters takes the next frame straight from the queue (no time-out loop, no receive log record) and
+    returns None at once when it is empty. Buses of both classes on one channel receive each other's
+    frames. Opened directly, not through ``can.Bus``: python-can's configuration files and ``CAN_*``
+    variables do not apply.
     """
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self._deliver(msg.arbitration_id, msg.data, msg.timestamp, msg.is_extended_id, msg.is_remote_frame,
+                      msg.is_error_frame, msg.dlc, msg.is_fd, msg.bitrate_switch, msg.error_state_indicator, timeout)
+
+    def send_frame(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> None:
+        """``send(can.Message(arbitration_id=..., data=data, is_extended_id=False, timestamp=...))``, without that message."""
+        self._deliver(arbitration_id, data, timestamp, False, False, False, len(data), False, False, False, None)
+
+    def _deliver(self, arbitration_id, data, timestamp, is_extended_id, is_remote_frame, is_error_frame, dlc, is_fd,
+                 bitrate_switch, error_state_indicator, timeout) -> None:
+        """A copy of the frame into every other queue on the channel (and our own with receive_own_messages)."""
         self._check_if_open()
-        timestamp = msg.timestamp if self.preserve_timestamps else time.time()
+        if not self.preserve_timestamps:
+            timestamp = time.time()
         all_sent = True
         for bus_queue in self.channel:
             if bus_queue is self.queue and not self.receive_own_messages:
                 continue
             copy = can.Message(
-                timestamp=timestamp, arbitration_id=msg.arbitration_id, is_extended_id=msg.is_extended_id,
-                is_remote_frame=msg.is_remote_frame, is_error_frame=msg.is_error_frame, channel=self.channel_id,
-                dlc=msg.dlc, data=bytearray(msg.data), is_fd=msg.is_fd, is_rx=bus_queue is not self.queue,
-                bitrate_switch=msg.bitrate_switch, error_state_indicator=msg.error_state_indicator,
+                timestamp=timestamp, arbitration_id=arbitration_id, is_extended_id=is_extended_id,
+                is_remote_frame=is_remote_frame, is_error_frame=is_error_frame, channel=self.channel_id,
+                dlc=dlc, data=bytearray(data), is_fd=is_fd, is_rx=bus_queue is not self.queue,
+                bitrate_switch=bitrate_switch, error_state_indicator=error_state_indicator,
             )
             try:
                 bus_queue.put(copy, block=True, timeout=timeout)
@@ -137,16 +151,16 @@ class FastVirtualBus(VirtualBus):
         if not all_sent:
             raise can.CanOperationError("Could not send message to one or more recipients")
 
-    def _recv_internal(self, timeout: float | None):
-        if timeout == 0.0:
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        if timeout == 0.0 and self._filters is None:
             self._check_if_open()
             if not self.queue.qsize():
-                return None, False
+                return None
             try:
-                return self.queue.get_nowait(), False
+                return self.queue.get_nowait()
             except queue.Empty:
-                return None, False
-        return super()._recv_internal(timeout)
+                return None
+        return super().recv(timeout)
 
 
 # --- loopback stand-in ---------------------------------------------------------------------------
@@ -385,10 +399,14 @@ class Port:
         self.rx_frames = 0
         self.overflow = 0
         self._pending: deque[can.Message] = deque()
+        self._send_frame = getattr(bus, "send_frame", None)  # FastVirtualBus: no sender's message to build
 
     def send(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> None:
-        msg = can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False, timestamp=timestamp)
-        self.bus.send(msg)
+        if self._send_frame is not None:
+            self._send_frame(arbitration_id, data, timestamp)
+        else:
+            self.bus.send(can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False,
+                                      timestamp=timestamp))
         self.tx_frames += 1
 
     def send_message(self, msg: can.Message) -> None:
@@ -415,11 +433,10 @@ class Port:
         """Frames received since the last poll, at most ``budget``; the excess is lost."""
         while self._drain(0.0):
             pass
-        out = []
-        while self._pending and len(out) < budget:
-            out.append(self._pending.popleft())
-        self.overflow += len(self._pending)
-        self._pending.clear()
+        pending = self._pending
+        out = [pending.popleft() for _ in range(min(budget, len(pending)))]
+        self.overflow += len(pending)
+        pending.clear()
         return out
 
     def close(self) -> None:

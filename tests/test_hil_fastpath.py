@@ -4,6 +4,7 @@
   write bit-identical traces and state to the dispatcher calls;
 - :class:`hil.transport.FastVirtualBus`: delivers what python-can's ``VirtualBus`` delivers (same
   fields, a copy per receiver, the sender's message untouched), and both classes share channels;
+  a :class:`~hil.transport.Port` on it sends and polls the same frames as on python-can's bus;
 - the unpaced timing mode of ``run_variant`` (``foma bench``) runs the cycles and arms the rig;
 - ``foma hil --spin-ms`` reaches the paced loop; bad values are refused (exit 2).
 """
@@ -104,6 +105,37 @@ def test_fast_virtual_bus_delivers_what_python_can_delivers():
     finally:
         for bus in (ref_tx, ref_rx, fast_tx, fast_rx, plain_peer):
             bus.shutdown()
+
+
+def test_port_send_and_poll_on_the_fast_bus_deliver_what_python_can_delivers():
+    """Port.send without a sender's message (FastVirtualBus.send_frame) and the filter-free poll: same frames."""
+    from hil.transport import Port
+
+    ref_tx, ref_rx = Port(VirtualBus("fastpath-port-ref")), Port(VirtualBus("fastpath-port-ref"))
+    fast_tx, fast_rx = Port(open_bus("virtual:fastpath-port")), Port(open_bus("virtual:fastpath-port"))
+    filtered = open_bus("virtual:fastpath-port", can_filters=[{"can_id": 0x180, "can_mask": 0x7FF}])
+    own = open_bus("virtual:fastpath-port", receive_own_messages=True)
+    try:
+        frames = [(0x100, bytes(range(8)), 0.5), (0x180, b"\x01\x02\x03", 1.5), (0x181, b"", 2.0)]
+        for mid, data, t in frames:
+            ref_tx.send(mid, data, t)
+            fast_tx.send(mid, data, t)
+        got_ref, got_fast = ref_rx.poll(2), fast_rx.poll(2)
+        assert [_fields(m)[:-3] for m in got_fast] == [_fields(m)[:-3] for m in got_ref]
+        assert fast_rx.overflow == ref_rx.overflow == 1 and fast_rx.rx_frames == ref_rx.rx_frames == 3
+        assert all(m.channel == "fastpath-port" and m.is_rx for m in got_fast)
+        assert fast_rx.poll(2) == [] and fast_tx.tx_frames == 3
+        # filters still apply (python-can's poll returns None for a frame they drop)
+        assert [m.arbitration_id for m in (filtered.recv(0.0) for _ in range(4)) if m is not None] == [0x180]
+        assert [own.recv(0.0).arbitration_id for _ in frames] == [mid for mid, _, _ in frames]
+        own.send(can.Message(arbitration_id=0x42, data=b"\x07", is_extended_id=False))
+        echo = own.recv(0.0)
+        assert echo.arbitration_id == 0x42 and not echo.is_rx and own.recv(0.0) is None
+    finally:
+        for port in (ref_tx, ref_rx, fast_tx, fast_rx):
+            port.close()
+        filtered.shutdown()
+        own.shutdown()
 
 
 def test_unpaced_timing_mode_runs_and_arms(demo):
