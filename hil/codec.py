@@ -365,7 +365,7 @@ def _bits(value, layout, i):
 
     ``value`` must lie within the signal's range (the callers clamp); NaN raises ValueError as in Python.
     """
-    if value != value:
+    if math.isnan(value):
         raise ValueError("cannot convert float NaN to integer")
     return _raw_bits(round((value - layout[i, LAY_OFFSET]) / layout[i, LAY_SCALE]), layout, i)
 

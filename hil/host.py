@@ -59,16 +59,17 @@ HLP_ANGLE_LIMIT = 1  # [rad]
 N_HLP = 2
 
 
+# Python's min/max spelled out (``a`` on ties, so the sign of a zero result is Python's too)
 @kernel
 def _py_min(a, b):
-    """Python's ``min(a, b)`` (``a`` on ties)."""
-    return b if b < a else a
+    """Python's ``min(a, b)``."""
+    return b if b < a else a  # noqa: FURB136
 
 
 @kernel
 def _py_max(a, b):
-    """Python's ``max(a, b)`` (``a`` on ties)."""
-    return b if b > a else a
+    """Python's ``max(a, b)``."""
+    return b if b > a else a  # noqa: FURB136
 
 
 @kernel

@@ -41,8 +41,19 @@ import numpy as np
 from hil import codec as K
 from hil.config import LinkConfig
 from hil.fastcall import bind_trailing
-from hil.host import FB_FAULTS, FB_STATE, FB_WHEEL, HL_HAS_FEEDBACK, HL_HAS_STATUS, ST_FAULTS, ST_STATE, HostLink, \
-    _py_max, link_command, link_receive
+from hil.host import (
+    FB_FAULTS,
+    FB_STATE,
+    FB_WHEEL,
+    HL_HAS_FEEDBACK,
+    HL_HAS_STATUS,
+    ST_FAULTS,
+    ST_STATE,
+    HostLink,
+    _py_max,
+    link_command,
+    link_receive,
+)
 from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
 from scenarios import loop as L
 from scenarios.jit import kernel

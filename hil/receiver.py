@@ -128,9 +128,8 @@ def receiver_on_frame(t, counter, crc_ok, rx, rxp):
         rx[RX_GOOD_RUN] += 1.0
         rx[RX_BAD_RUN] = 0.0
         rx[RX_T_LAST_GOOD] = t
-        if state == _INIT and rx[RX_GOOD_RUN] >= rxp[RXP_VALID_AFTER]:
-            rx[RX_STATE] = _VALID
-        elif (state == _FAULT or state == _TIMEOUT) and rx[RX_GOOD_RUN] >= rxp[RXP_CLEAR_AFTER]:
+        if ((state == _INIT and rx[RX_GOOD_RUN] >= rxp[RXP_VALID_AFTER])
+                or ((state == _FAULT or state == _TIMEOUT) and rx[RX_GOOD_RUN] >= rxp[RXP_CLEAR_AFTER])):
             rx[RX_STATE] = _VALID
     else:
         rx[RX_BAD_RUN] += 1.0

@@ -61,14 +61,14 @@ def arrays(armed: bool, link_state: LinkState, fb_state=K.STATE_ACTIVE, fb_fault
 
 
 @pytest.mark.parametrize("case, expected", [
-    (dict(link_state=LinkState.VALID), H.REASON_NONE),
-    (dict(link_state=LinkState.TIMEOUT), H.REASON_FEEDBACK_TIMEOUT),
-    (dict(link_state=LinkState.FAULT), H.REASON_FEEDBACK_FAULT),
-    (dict(link_state=LinkState.VALID, fb_faults=K.FAULT_RANGE), H.REASON_RIG_FAULT),
-    (dict(link_state=LinkState.VALID, fb_state=K.STATE_FAULT), H.REASON_RIG_FAULT),
-    (dict(link_state=LinkState.VALID, st=(K.STATE_ACTIVE, K.FAULT_OVERRUN)), H.REASON_STATUS_FAULT),
-    (dict(link_state=LinkState.VALID, st=(K.STATE_FAULT, 0)), H.REASON_STATUS_FAULT),
-    (dict(link_state=LinkState.VALID, st=(K.STATE_ACTIVE, 0)), H.REASON_NONE),
+    ({"link_state": LinkState.VALID}, H.REASON_NONE),
+    ({"link_state": LinkState.TIMEOUT}, H.REASON_FEEDBACK_TIMEOUT),
+    ({"link_state": LinkState.FAULT}, H.REASON_FEEDBACK_FAULT),
+    ({"link_state": LinkState.VALID, "fb_faults": K.FAULT_RANGE}, H.REASON_RIG_FAULT),
+    ({"link_state": LinkState.VALID, "fb_state": K.STATE_FAULT}, H.REASON_RIG_FAULT),
+    ({"link_state": LinkState.VALID, "st": (K.STATE_ACTIVE, K.FAULT_OVERRUN)}, H.REASON_STATUS_FAULT),
+    ({"link_state": LinkState.VALID, "st": (K.STATE_FAULT, 0)}, H.REASON_STATUS_FAULT),
+    ({"link_state": LinkState.VALID, "st": (K.STATE_ACTIVE, 0)}, H.REASON_NONE),
 ])
 def test_safety_check_when_armed_gives_the_first_reason_in_order(case, expected):
     hc, hcp, hl, rx = arrays(True, **case)
