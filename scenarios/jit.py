@@ -4,7 +4,9 @@ numba's on-disk cache is invalidated only by changes to the decorated function's
 file, not to the jitted functions it calls in other modules. Keying the cache folder
 by a digest of every source file of the project makes any edit start a fresh cache; the digest
 also covers :func:`scenarios.vecmath.backend`, which cached machine code embeds.
-Set ``NUMBA_CACHE_DIR`` to override the location.
+``NUMBA_CACHE_DIR`` replaces the base folder (``~/.cache/foma/numba``); the digest's subfolder
+stays, so a cache there cannot go stale either (numba's own key holds neither the other modules'
+sources nor the backend).
 
 Two decorators:
 
@@ -41,9 +43,11 @@ def source_digest() -> str:
     return digest.hexdigest()[:16]
 
 
-if "NUMBA_CACHE_DIR" not in os.environ:
-    _base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    numba.config.CACHE_DIR = str(_base / "foma" / "numba" / source_digest())
+if os.environ.get("NUMBA_CACHE_DIR"):
+    _base = Path(os.environ["NUMBA_CACHE_DIR"])
+else:
+    _base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "foma" / "numba"
+numba.config.CACHE_DIR = str(_base / source_digest())
 
 
 def njit(*args, **kwargs):
