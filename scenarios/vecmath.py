@@ -9,9 +9,13 @@ of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane b
 libmvec's results are within a few ulp of libm's, not bit-equal (``tests/test_vecmath.py`` bounds
 the difference).
 
-The backend is chosen once per process: libmvec when the library is found, the CPU has AVX2 and
-numba compiles for the host CPU; ``FOMA_VECMATH=libm`` forces the scalar lanes. The choice is part
-of the numba cache key (:func:`scenarios.jit.source_digest`), since cached machine code embeds it.
+The backend is chosen once per process (``FOMA_VECMATH``): ``auto`` (or unset) takes libmvec when
+the library has the five functions, the CPU has AVX2 and numba compiles for the host CPU with its own
+features (``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` unset: the caller must pass the four lanes in
+one ymm register, which needs AVX code) and the JIT is on; ``libm`` forces the scalar lanes;
+``libmvec`` requires the vector calls (a :class:`~scenarios.parameters.ParameterError` naming what is
+missing); any other value is refused. The choice is part of the numba cache key
+(:func:`scenarios.jit.source_digest`), since cached machine code embeds it.
 """
 
 from __future__ import annotations
@@ -28,28 +32,52 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from scenarios.parameters import ParameterError
+
 _LANES = 4
 _SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("atan", "sin", "tanh", "exp", "log1p")}
+
+
+#: values of ``FOMA_VECMATH`` (unset or empty: ``auto``)
+CHOICES = ("auto", "libm", "libmvec")
+
+
+def _libmvec_missing() -> str | None:
+    """Why libmvec's AVX2 variants cannot be called from compiled code here; None when they can (and are loaded)."""
+    if numba.config.DISABLE_JIT:
+        return "numba's JIT is disabled (NUMBA_DISABLE_JIT)"
+    if numba.config.CPU_NAME not in (None, "host") or numba.config.CPU_FEATURES is not None:
+        return "numba does not compile for this host's CPU and features (NUMBA_CPU_NAME or NUMBA_CPU_FEATURES is set)"
+    if not ll.get_host_cpu_features().get("avx2", False):
+        return "the CPU has no AVX2"
+    path = ctypes.util.find_library("mvec")
+    if path is None:
+        return "glibc's libmvec was not found"
+    try:
+        lib = ctypes.CDLL(path)
+        absent = [symbol for symbol in _SYMBOLS.values() if not hasattr(lib, symbol)]
+        if absent:
+            return f"{path} lacks {', '.join(absent)} (glibc >= 2.35 has them)"
+        ll.load_library_permanently(path)
+    except OSError as exc:
+        return f"{path}: {exc}"
+    return None
 
 
 @functools.cache
 def backend() -> str:
     """``"libmvec"`` (AVX2 vector calls) or ``"libm"`` (one scalar call per lane) for this process."""
-    if os.environ.get("FOMA_VECMATH", "").strip().lower() == "libm":
+    choice = os.environ.get("FOMA_VECMATH", "").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ParameterError(f"FOMA_VECMATH: {choice!r} is not one of {', '.join(CHOICES)}")
+    if choice == "libm":
         return "libm"
-    if numba.config.CPU_NAME not in (None, "host") or not ll.get_host_cpu_features().get("avx2", False):
-        return "libm"
-    path = ctypes.util.find_library("mvec")
-    if path is None:
-        return "libm"
-    try:
-        lib = ctypes.CDLL(path)
-        if not all(hasattr(lib, symbol) for symbol in _SYMBOLS.values()):
-            return "libm"
-        ll.load_library_permanently(path)
-    except OSError:
-        return "libm"
-    return "libmvec"
+    missing = _libmvec_missing()
+    if missing is None:
+        return "libmvec"
+    if choice == "libmvec":
+        raise ParameterError(f"FOMA_VECMATH=libmvec: {missing}")
+    return "libm"
 
 
 def _vector_call(symbol: str):

@@ -188,3 +188,17 @@ def test_the_models_agree_across_backends(scalar_backend, tmp_path):
         scale = np.abs(a).max(axis=0) + 1e-300
         assert np.all(np.abs(a - b) <= 1e-13 * scale), key
         assert not np.array_equal(a, b)  # the vector path was taken
+
+
+@pytest.mark.parametrize(("env", "message"), [
+    ({"FOMA_VECMATH": "lbm"}, "FOMA_VECMATH: 'lbm' is not one of auto, libm, libmvec"),
+    ({"FOMA_VECMATH": "libmvec", "NUMBA_CPU_NAME": "generic"}, "FOMA_VECMATH=libmvec: numba does not compile for"),
+])
+def test_a_bad_or_unmet_backend_choice_is_refused(env, message):
+    """An unknown FOMA_VECMATH, or libmvec required where it cannot be called, is a ParameterError (no silent fallback)."""
+    code = ("from scenarios.parameters import ParameterError\n"
+            "try:\n    import scenarios.vecmath\nexcept ParameterError as exc:\n    print(exc)\n")
+    base = {key: value for key, value in os.environ.items() if not key.startswith(("FOMA_VECMATH", "NUMBA_CPU"))}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120,
+                         env={**base, **env, "PYTHONPATH": str(ROOT)}, check=True)
+    assert out.stdout.startswith(message), out.stdout
