@@ -149,7 +149,8 @@ class FrameStage:
         self.words = np.zeros(capacity, dtype=np.uint64)
 
     def load(self, frames) -> int:
-        """Copy python-can messages into the arrays (at most ``capacity``); returns how many."""
+        """Copy python-can messages into the arrays; returns how many. More than ``capacity`` raise IndexError
+        (:meth:`HostLink.stage_frames` splits a longer batch)."""
         ids, lens, words = self.ids, self.lens, self.words
         n = 0
         for msg in frames:
