@@ -1,11 +1,12 @@
 """Four-lane elementary functions for compiled code, from glibc's vector math library (libmvec).
 
-numba calls libm once per scalar. The PAC2002 tyre needs two ``atan`` and one ``sin`` per tyre and
-evaluation, the steering plant three ``tanh`` and a few ``exp``/``log1p`` per derivative: together
-about half of a SIL tick. glibc (2.35+) ships AVX2 variants that evaluate four doubles in one call
-(``_ZGVdN4v_atan`` etc., x86-64 vector function ABI: argument and result in one ymm register).
-:func:`atan4`, :func:`sin4`, :func:`tanh4`, :func:`exp4` and :func:`log1p4` take and return a 4-tuple
-of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``).
+numba calls libm once per scalar. The steering plant needs three ``tanh`` and two or three
+``exp``/``log1p`` per derivative, 16 derivatives per tick. glibc (2.35+) ships AVX2 variants that
+evaluate four doubles in one call (``_ZGVdN4v_tanh`` etc., x86-64 vector function ABI: argument and
+result in one ymm register): the plant's tick is about 10 % faster with them. :func:`tanh4`,
+:func:`exp4` and :func:`log1p4` take and return a 4-tuple of floats and call those when
+:func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``). (The tyre's ``atan``/``sin`` stay
+scalar: with libmvec's the vehicle evaluation took 450 instead of 300 ns, ``scenarios/NOTES.md``.)
 libmvec's results are within a few ulp of libm's, not bit-equal (``tests/test_vecmath.py`` bounds
 the difference).
 
@@ -35,7 +36,7 @@ from numba.extending import intrinsic
 from scenarios.parameters import ParameterError
 
 _LANES = 4
-_SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("atan", "sin", "tanh", "exp", "log1p")}
+_SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("tanh", "exp", "log1p")}
 
 
 #: values of ``FOMA_VECMATH`` (unset or empty: ``auto``)
@@ -105,22 +106,10 @@ def _vector_call(symbol: str):
 
 
 if backend() == "libmvec":
-    atan4 = _vector_call(_SYMBOLS["atan"])
-    sin4 = _vector_call(_SYMBOLS["sin"])
     tanh4 = _vector_call(_SYMBOLS["tanh"])
     exp4 = _vector_call(_SYMBOLS["exp"])
     log1p4 = _vector_call(_SYMBOLS["log1p"])
 else:
-
-    @numba.njit(inline="always")
-    def atan4(x):
-        """``atan`` of each of four floats (a 4-tuple), in rad."""
-        return math.atan(x[0]), math.atan(x[1]), math.atan(x[2]), math.atan(x[3])
-
-    @numba.njit(inline="always")
-    def sin4(x):
-        """``sin`` of each of four floats (a 4-tuple of angles in rad)."""
-        return math.sin(x[0]), math.sin(x[1]), math.sin(x[2]), math.sin(x[3])
 
     @numba.njit(inline="always")
     def tanh4(x):

@@ -2,6 +2,7 @@
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -58,6 +59,30 @@ def test_matches_hand_evaluation(fz, alpha):
     fy_ref, mz_ref = hand_mf(alpha, fz)
     assert fy == pytest.approx(fy_ref, rel=1e-12, abs=1e-9)
     assert mz == pytest.approx(mz_ref, rel=1e-12, abs=1e-9)
+
+
+@numba.njit
+def _four_lane_and_scalar(alpha, fz, c, mu):
+    lanes = np.empty_like(alpha)
+    scalar = np.empty_like(alpha)
+    for i in range(0, alpha.size, 4):
+        lanes[i], lanes[i + 1], lanes[i + 2], lanes[i + 3] = tyre.mf_force4(
+            (alpha[i], alpha[i + 1], alpha[i + 2], alpha[i + 3]), (fz[i], fz[i + 1], fz[i + 2], fz[i + 3]), c, mu)
+        for j in range(4):
+            scalar[i + j] = tyre.mf_force(alpha[i + j], fz[i + j], c, mu)
+    return lanes, scalar
+
+
+def test_four_tyre_force_is_the_scalar_force_bit_for_bit():
+    # mf_force4 evaluates the same terms with the same libm calls, four tyres side by side
+    rng = np.random.default_rng(2)
+    alpha = rng.normal(0.0, 0.15, 40_000)
+    fz = rng.uniform(-5e3, 6e4, 40_000)
+    fz[::7] = 0.0  # lifted wheels (fz <= 0) carry exactly nothing
+    for mu in (1.0, 0.4):
+        lanes, scalar = _four_lane_and_scalar(alpha, fz, coefficient_array(), mu)
+        np.testing.assert_array_equal(lanes, scalar)
+        assert np.all(lanes[fz <= 0.0] == 0.0)
 
 
 def test_coefficient_file_is_the_published_set():

@@ -149,13 +149,15 @@ def derivatives_into(t, x, u, p, dx, scratch):
     _evaluate(x, u, p, dx, scratch, False)
 
 
-@kernel
+@kernel(inline="always")
 def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
     """Magic Formula forces of axles ``i`` and ``i + 1`` (when it exists), four tyres per evaluation.
 
     Reads each axle's slip angle and elastic load transfer from ``y``'s per-axle slots, writes its
     lateral force and final load transfer there (``LOAD_TRANSFER_PASSES`` when ``passes`` > 1, see
     the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
+    Inlined at numba's IR level: a call passes the arrays of ``p`` field by field (15 % of the
+    evaluation, measured).
     """
     c = p.mf_coefficients
     h_rc = p.roll_centre_height_m

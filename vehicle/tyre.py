@@ -19,7 +19,6 @@ import math
 import numpy as np
 
 from scenarios.jit import kernel
-from scenarios.vecmath import atan4, sin4
 
 MF_FNOMIN_N = 0
 MF_R0_M = 1
@@ -121,19 +120,23 @@ def mf_force(alpha_rad, fz_n, c, mu_scale):
 
 @kernel
 def mf_force4(alpha_rad, fz_n, c, mu_scale):
-    """:func:`mf_force` of four tyres at once (4-tuples of slip angles in rad and loads in N).
+    """:func:`mf_force` of four tyres at once (4-tuples of slip angles in rad and loads in N), bit for bit.
 
-    The same terms; the three elementary functions are evaluated four lanes per call
-    (:mod:`scenarios.vecmath`), so the forces agree with :func:`mf_force` to a few ulp.
+    The four tyres are written out side by side so that the compiled code interleaves their
+    independent arithmetic and libm calls (the vehicle evaluates two axles per call, faster than
+    one tyre per call: ``scenarios/NOTES.md``). glibc's four-lane ``atan``/``sin`` (libmvec,
+    :mod:`scenarios.vecmath`) were slower here (450 instead of 300 ns per vehicle evaluation).
     """
     d0, c0, e0, b0, s0 = _mf_force_terms(alpha_rad[0], fz_n[0], c, mu_scale)
     d1, c1, e1, b1, s1 = _mf_force_terms(alpha_rad[1], fz_n[1], c, mu_scale)
     d2, c2, e2, b2, s2 = _mf_force_terms(alpha_rad[2], fz_n[2], c, mu_scale)
     d3, c3, e3, b3, s3 = _mf_force_terms(alpha_rad[3], fz_n[3], c, mu_scale)
-    a0, a1, a2, a3 = atan4((b0, b1, b2, b3))
-    w0, w1, w2, w3 = atan4((b0 - e0 * (b0 - a0), b1 - e1 * (b1 - a1), b2 - e2 * (b2 - a2), b3 - e3 * (b3 - a3)))
-    n0, n1, n2, n3 = sin4((c0 * w0, c1 * w1, c2 * w2, c3 * w3))
-    return d0 * n0 + s0, d1 * n1 + s1, d2 * n2 + s2, d3 * n3 + s3
+    return (
+        d0 * math.sin(c0 * math.atan(b0 - e0 * (b0 - math.atan(b0)))) + s0,
+        d1 * math.sin(c1 * math.atan(b1 - e1 * (b1 - math.atan(b1)))) + s1,
+        d2 * math.sin(c2 * math.atan(b2 - e2 * (b2 - math.atan(b2)))) + s2,
+        d3 * math.sin(c3 * math.atan(b3 - e3 * (b3 - math.atan(b3)))) + s3,
+    )
 
 
 @kernel
