@@ -47,7 +47,9 @@ run in parallel on one executor kept for the whole tuning (:class:`CaseRunner`),
 default min(CPUs, cases), 1 or 0 runs in this process) or ``--executor dask`` (``--scheduler
 ADDRESS`` of an existing cluster whose workers have foma installed, else a ``LocalCluster`` of
 ``--workers`` processes on 127.0.0.1). Every executor runs the same function on the same inputs and
-the optimiser gets the costs in case order, so the preset and the history do not depend on it.
+the optimiser gets the costs in case order, so the preset and the history do not depend on it, as
+long as every worker has the same vector-math backend (:mod:`scenarios.vecmath`: a worker without
+libmvec or with another ``FOMA_VECMATH`` differs in round-off, chaotic cases more).
 
 **Output**: ``PRESET.yaml``, a complete FOMA preset, every field ``{value, source}``: the tuned ones
 "tuned by foma tune over SWEEP ... on DATE, cost J0 → J1", the others keep the source of the initial

@@ -11,7 +11,7 @@ libmvec's results are within a few ulp of libm's, not bit-equal (``tests/test_ve
 the difference).
 
 The backend is chosen once per process (``FOMA_VECMATH``): ``auto`` (or unset) takes libmvec when
-the library has the five functions, the CPU has AVX2 and numba compiles for the host CPU with its own
+the library has the three functions, the CPU has AVX2 and numba compiles for the host CPU with its own
 features (``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` unset: the caller must pass the four lanes in
 one ymm register, which needs AVX code) and the JIT is on; ``libm`` forces the scalar lanes;
 ``libmvec`` requires the vector calls (a :class:`~scenarios.parameters.ParameterError` naming what is
@@ -105,23 +105,21 @@ def _vector_call(symbol: str):
     return call
 
 
+def _scalar_lanes(function):
+    """``function`` (a libm function numba knows) applied lane by lane to a 4-tuple of floats."""
+
+    @numba.njit(inline="always")
+    def lanes(x):
+        return function(x[0]), function(x[1]), function(x[2]), function(x[3])
+
+    return lanes
+
+
 if backend() == "libmvec":
     tanh4 = _vector_call(_SYMBOLS["tanh"])
     exp4 = _vector_call(_SYMBOLS["exp"])
     log1p4 = _vector_call(_SYMBOLS["log1p"])
 else:
-
-    @numba.njit(inline="always")
-    def tanh4(x):
-        """``tanh`` of each of four floats (a 4-tuple)."""
-        return math.tanh(x[0]), math.tanh(x[1]), math.tanh(x[2]), math.tanh(x[3])
-
-    @numba.njit(inline="always")
-    def exp4(x):
-        """``exp`` of each of four floats (a 4-tuple); overflow gives ``inf``."""
-        return math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), math.exp(x[3])
-
-    @numba.njit(inline="always")
-    def log1p4(x):
-        """``log1p`` of each of four floats (a 4-tuple) > -1."""
-        return math.log1p(x[0]), math.log1p(x[1]), math.log1p(x[2]), math.log1p(x[3])
+    tanh4 = _scalar_lanes(math.tanh)
+    exp4 = _scalar_lanes(math.exp)  # overflow gives inf, as libmvec's
+    log1p4 = _scalar_lanes(math.log1p)

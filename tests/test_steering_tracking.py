@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from scenarios import vecmath
 from steering.experiments import MODES, PAPER_CASES, TrackingCase, case_metrics, mode_setup, run_case
 from steering.metrics import error_metrics, periodic_metrics, step_metrics
 
@@ -47,16 +48,19 @@ def test_hils_with_compensation_step_rise_and_dead_time(rows, amplitude):
 # Issue 2 acceptance: at both frequencies. Not met at 1 Hz (MODEL_NOTES C6): on the emulated rig the
 # HILS cascade holds the voltage at the supply rail in 97 % of the ticks, so the compensator's sign of
 # effect is incidental. The 0.5 Hz cases pass just as incidentally: round-off alone (the orifice law's
-# fourth root, then libmvec's elementary functions) has flipped sawtooth 0.5 Hz twice. strict: an
-# unexpected pass fails the suite, so the finding is revisited.
+# fourth root, then libmvec's elementary functions) has flipped sawtooth 0.5 Hz twice, so its outcome
+# depends on the vector-math backend (met with libmvec, not with libm lanes). strict: an unexpected
+# pass fails the suite, so the finding is revisited.
 _NOT_MET = pytest.mark.xfail(strict=True, reason="MODEL_NOTES C6: HILS cascade saturated, FC cannot act")
+_NOT_MET_ON_LIBM = pytest.mark.xfail(vecmath.backend() == "libm", strict=True,
+                                     reason="MODEL_NOTES C6: incidental, not met with the libm backend")
 
 
 @pytest.mark.parametrize(
     ("kind", "freq"),
     [
         ("square", 0.5),
-        ("sawtooth", 0.5),
+        pytest.param("sawtooth", 0.5, marks=_NOT_MET_ON_LIBM),
         pytest.param("square", 1.0, marks=_NOT_MET),
         pytest.param("sawtooth", 1.0, marks=_NOT_MET),
     ],

@@ -248,7 +248,7 @@ def _evaluate(x, u, p, dx, y, with_outputs):
         for i in range(n):
             alpha = y[OUT_AXLE_SLIP_0 + i]
             fy = -p.axle_cornering_stiffness_n_per_rad[i] * alpha
-            aligning += p.axle_steer_ratio[i] * p.axle_aligning_stiffness_nm_per_rad[i] * alpha
+            aligning += p.axle_steer_ratio[i] * (p.axle_aligning_stiffness_nm_per_rad[i] * alpha)
             y[OUT_AXLE_FORCE_0 + i] = fy
             if roll_on:
                 y[OUT_AXLE_TRANSFER_0 + i] += h_rc * fy / p.axle_track_m[i]
