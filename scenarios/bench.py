@@ -3,8 +3,8 @@
 What it measures (printed, and written as JSON with ``--json FILE``):
 
 - **per variant**: wall time and this thread's CPU time of the compiled loop for the whole run (each
-  the best of ``REPEATS`` runs after compilation; on a shared VM the CPU time leaves out the time other
-  processes hold the core), real-time factor = simulated time / wall time, and the closed-loop build
+  the best of ``REPEATS`` runs after compilation, taken round-robin over the variants; on a shared VM
+  the CPU time leaves out the time other processes hold the core), real-time factor = simulated time / wall time, and the closed-loop build
   time (composition root: designs, feedforward plan) separately;
 - **compilation**: the first call of the loop in this process (a numba cache load when the cache
   is warm) and, except in ``--smoke``, a cold compilation in a subprocess with an empty cache;
@@ -65,7 +65,8 @@ RADAU_RTOL = 1e-10
 SMOKE_OVERRIDES = {"duration_s": 1.0, "firing.events.0.time_s": 0.5}
 #: Radau window in --smoke (s): the SIL reference costs about 30 s of wall per simulated second
 SMOKE_RADAU_WINDOW_S = 0.1
-REPEATS = 7
+#: rounds of the per-variant timing (about 0.3 s each on the flagship)
+REPEATS = 15
 #: runs of the full-mode throughput sweep: the issue's figure (1 000 ten-second runs in 60 s)
 THROUGHPUT_RUNS = 1000
 #: python-control window after the shot (s); --smoke: SMOKE_NLSYS_WINDOW_S from time zero
@@ -352,19 +353,22 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
         simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))
         call0 = time.perf_counter() - t0
         first_call = call0 if first_call is None else first_call
-        walls, cpus = [], []
-        for _ in range(1 if smoke else REPEATS):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            traces = simulate(closed)
-            cpus.append(time.thread_time() - c0)
-            walls.append(time.perf_counter() - t0)
-        wall = min(walls)
-        variants[v.name] = {"actuator": v.actuator, "build_s": build, "wall_time_s": wall,
-                            "wall_times_s": walls, "cpu_time_s": min(cpus), "cpu_times_s": cpus,
-                            "real_time_factor": duration / wall,
-                            "ticks": res.n_ticks, "us_per_tick": wall / res.n_ticks * 1e6}
         closed_by[v.name] = closed
-        traces_by[v.name] = traces
+        variants[v.name] = {"actuator": v.actuator, "build_s": build, "wall_times_s": [], "cpu_times_s": []}
+    # repeats round-robin over the variants: each variant sees the same fast and slow minutes of a
+    # shared machine, so the best-of figures compare like with like
+    for _ in range(1 if smoke else REPEATS):
+        for v in res.variants:
+            t0, c0 = time.perf_counter(), time.thread_time()
+            traces_by[v.name] = simulate(closed_by[v.name])
+            variants[v.name]["cpu_times_s"].append(time.thread_time() - c0)
+            variants[v.name]["wall_times_s"].append(time.perf_counter() - t0)
+    for v in res.variants:
+        entry = variants[v.name]
+        wall = min(entry["wall_times_s"])
+        entry.update({"wall_time_s": wall, "cpu_time_s": min(entry["cpu_times_s"]),
+                      "real_time_factor": duration / wall, "ticks": res.n_ticks,
+                      "us_per_tick": wall / res.n_ticks * 1e6})
     stats = getattr(L.run_loop, "stats", None)
     compile_info = {
         "first_call_in_process_s": first_call,
