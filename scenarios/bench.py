@@ -4,8 +4,8 @@ What it measures (printed, and written as JSON with ``--json FILE``):
 
 - **per variant**: wall time and this thread's CPU time of the compiled loop for the whole run (each
   the best of ``REPEATS`` runs after compilation, taken round-robin over the variants; on a shared VM
-  the CPU time leaves out the time other processes hold the core), real-time factor = simulated time / wall time, and the closed-loop build
-  time (composition root: designs, feedforward plan) separately;
+  the CPU time leaves out the time other processes hold the core), real-time factor = simulated time /
+  wall time, and the closed-loop build time (composition root: designs, feedforward plan) separately;
 - **compilation**: the first call of the loop in this process (a numba cache load when the cache
   is warm) and, except in ``--smoke``, a cold compilation in a subprocess with an empty cache;
 - **Radau reference**: the same coupled continuous equations (vehicle :func:`vehicle.model.
