@@ -160,6 +160,8 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
         if lockstep:
             host_port.sync(rig_port.tx_frames)
 
+    host_compute_ns = np.zeros(n_cycles)  # paced: the host half of each cycle (the rest is the emulated rig)
+
     def step(k: int) -> None:
         if lockstep:
             t_link = None
@@ -168,7 +170,9 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
             if t0[0] is None:
                 t0[0] = now
             t_link = now - t0[0]
+        start = time.perf_counter_ns()
         host_half(k, t_link)
+        host_compute_ns[k] = time.perf_counter_ns() - start
         if rig is not None:
             rig_half(k, t_link)
 
@@ -224,6 +228,10 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
                       "overruns": s["overruns"], "overrun_fraction": s["overruns"] / max(1, s["ticks"]),
                       "compute_p50_s": s["compute_p50_s"], "compute_p99_s": s["compute_p99_s"],
                       "scheduling": s["scheduling"], "spin_s": spin_s})
+        host_s = host_compute_ns[:s["ticks"]] * 1e-9
+        if host_s.size:
+            block.update({"host_compute_p50_s": float(np.percentile(host_s, 50)),
+                          "host_compute_p99_s": float(np.percentile(host_s, 99))})
     if rig is not None:
         block["rig"] = {"rejected": dict(rig.rejected), "link_state": rig.link_state.name,
                         "frames_received": rig_port.rx_frames, "rx_overflow": rig_port.overflow}
@@ -391,6 +399,9 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             extra = (f"lateness p50 {b['lateness_p50_s'] * 1e6:.0f} us p99 {b['lateness_p99_s'] * 1e6:.0f} us "
                      f"max {b['lateness_max_s'] * 1e6:.0f} us, overruns {b['overruns']} "
                      f"({100 * b['overrun_fraction']:.3f} %) [{b['scheduling']}, spin {b['spin_s'] * 1e3:g} ms], ")
+            if "host_compute_p99_s" in b:
+                extra += (f"host compute p50 {b['host_compute_p50_s'] * 1e6:.0f} us "
+                          f"p99 {b['host_compute_p99_s'] * 1e6:.0f} us, ")
         p50 = "n/a" if lat["p50_s"] is None else f"{lat['p50_s'] * 1e3:.3f}"
         p99 = "n/a" if lat["p99_s"] is None else f"{lat['p99_s'] * 1e3:.3f}"
         print(f"  timing {name}: {extra}round trip p50 {p50} ms p99 {p99} ms, frames sent {b['frames_sent']} "

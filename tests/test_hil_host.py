@@ -190,6 +190,8 @@ def test_real_time_smoke(tmp_path):
     t = json.loads((out / "summary.json").read_text())["timing"]["driver_only"]
     assert t["loop_period_s"] == DT and t["ticks_paced"] == 301 and t["overruns"] >= 0
     assert math.isfinite(t["lateness_p99_s"]) and t["round_trip_latency"]["p50_s"] > 0
+    # the host's half is timed inside each cycle's compute (which adds the emulated rig's half): never more
+    assert 0 < t["host_compute_p50_s"] <= t["compute_p50_s"] and 0 < t["host_compute_p99_s"] <= t["compute_p99_s"]
 
 
 HX = CFG.host_receiver
