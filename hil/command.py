@@ -63,12 +63,14 @@ def _percentiles(a: np.ndarray) -> dict[str, float | None]:
     return {"p50_s": float(np.percentile(a, 50)), "p99_s": float(np.percentile(a, 99)), "max_s": float(a.max())}
 
 
-def _run_unpaced(host_half, rig_half, n_cycles: int, done) -> dict[str, Any]:
+def _run_unpaced(host_half, rig_half, n_cycles: int, done, between=None) -> dict[str, Any]:
     """Cycles 0..n_cycles-1 back to back on tick time, the garbage collector frozen as in a paced run.
 
     Per cycle, the host half (poll, :meth:`HilHost.cycle`, send) and the rig half (poll, rig tick,
     send) are timed on the wall clock (``perf_counter_ns``) and in this thread's CPU time
     (``thread_time_ns``: without the time other processes hold the core). Returns ns arrays.
+    ``between()``, if given, runs untimed before each cycle (``hil.gap_study``: what a paced loop's
+    wait does to the next cycle).
     """
     wall = np.zeros((n_cycles, 2), dtype=np.int64)
     cpu = np.zeros((n_cycles, 2), dtype=np.int64)
@@ -76,6 +78,8 @@ def _run_unpaced(host_half, rig_half, n_cycles: int, done) -> dict[str, Any]:
     k = 0
     with gc_paused():
         while k < n_cycles and not done():
+            if between is not None:
+                between()
             w0, c0 = clock(), cpu_clock()
             host_half(k, None)
             w1, c1 = clock(), cpu_clock()
@@ -91,12 +95,13 @@ def _run_unpaced(host_half, rig_half, n_cycles: int, done) -> dict[str, Any]:
 def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockstep: bool,
                 stop: dict, seed: int = 0, duration_ticks: int | None = None, sink=None, rig_faults: list = (),
                 scheduling: str = "default scheduler", rig_setup=None,
-                unpaced: bool = False, spin_s: float = DEFAULT_SPIN_S) -> tuple[HilHost, dict[str, Any]]:
+                unpaced: bool = False, spin_s: float = DEFAULT_SPIN_S,
+                between=None) -> tuple[HilHost, dict[str, Any]]:
     """One variant over the link; returns the host (traces, link) and its timing block.
 
     ``unpaced`` (``foma bench``): the cycles back to back on tick time, no clock pacing, each half timed
-    (:func:`_run_unpaced`, block ``unpaced``); with ``lockstep`` false only. ``spin_s``: the paced loop's spin
-    before each deadline (:func:`hil.realtime.run_paced`).
+    (:func:`_run_unpaced`, block ``unpaced``, ``between`` run before each cycle); with ``lockstep`` false
+    only. ``spin_s``: the paced loop's spin before each deadline (:func:`hil.realtime.run_paced`).
 
     ``faults`` act on the host's frames (host->rig), ``rig_faults`` on the emulated rig's (rig->host);
     ``rig_setup`` (a :class:`steering.experiments.ModeSetup`) replaces the emulated bench (studies).
@@ -185,7 +190,8 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
             timing = None
         elif unpaced:
             timing = None
-            unpaced_block = _run_unpaced(host_half, rig_half if rig is not None else None, n_cycles, lambda: host.done)
+            unpaced_block = _run_unpaced(host_half, rig_half if rig is not None else None, n_cycles,
+                                         lambda: host.done, between)
         else:
             timing = run_paced(step, dt, n_cycles, should_stop=lambda: host.done, scheduling=scheduling,
                                spin_s=spin_s)

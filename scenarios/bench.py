@@ -249,8 +249,10 @@ def _fixed_work_reference(n: int) -> dict[str, Any]:
             "p99_over_p50": st["p99_us"] / st["p50_us"]}
 
 
-def hil_per_tick(n_cycles: int) -> dict[str, Any]:
-    """Unpaced per-cycle compute of ``foma hil`` (host, emulated rig, whole cycle) on the virtual bus."""
+def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
+    """Unpaced per-cycle compute of ``foma hil`` (host, emulated rig, whole cycle) on the virtual bus.
+
+    ``between()``, if given, runs untimed before each cycle (:mod:`hil.gap_study`)."""
     from hil.command import run_variant
     from hil.config import load_link_preset
     from scenarios.compose import build_closed_loop
@@ -261,7 +263,7 @@ def hil_per_tick(n_cycles: int) -> dict[str, Any]:
     v = next(x for x in res.variants if x.name == HIL_VARIANT)
     closed = build_closed_loop(res, v, {}, actuator="rig")
     host, block = run_variant(res, closed, cfg, f"virtual:foma-bench-{os.getpid()}", "emulated", [], False, {},
-                              duration_ticks=n_cycles - 1, unpaced=True)
+                              duration_ticks=n_cycles - 1, unpaced=True, between=between)
     u = block["unpaced"]
     out: dict[str, Any] = {"scenario": HIL_SCENARIO, "variant": HIL_VARIANT, "bus": "virtual (in-process)",
                            "rig": "emulated", "cycles": u["cycles"], "armed": host.armed,

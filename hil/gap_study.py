@@ -1,0 +1,74 @@
+"""What the wait of a paced loop does to the next HIL cycle (the table in ``hil/NOTES.md``).
+
+``python -m hil.gap_study [--cycles N]`` times the host cycle and the rig tick of ``foma bench``'s HIL
+measurement (:func:`scenarios.bench.hil_per_tick`: cycles on tick time, no pacing) with an untimed
+gap before each cycle: none; a Python busy-wait (what ``foma hil --spin-ms`` does); a compiled
+arithmetic loop that touches no memory; a sleep. If the cycle is slower after a gap in which this
+process touched nothing, its state (caches, predictors) decayed while it waited.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from scenarios.bench import hil_per_tick
+from scenarios.jit import njit
+
+#: (label, gap in µs, kind); the first row is repeated last to show the drift of the machine
+GAPS = (("none", 0, "none"), ("Python spin 200 us", 200, "python"), ("Python spin 800 us", 800, "python"),
+        ("compiled ALU loop 800 us", 800, "compiled"), ("sleep 800 us", 800, "sleep"), ("none (again)", 0, "none"))
+
+
+@njit
+def _alu(n: int) -> float:
+    """``n`` floating-point additions that touch no memory (not reassociated: no fast-math)."""
+    s = 0.0
+    for i in range(n):
+        s += i * 1e-9
+    return s
+
+
+def _alu_steps_per_us() -> float:
+    _alu(10)
+    t0 = time.perf_counter_ns()
+    _alu(2_000_000)
+    return 2_000_000 / ((time.perf_counter_ns() - t0) * 1e-3)
+
+
+def _gap(us: int, kind: str):
+    if kind == "none":
+        return None
+    ns = us * 1000
+    clock = time.perf_counter_ns
+    if kind == "python":
+        def wait():
+            end = clock() + ns
+            while clock() < end:
+                pass
+    elif kind == "compiled":
+        steps = int(us * _alu_steps_per_us())
+
+        def wait():
+            _alu(steps)
+    else:
+        def wait():
+            time.sleep(ns * 1e-9)
+    return wait
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil.gap_study", description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=2000, help="cycles per row (default 2000)")
+    args = ap.parse_args(argv)
+    print("| gap before each cycle | host cycle p50 / p99 µs | rig tick p50 / p99 µs |")
+    print("|---|---:|---:|")
+    for label, us, kind in GAPS:
+        out = hil_per_tick(args.cycles, between=_gap(us, kind))
+        h, r = out["wall"]["host_cycle"], out["wall"]["rig_tick"]
+        print(f"| {label} | {h['p50_us']:.1f} / {h['p99_us']:.1f} | {r['p50_us']:.1f} / {r['p99_us']:.1f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
