@@ -67,8 +67,6 @@ SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
 RESULTS_FILE = "results.parquet"
 #: where runs execute (``--executor``)
 EXECUTORS = ("local", "dask")
-#: per-variant extras besides the metrics
-VARIANT_EXTRAS = ("wall_time_s", "corrections_within_limits")
 #: project data files hashed into every run id (presets and tables a scenario can name)
 _DATA_PACKAGES = ("steering", "vehicle", "firing", "foma_control")
 _DATA_SUFFIXES = (".yaml", ".yml", ".csv")
@@ -591,16 +589,15 @@ def dask_client(workers: int, scheduler: str | None, warm_task: dict[str, Any] |
             cluster.close()
 
 
-def _iter_dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
-    with dask_client(workers, scheduler, tasks[0]) as client:
-        from distributed import as_completed
+def _iter_dask(client, tasks: list[dict[str, Any]]) -> Iterator[dict[str, Any]]:
+    from distributed import as_completed
 
-        futures = client.map(run_task, tasks, pure=False)
-        try:
-            for f in as_completed(futures):
-                yield f.result()
-        finally:
-            client.cancel(futures)
+    futures = client.map(run_task, tasks, pure=False)
+    try:
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        client.cancel(futures)
 
 
 # ------------------------------------------------------------------------------- table
@@ -764,11 +761,13 @@ def _existing(path: Path, plan: Plan) -> list[dict[str, Any]]:
 def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, executor: str = "local",
               scheduler: str | None = None, chunk_rows: int | None = None, chunk_seconds: float = 10.0,
               figures: bool = True, progress_stream=None,
-              on_result: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
+              on_result: Callable[[dict[str, Any]], None] | None = None,
+              on_start: Callable[[], None] | None = None) -> SweepOutcome:
     """Run the plan's missing runs into ``out_dir/results.parquet`` (see the module docstring).
 
-    ``on_result`` is called with each finished run's result after it is buffered (tests use it to
-    interrupt a sweep at a chosen point).
+    ``on_start`` is called once the executor is connected, before anything is written (``foma sweep``
+    prints its start-up line there, so a bad scheduler is a one-line error); ``on_result`` with each
+    finished run's result after it is buffered (tests use it to interrupt a sweep at a chosen point).
     """
     check_executor(executor, scheduler)
     if workers is None:
@@ -776,50 +775,55 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
     if workers < 0:
         raise ParameterError("--workers: must be 0 (in this process) or more")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     table_path = out / RESULTS_FILE
     schema = table_schema(plan)
     rows = _existing(table_path, plan)
     done = {r["run_id"] for r in rows}
     todo = [_task(plan, r) for r in plan.runs if r.run_id not in done]
-    by_id = {r.run_id: r for r in plan.runs}
-    digest = _source_digest()
-    chunk = chunk_rows or max(8, 4 * max(workers, 1))
-    progress = Progress(len(plan.runs), len(done), progress_stream)
-    t0 = time.perf_counter()
-    computed = failed = 0
-    pending = 0
-    last_flush = time.perf_counter()
-    if not table_path.exists():
-        write_table(table_path, rows, schema)  # an empty, valid table from the start
-    try:
-        if todo:
-            if executor == "dask":
-                results = _iter_dask(todo, workers, scheduler)
-            elif workers == 0:
-                results = _iter_inline(todo)
-            else:
-                results = _iter_local(todo, workers)
-            try:
-                for result in results:
-                    rows.append(_row(by_id, result, digest))
-                    computed += 1
-                    pending += 1
-                    failed += result["error"] is not None
-                    progress.update(result["error"] is not None)
-                    if pending >= chunk or time.perf_counter() - last_flush >= chunk_seconds:
-                        write_table(table_path, rows, schema)
-                        pending, last_flush = 0, time.perf_counter()
-                    if on_result is not None:
-                        on_result(result)
-            finally:
-                close = getattr(results, "close", None)
-                if close is not None:
-                    close()
-    finally:
-        if pending:
-            write_table(table_path, rows, schema)
-        progress.close()
+    with contextlib.ExitStack() as stack:
+        # connect before anything is written: an unreachable scheduler leaves no output behind
+        client = stack.enter_context(dask_client(workers, scheduler, todo[0])) if todo and executor == "dask" else None
+        if on_start is not None:
+            on_start()
+        out.mkdir(parents=True, exist_ok=True)
+        by_id = {r.run_id: r for r in plan.runs}
+        digest = _source_digest()
+        chunk = chunk_rows or max(8, 4 * max(workers, 1))
+        progress = Progress(len(plan.runs), len(done), progress_stream)
+        t0 = time.perf_counter()
+        computed = failed = 0
+        pending = 0
+        last_flush = time.perf_counter()
+        if not table_path.exists():
+            write_table(table_path, rows, schema)  # an empty, valid table from the start
+        try:
+            if todo:
+                if client is not None:
+                    results = _iter_dask(client, todo)
+                elif workers == 0:
+                    results = _iter_inline(todo)
+                else:
+                    results = _iter_local(todo, workers)
+                try:
+                    for result in results:
+                        rows.append(_row(by_id, result, digest))
+                        computed += 1
+                        pending += 1
+                        failed += result["error"] is not None
+                        progress.update(result["error"] is not None)
+                        if pending >= chunk or time.perf_counter() - last_flush >= chunk_seconds:
+                            write_table(table_path, rows, schema)
+                            pending, last_flush = 0, time.perf_counter()
+                        if on_result is not None:
+                            on_result(result)
+                finally:
+                    close = getattr(results, "close", None)
+                    if close is not None:
+                        close()
+        finally:
+            if pending:
+                write_table(table_path, rows, schema)
+            progress.close()
     wall = time.perf_counter() - t0
     figs = write_figures(plan, rows, out / "figures") if figures and rows else []
     return SweepOutcome(out, len(plan.runs), computed, len(done), failed, wall, figs)
@@ -919,9 +923,10 @@ def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, sch
                              f"{exc}") from None
     where = executor_label(executor, scheduler)
     n_workers = (os.cpu_count() or 1) if workers is None else workers
-    print(f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "
-          f"{plan.sweep.sampling.method} sampling, executor {where}, {n_workers} worker(s)", file=sys.stderr)
-    outcome = run_sweep(plan, out, workers=workers, executor=executor, scheduler=scheduler)
+    line = (f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "
+            f"{plan.sweep.sampling.method} sampling, executor {where}, {n_workers} worker(s)")
+    outcome = run_sweep(plan, out, workers=workers, executor=executor, scheduler=scheduler,
+                        on_start=lambda: print(line, file=sys.stderr))
     print(f"{outcome.computed} run(s) computed, {outcome.skipped} already in the table, {outcome.failed} failed; "
           f"{outcome.wall_time_s:.1f} s ({outcome.runs_per_s:.2f} runs/s)")
     print(f"wrote {outcome.out_dir / RESULTS_FILE}" + (f" and {len(outcome.figures)} figure(s) in "

@@ -63,3 +63,17 @@ def test_a_malformed_scheduler_address_is_a_parameter_error(plan_and_reference, 
     plan, _ = plan_and_reference
     with pytest.raises(ParameterError, match=r"^--scheduler nonsense://x: cannot connect \(unknown address scheme"):
         run_sweep(plan, tmp_path / "bad", executor="dask", scheduler="nonsense://x", figures=False)
+    assert not (tmp_path / "bad").exists()  # connected before anything is written
+
+
+def test_foma_sweep_with_an_unusable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
+    from scenarios.cli import main
+
+    plan = _plan(tmp_path)
+    out = tmp_path / "out"
+    rc = main(["sweep", str(plan.sweep_path), "--out", str(out), "--executor", "dask", "--scheduler", "nonsense://x"])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert rc == 2
+    assert len(lines) == 1 and lines[0].startswith("foma sweep: error: --scheduler nonsense://x: cannot connect")
+    assert not out.exists()
