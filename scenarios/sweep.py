@@ -780,9 +780,9 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
     rows = _existing(table_path, plan)
     done = {r["run_id"] for r in rows}
     todo = [_task(plan, r) for r in plan.runs if r.run_id not in done]
-    with contextlib.ExitStack() as stack:
-        # connect before anything is written: an unreachable scheduler leaves no output behind
-        client = stack.enter_context(dask_client(workers, scheduler, todo[0])) if todo and executor == "dask" else None
+    # connect before anything is written: an unreachable scheduler leaves no output behind
+    dask = todo and executor == "dask"
+    with dask_client(workers, scheduler, todo[0]) if dask else contextlib.nullcontext() as client:
         if on_start is not None:
             on_start()
         out.mkdir(parents=True, exist_ok=True)
