@@ -12,7 +12,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
 
 GUN_DIR = Path(__file__).resolve().parent / "guns"
 

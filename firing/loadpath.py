@@ -17,7 +17,7 @@ import numpy as np
 
 from firing.recoil import recoil_force
 from firing.turret import trunnion_position, turret_angles
-from scenarios.jit import kernel, njit
+from scenarios.core.jit import kernel, njit
 
 FX = 0
 FY = 1

@@ -16,8 +16,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from firing.catalogue import GunParams
-from scenarios.jit import kernel
-from scenarios.parameters import ParameterError, read_csv_rows
+from scenarios.core.jit import kernel
+from scenarios.core.parameters import ParameterError, read_csv_rows
 
 KIND_HALF_SINE = 0.0
 KIND_TRAPEZOID = 1.0

@@ -13,8 +13,8 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from scenarios.jit import kernel
-from scenarios.parameters import FrozenParams, ParameterError, validate_model
+from scenarios.core.jit import kernel
+from scenarios.core.parameters import FrozenParams, ParameterError, validate_model
 
 MODE_FIXED = 0.0
 MODE_SCHEDULED = 1.0

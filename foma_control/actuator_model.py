@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from scenarios.jit import njit
+from scenarios.core.jit import njit
 from steering import plant as P
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import rk4_hold

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 MODE_PATH = 0.0
 MODE_OPEN_LOOP = 1.0

@@ -36,7 +36,7 @@ from scipy.optimize import lsq_linear
 
 from foma_control.design import E_HEADING, E_LATERAL, E_YAW_RATE, N_ERRORS
 from foma_control.params import FeedforwardParams
-from scenarios.jit import kernel, njit
+from scenarios.core.jit import kernel, njit
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Parameters of the driver model and of the FOMA controllers: frozen models and sourced presets.
 
 Bundled presets live in ``foma_control/presets`` (``driver_<name>.yaml``, ``foma_<name>.yaml``); every
-value carries its source or the reason it was chosen (:func:`scenarios.parameters.load_sourced_yaml`).
+value carries its source or the reason it was chosen (:func:`scenarios.core.parameters.load_sourced_yaml`).
 A scenario names a preset and may override single values by dotted path (:func:`with_overrides`).
 A preset name that ends in ``.yaml`` or ``.yml`` is a preset file instead (e.g. one written by
 ``foma tune``), absolute or relative to the scenario file (``relative_to``).
@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 #: a preset name with one of these endings is a file path, not a bundled preset's name

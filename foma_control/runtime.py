@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 # reference kinematic state slots
 R_X = 0

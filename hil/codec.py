@@ -47,7 +47,7 @@ import numpy as np
 from cantools.autosar import compute_profile2_crc
 
 from hil.fastcall import bind_trailing
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 DBC_PATH = Path(__file__).with_name("rig.dbc")
 

@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
 
 PRESET_DIR = Path(__file__).with_name("presets")
 
@@ -72,6 +72,6 @@ def load_link_preset(name: str = "default") -> tuple[LinkConfig, dict[str, str]]
 
 def with_overrides(cfg: LinkConfig, **changes) -> LinkConfig:
     """A validated copy of ``cfg`` with top-level fields replaced (tests, command line)."""
-    from scenarios.parameters import validate_model
+    from scenarios.core.parameters import validate_model
 
     return validate_model(LinkConfig, {**cfg.model_dump(), **changes}, "link")

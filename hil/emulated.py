@@ -33,7 +33,7 @@ from pathlib import Path
 
 from hil.config import LinkConfig
 from hil.rig import RigEmulator
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
 from steering import plant as SP
 from steering.tracking_config import FrictionCompensation
 

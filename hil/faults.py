@@ -29,7 +29,7 @@ import numpy as np
 from pydantic import Field
 
 from hil import codec as K
-from scenarios.parameters import FrozenParams, ParameterError, validate_model
+from scenarios.core.parameters import FrozenParams, ParameterError, validate_model
 
 FAULT_KINDS = (
     "drop",

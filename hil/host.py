@@ -31,7 +31,7 @@ from hil.receiver import (
     receiver_on_frame,
     receiver_update,
 )
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 # link state array ``hl`` (float64; integers exact; "none yet" as -1)
 HL_COUNTER = 0  # counter of the next command frame

@@ -1,12 +1,12 @@
 """The HIL host: the co-simulation's compiled tick with the road-wheel angle from the rig over CAN.
 
 :class:`HilHost` runs one variant built by the composition root with ``actuator="rig"``
-(:data:`scenarios.loop.ACTUATOR_RIG`). Host cycle k (one link cycle = one base tick):
+(:data:`scenarios.runtime.loop.ACTUATOR_RIG`). Host cycle k (one link cycle = one base tick):
 
 1. receive: the feedback frames that arrived since cycle k-1 go through :class:`~hil.host.HostLink`
    (E2E check, debounce, timeout, echoed-counter latency);
 2. safety (see below); the newest valid measured road-wheel angle goes to the loop's input port;
-3. :func:`scenarios.loop.loop_tick` (vehicle, firing, driver, FOMA: the same compiled code as
+3. :func:`scenarios.runtime.loop.loop_tick` (vehicle, firing, driver, FOMA: the same compiled code as
    ``foma run``) writes trace row k and publishes the wheel-angle command;
 4. send: the command frame (host-side rate and angle limits in :meth:`HostLink.command`).
 
@@ -55,8 +55,8 @@ from hil.host import (
     link_receive,
 )
 from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
-from scenarios import loop as L
-from scenarios.jit import kernel
+from scenarios.runtime import loop as L
+from scenarios.core.jit import kernel
 
 #: seconds over which the FOMA correction is ramped out in the safe state
 DEFAULT_RAMP_S = 0.1
@@ -134,7 +134,7 @@ def host_cycle(k, t, n_frames, hc, hcp, io, ids, lens, words, hl, hlp, sent_at, 
                cmd_layout, fb_layout, st_layout, tick_args):
     """Host cycle ``k`` at link time ``t`` [s] with ``n_frames`` staged frames (module docstring, steps 1-4).
 
-    ``tick_args``: the arguments of :func:`scenarios.loop.loop_tick` after ``k`` (``io`` is the
+    ``tick_args``: the arguments of :func:`scenarios.runtime.loop.loop_tick` after ``k`` (``io`` is the
     workspace's port array). Returns the command payload (uint64).
     """
     link_receive(t, n_frames, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout)
@@ -172,7 +172,7 @@ class HilHost:
         if kind != L.ACTUATOR_RIG:
             raise ValueError("HilHost needs a closed loop built with actuator='rig'")
         if abs(h - cfg.cycle_time_s) > 1e-12:
-            from scenarios.parameters import ParameterError
+            from scenarios.core.parameters import ParameterError
 
             raise ParameterError(f"base_step_s {h} must equal the link cycle {cfg.cycle_time_s} s "
                                  "(one host tick per link cycle)")

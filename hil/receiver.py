@@ -34,7 +34,7 @@ import numpy as np
 from hil.codec import COUNTER_MODULO
 from hil.config import ReceiverConfig
 from hil.fastcall import bind_trailing
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 
 class Verdict(IntEnum):

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 from steering import plant as P
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import rk4_hold

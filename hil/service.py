@@ -27,7 +27,7 @@ from hil.faults import FaultInjector, parse_fault
 from hil.realtime import apply_scheduling, run_paced
 from hil.rig import RigEmulator
 from hil.transport import Port, open_bus
-from scenarios.parameters import ParameterError
+from scenarios.core.parameters import ParameterError
 
 EXIT_OK = 0
 
@@ -55,7 +55,7 @@ def run_rig(
     bench = "emulated-ideal" if ideal else "emulated"
     if scenario is not None:
         from hil.emulated import emulated_rig
-        from scenarios.run import load_resolved
+        from scenarios.runtime.resolve import load_resolved
 
         res = load_resolved(scenario)
         if abs(res.base_step_s - cfg.cycle_time_s) > 1e-12:

@@ -14,7 +14,7 @@ Bus SPEC (python-can's three settings: interface, channel, bitrate, plus options
 multicast groups on the host's network interface.
 
 Errors: a malformed SPEC or an unavailable interface raises
-:class:`scenarios.parameters.ParameterError`; I/O on an open bus raises python-can's
+:class:`scenarios.core.parameters.ParameterError`; I/O on an open bus raises python-can's
 ``CanOperationError``.
 """
 
@@ -34,7 +34,7 @@ import can
 from can.bus import BusABC
 from can.interfaces.virtual import VirtualBus
 
-from scenarios.parameters import ParameterError
+from scenarios.core.parameters import ParameterError
 
 REFUSED_INTERFACES = {"udp_multicast": "sends to multicast groups on the host network; refused"}
 LOOPBACK_HOSTS = {"127.0.0.1", "localhost", "::1"}

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 from steering.plant import karnopp_friction
 
 # controller state indices

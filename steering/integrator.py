@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 from steering.plant import N_STATES, derivatives_into
 
 DEFAULT_SUBSTEPS = 10

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.parameters import ParameterError, read_csv_rows
+from scenarios.core.parameters import ParameterError, read_csv_rows
 from steering.experiments import mode_setup
 from steering.open_loop import table2_metrics
 from steering.simulate import simulate_open_loop, simulate_tracking

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from pydantic import Field, model_validator
 
-from scenarios.parameters import (
+from scenarios.core.parameters import (
     FrozenParams,
     ParameterError,
     load_sourced_yaml,

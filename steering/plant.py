@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from scenarios.jit import kernel, njit
-from scenarios.vecmath import exp4, log1p4, tanh4
+from scenarios.core.jit import kernel, njit
+from scenarios.core.vecmath import exp4, log1p4, tanh4
 
 # ---- state indices (SI) --------------------------------------------------
 X_CURRENT = 0  # armature current [A]
@@ -201,7 +201,7 @@ def derivatives_into(x, u, p, dx):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.vecmath)
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath)
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
     relief_excess = ps - p.relief_pressure_pa

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from scenarios.jit import kernel, njit
+from scenarios.core.jit import kernel, njit
 from steering import plant as P
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import DEFAULT_SUBSTEPS, rk4_hold

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pydantic import Field
 
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
 from steering.control import CascadeNumeric
 from steering.parameters import PRESET_DIR, SteeringParams
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from scenarios.cli import main
+from scenarios.apps.cli import main
 
 
 def test_bench_smoke_json(tmp_path, capsys):

@@ -23,10 +23,10 @@ import pytest
 
 import vehicle
 from foma_control.design import lqr_design
-from scenarios.compose import build_closed_loop, simulate
-from scenarios.loop import COL
-from scenarios.resolve import resolve
-from scenarios.schema import parse_scenario
+from scenarios.runtime.compose import build_closed_loop, simulate
+from scenarios.runtime.loop import COL
+from scenarios.runtime.resolve import resolve
+from scenarios.runtime.schema import parse_scenario
 
 GEOMETRY = {"ring_centre_x_m": 0.5, "ring_centre_y_m": 0.0, "ring_centre_z_m": 0.9,
             "trunnion_forward_m": 0.0, "trunnion_height_m": 0.0}

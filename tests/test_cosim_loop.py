@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenarios.compose import build_closed_loop, simulate
-from scenarios.loop import COL, TRACE_COLUMNS
-from scenarios.parameters import ParameterError
-from scenarios.resolve import resolve
-from scenarios.run import run_resolved, summary_dict
-from scenarios.schema import parse_scenario
+from scenarios.runtime.compose import build_closed_loop, simulate
+from scenarios.runtime.loop import COL, TRACE_COLUMNS
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.resolve import resolve
+from scenarios.apps.run import run_resolved, summary_dict
+from scenarios.runtime.schema import parse_scenario
 
 GEOMETRY = {"ring_centre_x_m": 0.5, "ring_centre_y_m": 0.0, "ring_centre_z_m": 0.9,
             "trunnion_forward_m": 0.0, "trunnion_height_m": 0.0}
@@ -154,7 +154,7 @@ def test_friction_change_switches_parameters_on_its_tick():
 
 
 def test_outputs_are_complete_and_atomic(tmp_path, base):
-    from scenarios.outputs import write_outputs
+    from scenarios.outputs.files import write_outputs
 
     res = resolved(duration_s=1.5, variants=["driver_only", "ideal_actuator"])
     run = run_resolved(res)
@@ -174,6 +174,6 @@ def test_outputs_are_complete_and_atomic(tmp_path, base):
 
 
 def test_trace_columns_match_the_run_folder_reader():
-    from scenarios.runfolder import TRACE_COLUMNS as READER_COLUMNS
+    from scenarios.outputs.runfolder import TRACE_COLUMNS as READER_COLUMNS
 
     assert TRACE_COLUMNS == READER_COLUMNS

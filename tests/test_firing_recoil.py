@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 import firing
 from firing.catalogue import GunParams
-from scenarios.parameters import ParameterError, validate_model
+from scenarios.core.parameters import ParameterError, validate_model
 
 GUN_105 = firing.load_gun("105mm_class")
 GUN_30 = firing.load_gun("30mm_class")

@@ -11,8 +11,8 @@ import pytest
 from scipy.linalg import toeplitz
 
 import foma_control.feedforward as F
-from scenarios.compose import build_closed_loop
-from scenarios.run import load_resolved
+from scenarios.runtime.compose import build_closed_loop
+from scenarios.runtime.resolve import load_resolved
 
 REL_TOL = 1e-10
 

@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 from can.interfaces.virtual import VirtualBus
 
-from hil.command import run_variant
+from scenarios.apps.hil import run_variant
 from hil.config import load_link_preset
 from hil.fastcall import bind_trailing
 from hil.rig_step import RigStepState, rig_step
 from hil.transport import FastVirtualBus, open_bus
-from scenarios import loop as L
-from scenarios.compose import build_closed_loop
-from scenarios.run import load_resolved
+from scenarios.runtime import loop as L
+from scenarios.runtime.compose import build_closed_loop
+from scenarios.runtime.resolve import load_resolved
 
 CFG, _ = load_link_preset()
 
@@ -151,7 +151,7 @@ def test_unpaced_timing_mode_runs_and_arms(demo):
 def test_spin_option_reaches_the_paced_loop_and_bad_values_are_refused(tmp_path, capsys):
     import json
 
-    from scenarios.cli import main
+    from scenarios.apps.cli import main
 
     out = tmp_path / "rt"
     assert main(["hil", "hil_broadside_demo", "--bus", "virtual:fastpath-spin", "--duration", "0.05", "--spin-ms", "1",

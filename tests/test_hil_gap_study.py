@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from hil import gap_study
-from hil.command import _run_unpaced
+from studies import gap_study
+from scenarios.apps.hil import _run_unpaced
 
 
 def test_between_runs_once_before_each_cycle_and_is_not_timed():

@@ -10,14 +10,14 @@ import math
 import numpy as np
 import pytest
 
-from hil.command import run_variant
+from scenarios.apps.hil import run_variant
 from hil.config import load_link_preset
 from hil.faults import FaultSpec
-from scenarios.cli import main
-from scenarios.compose import build_closed_loop
-from scenarios.loop import COL
-from scenarios.parameters import ParameterError
-from scenarios.run import load_resolved
+from scenarios.apps.cli import main
+from scenarios.runtime.compose import build_closed_loop
+from scenarios.runtime.loop import COL
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.resolve import load_resolved
 
 CFG, _ = load_link_preset()
 RX = CFG.rig_receiver
@@ -116,7 +116,7 @@ def test_each_fault_reaches_the_host_safe_state_within_the_configured_cycles(dem
 
 def test_feedback_silence_times_out_on_the_host(demo, monkeypatch):
     """Faults on the rig's side: no feedback -> host timeout within its configured cycles."""
-    import hil.command as C
+    import scenarios.apps.hil as C
 
     res, closed = demo
     real = C.emulated_rig
@@ -249,8 +249,8 @@ def test_live_sink_run_saved_to_a_file(tmp_path):
     """``--live`` path with the recording stream saving to a file instead of a viewer."""
     from rerun.chunk import RrdReader
 
-    from hil.command import run_hil
-    from scenarios.recording import new_recording, variant_root
+    from scenarios.apps.hil import run_hil
+    from scenarios.outputs.recording import new_recording, variant_root
 
     rec = new_recording()
     rec.save(tmp_path / "live.rrd")

@@ -20,8 +20,8 @@ from hil.config import load_link_preset
 from hil.host import HL_HAS_FEEDBACK, HL_HAS_STATUS, HostLink
 from hil.hostloop import HilHost, safety_check
 from hil.receiver import RX_STATE, LinkState
-from scenarios.compose import build_closed_loop
-from scenarios.run import load_resolved
+from scenarios.runtime.compose import build_closed_loop
+from scenarios.runtime.resolve import load_resolved
 
 CFG, _ = load_link_preset()
 DT = CFG.cycle_time_s

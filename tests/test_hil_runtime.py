@@ -13,8 +13,8 @@ from hil.config import load_link_preset
 from hil.host import HostLink
 from hil.realtime import SimulatedClock, run_paced
 from hil.transport import BusSpec, Port, open_bus, parse_bus_spec
-from scenarios.cli import main
-from scenarios.parameters import ParameterError
+from scenarios.apps.cli import main
+from scenarios.core.parameters import ParameterError
 
 
 def test_paced_loop_on_a_simulated_clock_counts_overruns_and_never_drifts():
@@ -77,7 +77,7 @@ def test_foma_rig_in_another_process_answers_over_a_unix_socket_and_stops_safely
     cfg, _ = load_link_preset()
     path = tmp_path / "rig.sock"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "scenarios.cli", "rig", "--bus", f"loopback:unix:{path},role=listen", "--json"],
+        [sys.executable, "-m", "scenarios.apps.cli", "rig", "--bus", f"loopback:unix:{path},role=listen", "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -124,7 +124,7 @@ def test_foma_rig_with_a_scenario_and_foma_hil_run_as_two_processes(tmp_path):
     out = tmp_path / "hil"
     demo = "hil_broadside_demo"
     rig = subprocess.Popen(
-        [sys.executable, "-m", "scenarios.cli", "rig", "--scenario", demo, "--bus", f"loopback:unix:{path},role=listen",
+        [sys.executable, "-m", "scenarios.apps.cli", "rig", "--scenario", demo, "--bus", f"loopback:unix:{path},role=listen",
          "--json", "--duration", "120"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
@@ -135,7 +135,7 @@ def test_foma_rig_with_a_scenario_and_foma_hil_run_as_two_processes(tmp_path):
             assert time.monotonic() < deadline
             time.sleep(0.05)  # waiting for another process, not pacing a unit
         host = subprocess.run(
-            [sys.executable, "-m", "scenarios.cli", "hil", demo, "--bus", f"loopback:unix:{path}", "--rig", "none",
+            [sys.executable, "-m", "scenarios.apps.cli", "hil", demo, "--bus", f"loopback:unix:{path}", "--rig", "none",
              "--duration", "0.5", "--out", str(out), "--no-rrd"],
             capture_output=True, text=True, timeout=180, check=False,
         )

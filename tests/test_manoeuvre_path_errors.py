@@ -1,4 +1,4 @@
-"""Lateral path error of the metrics (:func:`scenarios.manoeuvres.path_errors`) against brute force.
+"""Lateral path error of the metrics (:func:`scenarios.runtime.manoeuvres.path_errors`) against brute force.
 
 Brute force: the signed distance to the nearest of all segments of the polyline (no search window).
 Points stay within a few metres of the path, where the nearest segment is unique and the windowed
@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenarios.manoeuvres import build_path, path_errors
-from scenarios.schema import ConstantRadius, DoubleLaneChange, Straight
+from scenarios.runtime.manoeuvres import build_path, path_errors
+from scenarios.runtime.schema import ConstantRadius, DoubleLaneChange, Straight
 
 
 def _brute_force(path, xs, ys):

@@ -1,4 +1,4 @@
-"""One metric list, :data:`scenarios.metrics.METRIC_NAMES`: what is computed, tabled and reported.
+"""One metric list, :data:`scenarios.runtime.metrics.METRIC_NAMES`: what is computed, tabled and reported.
 
 ``compute_metrics`` must return exactly the listed keys (a metric added there and not to the list
 would silently miss the sweep table and ``foma tune``); the sweep table has one column per listed
@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenarios.loop import COL, N_COLUMNS
-from scenarios.manoeuvres import build_path
-from scenarios.metrics import METRIC_NAMES, compute_metrics
-from scenarios.runfolder import RunData
-from scenarios.schema import Straight
-from scenarios.sweep import load_plan, table_schema
+from scenarios.runtime.loop import COL, N_COLUMNS
+from scenarios.runtime.manoeuvres import build_path
+from scenarios.runtime.metrics import METRIC_NAMES, compute_metrics
+from scenarios.outputs.runfolder import RunData
+from scenarios.runtime.schema import Straight
+from scenarios.apps.sweep import load_plan, table_schema
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +65,7 @@ def test_the_sweep_table_has_one_column_per_metric_and_variant(tmp_path):
 
 
 def test_the_report_labels_every_metric_and_orders_by_the_list():
-    from scenarios.report import _METRIC_LABELS, metrics_table
+    from scenarios.outputs.report import _METRIC_LABELS, metrics_table
 
     assert set(METRIC_NAMES) <= set(_METRIC_LABELS)
     shuffled = {k: 1.0 for k in reversed(METRIC_NAMES)} | {"an_extra_metric": 2.0}
@@ -75,7 +75,7 @@ def test_the_report_labels_every_metric_and_orders_by_the_list():
 
 
 def test_reading_the_names_does_not_load_the_loop():
-    code = ("import sys, scenarios.runfolder, scenarios.report, scenarios.sweep, scenarios.metrics; "
-            "print('scenarios.loop' in sys.modules)")
+    code = ("import sys, scenarios.outputs.runfolder, scenarios.outputs.report, scenarios.apps.sweep, scenarios.runtime.metrics; "
+            "print('scenarios.runtime.loop' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out.stderr

@@ -14,12 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.loop import COL
-from scenarios.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
-from scenarios.parameters import ParameterError
-from scenarios.resolve import resolve
-from scenarios.run import run_resolved
-from scenarios.schema import ActuatorSection, load_scenario
+from scenarios.runtime.loop import COL
+from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.resolve import resolve
+from scenarios.apps.run import run_resolved
+from scenarios.runtime.schema import ActuatorSection, load_scenario
 
 FLAGSHIP = "broadside_105mm_8x8"
 METRIC_TOL = 1e-8
@@ -36,7 +36,7 @@ def _with_substeps(n: int | None):
 
 def test_bound_from_the_plant_eigenvalues():
     res = _with_substeps(None)
-    from scenarios.compose import aligning_stiffness
+    from scenarios.runtime.compose import aligning_stiffness
 
     c_al = aligning_stiffness(res)
     b = plant_substep_bound(res.plant, c_al)

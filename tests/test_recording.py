@@ -12,9 +12,9 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from scenarios import cli
-from scenarios.parameters import ParameterError
-from scenarios.recording import (
+from scenarios.apps import cli
+from scenarios.core.parameters import ParameterError
+from scenarios.outputs.recording import (
     PANELS,
     SERIES,
     LiveSink,
@@ -23,7 +23,7 @@ from scenarios.recording import (
     variant_root,
     write_recording,
 )
-from scenarios.runfolder import TRACE_COLUMNS, derived_signals, load_run, save_run
+from scenarios.outputs.runfolder import TRACE_COLUMNS, derived_signals, load_run, save_run
 
 VARIANTS = ["driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"]
 TOPDOWN = ("hull", "gun", "path", "reference_path", "recoil")

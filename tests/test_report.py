@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from scenarios import cli
-from scenarios.recording import synthetic_run, write_recording
-from scenarios.report import build_figures, improvement_pct, metrics_table, write_report
-from scenarios.runfolder import load_run, make_run, save_run
+from scenarios.apps import cli
+from scenarios.outputs.recording import synthetic_run, write_recording
+from scenarios.outputs.report import build_figures, improvement_pct, metrics_table, write_report
+from scenarios.outputs.runfolder import load_run, make_run, save_run
 
 CHROMIUM = Path("/usr/bin/chromium")
 FIGURES = ("yaw_rate", "heading_deviation", "lateral_deviation", "wheel_angle", "motor_voltage", "paths")
@@ -109,7 +109,7 @@ def _has_run_command() -> bool:
     return "run" in cli.build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
 
 
-@pytest.mark.skipif(not _has_run_command(), reason="'foma run' (issue 4) not in scenarios/cli.py yet")
+@pytest.mark.skipif(not _has_run_command(), reason="'foma run' (issue 4) not in scenarios/apps/cli.py yet")
 def test_flagship_run_then_recording_and_report(tmp_path: Path) -> None:
     flagship = Path(__file__).resolve().parents[1] / "scenarios" / "library" / "broadside_105mm_8x8.yaml"
     out = tmp_path / "flagship"

@@ -1,7 +1,7 @@
 """Bad scenario input: exit status 2, one line on stderr naming the field, no traceback, no output.
 
 Each case writes a variant of the flagship scenario to a temporary file and runs ``foma run`` (in
-process through :func:`scenarios.cli.main`, plus one real console-script run) with ``--out`` pointing
+process through :func:`scenarios.apps.cli.main`, plus one real console-script run) with ``--out`` pointing
 at a folder that must not exist afterwards.
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from scenarios.cli import EXIT_BAD_INPUT, main
-from scenarios.schema import LIBRARY_DIR
+from scenarios.apps.cli import EXIT_BAD_INPUT, main
+from scenarios.runtime.schema import LIBRARY_DIR
 
 FLAGSHIP = LIBRARY_DIR / "broadside_105mm_8x8.yaml"
 
@@ -131,7 +131,7 @@ def test_console_script_has_no_traceback(tmp_path):
     data = _flagship()
     _wrong_type(data)
     path = _write(tmp_path, data)
-    proc = subprocess.run([sys.executable, "-m", "scenarios.cli", "run", str(path), "--out", str(tmp_path / "out")],
+    proc = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "run", str(path), "--out", str(tmp_path / "out")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "speed_km_h" in proc.stderr and "Traceback" not in proc.stderr
@@ -139,7 +139,7 @@ def test_console_script_has_no_traceback(tmp_path):
 
 
 def test_every_bundled_scenario_validates(capsys):
-    from scenarios.schema import list_library
+    from scenarios.runtime.schema import list_library
 
     names = [n for n, _ in list_library()]
     for required in ("broadside_105mm_8x8", "burst_30mm_8x8", "double_lane_change_105mm_8x8", "low_friction_105mm_8x8",

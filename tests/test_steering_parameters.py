@@ -5,7 +5,7 @@ import math
 import pytest
 import yaml
 
-from scenarios.parameters import ParameterError, load_sourced_yaml
+from scenarios.core.parameters import ParameterError, load_sourced_yaml
 from steering.parameters import (
     PRESET_DIR,
     SteeringParams,

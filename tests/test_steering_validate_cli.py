@@ -13,7 +13,7 @@ from steering.experiments import mode_setup
 from steering.open_loop import MANOEUVRES
 from steering.simulate import simulate_open_loop, simulate_tracking
 
-FOMA = [sys.executable, "-m", "scenarios.cli"]
+FOMA = [sys.executable, "-m", "scenarios.apps.cli"]
 
 
 def run_foma(*args, cwd=None):

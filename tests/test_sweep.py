@@ -13,9 +13,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from scenarios.cli import main
-from scenarios.parameters import ParameterError
-from scenarios.sweep import RESULTS_FILE, Sweep, expand, load_plan, run_sweep, sample_points, set_path
+from scenarios.apps.cli import main
+from scenarios.core.parameters import ParameterError
+from scenarios.apps.sweep import RESULTS_FILE, Sweep, expand, load_plan, run_sweep, sample_points, set_path
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 SHORT = {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only"]}

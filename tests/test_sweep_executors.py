@@ -13,8 +13,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from scenarios.parameters import ParameterError
-from scenarios.sweep import RESULTS_FILE, load_plan, run_sweep
+from scenarios.core.parameters import ParameterError
+from scenarios.apps.sweep import RESULTS_FILE, load_plan, run_sweep
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 
@@ -68,7 +68,7 @@ def test_a_malformed_scheduler_address_is_a_parameter_error(plan_and_reference, 
 
 def test_foma_sweep_with_an_unusable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys):
     pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
-    from scenarios.cli import main
+    from scenarios.apps.cli import main
 
     plan = _plan(tmp_path)
     out = tmp_path / "out"

@@ -20,12 +20,12 @@ import pytest
 import yaml
 
 from foma_control.params import load_foma_preset, with_overrides
-from scenarios.cli import EXIT_BAD_INPUT, main
-from scenarios.loop import COL, N_COLUMNS
-from scenarios.metrics import compute_metrics
-from scenarios.parameters import load_sourced_yaml
-from scenarios.sweep import TuneCost, run_id_of
-from scenarios.tune import (
+from scenarios.apps.cli import EXIT_BAD_INPUT, main
+from scenarios.runtime.loop import COL, N_COLUMNS
+from scenarios.runtime.metrics import compute_metrics
+from scenarios.core.parameters import load_sourced_yaml
+from scenarios.apps.sweep import TuneCost, run_id_of
+from scenarios.apps.tune import (
     FAILED_CASE_COST,
     CaseRunner,
     Knob,
@@ -276,7 +276,8 @@ def tuned(tmp_path_factory):
 
 def test_tune_writes_a_preset_a_scenario_can_name(tuned):
     tmp, out, report, _ = tuned
-    from scenarios.run import load_resolved, run_resolved
+    from scenarios.apps.run import run_resolved
+    from scenarios.runtime.resolve import load_resolved
 
     assert report["evaluations"] == 5 and len(report["history"]) == 5 and len(report["cases"]) == 2
     assert report["cost_tuned"] <= report["cost_initial"]

@@ -1,4 +1,4 @@
-"""Four-lane elementary functions (scenarios.vecmath) and the steering plant that uses them."""
+"""Four-lane elementary functions (scenarios.core.vecmath) and the steering plant that uses them."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import numba
 import numpy as np
 import pytest
 
-from scenarios import vecmath
-from scenarios.jit import source_digest
-from scenarios.vecmath import exp4, log1p4, tanh4
+from scenarios.core import vecmath
+from scenarios.core.jit import source_digest
+from scenarios.core.vecmath import exp4, log1p4, tanh4
 
 ROOT = Path(__file__).resolve().parent.parent
 #: glibc states libmvec's results within 4 ulp of the exact value; libm's are within 1 ulp, so the

@@ -7,9 +7,9 @@ import pytest
 
 import firing
 import vehicle
-from scenarios.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
 from vehicle import model
-from vehicle.broadside_check import broadside
+from studies.broadside_check import broadside
 from vehicle.params import GRAVITY_M_S2, PRESET_DIR, VehicleParams, static_axle_loads
 
 BOXER = "8x8_boxer_like"

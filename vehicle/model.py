@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from scenarios.jit import kernel, njit
+from scenarios.core.jit import kernel, njit
 from vehicle.params import MAX_AXLES
 from vehicle.tyre import mf_force4, mf_moment
 

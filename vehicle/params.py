@@ -1,7 +1,7 @@
 """Vehicle parameters: frozen pydantic models, preset files, and the numeric tuple for numba.
 
 Every preset is a YAML file in ``vehicle/presets`` whose values carry their source; it is read with
-:func:`scenarios.parameters.load_sourced_yaml`. The Magic Formula coefficient set is a separate file
+:func:`scenarios.core.parameters.load_sourced_yaml`. The Magic Formula coefficient set is a separate file
 in ``vehicle/presets/tyres`` named by the preset (``tyre.coefficients: <set name>``).
 
 Coordinates: x forward, y left, z up (ISO 8855), origin at the vehicle CG on the ground-plane
@@ -19,7 +19,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from scenarios.parameters import (
+from scenarios.core.parameters import (
     FrozenParams,
     ParameterError,
     load_sourced_yaml,

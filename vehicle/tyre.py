@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from scenarios.jit import kernel
+from scenarios.core.jit import kernel
 
 MF_FNOMIN_N = 0
 MF_R0_M = 1
@@ -125,7 +125,7 @@ def mf_force4(alpha_rad, fz_n, c, mu_scale):
     The four tyres are written out side by side so that the compiled code interleaves their
     independent arithmetic and libm calls (the vehicle evaluates two axles per call, faster than
     one tyre per call: ``scenarios/NOTES.md``). glibc's four-lane ``atan``/``sin`` (libmvec,
-    :mod:`scenarios.vecmath`) were slower here (450 instead of 300 ns per vehicle evaluation).
+    :mod:`scenarios.core.vecmath`) were slower here (450 instead of 300 ns per vehicle evaluation).
     """
     d0, c0, e0, b0, s0 = _mf_force_terms(alpha_rad[0], fz_n[0], c, mu_scale)
     d1, c1, e1, b1, s1 = _mf_force_terms(alpha_rad[1], fz_n[1], c, mu_scale)

@@ -13,7 +13,7 @@ manoeuvre:
 turret:
   mode: fixed
   # trunnion 0.5 m ahead of the CG (DESIGN.md section 5) and 0.9 m above it (turret roof of a 2.4 m
-  # hull over a 1.5 m CG), as in vehicle/broadside_check.py
+  # hull over a 1.5 m CG), as in studies/broadside_check.py
   geometry: {ring_centre_x_m: 0.5, ring_centre_y_m: 0.0, ring_centre_z_m: 0.9, trunnion_forward_m: 0.0, trunnion_height_m: 0.0}
   azimuth_deg: 90
   elevation_deg: 0

@@ -40,8 +40,8 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
     The loop's column map and the path errors are imported here, not with the module: run folders,
     reports and sweep tables read :data:`METRIC_NAMES` without loading the compiled loop.
     """
-    from scenarios.loop import COL
-    from scenarios.manoeuvres import path_errors
+    from scenarios.runtime.loop import COL
+    from scenarios.runtime.manoeuvres import path_errors
 
     k0 = window_start_tick(first_shot_s, lead_s, base_step_s)
     w = traces[k0:]

@@ -1,6 +1,6 @@
 """Broadside 105 mm shot on ``8x8_boxer_like`` at 40 km/h, no driver, no FOMA (steer angle 0).
 
-Run ``python -m vehicle.broadside_check`` to print the peak yaw rate, the heading change and the
+Run ``python -m studies.broadside_check`` to print the peak yaw rate, the heading change and the
 lateral drift 5 s after the shot, for the parametric pulse and for the recoil-mechanism force
 history. DESIGN.md section 5 gives the rough figures about 2.3 deg/s, about 1 deg, about 1 m.
 

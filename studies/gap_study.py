@@ -1,7 +1,7 @@
 """What the wait of a paced loop does to the next HIL cycle (the table in ``hil/NOTES.md``).
 
-``python -m hil.gap_study [--cycles N]`` times the host cycle and the rig tick of ``foma bench``'s HIL
-measurement (:func:`scenarios.bench.hil_per_tick`: cycles on tick time, no pacing) with an untimed
+``python -m studies.gap_study [--cycles N]`` times the host cycle and the rig tick of ``foma bench``'s HIL
+measurement (:func:`scenarios.apps.bench.hil_per_tick`: cycles on tick time, no pacing) with an untimed
 gap before each cycle: none; a Python busy-wait (what ``foma hil --spin-ms`` does); a compiled
 arithmetic loop that touches no memory; a sleep. If the cycle is slower after a gap in which this
 process touched nothing, its state (caches, predictors) decayed while it waited.
@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from scenarios.bench import hil_per_tick
-from scenarios.jit import njit
+from scenarios.apps.bench import hil_per_tick
+from scenarios.core.jit import njit
 
 #: (label, gap in µs, kind); the first row is repeated last to show the drift of the machine
 GAPS = (("none", 0, "none"), ("Python spin 200 us", 200, "python"), ("Python spin 800 us", 800, "python"),
@@ -58,7 +58,7 @@ def _gap(us: int, kind: str):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil.gap_study", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m studies.gap_study", description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=2000, help="cycles per row (default 2000)")
     args = ap.parse_args(argv)
     print("| gap before each cycle | host cycle p50 / p99 µs | rig tick p50 / p99 µs |")

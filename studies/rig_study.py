@@ -1,6 +1,6 @@
 """HIL-vs-SIL difference of a scenario with each emulated-rig imperfection alone (the table in ``hil/NOTES.md``).
 
-``python -m hil.rig_study [--scenario S] [CASE ...]`` runs ``foma hil --lockstep`` on each case's bench
+``python -m studies.rig_study [--scenario S] [CASE ...]`` runs ``foma hil --lockstep`` on each case's bench
 (the ideal bench with the named imperfections switched on, values of ``paper_rig``, or the
 ``demo_rig`` of ``--rig emulated`` with a change, as the case's name says) and prints one Markdown row per case: the yaw-rate RMS difference of each variant as a percentage of the
 SIL peak deviation, and the FOMA's peak yaw-rate deviation reduction on the rig and in SIL.
@@ -14,9 +14,9 @@ import json
 import tempfile
 from pathlib import Path
 
-from hil.command import run_hil
+from scenarios.apps.hil import run_hil
 from hil.emulated import load_emulated_preset, rig_setup
-from scenarios.run import load_resolved
+from scenarios.runtime.resolve import load_resolved
 from steering.experiments import ModeSetup
 from steering.parameters import load_rig_preset
 from steering.simulate import SensorNumeric
@@ -80,7 +80,7 @@ def row(case: str, variants: dict) -> str:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m hil.rig_study", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m studies.rig_study", description=__doc__.splitlines()[0])
     parser.add_argument("cases", nargs="*", help=f"case names (default: all and the default bench): {', '.join(CASES)}")
     parser.add_argument("--scenario", default=DEMO)
     args = parser.parse_args(argv)

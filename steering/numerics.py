@@ -1,6 +1,6 @@
 """Stability bound of the steering plant's RK4 sub-step, from the plant's linearisation.
 
-The loop (:mod:`scenarios.loop`) integrates the steering plant with classical RK4 at the sub-step
+The loop (:mod:`scenarios.runtime.loop`) integrates the steering plant with classical RK4 at the sub-step
 ``h_s = base_step_s / actuator.substeps``. Explicit RK4 is stable for a linear mode ``lambda`` when
 ``|R(h_s lambda)| <= 1`` with ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24``; on the negative real axis
 that is ``|h_s lambda| <= 2.785``, on the imaginary axis ``2.828``. The bound used here:

@@ -1,6 +1,6 @@
 """Running a scenario: every variant through the composition root and the loop, metrics, table.
 
-Also the ``foma run | list | check | show`` sub-commands (wired in :mod:`scenarios.cli`).
+Also the ``foma run | list | check | show`` sub-commands (wired in :mod:`scenarios.apps.cli`).
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from scenarios.compose import PATH_MARGIN_M, ClosedLoop, build_closed_loop, shimmy_check, simulate
-from scenarios.manoeuvres import build_path
-from scenarios.metrics import compute_metrics
-from scenarios.outputs import write_outputs
-from scenarios.resolve import Resolved, resolve
-from scenarios.schema import list_library, load_scenario
+from scenarios.runtime.compose import PATH_MARGIN_M, ClosedLoop, build_closed_loop, shimmy_check, simulate
+from scenarios.runtime.manoeuvres import build_path
+from scenarios.runtime.metrics import compute_metrics
+from scenarios.outputs.files import write_outputs
+from scenarios.runtime.resolve import Resolved, load_resolved
+from scenarios.runtime.schema import list_library, load_scenario
 
 #: acceptance thresholds of the flagship (issue 4)
 ACCEPT_HEADING_REDUCTION = 0.70
@@ -46,11 +46,6 @@ class RunResult:
 
     def by_name(self) -> dict[str, VariantResult]:
         return {v.name: v for v in self.variants}
-
-
-def load_resolved(name_or_path: str | Path) -> Resolved:
-    sc, path = load_scenario(name_or_path)
-    return resolve(sc, path)
 
 
 def run_resolved(res: Resolved) -> RunResult:
@@ -217,18 +212,18 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         print(format_acceptance(acc))
     print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
     if rrd or view:
-        from scenarios.loop import ALL_COLUMNS
-        from scenarios.recording import write_recording
+        from scenarios.runtime.loop import ALL_COLUMNS
+        from scenarios.outputs.recording import write_recording
 
         traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
         write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")
         print(f"wrote {target}/run.rrd")
     if report:
-        from scenarios.report import write_report
+        from scenarios.outputs.report import write_report
 
         print(f"wrote {write_report(target)}")
     if view:
-        from scenarios.recording import open_viewer
+        from scenarios.outputs.recording import open_viewer
 
         return open_viewer(target / "run.rrd")
     return 0
@@ -261,6 +256,6 @@ def cmd_show(scenario: str) -> int:
 
 
 def _plain(obj):
-    from scenarios.outputs import _clean
+    from scenarios.outputs.files import _clean
 
     return _clean(obj)

@@ -18,21 +18,21 @@ What it measures (printed, and written as JSON with ``--json FILE``):
   over every tick. Holding the loop's own discrete inputs isolates the integration and coupling error
   (the loop's RK4 sub-steps and its extrapolated aligning-moment hold) from branch flips of the
   controllers' limiters;
-- **python-control**: ``control.input_output_response`` on :func:`scenarios.nlsys.as_nlsys` of the
+- **python-control**: ``control.input_output_response`` on :func:`scenarios.runtime.nlsys.as_nlsys` of the
   flagship's ``foma_ff`` (SIL; the coupled plant of vehicle and steering) over a window from time zero
   to half a second after the shot (``--smoke``: 0.1 s), with the loop's held armature voltage and the
   recoil loads on a 0.1 ms grid as inputs (as ``tests/test_nlsys.py``; LSODA, rtol 1e-9, max step
   h/4). Reported: its wall time (the call only; building the inputs separately), the speed ratio
   (its wall / the loop's wall over the same simulated time) and the largest yaw-rate and road-wheel
   angle differences against the loop at the ticks of the window;
-- **HIL per-tick compute**: ``hil_broadside_demo`` ``foma_ff`` through :func:`hil.command.run_variant`
+- **HIL per-tick compute**: ``hil_broadside_demo`` ``foma_ff`` through :func:`scenarios.apps.hil.run_variant`
   with the emulated rig on the in-process ``virtual`` bus, unpaced (cycles back to back on tick time),
   gc frozen as in the real-time run, a few thousand cycles (``--smoke``: a few hundred). Per cycle:
   host (poll, receivers and decode, safety, ``loop_tick``, command encode, send), rig (poll, decode,
   rig step, encode, send) and the whole cycle; p50/p99/max on the wall clock and in thread CPU time
   (``time.thread_time_ns``: without the time other processes hold the core on a shared machine);
 - **sweep throughput**: an azimuth sweep of ``THROUGHPUT_RUNS`` ten-second ``foma_ff`` runs of the
-  flagship (the issue's 1 000; ``--smoke``: 4 one-second runs) through :func:`scenarios.sweep.run_sweep`
+  flagship (the issue's 1 000; ``--smoke``: 4 one-second runs) through :func:`scenarios.apps.sweep.run_sweep`
   with the local executor, runs per second including the workers' start-up and per-run builds.
 
 The paced 1 kHz figures (lateness, overruns) are those of ``foma hil`` itself (``hil/NOTES.md``). The
@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
-from scenarios.jit import njit
-from scenarios.parameters import ParameterError
+from scenarios.core.jit import njit
+from scenarios.core.parameters import ParameterError
 from steering import plant as SP
 from vehicle import model as VM
 
@@ -135,7 +135,7 @@ def radau_reference(closed, traces: np.ndarray, rtol: float = RADAU_RTOL, n_tick
     """
     from scipy.integrate import solve_ivp
 
-    from scenarios import loop as L
+    from scenarios.runtime import loop as L
     from steering import plant as SP
     from vehicle import model as VM
 
@@ -195,8 +195,8 @@ def nlsys_response(res, closed, traces: np.ndarray, n_ticks: int) -> dict[str, A
     """
     import control
 
-    from scenarios import loop as L
-    from scenarios.nlsys import as_nlsys, initial_state, loop_inputs
+    from scenarios.runtime import loop as L
+    from scenarios.runtime.nlsys import as_nlsys, initial_state, loop_inputs
 
     if closed.args[9] != L.ACTUATOR_SIL:
         raise ValueError("nlsys_response: a SIL variant (armature voltage input)")
@@ -252,11 +252,11 @@ def _fixed_work_reference(n: int) -> dict[str, Any]:
 def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
     """Unpaced per-cycle compute of ``foma hil`` (host, emulated rig, whole cycle) on the virtual bus.
 
-    ``between()``, if given, runs untimed before each cycle (:mod:`hil.gap_study`)."""
-    from hil.command import run_variant
+    ``between()``, if given, runs untimed before each cycle (:mod:`studies.gap_study`)."""
+    from scenarios.apps.hil import run_variant
     from hil.config import load_link_preset
-    from scenarios.compose import build_closed_loop
-    from scenarios.run import load_resolved
+    from scenarios.runtime.compose import build_closed_loop
+    from scenarios.runtime.resolve import load_resolved
 
     res = load_resolved(HIL_SCENARIO)
     cfg, _ = load_link_preset()
@@ -279,10 +279,10 @@ def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
 
 
 def _scenario(smoke: bool):
-    from scenarios.resolve import resolve
-    from scenarios.schema import parse_scenario, scenario_path
-    from scenarios.parameters import read_yaml_mapping
-    from scenarios.sweep import set_path
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import parse_scenario, scenario_path
+    from scenarios.core.parameters import read_yaml_mapping
+    from scenarios.apps.sweep import set_path
 
     path = scenario_path(FLAGSHIP).resolve()
     data = read_yaml_mapping(path)
@@ -295,8 +295,8 @@ def _scenario(smoke: bool):
 def _cold_compile_s() -> float | None:
     """Wall time of a first call of the loop in a fresh process with an empty numba cache."""
     code = ("import time; t0 = time.perf_counter()\n"
-            "from scenarios.run import load_resolved\n"
-            "from scenarios.compose import build_closed_loop, simulate, ClosedLoop\n"
+            "from scenarios.runtime.resolve import load_resolved\n"
+            "from scenarios.runtime.compose import build_closed_loop, simulate, ClosedLoop\n"
             f"res = load_resolved({FLAGSHIP!r}); cl = build_closed_loop(res, res.variants[0], {{}})\n"
             "t1 = time.perf_counter(); simulate(ClosedLoop(cl.variant, (0,) + cl.args[1:], 0))\n"
             "print(time.perf_counter() - t1)\n")
@@ -304,14 +304,14 @@ def _cold_compile_s() -> float | None:
         env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
         try:
             out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600,
-                                 cwd=str(Path(__file__).resolve().parent.parent), check=True)
+                                 cwd=str(Path(__file__).resolve().parents[2]), check=True)
         except (subprocess.SubprocessError, OSError):
             return None
     return float(out.stdout.strip().splitlines()[-1])
 
 
 def _throughput(data: dict, base_path: Path, smoke: bool, workers: int) -> dict[str, Any]:
-    from scenarios.sweep import Sweep, expand, run_sweep
+    from scenarios.apps.sweep import Sweep, expand, run_sweep
 
     runs = 4 if smoke else THROUGHPUT_RUNS
     variant = "driver_only" if smoke else "foma_ff"
@@ -337,8 +337,8 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
     import numba
     import scipy
 
-    from scenarios import loop as L
-    from scenarios.compose import ClosedLoop, build_closed_loop, simulate
+    from scenarios.runtime import loop as L
+    from scenarios.runtime.compose import ClosedLoop, build_closed_loop, simulate
 
     res, path, data = _scenario(smoke)
     duration = res.duration_s
@@ -494,8 +494,8 @@ def cmd_bench(json_path: str | None = None, smoke: bool = False, workers: int = 
     b = run_bench(smoke=smoke, workers=workers)
     print(format_bench(b))
     if json_path:
-        from scenarios.outputs import _clean
-        from scenarios.runfolder import atomic_output
+        from scenarios.outputs.files import _clean
+        from scenarios.outputs.runfolder import atomic_output
 
         target = Path(json_path)
         with atomic_output(target) as tmp:

@@ -3,7 +3,7 @@
 A run folder (issue 4) holds ``summary.json`` (the resolved scenario and the metrics
 of every variant) and ``traces/<variant>.csv`` with the columns of
 :data:`TRACE_COLUMNS` (SI, unit in the name). :func:`load_run` reads and checks both;
-every problem is a :class:`~scenarios.parameters.ParameterError` naming the file.
+every problem is a :class:`~scenarios.core.parameters.ParameterError` naming the file.
 
 :func:`derived_signals` adds what the plots need and the CSV does not carry
 (heading and lateral deviation from the driver's intended motion, when the
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.metrics import METRIC_NAMES
-from scenarios.parameters import ParameterError, read_csv_rows
+from scenarios.runtime.metrics import METRIC_NAMES
+from scenarios.core.parameters import ParameterError, read_csv_rows
 
 #: columns every ``traces/<variant>.csv`` must carry (issue 4)
 TRACE_COLUMNS: tuple[str, ...] = (

@@ -26,7 +26,7 @@ Step order of tick ``k`` (the only place it is written down)::
        times, stabilised turret at the stage's heading) evaluated at the stage times; stages 2-4
        compute derivatives only (:func:`vehicle.model.derivatives_into`: no aligning moments).
 
-Shots start on ticks (checked by :mod:`scenarios.resolve`), so no pulse edge falls inside a step.
+Shots start on ticks (checked by :mod:`scenarios.runtime.resolve`), so no pulse edge falls inside a step.
 Nothing is allocated inside the tick loop; all scratch arrays are created once per run
 (:func:`loop_workspace`). :func:`run_loop` is :func:`loop_start` then one :func:`loop_tick` per
 tick; the HIL host calls the same :func:`loop_tick` from its real-time loop (one model definition).
@@ -51,7 +51,7 @@ from foma_control.runtime import (
     reference_outputs,
     wrap,
 )
-from scenarios.jit import kernel, njit
+from scenarios.core.jit import kernel, njit
 from steering import plant as SP
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import rk4_hold

@@ -3,7 +3,7 @@
 A scenario file is plain YAML (no sources: the presets it names carry them). Unknown keys are
 rejected, numbers are strict (a quoted ``"40"`` is not a speed), and every error names the field
 path, e.g. ``manoeuvre.lane_change.offset_m: Input should be a valid number``. Human units appear
-only in field names that say so (``speed_km_h``, ``*_deg``, ``*_deg_s``); :mod:`scenarios.resolve`
+only in field names that say so (``speed_km_h``, ``*_deg``, ``*_deg_s``); :mod:`scenarios.runtime.resolve`
 converts them to SI once.
 """
 
@@ -16,10 +16,10 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from scenarios.parameters import ParameterError, read_yaml_mapping
+from scenarios.core.parameters import ParameterError, read_yaml_mapping
 
 SCHEMA_VERSION = 1
-LIBRARY_DIR = Path(__file__).resolve().parent / "library"
+LIBRARY_DIR = Path(__file__).resolve().parents[1] / "library"
 
 #: built-in variants: (feedback design, feedforward on, actuator or None = the scenario's).
 #: Feedback None: the design named by the FOMA preset's ``feedforward.feedback``.

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from scenarios.jit import kernel
-from scenarios.schema import ConstantRadius, DoubleLaneChange, LaneChange, SteerStep, Straight
+from scenarios.core.jit import kernel
+from scenarios.runtime.schema import ConstantRadius, DoubleLaneChange, LaneChange, SteerStep, Straight
 
 #: spacing of the path polyline (m): the chord error of a 10 m radius at 0.25 m is 0.8 mm
 PATH_SPACING_M = 0.25

@@ -14,9 +14,9 @@ The backend is chosen once per process (``FOMA_VECMATH``): ``auto`` (or unset) t
 the library has the three functions, the CPU has AVX2 and numba compiles for the host CPU with its own
 features (``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` unset: the caller must pass the four lanes in
 one ymm register, which needs AVX code) and the JIT is on; ``libm`` forces the scalar lanes;
-``libmvec`` requires the vector calls (a :class:`~scenarios.parameters.ParameterError` naming what is
+``libmvec`` requires the vector calls (a :class:`~scenarios.core.parameters.ParameterError` naming what is
 missing); any other value is refused. The choice is part of the numba cache key
-(:func:`scenarios.jit.source_digest`), since cached machine code embeds it.
+(:func:`scenarios.core.jit.source_digest`), since cached machine code embeds it.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from scenarios.parameters import ParameterError
+from scenarios.core.parameters import ParameterError
 
 _LANES = 4
 _SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("tanh", "exp", "log1p")}

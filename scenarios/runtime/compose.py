@@ -3,10 +3,10 @@
 :func:`build_closed_loop` wires, for one variant, the driver model, the reference model, the FOMA
 controller (feedback design, feedforward plan, limits), the actuator (``sil``: steering plant +
 SILS cascade; ``ideal``: commanded angle applied at once), the vehicle (one parameter set per road-
-friction segment) and the firing loads, into the argument tuple of :func:`scenarios.loop.run_loop`.
+friction segment) and the firing loads, into the argument tuple of :func:`scenarios.runtime.loop.run_loop`.
 It checks the wiring (shapes, finiteness, periods) before time zero. SIL and HIL differ
 only in the actuator built here: ``actuator="rig"`` (``foma hil``) wires the same loop with the
-road-wheel angle coming from the rig over CAN (:data:`scenarios.loop.ACTUATOR_RIG`); the FOMA's
+road-wheel angle coming from the rig over CAN (:data:`scenarios.runtime.loop.ACTUATOR_RIG`); the FOMA's
 design model of the actuator is then the SIL plant's (the rig emulates the same steering).
 """
 
@@ -26,11 +26,11 @@ from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward
 from foma_control.runtime import ControllerNumeric, ReferenceNumeric
 from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
-from scenarios import loop as L
-from scenarios.jit import njit
-from scenarios.manoeuvres import build_path, path_heading_at
-from scenarios.parameters import ParameterError
-from scenarios.resolve import Resolved, VariantDef
+from scenarios.runtime import loop as L
+from scenarios.core.jit import njit
+from scenarios.runtime.manoeuvres import build_path, path_heading_at
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.resolve import Resolved, VariantDef
 from steering import plant as SP
 from vehicle import model as VM
 
@@ -249,7 +249,7 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
 
 
 def simulate(closed: ClosedLoop) -> np.ndarray:
-    """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.loop.ALL_COLUMNS`)."""
+    """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.runtime.loop.ALL_COLUMNS`)."""
     traces = np.empty((closed.n_ticks + 1, L.N_COLUMNS))
     L.run_loop(*closed.args, traces)
     return traces

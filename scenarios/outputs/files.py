@@ -1,7 +1,7 @@
 """Run outputs: ``summary.json`` and ``traces/<variant>.csv``, written atomically.
 
 Everything is written into a fresh temporary folder next to the target; only when every file is
-complete is the folder moved into place (:func:`scenarios.runfolder.atomic_output`, which also moves
+complete is the folder moved into place (:func:`scenarios.outputs.runfolder.atomic_output`, which also moves
 an existing folder aside first). On any error the temporary folder is removed, so no half-written
 output directory is ever left behind.
 """
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.loop import TRACE_COLUMNS
-from scenarios.runfolder import atomic_output
+from scenarios.runtime.loop import TRACE_COLUMNS
+from scenarios.outputs.runfolder import atomic_output
 
 
 def _clean(obj: Any) -> Any:
@@ -36,7 +36,7 @@ def _clean(obj: Any) -> Any:
 
 
 def write_trace_csv(path: Path, traces: np.ndarray) -> None:
-    """The CSV columns of :data:`scenarios.loop.TRACE_COLUMNS` (the first columns of ``traces``)."""
+    """The CSV columns of :data:`scenarios.runtime.loop.TRACE_COLUMNS` (the first columns of ``traces``)."""
     data = traces[:, : len(TRACE_COLUMNS)]
     with path.open("w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(TRACE_COLUMNS) + "\n")

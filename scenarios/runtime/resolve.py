@@ -28,15 +28,16 @@ from foma_control.params import (
     load_foma_preset,
     with_overrides,
 )
-from scenarios.numerics import aligning_stiffness_of, plant_substep_bound
-from scenarios.parameters import ParameterError
-from scenarios.schema import (
+from steering.numerics import aligning_stiffness_of, plant_substep_bound
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.schema import (
     BUILTIN_VARIANTS,
     FixedTurret,
     Scenario,
     ScheduledTurret,
     StabilisedTurret,
     SteerStep,
+    load_scenario,
 )
 
 #: relative tolerance for "is a whole multiple": far above float round-off of decimal periods
@@ -44,7 +45,7 @@ from scenarios.schema import (
 MULTIPLE_RTOL = 1e-9
 
 #: the largest plant sub-step is derived per scenario from the plant's fastest mode
-#: (:func:`scenarios.numerics.plant_substep_bound`: 0.75 x 2.78 / max |lambda|, at rest and loaded)
+#: (:func:`steering.numerics.plant_substep_bound`: 0.75 x 2.78 / max |lambda|, at rest and loaded)
 
 
 def deg(value: float) -> float:
@@ -288,3 +289,9 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,
         settling_band_rad_s=deg(sc.metrics.yaw_rate_settling_band_deg_s),
     )
+
+
+def load_resolved(name_or_path: str | Path) -> Resolved:
+    """Load (bundled name or file path), validate and resolve a scenario."""
+    sc, path = load_scenario(name_or_path)
+    return resolve(sc, path)

@@ -1,6 +1,6 @@
 """``foma tune SWEEP.yaml --out PRESET.yaml``: tune a FOMA controller's design knobs over a sweep's cases.
 
-**Cases** are the runs of the sweep file (:func:`scenarios.sweep.expand`: base scenario, overrides,
+**Cases** are the runs of the sweep file (:func:`scenarios.apps.sweep.expand`: base scenario, overrides,
 grid or sampled parameters). Each case runs two variants only: ``driver_only``, once, as the
 baseline, and the tuned variant (``--variant`` or ``tune.variant``: a built-in variant or one the
 base scenario defines) at every candidate, the candidate applied as ``controllers.overrides``.
@@ -25,7 +25,7 @@ section's parameters (they are the knobs of its variant) for the other variant's
     J = (1/N) sum_c  w_psi psi_c/psi0_c + w_y y_c/y0_c + w_d d_c/d_lim + w_r r_c/r_lim
 
 ``psi`` peak heading deviation (rad) and ``y`` peak lateral deviation (m) of the tuned variant over
-the metrics window (:mod:`scenarios.metrics`), each divided by the same metric of ``driver_only`` in
+the metrics window (:mod:`scenarios.runtime.metrics`), each divided by the same metric of ``driver_only`` in
 the same case (1 = as bad as no FOMA); ``d`` peak correction (rad) and ``r`` peak correction rate
 (rad/s), divided by the preset's correction limits (0..1): the penalty on correction effort.
 Weights ``tune.cost``: heading 1, lateral 1, correction 0.2 (a correction that uses the whole
@@ -43,12 +43,12 @@ digits (the values written) and a repeated candidate is looked up, not re-run; t
 best candidate evaluated, so J(tuned) <= J(start). Every method is deterministic for a fixed
 ``seed`` (the simulations are: their noise is seeded by the scenario). The cases of one evaluation
 run in parallel on one executor kept for the whole tuning (:class:`CaseRunner`), as in ``foma sweep``:
-``--executor local`` (default; a process pool, :func:`scenarios.sweep.local_pool`; ``--workers``,
+``--executor local`` (default; a process pool, :func:`scenarios.apps.sweep.local_pool`; ``--workers``,
 default min(CPUs, cases), 1 or 0 runs in this process) or ``--executor dask`` (``--scheduler
 ADDRESS`` of an existing cluster whose workers have foma installed, else a ``LocalCluster`` of
 ``--workers`` processes on 127.0.0.1). Every executor runs the same function on the same inputs and
 the optimiser gets the costs in case order, so the preset and the history do not depend on it, as
-long as every worker has the same vector-math backend (:mod:`scenarios.vecmath`: a worker without
+long as every worker has the same vector-math backend (:mod:`scenarios.core.vecmath`: a worker without
 libmvec or with another ``FOMA_VECMATH`` differs in round-off, chaotic cases more).
 
 **Output**: ``PRESET.yaml``, a complete FOMA preset, every field ``{value, source}``: the tuned ones
@@ -81,9 +81,9 @@ import yaml
 from pydantic import ValidationError
 
 from foma_control.params import PRESET_FILE_SUFFIXES, FomaParams, with_overrides
-from scenarios.metrics import METRIC_NAMES
-from scenarios.parameters import ParameterError
-from scenarios.sweep import (
+from scenarios.runtime.metrics import METRIC_NAMES
+from scenarios.core.parameters import ParameterError
+from scenarios.apps.sweep import (
     Plan,
     TuneCost,
     TuneParameter,
@@ -131,7 +131,7 @@ def case_cost(metrics: dict[str, Any], baseline: dict[str, Any], angle_limit_rad
               weights: TuneCost) -> tuple[float, dict[str, float]]:
     """J_c of one case (see the module docstring) and its four weighted terms.
 
-    ``metrics``/``baseline``: metrics of the tuned variant / of driver_only (:mod:`scenarios.metrics`);
+    ``metrics``/``baseline``: metrics of the tuned variant / of driver_only (:mod:`scenarios.runtime.metrics`);
     a missing or non-finite metric of the tuned variant gives :data:`FAILED_CASE_COST`.
     """
     keys = ("peak_heading_dev_rad", "peak_lateral_dev_m", "peak_correction_rad", "peak_correction_rate_rad_s")
@@ -315,7 +315,7 @@ class TuneProblem:
 def _variant_item(name: str, scenario: dict[str, Any], where: str) -> str | dict[str, Any]:
     import difflib
 
-    from scenarios.schema import BUILTIN_VARIANTS
+    from scenarios.runtime.schema import BUILTIN_VARIANTS
 
     custom = {v["name"]: v for v in scenario["variants"] if isinstance(v, dict)}
     if name in custom:
@@ -342,8 +342,8 @@ def case_scenario(scenario: dict[str, Any], variant_item: str | dict[str, Any],
 def load_problem(sweep_file: str, variant: str | None = None, method: str | None = None, maxiter: int | None = None,
                  max_evaluations: int | None = None, seed: int | None = None) -> TuneProblem:
     """Read and check the sweep and its tune section (arguments not None replace the section's values)."""
-    from scenarios.resolve import resolve
-    from scenarios.schema import parse_scenario
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import parse_scenario
 
     sweep, path = load_sweep(sweep_file)
     in_file = sweep.tune or TuneSection()
@@ -387,9 +387,9 @@ class CaseRunner:
     """Runs one batch of case scenarios (results in order) on an executor kept for the whole tuning.
 
     ``executor="local"``: in this process (``workers`` 0 or 1) or on a persistent local process
-    pool (:func:`scenarios.sweep.local_pool`); ``"dask"``: on a ``distributed`` client
-    (:func:`scenarios.sweep.dask_client`: the cluster at ``scheduler``, else a LocalCluster of
-    ``workers`` processes). Every executor runs :func:`scenarios.sweep.run_task` on the same inputs.
+    pool (:func:`scenarios.apps.sweep.local_pool`); ``"dask"``: on a ``distributed`` client
+    (:func:`scenarios.apps.sweep.dask_client`: the cluster at ``scheduler``, else a LocalCluster of
+    ``workers`` processes). Every executor runs :func:`scenarios.apps.sweep.run_task` on the same inputs.
     """
 
     def __init__(self, plan: Plan, workers: int, executor: str = "local", scheduler: str | None = None) -> None:
@@ -581,7 +581,7 @@ def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None,
     ``executor`` ``local`` or ``dask``, ``scheduler`` a Dask address (only with ``dask``; default: a
     LocalCluster of ``workers`` processes on 127.0.0.1).
     """
-    from scenarios.runfolder import atomic_output
+    from scenarios.outputs.runfolder import atomic_output
 
     out_path = Path(out)
     if not out.endswith(PRESET_FILE_SUFFIXES):

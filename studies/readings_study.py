@@ -2,7 +2,7 @@
 
 Prints, per reading and rig variant: SILS amplitude error / delay at 0.5 Hz, the HILS step
 metrics with FC, the fraction of ticks at the supply rail and the RMS error without / with FC.
-Run: ``.venv/bin/python -m steering.readings_study`` (about 2 min on one core).
+Run: ``.venv/bin/python -m studies.readings_study`` (about 2 min on one core).
 """
 
 from __future__ import annotations

@@ -23,9 +23,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from scenarios.metrics import METRIC_NAMES
-from scenarios.parameters import ParameterError
-from scenarios.runfolder import (
+from scenarios.runtime.metrics import METRIC_NAMES
+from scenarios.core.parameters import ParameterError
+from scenarios.outputs.runfolder import (
     BASELINE,
     RunData,
     atomic_output,

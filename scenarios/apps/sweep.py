@@ -14,9 +14,9 @@ segment indexes a list). The runs are
 For sampling, ``low``/``high`` give a continuous uniform range (``integer: true`` rounds it) and
 ``values``/``linspace`` a discrete set drawn with equal probability. The same seed gives the same
 runs. An optional ``tune`` section (:class:`TuneSection`) is read only by ``foma tune``
-(:mod:`scenarios.tune`), which tunes a controller over the sweep's runs; ``foma sweep`` ignores it.
+(:mod:`scenarios.apps.tune`), which tunes a controller over the sweep's runs; ``foma sweep`` ignores it.
 
-Every run executes every variant of its scenario through :func:`scenarios.run.run_resolved` (the
+Every run executes every variant of its scenario through :func:`scenarios.apps.run.run_resolved` (the
 same code and metrics as ``foma run``). Its **run id** is a SHA-256 over the validated scenario
 (every default filled in), the bytes of the recoil table and of the preset files (``*.yaml`` driver
 or controller presets) it names, and the bytes of every preset data file of the project: the same
@@ -58,12 +58,12 @@ from typing import Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from scenarios.metrics import METRIC_NAMES
-from scenarios.parameters import ParameterError, read_yaml_mapping
-from scenarios.schema import field_vocabulary
+from scenarios.runtime.metrics import METRIC_NAMES
+from scenarios.core.parameters import ParameterError, read_yaml_mapping
+from scenarios.runtime.schema import field_vocabulary
 
 SWEEP_SCHEMA_VERSION = 1
-SWEEP_LIBRARY_DIR = Path(__file__).resolve().parent / "library" / "sweeps"
+SWEEP_LIBRARY_DIR = Path(__file__).resolve().parents[1] / "library" / "sweeps"
 RESULTS_FILE = "results.parquet"
 #: where runs execute (``--executor``)
 EXECUTORS = ("local", "dask")
@@ -155,7 +155,7 @@ class TuneParameter(_Strict):
 
 
 class TuneCost(_Strict):
-    """Weights of the ``foma tune`` cost (see :mod:`scenarios.tune`); dimensionless, >= 0."""
+    """Weights of the ``foma tune`` cost (see :mod:`scenarios.apps.tune`); dimensionless, >= 0."""
 
     heading: float = Field(default=1.0, ge=0, le=1000)
     lateral: float = Field(default=1.0, ge=0, le=1000)
@@ -318,7 +318,7 @@ def load_sweep(path: str | Path) -> tuple[Sweep, Path]:
 
 
 def _base_path(sweep: Sweep, sweep_path: Path) -> Path:
-    from scenarios.schema import scenario_path
+    from scenarios.runtime.schema import scenario_path
 
     rel = sweep_path.parent / sweep.base
     if rel.is_file():
@@ -368,7 +368,7 @@ def data_digest() -> str:
     """SHA-256 over every preset/table file of the packages a scenario names presets from."""
     global _DATA_DIGEST
     if _DATA_DIGEST is None:
-        root = Path(__file__).resolve().parent.parent
+        root = Path(__file__).resolve().parents[2]
         h = hashlib.sha256()
         for pkg in _DATA_PACKAGES:
             for f in sorted((root / pkg).rglob("*")):
@@ -410,7 +410,7 @@ def _describe(paths: Iterable[str], values: Iterable[Any]) -> str:
 
 def expand(sweep: Sweep, sweep_path: Path) -> Plan:
     """Every run of the sweep, each validated as a scenario (the first failure is a one-line error)."""
-    from scenarios.schema import DEFAULT_VARIANTS, parse_scenario
+    from scenarios.runtime.schema import DEFAULT_VARIANTS, parse_scenario
 
     base_path = _base_path(sweep, sweep_path)
     base = read_yaml_mapping(base_path)
@@ -452,9 +452,9 @@ def _task(plan: Plan, spec: RunSpec) -> dict[str, Any]:
 
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
     """Run every variant of one sweep run (picklable; the same function for every executor)."""
-    from scenarios.resolve import resolve
-    from scenarios.run import run_resolved
-    from scenarios.schema import parse_scenario
+    from scenarios.runtime.resolve import resolve
+    from scenarios.apps.run import run_resolved
+    from scenarios.runtime.schema import parse_scenario
 
     t0 = time.perf_counter()
     out: dict[str, Any] = {"run_id": task["run_id"], "index": task["index"], "error": None, "metrics": {}}
@@ -487,9 +487,9 @@ def _worker_init(warm_task: dict[str, Any] | None) -> None:
         os.environ.setdefault(k, v)
     if warm_task is None:
         return
-    from scenarios.compose import ClosedLoop, build_closed_loop, simulate
-    from scenarios.resolve import resolve
-    from scenarios.schema import parse_scenario
+    from scenarios.runtime.compose import ClosedLoop, build_closed_loop, simulate
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import parse_scenario
 
     try:
         res = resolve(parse_scenario(warm_task["scenario"], warm_task["source"]), Path(warm_task["source"]))
@@ -603,7 +603,7 @@ def _iter_dask(client, tasks: list[dict[str, Any]]) -> Iterator[dict[str, Any]]:
 # ------------------------------------------------------------------------------- table
 
 def _source_digest() -> str:
-    from scenarios.jit import source_digest
+    from scenarios.core.jit import source_digest
 
     return source_digest()
 
@@ -851,7 +851,7 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from scenarios.runfolder import atomic_output, variant_colour_mpl
+    from scenarios.outputs.runfolder import atomic_output, variant_colour_mpl
 
     ok = [r for r in rows if r.get("error") is None]
     if not ok:
@@ -912,8 +912,8 @@ def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, sch
     if not plan.runs:
         raise ParameterError(f"{sweep_file}: the sweep has no runs")
     # resolve the first run here, so preset and timing errors are one line before any worker starts
-    from scenarios.resolve import resolve
-    from scenarios.schema import parse_scenario
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import parse_scenario
 
     first = plan.runs[0]
     try:

@@ -51,7 +51,7 @@ from hil.realtime import (
     run_paced,
 )
 from hil.transport import Port, open_bus, parse_bus_spec
-from scenarios.parameters import ParameterError
+from scenarios.core.parameters import ParameterError
 
 EXIT_OK = 0
 EXIT_ABORTED = 3
@@ -69,7 +69,7 @@ def _run_unpaced(host_half, rig_half, n_cycles: int, done, between=None) -> dict
     Per cycle, the host half (poll, :meth:`HilHost.cycle`, send) and the rig half (poll, rig tick,
     send) are timed on the wall clock (``perf_counter_ns``) and in this thread's CPU time
     (``thread_time_ns``: without the time other processes hold the core). Returns ns arrays.
-    ``between()``, if given, runs untimed before each cycle (``hil.gap_study``: what a paced loop's
+    ``between()``, if given, runs untimed before each cycle (``studies.gap_study``: what a paced loop's
     wait does to the next cycle).
     """
     wall = np.zeros((n_cycles, 2), dtype=np.int64)
@@ -139,7 +139,7 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
     budget = cfg.rx_budget_frames_per_cycle
     dt = cfg.cycle_time_s
     t0 = [None]
-    from scenarios.loop import TRACE_COLUMNS
+    from scenarios.runtime.loop import TRACE_COLUMNS
 
     n_trace = len(TRACE_COLUMNS)
 
@@ -246,7 +246,7 @@ def run_variant(res, closed, cfg, bus: str, rig_kind: str, faults: list, lockste
 
 def _metrics(tr: np.ndarray, res) -> dict[str, Any]:
     """The metrics of ``foma run``; those of the window after the shot are NaN if the run ended before it."""
-    from scenarios.metrics import compute_metrics, window_start_tick
+    from scenarios.runtime.metrics import compute_metrics, window_start_tick
 
     shot = float(res.shot_times_s[0])
     lead = res.foma.feedforward.lead_s
@@ -258,7 +258,7 @@ def _metrics(tr: np.ndarray, res) -> dict[str, Any]:
 
 
 def yaw_rms_difference(hil: np.ndarray, sil: np.ndarray) -> float:
-    from scenarios.loop import COL
+    from scenarios.runtime.loop import COL
 
     n = min(len(hil), len(sil))
     d = hil[:n, COL["yaw_rate_rad_s"]] - sil[:n, COL["yaw_rate_rad_s"]]
@@ -272,12 +272,12 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
             spin_s: float = DEFAULT_SPIN_S) -> int:
     """``foma hil`` (see the module docstring); returns the exit status.
 
-    ``rig_setup`` replaces the emulated bench's plant, cascade and sensors (:mod:`hil.rig_study`).
+    ``rig_setup`` replaces the emulated bench's plant, cascade and sensors (:mod:`studies.rig_study`).
     """
-    from scenarios.compose import build_closed_loop, simulate
-    from scenarios.outputs import write_outputs
-    from scenarios.run import RunResult, VariantResult, acceptance, format_table, limit_checks, load_resolved, \
-        reduction, summary_dict
+    from scenarios.runtime.compose import build_closed_loop, simulate
+    from scenarios.outputs.files import write_outputs
+    from scenarios.apps.run import RunResult, VariantResult, acceptance, format_table, limit_checks, reduction, summary_dict
+    from scenarios.runtime.resolve import load_resolved
 
     if rig not in (*EMULATED_RIGS, "none"):
         raise ParameterError(f"rig: must be one of {', '.join((*EMULATED_RIGS, 'none'))}, got {rig!r}")
@@ -305,7 +305,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
         stop["signal"] = signal.Signals(signum).name
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    from scenarios.loop import COL, N_COLUMNS
+    from scenarios.runtime.loop import COL, N_COLUMNS
 
     hil_results, sil_results, timing, hil_info = [], [], {}, {}
     aborted = None
@@ -321,7 +321,7 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
         for v in variants:
             sink = None
             if rec is not None:
-                from scenarios.recording import LiveSink
+                from scenarios.outputs.recording import LiveSink
 
                 sink = LiveSink(rec, v.name, base_step_s=res.base_step_s, variant_order=[x.name for x in variants])
             sil_closed = build_closed_loop(res, v, cache)
@@ -413,14 +413,14 @@ def run_hil(scenario: str, bus: str, rig: str = "emulated", out: str | None = No
         print(f"  timing {name}: {extra}round trip p50 {p50} ms p99 {p99} ms, frames sent {b['frames_sent']} "
               f"received {b['frames_received']} rejected {b['rejected']}", file=stream)
     if rrd or live:
-        from scenarios.loop import ALL_COLUMNS
-        from scenarios.recording import write_recording
+        from scenarios.runtime.loop import ALL_COLUMNS
+        from scenarios.outputs.recording import write_recording
 
         traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in hil_results}
         write_recording(traces=traces, summary=summary, out=target / "run.rrd")
         print(f"wrote {target}/run.rrd", file=stream)
     if report:
-        from scenarios.report import write_report
+        from scenarios.outputs.report import write_report
 
         print(f"wrote {write_report(target)}", file=stream)
     print(f"wrote {target}/summary.json and {len(hil_results)} trace file(s) in {target}/traces", file=stream)

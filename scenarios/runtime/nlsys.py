@@ -16,8 +16,8 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from scenarios import loop as L
-from scenarios.jit import njit
+from scenarios.runtime import loop as L
+from scenarios.core.jit import njit
 from steering import plant as SP
 from vehicle import model as VM
 
@@ -45,7 +45,7 @@ def coupled_derivatives(y, u, sil, p, sp, aligning_index, uv, yv, us, dy):
 
 
 def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
-    """The coupled plant of a built closed loop (:func:`scenarios.compose.build_closed_loop`)."""
+    """The coupled plant of a built closed loop (:func:`scenarios.runtime.compose.build_closed_loop`)."""
     (_, _, _, _, _, _, vps, _, xv0, kind, sp, _, xs0, ai, *_rest) = closed.args
     if kind == L.ACTUATOR_RIG:
         raise ValueError("as_nlsys: a rig closed loop has no plant on the host")

@@ -1,7 +1,7 @@
 """The ``foma`` command line.
 
 Every sub-command is a small function that takes the parsed arguments and returns
-an exit status. Input errors (:class:`~scenarios.parameters.ParameterError` and
+an exit status. Input errors (:class:`~scenarios.core.parameters.ParameterError` and
 :class:`CommandError`) become one line on stderr and exit status 2, never a
 traceback. Heavy modules are imported inside the sub-commands so ``foma --help``
 stays fast.
@@ -13,7 +13,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from scenarios.parameters import ParameterError
+from scenarios.core.parameters import ParameterError
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -31,38 +31,38 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from scenarios.report import write_report
+    from scenarios.outputs.report import write_report
 
     print(write_report(args.dir))
     return EXIT_OK
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from scenarios.recording import open_viewer
+    from scenarios.outputs.recording import open_viewer
 
     return open_viewer(args.path)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from scenarios.run import cmd_run
+    from scenarios.apps.run import cmd_run
 
     return cmd_run(args.scenario, args.out, rrd=not args.no_rrd, view=args.view, report=args.report)
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from scenarios.run import cmd_list
+    from scenarios.apps.run import cmd_list
 
     return cmd_list()
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from scenarios.run import cmd_check
+    from scenarios.apps.run import cmd_check
 
     return cmd_check(args.scenario)
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from scenarios.run import cmd_show
+    from scenarios.apps.run import cmd_show
 
     return cmd_show(args.scenario)
 
@@ -86,13 +86,13 @@ def _add_scenario_commands(sub) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from scenarios.sweep import cmd_sweep
+    from scenarios.apps.sweep import cmd_sweep
 
     return cmd_sweep(args.sweep, args.out, args.workers, args.executor, args.scheduler)
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from scenarios.tune import cmd_tune
+    from scenarios.apps.tune import cmd_tune
 
     return cmd_tune(args.sweep, args.out, variant=args.variant, method=args.method, maxiter=args.maxiter,
                     max_evaluations=args.max_evaluations, seed=args.seed, workers=args.workers,
@@ -100,7 +100,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from scenarios.bench import cmd_bench
+    from scenarios.apps.bench import cmd_bench
 
     return cmd_bench(json_path=args.json, smoke=args.smoke, workers=args.workers)
 
@@ -134,7 +134,7 @@ def _add_sweep_bench_commands(sub) -> None:
 
 
 def _cmd_hil(args: argparse.Namespace) -> int:
-    from hil.command import run_hil
+    from scenarios.apps.hil import run_hil
 
     return run_hil(args.scenario, args.bus, rig=args.rig, out=args.out, duration_s=args.duration,
                    faults=args.fault, live=args.live, lockstep=args.lockstep, rrd=not args.no_rrd, report=args.report,

@@ -1,0 +1,1 @@
+"""Applications: the ``foma`` command line and its commands (run, sweep, tune, bench, hil, validate)."""

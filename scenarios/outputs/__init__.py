@@ -1,0 +1,1 @@
+"""Outputs of a run: summary and trace files, run folders, Rerun recordings, the HTML report."""

@@ -1,0 +1,129 @@
+"""The layer contract, read from the sources' import statements (AST, nothing is imported).
+
+Layers, lowest first; a module may import its own layer and the layers below it, never above:
+
+0. ``scenarios.core``: numba entry point, vector math, sourced-parameter loader (nothing else of ours);
+1. ``firing``; 2. ``vehicle``; 3. ``steering``; 4. ``foma_control`` (physics, downwards only);
+5. ``scenarios.runtime``: schema, resolution, composition root, compiled loop, metrics;
+6. ``hil``: hardware in the loop over CAN (runs the runtime's loop on a real-time host);
+7. ``scenarios.outputs``: run files, run folders, Rerun recordings, report;
+8. ``scenarios.apps``: the command line and its commands.
+
+Imports inside a function count as well (a lazy import is still a dependency). Module-level
+imports must also form no cycle.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+LAYERS = ("scenarios.core", "firing", "vehicle", "steering", "foma_control", "scenarios.runtime", "hil",
+          "scenarios.outputs", "scenarios.apps")
+PACKAGES = ("scenarios", "firing", "vehicle", "steering", "foma_control", "hil")
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def project_modules() -> dict[str, Path]:
+    return {module_name(p): p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))}
+
+
+def layer_of(module: str) -> int | None:
+    """Index in :data:`LAYERS` (the longest matching prefix), None for the bare ``scenarios`` package."""
+    best = None
+    for i, prefix in enumerate(LAYERS):
+        if module == prefix or module.startswith(prefix + "."):
+            if best is None or len(prefix) > len(LAYERS[best]):
+                best = i
+    return best
+
+
+def imports_of(path: Path, modules: dict[str, Path], top_level_only: bool = False) -> set[str]:
+    """Project modules that ``path`` imports (``from a.b import c`` names a.b.c when that is a module)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    found: set[str] = set()
+    for node in nodes:
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            # ``from pkg import mod`` depends on pkg.mod; on pkg (its __init__) only for names that are not modules
+            subs = [f"{node.module}.{a.name}" for a in node.names]
+            names = subs + ([node.module] if any(s not in modules for s in subs) else [])
+        for name in names:
+            parts = name.split(".")
+            for i in range(len(parts), 0, -1):
+                candidate = ".".join(parts[:i])
+                if candidate in modules:
+                    found.add(candidate)
+                    break
+    if path.is_relative_to(ROOT):
+        found.discard(module_name(path))
+    return found
+
+
+MODULES = project_modules()
+
+
+def test_every_module_has_a_layer():
+    unplaced = [m for m in MODULES if layer_of(m) is None and m != "scenarios"]
+    assert not unplaced, f"modules outside every layer: {unplaced}"
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_imports_run_downwards(module):
+    own = layer_of(module)
+    if own is None:
+        return
+    upward = sorted(dep for dep in imports_of(MODULES[module], MODULES)
+                    if (layer_of(dep) or 0) > own)
+    assert not upward, f"{module} (layer {LAYERS[own]}) imports from higher layers: {upward}"
+
+
+def test_foundation_imports_nothing_else_of_the_project():
+    for module, path in MODULES.items():
+        if layer_of(module) == 0:
+            deps = {d for d in imports_of(path, MODULES) if d != "scenarios"}
+            outside = sorted(d for d in deps if layer_of(d) != 0)
+            assert not outside, f"{module} imports {outside}"
+
+
+def test_no_import_cycles():
+    graph = {m: imports_of(p, MODULES, top_level_only=True) for m, p in MODULES.items()}
+    state: dict[str, int] = {}
+    cycles: list[list[str]] = []
+
+    def visit(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        stack.append(node)
+        for dep in sorted(graph.get(node, ())):
+            if state.get(dep) == 1:
+                cycles.append(stack[stack.index(dep):] + [dep])
+            elif dep not in state:
+                visit(dep, stack)
+        stack.pop()
+        state[node] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [])
+    assert not cycles, f"import cycles: {cycles}"
+
+
+def test_the_contract_sees_a_violation(tmp_path):
+    """The checker itself: an upward import in a foundation module is found."""
+    fake = {"scenarios.core.a": tmp_path / "a.py", "scenarios.apps.b": tmp_path / "b.py"}
+    fake["scenarios.core.a"].write_text("def f():\n    from scenarios.apps.b import g\n")
+    deps = imports_of(fake["scenarios.core.a"], fake)
+    assert deps == {"scenarios.apps.b"}
+    assert layer_of("scenarios.apps.b") > layer_of("scenarios.core.a")
