@@ -58,12 +58,12 @@ class ControllerNumeric(NamedTuple):
 
 
 @kernel
-def reference_outputs(xr, kin, rn, driver_angle):
-    """(lateral velocity, yaw rate, heading, wheel angle) of the reference at the current tick."""
+def reference_outputs(xr, rn, driver_angle):
+    """(lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]) of the reference at the current tick."""
     v = xr[rn.lateral_velocity_index]
     r = xr[rn.yaw_rate_index]
     wheel = driver_angle if rn.wheel_index < 0 else xr[rn.wheel_index]
-    return v, r, kin[R_HEADING], wheel
+    return v, r, wheel
 
 
 @kernel

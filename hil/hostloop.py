@@ -134,8 +134,8 @@ def host_cycle(k, t, n_frames, hc, hcp, io, ids, lens, words, hl, hlp, sent_at, 
                cmd_layout, fb_layout, st_layout, tick_args):
     """Host cycle ``k`` at link time ``t`` [s] with ``n_frames`` staged frames (module docstring, steps 1-4).
 
-    ``tick_args``: the arguments of :func:`scenarios.runtime.loop.loop_tick` after ``k`` (``io`` is the
-    workspace's port array). Returns the command payload (uint64).
+    ``tick_args``: the arguments of :func:`scenarios.runtime.loop.loop_tick` after ``k``: (loop, workspace,
+    traces); ``io`` is the workspace's port array. Returns the command payload (uint64).
     """
     link_receive(t, n_frames, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout)
     receiver_update(t, rx, rxp)
@@ -167,9 +167,9 @@ class HilHost:
 
     def __init__(self, closed, cfg: LinkConfig, ramp_s: float = DEFAULT_RAMP_S,
                  startup_cycles: int = DEFAULT_STARTUP_CYCLES) -> None:
-        (n, h, dd, df, da, nsub, vps, fticks, xv0, kind, sp, sc, xs0, ai,
-         recoil, turret, dn, rn, cn, noise) = closed.args
-        if kind != L.ACTUATOR_RIG:
+        loop = closed.loop
+        n, h = loop.n_ticks, loop.step_s
+        if loop.actuator_kind != L.ACTUATOR_RIG:
             raise ValueError("HilHost needs a closed loop built with actuator='rig'")
         if abs(h - cfg.cycle_time_s) > 1e-12:
             from scenarios.core.parameters import ParameterError
@@ -179,10 +179,9 @@ class HilHost:
         self.cfg = cfg
         self.n_ticks = int(n)
         self.h = float(h)
-        self._tick_args = (n, h, dd, df, da, nsub, vps, fticks, kind, sp, sc, ai, recoil, turret, dn, rn, cn, noise)
-        self.ws = L.loop_workspace(xv0, xs0, dn, rn, cn)
-        L.loop_start(kind, sc, self.ws)
-        self.io = self.ws[-1]
+        self.ws = L.loop_workspace(loop)
+        L.loop_start(loop, self.ws)
+        self.io = self.ws.io
         self.traces = np.full((self.n_ticks + 1, L.N_COLUMNS), np.nan)
         self.link = HostLink(cfg, max_samples=self.n_ticks + 1)
         self.ramp_ticks = max(1, round(ramp_s / self.h))
@@ -198,7 +197,7 @@ class HilHost:
         self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.hc, self.hcp, self.io, st.ids, st.lens, st.words,
                                     link.hl, link.hlp, link.sent_at, link.latency_s, rx.rx, rx.rxp,
                                     codec.layout_command, codec.layout_feedback, codec.layout_status,
-                                    (*self._tick_args, self.ws, self.traces))
+                                    (loop, self.ws, self.traces))
 
     @staticmethod
     def warm_up(closed, cfg: LinkConfig) -> None:

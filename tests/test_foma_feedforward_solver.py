@@ -38,7 +38,7 @@ def test_plan_matches_the_dense_least_squares(monkeypatch, variant):
     new = build_closed_loop(res, v, {})
     monkeypatch.setattr(F, "_solve_normal_equations", _lstsq)
     old = build_closed_loop(res, v, {})
-    f_new, f_old = new.args[18].feedforward_rad, old.args[18].feedforward_rad
+    f_new, f_old = new.loop.controller.feedforward_rad, old.loop.controller.feedforward_rad
     scale = np.abs(f_old).max()
     assert scale > 1e-3
     assert np.abs(f_new - f_old).max() <= REL_TOL * scale

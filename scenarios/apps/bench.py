@@ -8,12 +8,10 @@ What it measures (printed, and written as JSON with ``--json FILE``):
   wall time, and the closed-loop build time (composition root: designs, feedforward plan) separately;
 - **compilation**: the first call of the loop in this process (a numba cache load when the cache
   is warm) and, except in ``--smoke``, a cold compilation in a subprocess with an empty cache;
-- **Radau reference**: the same coupled continuous equations (vehicle :func:`vehicle.model.
-  evaluate_into` + steering plant :func:`steering.plant.derivatives_into`, recoil loads at the exact
-  time, the aligning moment fed back continuously) advanced by ``scipy.integrate.solve_ivp``
-  (Radau, rtol 1e-10) tick by tick with the discrete inputs held as the fast loop computed them
-  (armature voltage for the SIL actuator, road-wheel command for the ideal one), as
-  :func:`steering.convergence.radau_replay` does for the plant alone. Reported: its wall time, the
+- **Radau reference** (:func:`scenarios.runtime.radau.radau_reference`): the coupled continuous
+  equations of :mod:`scenarios.runtime.coupling` (recoil loads at the exact time, the aligning
+  moment fed back continuously) advanced by ``scipy.integrate.solve_ivp`` (Radau, rtol 1e-10) tick
+  by tick with the discrete inputs held as the fast loop computed them. Reported: its wall time, the
   speed ratio (Radau wall / loop wall) and the largest difference in yaw rate and road-wheel angle
   over every tick. Holding the loop's own discrete inputs isolates the integration and coupling error
   (the loop's RK4 sub-steps and its extrapolated aligning-moment hold) from branch flips of the
@@ -54,14 +52,10 @@ from typing import Any
 
 import numpy as np
 
-from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
-from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
-from steering import plant as SP
-from vehicle import model as VM
+from scenarios.runtime.radau import RADAU_RTOL, radau_reference
 
 FLAGSHIP = "broadside_105mm_8x8"
-RADAU_RTOL = 1e-10
 SMOKE_OVERRIDES = {"duration_s": 1.0, "firing.events.0.time_s": 0.5}
 #: Radau window in --smoke (s): the SIL reference costs about 30 s of wall per simulated second
 SMOKE_RADAU_WINDOW_S = 0.1
@@ -79,113 +73,6 @@ HIL_CYCLES = 3000
 SMOKE_HIL_CYCLES = 300
 
 
-@njit
-def coupled_rhs(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, dy):
-    """d/dt of [vehicle state, steering plant state (SIL only)] with the discrete inputs held."""
-    nv = VM.N_STATES
-    xv = y[:nv]
-    firing_loads_into(t, xv[VM.HEADING], recoil, turret, loads)
-    uv[VM.DISTURBANCE_FX] = loads[FX]
-    uv[VM.DISTURBANCE_FY] = loads[FY]
-    uv[VM.DISTURBANCE_MX] = loads[MX]
-    uv[VM.DISTURBANCE_MZ] = loads[MZ]
-    uv[VM.ROAD_WHEEL_ANGLE] = y[nv + SP.X_ROAD_WHEEL_ANGLE] if sil else wheel_cmd
-    VM.evaluate_into(t, xv, uv, p, dy[:nv], yv)
-    if sil:
-        us[SP.U_VOLTAGE] = voltage
-        us[SP.U_ALIGNING_MOMENT] = yv[aligning_index]
-        SP.derivatives_into(y[nv:], us, sp, dy[nv:])
-
-
-@njit
-def coupled_jac(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f0, f1, jac):
-    """Forward-difference Jacobian of :func:`coupled_rhs` (one compiled call instead of n Python calls)."""
-    coupled_rhs(t, y, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f0)
-    yy = y.copy()
-    n = y.shape[0]
-    for j in range(n):
-        dj = 1.49e-8 * max(abs(y[j]), 1e-3)
-        yy[j] = y[j] + dj
-        coupled_rhs(t, yy, sil, voltage, wheel_cmd, p, sp, recoil, turret, aligning_index, loads, uv, yv, us, f1)
-        for i in range(n):
-            jac[i, j] = (f1[i] - f0[i]) / dj
-        yy[j] = y[j]
-
-
-def _atol(sil: bool) -> np.ndarray:
-    from steering import plant as SP
-    from vehicle import model as VM
-
-    atol = np.full(VM.N_STATES, 1e-10)
-    atol[VM.WORLD_X] = atol[VM.WORLD_Y] = 1e-8  # m over hundreds of metres
-    if not sil:
-        return atol
-    sa = np.full(SP.N_STATES, 1e-12)
-    for i in (SP.X_SUPPLY_PRESSURE, SP.X_LEFT_PRESSURE, SP.X_RIGHT_PRESSURE):
-        sa[i] = 1e-4  # Pa: 1e-10 of the 1e6 Pa working pressures (as steering.convergence)
-    sa[SP.X_CURRENT] = 1e-9
-    return np.concatenate([atol, sa])
-
-
-def radau_reference(closed, traces: np.ndarray, rtol: float = RADAU_RTOL, n_ticks: int | None = None) -> dict[str, Any]:
-    """The closed loop's continuous part by Radau, tick by tick with the loop's held discrete inputs.
-
-    Over the first ``n_ticks`` ticks (default: the whole run); returns the yaw rate and road-wheel
-    angle at ticks ``0..n_ticks`` and the wall time.
-    """
-    from scipy.integrate import solve_ivp
-
-    from scenarios.runtime import loop as L
-    from steering import plant as SP
-    from vehicle import model as VM
-
-    (n, h, _, _, _, _, vps, fticks, xv0, kind, sp, _, xs0, ai, recoil, turret) = closed.args[:16]
-    sil = kind == L.ACTUATOR_SIL
-    n = n if n_ticks is None else min(n, n_ticks)
-    nv = VM.N_STATES
-    y = np.concatenate([xv0, xs0]) if sil else np.array(xv0, dtype=float)
-    voltage = traces[:, L.COL["motor_voltage_v"]]
-    cmd = traces[:, L.COL["wheel_angle_cmd_rad"]]
-    scratch = (np.zeros(6), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(SP.N_INPUTS))
-    atol = _atol(sil)
-    f0, f1 = np.empty(y.shape[0]), np.empty(y.shape[0])
-    r = np.empty(n + 1)
-    delta = np.empty(n + 1)
-    seg = 0
-    step = None
-    t0 = time.perf_counter()
-    for k in range(n + 1):
-        r[k] = y[VM.YAW_RATE]
-        delta[k] = y[nv + SP.X_ROAD_WHEEL_ANGLE] if sil else cmd[k]
-        if k == n:
-            break
-        while seg + 1 < fticks.shape[0] and fticks[seg + 1] <= k:
-            seg += 1
-        p = vps[seg]
-        v_k = float(voltage[k]) if sil else 0.0
-        c_k = float(cmd[k])
-
-        def fun(t, yy, p=p, v_k=v_k, c_k=c_k):
-            dy = np.empty_like(yy)
-            coupled_rhs(t, yy, sil, v_k, c_k, p, sp, recoil, turret, ai, *scratch, dy)
-            return dy
-
-        def jac(t, yy, p=p, v_k=v_k, c_k=c_k):
-            out = np.empty((yy.shape[0], yy.shape[0]))
-            coupled_jac(t, yy, sil, v_k, c_k, p, sp, recoil, turret, ai, *scratch, f0, f1, out)
-            return out
-
-        ta, tb = k * h, (k + 1) * h
-        sol = solve_ivp(fun, (ta, tb), y, method="Radau", rtol=rtol, atol=atol, jac=jac,
-                        first_step=None if step is None else min(step, tb - ta))
-        if not sol.success:
-            raise RuntimeError(f"Radau reference failed at tick {k}: {sol.message}")
-        y = sol.y[:, -1]
-        step = float(np.diff(sol.t)[-1])
-    wall = time.perf_counter() - t0
-    return {"yaw_rate_rad_s": r, "road_wheel_angle_rad": delta, "wall_time_s": wall}
-
-
 def nlsys_response(res, closed, traces: np.ndarray, n_ticks: int) -> dict[str, Any]:
     """``control.input_output_response`` on ``as_nlsys(closed)`` over ticks ``0..n_ticks`` (SIL variant).
 
@@ -198,7 +85,7 @@ def nlsys_response(res, closed, traces: np.ndarray, n_ticks: int) -> dict[str, A
     from scenarios.runtime import loop as L
     from scenarios.runtime.nlsys import as_nlsys, initial_state, loop_inputs
 
-    if closed.args[9] != L.ACTUATOR_SIL:
+    if closed.loop.actuator_kind != L.ACTUATOR_SIL:
         raise ValueError("nlsys_response: a SIL variant (armature voltage input)")
     t0 = time.perf_counter()
     sys_ = as_nlsys(closed)
@@ -296,9 +183,9 @@ def _cold_compile_s() -> float | None:
     """Wall time of a first call of the loop in a fresh process with an empty numba cache."""
     code = ("import time; t0 = time.perf_counter()\n"
             "from scenarios.runtime.resolve import load_resolved\n"
-            "from scenarios.runtime.compose import build_closed_loop, simulate, ClosedLoop\n"
+            "from scenarios.runtime.compose import build_closed_loop, compile_loop\n"
             f"res = load_resolved({FLAGSHIP!r}); cl = build_closed_loop(res, res.variants[0], {{}})\n"
-            "t1 = time.perf_counter(); simulate(ClosedLoop(cl.variant, (0,) + cl.args[1:], 0))\n"
+            "t1 = time.perf_counter(); compile_loop(cl)\n"
             "print(time.perf_counter() - t1)\n")
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
@@ -338,7 +225,7 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
     import scipy
 
     from scenarios.runtime import loop as L
-    from scenarios.runtime.compose import ClosedLoop, build_closed_loop, simulate
+    from scenarios.runtime.compose import build_closed_loop, compile_loop, simulate
 
     res, path, data = _scenario(smoke)
     duration = res.duration_s
@@ -352,7 +239,7 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
         closed = build_closed_loop(res, v, cache)
         build = time.perf_counter() - t0
         t0 = time.perf_counter()
-        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))
+        compile_loop(closed)
         call0 = time.perf_counter() - t0
         first_call = call0 if first_call is None else first_call
         closed_by[v.name] = closed

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from scenarios.runtime.compose import PATH_MARGIN_M, ClosedLoop, build_closed_loop, shimmy_check, simulate
+from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import compute_metrics
 from scenarios.outputs.files import write_outputs
@@ -56,7 +56,7 @@ def run_resolved(res: Resolved) -> RunResult:
     results = []
     for variant in res.variants:
         closed = build_closed_loop(res, variant, cache)
-        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))  # compile (or load) outside the timing
+        compile_loop(closed)  # outside the timing
         t0 = time.perf_counter()
         traces = simulate(closed)
         wall = time.perf_counter() - t0

@@ -487,14 +487,14 @@ def _worker_init(warm_task: dict[str, Any] | None) -> None:
         os.environ.setdefault(k, v)
     if warm_task is None:
         return
-    from scenarios.runtime.compose import ClosedLoop, build_closed_loop, simulate
+    from scenarios.runtime.compose import build_closed_loop, compile_loop, simulate
     from scenarios.runtime.resolve import resolve
     from scenarios.runtime.schema import parse_scenario
 
     try:
         res = resolve(parse_scenario(warm_task["scenario"], warm_task["source"]), Path(warm_task["source"]))
         closed = build_closed_loop(res, res.variants[0], {})
-        simulate(ClosedLoop(closed.variant, (0,) + closed.args[1:], 0))
+        compile_loop(closed)
     except ParameterError:
         pass  # the run itself reports it
 

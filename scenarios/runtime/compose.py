@@ -3,7 +3,8 @@
 :func:`build_closed_loop` wires, for one variant, the driver model, the reference model, the FOMA
 controller (feedback design, feedforward plan, limits), the actuator (``sil``: steering plant +
 SILS cascade; ``ideal``: commanded angle applied at once), the vehicle (one parameter set per road-
-friction segment) and the firing loads, into the argument tuple of :func:`scenarios.runtime.loop.run_loop`.
+friction segment) and the firing loads, into the named arguments of :func:`scenarios.runtime.loop.run_loop`
+(:class:`scenarios.runtime.loop.LoopArgs`).
 It checks the wiring (shapes, finiteness, periods) before time zero. SIL and HIL differ
 only in the actuator built here: ``actuator="rig"`` (``foma hil``) wires the same loop with the
 road-wheel angle coming from the rig over CAN (:data:`scenarios.runtime.loop.ACTUATOR_RIG`); the FOMA's
@@ -47,9 +48,12 @@ class ClosedLoop:
     """Everything one variant's run needs, plus what the designs report for ``summary.json``."""
 
     variant: VariantDef
-    args: tuple
-    n_ticks: int
+    loop: L.LoopArgs
     design: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_ticks(self) -> int:
+        return int(self.loop.n_ticks)
 
 
 @njit
@@ -242,17 +246,26 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
         _check(name, arr)
     if not (1 <= res.driver_ticks and 1 <= res.foma_ticks and 1 <= res.cascade_ticks):
         raise WiringError("periods must be at least one base step")
-    args = (n, h, res.driver_ticks, res.foma_ticks, res.cascade_ticks, sc.actuator.substeps,
-            vps, res.friction_ticks, xv0, kind, sp, scn, xs0, aligning_index,
-            res.recoil, res.turret, dn, rn, cn, noise)
-    return ClosedLoop(variant=variant, args=args, n_ticks=n, design=info)
+    loop = L.LoopArgs(
+        n_ticks=n, step_s=h, driver_ticks=res.driver_ticks, foma_ticks=res.foma_ticks,
+        actuator_ticks=res.cascade_ticks, substeps=sc.actuator.substeps, vehicle_params=vps,
+        friction_ticks=res.friction_ticks, vehicle_state0=xv0, actuator_kind=kind, plant=sp, cascade=scn,
+        plant_state0=xs0, aligning_index=aligning_index, recoil=res.recoil, turret=res.turret, driver=dn,
+        reference=rn, controller=cn, noise=noise,
+    )
+    return ClosedLoop(variant=variant, loop=loop, design=info)
 
 
 def simulate(closed: ClosedLoop) -> np.ndarray:
     """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.runtime.loop.ALL_COLUMNS`)."""
     traces = np.empty((closed.n_ticks + 1, L.N_COLUMNS))
-    L.run_loop(*closed.args, traces)
+    L.run_loop(closed.loop, traces)
     return traces
+
+
+def compile_loop(closed: ClosedLoop) -> None:
+    """Compile (or load from the cache) the loop for ``closed``'s types: a run of zero ticks."""
+    simulate(ClosedLoop(closed.variant, closed.loop._replace(n_ticks=0), closed.design))
 
 
 def shimmy_check(res: Resolved) -> dict[str, Any]:

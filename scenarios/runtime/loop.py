@@ -28,15 +28,19 @@ Step order of tick ``k`` (the only place it is written down)::
 
 Shots start on ticks (checked by :mod:`scenarios.runtime.resolve`), so no pulse edge falls inside a step.
 Nothing is allocated inside the tick loop; all scratch arrays are created once per run
-(:func:`loop_workspace`). :func:`run_loop` is :func:`loop_start` then one :func:`loop_tick` per
-tick; the HIL host calls the same :func:`loop_tick` from its real-time loop (one model definition).
+(:func:`loop_workspace`, a :class:`LoopWorkspace`). :func:`run_loop` is :func:`loop_start` then one
+:func:`loop_tick` per tick over a :class:`LoopArgs`; the HIL host calls the same :func:`loop_tick`
+from its real-time loop (one model definition). The loads and the road-wheel angle enter the vehicle
+through :func:`scenarios.runtime.coupling.vehicle_inputs_into`.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
+from firing.loadpath import FX, FY, MZ
 from foma_control.design import E_WHEEL, N_ERRORS
 from foma_control.driver import N_DRIVER_STATES, driver_reset, driver_step
 from foma_control.runtime import (
@@ -52,6 +56,7 @@ from foma_control.runtime import (
     wrap,
 )
 from scenarios.core.jit import kernel, njit
+from scenarios.runtime.coupling import vehicle_inputs_into
 from steering import plant as SP
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 from steering.integrator import rk4_hold
@@ -76,6 +81,36 @@ EXTRA_COLUMNS = (
 ALL_COLUMNS = TRACE_COLUMNS + EXTRA_COLUMNS
 COL = {name: i for i, name in enumerate(ALL_COLUMNS)}
 N_COLUMNS = len(ALL_COLUMNS)
+#: column index of each trace column by name (compile-time constants of the loop)
+C_TIME_S = COL["time_s"]
+C_X_M = COL["x_m"]
+C_Y_M = COL["y_m"]
+C_HEADING_RAD = COL["heading_rad"]
+C_LATERAL_VELOCITY_M_S = COL["lateral_velocity_m_s"]
+C_YAW_RATE_RAD_S = COL["yaw_rate_rad_s"]
+C_YAW_RATE_REF_RAD_S = COL["yaw_rate_ref_rad_s"]
+C_SIDESLIP_RAD = COL["sideslip_rad"]
+C_LATERAL_ACCEL_M_S2 = COL["lateral_accel_m_s2"]
+C_DRIVER_WHEEL_ANGLE_RAD = COL["driver_wheel_angle_rad"]
+C_FOMA_CORRECTION_RAD = COL["foma_correction_rad"]
+C_WHEEL_ANGLE_CMD_RAD = COL["wheel_angle_cmd_rad"]
+C_WHEEL_ANGLE_RAD = COL["wheel_angle_rad"]
+C_COLUMN_ANGLE_RAD = COL["column_angle_rad"]
+C_MOTOR_VOLTAGE_V = COL["motor_voltage_v"]
+C_MOTOR_CURRENT_A = COL["motor_current_a"]
+C_RECOIL_FORCE_N = COL["recoil_force_n"]
+C_DIST_FX_N = COL["dist_fx_n"]
+C_DIST_FY_N = COL["dist_fy_n"]
+C_DIST_MZ_NM = COL["dist_mz_nm"]
+C_HEADING_REF_RAD = COL["heading_ref_rad"]
+C_HEADING_DEV_RAD = COL["heading_dev_rad"]
+C_LATERAL_DEV_M = COL["lateral_dev_m"]
+C_X_REF_M = COL["x_ref_m"]
+C_Y_REF_M = COL["y_ref_m"]
+C_LATERAL_VELOCITY_REF_M_S = COL["lateral_velocity_ref_m_s"]
+C_ALIGNING_MOMENT_NM = COL["aligning_moment_nm"]
+C_FOMA_CORRECTION_RAW_RAD = COL["foma_correction_raw_rad"]
+#: column index of each trace column by name (compile-time constants of the loop)
 
 # noise columns
 NOISE_YAW_RATE = 0
@@ -86,17 +121,7 @@ NOISE_Y = 4
 N_NOISE = 5
 
 
-@kernel
-def _apply_loads(t, heading, recoil, turret, loads, u):
-    force = firing_loads_into(t, heading, recoil, turret, loads)
-    u[VM.DISTURBANCE_FX] = loads[FX]
-    u[VM.DISTURBANCE_FY] = loads[FY]
-    u[VM.DISTURBANCE_MX] = loads[MX]
-    u[VM.DISTURBANCE_MZ] = loads[MZ]
-    return force
-
-
-#: scalar state of the loop between ticks (array ``sv`` of the workspace)
+#: scalar state of the loop between ticks (array ``scalars`` of the workspace)
 SV_SEGMENT = 0
 SV_DRIVER_ANGLE = 1
 SV_CORRECTION = 2
@@ -106,7 +131,7 @@ SV_HELD_WHEEL = 5
 SV_ALIGNING_PREV = 6
 N_SV = 7
 
-#: the per-tick port of an external actuator (array ``io``): inputs set before the tick, outputs after
+#: the per-tick port of an external actuator (array ``io`` of the workspace): inputs set before the tick, outputs after
 IO_WHEEL_IN = 0        # in (rig): measured road-wheel angle [rad], held over the tick
 IO_CORRECTION_SCALE = 1  # in: factor on the FOMA correction (1; ramped to 0 in a safe state)
 IO_COMMAND = 2         # out: road-wheel angle command of tick k [rad]
@@ -114,56 +139,116 @@ IO_ALIGNING = 3        # out: aligning moment at t_k [N m] (the plant's U_ALIGNI
 N_IO = 4
 
 
+class LoopArgs(NamedTuple):
+    """Everything one run of the loop reads (built by :func:`scenarios.runtime.compose.build_closed_loop`).
+
+    Periods are whole numbers of base steps; ``vehicle_params`` holds one compiled vehicle parameter
+    set per road-friction segment, the segment ``i`` starting at tick ``friction_ticks[i]``.
+    """
+
+    n_ticks: int                 # ticks of the run (the traces have n_ticks + 1 rows)
+    step_s: float                # base step h [s]
+    driver_ticks: int            # driver period in base steps
+    foma_ticks: int              # FOMA controller period in base steps
+    actuator_ticks: int          # steering cascade period in base steps
+    substeps: int                # RK4 sub-steps of the steering plant per base step (even)
+    vehicle_params: tuple        # VehicleNumeric per road-friction segment
+    friction_ticks: np.ndarray   # start tick of each segment (int64, first 0)
+    vehicle_state0: np.ndarray   # vehicle state at t = 0
+    actuator_kind: int           # ACTUATOR_SIL, ACTUATOR_IDEAL or ACTUATOR_RIG
+    plant: tuple                 # steering.plant.PlantNumeric
+    cascade: tuple               # steering.control.CascadeNumeric
+    plant_state0: np.ndarray     # steering plant state at t = 0
+    aligning_index: int          # vehicle output that loads the steering (whole steering or per wheel)
+    recoil: tuple                # firing.RecoilNumeric
+    turret: tuple                # firing.TurretNumeric
+    driver: tuple                # foma_control.driver.DriverNumeric
+    reference: tuple             # foma_control.runtime.ReferenceNumeric
+    controller: tuple            # foma_control.runtime.ControllerNumeric
+    noise: np.ndarray            # sensor noise, (n_ticks + 1, N_NOISE)
+
+
+class LoopWorkspace(NamedTuple):
+    """The arrays a run of the loop writes, allocated once by :func:`loop_workspace`."""
+
+    vehicle_state: np.ndarray        # VM.N_STATES
+    vehicle_input: np.ndarray        # VM.N_INPUTS
+    vehicle_output: np.ndarray       # VM.N_OUTPUTS at t_k
+    vehicle_output_scratch: np.ndarray  # VM.N_OUTPUTS of the RK4 stages 2-4
+    k1: np.ndarray                   # RK4 stage derivatives of the vehicle
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    vehicle_stage: np.ndarray        # vehicle state at an RK4 stage
+    loads: np.ndarray                # firing loads at the CG (firing.loadpath layout)
+    plant_state: np.ndarray          # steering plant state
+    plant_input: np.ndarray          # steering plant input
+    plant_work: np.ndarray           # (5, SP.N_STATES) scratch of rk4_hold
+    cascade_state: np.ndarray        # steering cascade controller state
+    driver_state: np.ndarray
+    driver_delay: np.ndarray         # driver reaction-delay line
+    reference_state: np.ndarray      # discrete reference model state
+    reference_scratch: np.ndarray
+    reference_kinematics: np.ndarray  # reference heading and position (R_* layout)
+    controller_state: np.ndarray     # FOMA feedback controller state
+    controller_scratch: np.ndarray
+    errors: np.ndarray               # FOMA error vector (foma_control.design E_* layout)
+    scalars: np.ndarray              # SV_* values held between ticks
+    io: np.ndarray                   # IO_* port of an external actuator
+
+
 @njit
-def loop_workspace(xv0, xs0, dn, rn, cn):
-    """Every array a run of the loop needs, allocated once (a tuple, passed to :func:`loop_tick`)."""
-    return (
-        xv0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
+def loop_workspace(loop):
+    """Every array a run of ``loop`` (:class:`LoopArgs`) needs, allocated once."""
+    n_ref = loop.reference.a.shape[0]
+    n_ctrl = loop.controller.a.shape[0]
+    return LoopWorkspace(
+        loop.vehicle_state0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
         np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES),
         np.zeros(VM.N_STATES), np.zeros(6),
-        xs0.copy(), np.zeros(SP.N_INPUTS), np.zeros((5, SP.N_STATES)), np.zeros(N_CONTROLLER_STATES),
-        np.zeros(N_DRIVER_STATES), np.zeros(max(dn.delay_ticks, 1)),
-        np.zeros(rn.a.shape[0]), np.zeros(rn.a.shape[0]), np.zeros(N_REFERENCE_KINEMATICS),
-        np.zeros(cn.a.shape[0]), np.zeros(cn.a.shape[0]), np.zeros(N_ERRORS),
+        loop.plant_state0.copy(), np.zeros(SP.N_INPUTS), np.zeros((5, SP.N_STATES)), np.zeros(N_CONTROLLER_STATES),
+        np.zeros(N_DRIVER_STATES), np.zeros(max(loop.driver.delay_ticks, 1)),
+        np.zeros(n_ref), np.zeros(n_ref), np.zeros(N_REFERENCE_KINEMATICS),
+        np.zeros(n_ctrl), np.zeros(n_ctrl), np.zeros(N_ERRORS),
         np.zeros(N_SV), np.zeros(N_IO),
     )
 
 
 @kernel
-def loop_start(actuator_kind, sc, ws):
+def loop_start(loop, ws):
     """State at time zero (before tick 0): driver and, for SIL, the cascade reset; io defaults."""
-    xs, cstate, dstate, dbuf, io = ws[10], ws[13], ws[14], ws[15], ws[23]
-    driver_reset(dstate, dbuf, 0.0)
-    if actuator_kind == ACTUATOR_SIL:
-        cascade_reset(cstate, 0.0, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], sc)
-    io[IO_WHEEL_IN] = xs[SP.X_ROAD_WHEEL_ANGLE]
-    io[IO_CORRECTION_SCALE] = 1.0
+    xs = ws.plant_state
+    driver_reset(ws.driver_state, ws.driver_delay, 0.0)
+    if loop.actuator_kind == ACTUATOR_SIL:
+        cascade_reset(ws.cascade_state, 0.0, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], loop.cascade)
+    ws.io[IO_WHEEL_IN] = xs[SP.X_ROAD_WHEEL_ANGLE]
+    ws.io[IO_CORRECTION_SCALE] = 1.0
 
 
 @kernel
-def loop_tick(k, n_ticks, h, div_driver, div_foma, div_act, n_substeps,
-              vehicle_params, friction_ticks, actuator_kind, sp, sc, aligning_index,
-              recoil, turret, dn, rn, cn, noise, ws, traces):
+def loop_tick(k, loop, ws, traces):
     """Tick ``k`` (steps 1-10 of the module docstring); writes trace row k, advances to t_k+1 if k < n.
 
     ``ACTUATOR_RIG``: step 2 reads the road-wheel angle from ``io[IO_WHEEL_IN]`` (the rig's
     feedback), step 5 only publishes the command in ``io[IO_COMMAND]`` (and the aligning moment in
     ``io[IO_ALIGNING]``), step 9 holds the measured angle over the step (no plant on the host).
     """
-    (xv, uv, yv, yscr, k1, k2, k3, k4, xt, loads, xs, us, swork, cstate, dstate, dbuf,
-     xr, rscr, kin, xc, cscr, e, sv, io) = ws
+    xv, uv, yv, k1, xs, loads, sv, io = (ws.vehicle_state, ws.vehicle_input, ws.vehicle_output, ws.k1,
+                                         ws.plant_state, ws.loads, ws.scalars, ws.io)
+    kin = ws.reference_kinematics
+    noise = loop.noise
+    h = loop.step_s
     nan = np.nan
-    sil = actuator_kind == ACTUATOR_SIL
-    rig = actuator_kind == ACTUATOR_RIG
-    half_sub = n_substeps // 2
+    sil = loop.actuator_kind == ACTUATOR_SIL
+    rig = loop.actuator_kind == ACTUATOR_RIG
     t = k * h
     # 1. events
     seg = int(sv[SV_SEGMENT])
-    n_seg = friction_ticks.shape[0]
-    while seg + 1 < n_seg and friction_ticks[seg + 1] <= k:
+    n_seg = loop.friction_ticks.shape[0]
+    while seg + 1 < n_seg and loop.friction_ticks[seg + 1] <= k:
         seg += 1
     sv[SV_SEGMENT] = seg
-    p = vehicle_params[seg]
+    p = loop.vehicle_params[seg]
     # 2. sensors
     speed = xv[VM.FORWARD_SPEED]
     r_m = xv[VM.YAW_RATE] + noise[k, NOISE_YAW_RATE]
@@ -178,23 +263,26 @@ def loop_tick(k, n_ticks, h, div_driver, div_foma, div_act, n_substeps,
     else:
         wheel_m = sv[SV_HELD_WHEEL]
     # 3. driver
-    if k % div_driver == 0:
-        sv[SV_DRIVER_ANGLE] = driver_step(t, x_m, y_m, psi_m, speed, dn, dstate, dbuf)
+    if k % loop.driver_ticks == 0:
+        sv[SV_DRIVER_ANGLE] = driver_step(t, x_m, y_m, psi_m, speed, loop.driver, ws.driver_state, ws.driver_delay)
     driver_angle = sv[SV_DRIVER_ANGLE]
     # 4. FOMA
-    v_ref, r_ref, psi_ref, wheel_ref = reference_outputs(xr, kin, rn, driver_angle)
-    if k % div_foma == 0:
+    v_ref, r_ref, wheel_ref = reference_outputs(ws.reference_state, loop.reference, driver_angle)
+    if k % loop.foma_ticks == 0:
+        e = ws.errors
         fill_errors(e, v_m, r_m, psi_m, x_m, y_m, wheel_m, v_ref, r_ref, wheel_ref, kin)
-        if cn.wheel_error_used == 0.0:
+        if loop.controller.wheel_error_used == 0.0:
             e[E_WHEEL] = 0.0
-        sv[SV_CORRECTION], sv[SV_RAW] = controller_step(xc, e, k // div_foma, sv[SV_CORRECTION], cn, cscr)
+        sv[SV_CORRECTION], sv[SV_RAW] = controller_step(ws.controller_state, e, k // loop.foma_ticks,
+                                                        sv[SV_CORRECTION], loop.controller, ws.controller_scratch)
     correction = sv[SV_CORRECTION] * io[IO_CORRECTION_SCALE]
     raw = sv[SV_RAW]
     command = driver_angle + correction
     # 5. actuator
     if sil:
-        if k % div_act == 0:
-            sv[SV_VOLTAGE], _, _ = cascade_step(command, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], sc, cstate)
+        if k % loop.actuator_ticks == 0:
+            sv[SV_VOLTAGE], _, _ = cascade_step(command, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE],
+                                                loop.cascade, ws.cascade_state)
         delta0 = xs[SP.X_ROAD_WHEEL_ANGLE]
     elif rig:
         delta0 = wheel_m
@@ -204,59 +292,60 @@ def loop_tick(k, n_ticks, h, div_driver, div_foma, div_act, n_substeps,
     io[IO_COMMAND] = command
     voltage = sv[SV_VOLTAGE]
     # 6. vehicle evaluation at t_k
-    force = _apply_loads(t, xv[VM.HEADING], recoil, turret, loads, uv)
-    uv[VM.ROAD_WHEEL_ANGLE] = delta0
+    force = vehicle_inputs_into(t, xv[VM.HEADING], delta0, loop.recoil, loop.turret, loads, uv)
     VM.evaluate_into(t, xv, uv, p, k1, yv)
-    aligning = yv[aligning_index]
+    aligning = yv[loop.aligning_index]
     io[IO_ALIGNING] = aligning
     # 7. trace row
     row = traces[k]
-    row[0] = t
-    row[1] = xv[VM.WORLD_X]
-    row[2] = xv[VM.WORLD_Y]
-    row[3] = xv[VM.HEADING]
-    row[4] = xv[VM.LATERAL_VELOCITY]
-    row[5] = xv[VM.YAW_RATE]
-    row[6] = r_ref
-    row[7] = yv[VM.OUT_SIDESLIP]
-    row[8] = yv[VM.OUT_LATERAL_ACCEL]
-    row[9] = driver_angle
-    row[10] = correction
-    row[11] = command
-    row[12] = delta0
+    row[C_TIME_S] = t
+    row[C_X_M] = xv[VM.WORLD_X]
+    row[C_Y_M] = xv[VM.WORLD_Y]
+    row[C_HEADING_RAD] = xv[VM.HEADING]
+    row[C_LATERAL_VELOCITY_M_S] = xv[VM.LATERAL_VELOCITY]
+    row[C_YAW_RATE_RAD_S] = xv[VM.YAW_RATE]
+    row[C_YAW_RATE_REF_RAD_S] = r_ref
+    row[C_SIDESLIP_RAD] = yv[VM.OUT_SIDESLIP]
+    row[C_LATERAL_ACCEL_M_S2] = yv[VM.OUT_LATERAL_ACCEL]
+    row[C_DRIVER_WHEEL_ANGLE_RAD] = driver_angle
+    row[C_FOMA_CORRECTION_RAD] = correction
+    row[C_WHEEL_ANGLE_CMD_RAD] = command
+    row[C_WHEEL_ANGLE_RAD] = delta0
     if sil:
-        row[13] = xs[SP.X_COLUMN_ANGLE]
-        row[14] = voltage
-        row[15] = xs[SP.X_CURRENT]
+        row[C_COLUMN_ANGLE_RAD] = xs[SP.X_COLUMN_ANGLE]
+        row[C_MOTOR_VOLTAGE_V] = voltage
+        row[C_MOTOR_CURRENT_A] = xs[SP.X_CURRENT]
     else:
-        row[13] = nan
-        row[14] = nan
-        row[15] = nan
-    row[16] = force
-    row[17] = loads[FX]
-    row[18] = loads[FY]
-    row[19] = loads[MZ]
-    row[20] = kin[R_HEADING]
-    row[21] = wrap(xv[VM.HEADING] - kin[R_HEADING])
-    row[22] = lateral_error(xv[VM.WORLD_X], xv[VM.WORLD_Y], kin)
-    row[23] = kin[R_X]
-    row[24] = kin[R_Y]
-    row[25] = v_ref
-    row[26] = aligning
-    row[27] = raw
-    if k == n_ticks:
+        row[C_COLUMN_ANGLE_RAD] = nan
+        row[C_MOTOR_VOLTAGE_V] = nan
+        row[C_MOTOR_CURRENT_A] = nan
+    row[C_RECOIL_FORCE_N] = force
+    row[C_DIST_FX_N] = loads[FX]
+    row[C_DIST_FY_N] = loads[FY]
+    row[C_DIST_MZ_NM] = loads[MZ]
+    row[C_HEADING_REF_RAD] = kin[R_HEADING]
+    row[C_HEADING_DEV_RAD] = wrap(xv[VM.HEADING] - kin[R_HEADING])
+    row[C_LATERAL_DEV_M] = lateral_error(xv[VM.WORLD_X], xv[VM.WORLD_Y], kin)
+    row[C_X_REF_M] = kin[R_X]
+    row[C_Y_REF_M] = kin[R_Y]
+    row[C_LATERAL_VELOCITY_REF_M_S] = v_ref
+    row[C_ALIGNING_MOMENT_NM] = aligning
+    row[C_FOMA_CORRECTION_RAW_RAD] = raw
+    if k == loop.n_ticks:
         return
     # 8. reference model
-    reference_advance(xr, kin, rn, driver_angle, rscr)
+    reference_advance(ws.reference_state, kin, loop.reference, driver_angle, ws.reference_scratch)
     # 9. steering plant
     if sil:
+        half_sub = loop.substeps // 2
         aligning_prev = sv[SV_ALIGNING_PREV]
         hold = aligning if k == 0 else aligning + 0.5 * (aligning - aligning_prev)
+        us = ws.plant_input
         us[SP.U_VOLTAGE] = voltage
         us[SP.U_ALIGNING_MOMENT] = hold
-        rk4_hold(xs, us, sp, 0.5 * h, half_sub, swork)
+        rk4_hold(xs, us, loop.plant, 0.5 * h, half_sub, ws.plant_work)
         delta_mid = xs[SP.X_ROAD_WHEEL_ANGLE]
-        rk4_hold(xs, us, sp, 0.5 * h, half_sub, swork)
+        rk4_hold(xs, us, loop.plant, 0.5 * h, half_sub, ws.plant_work)
         delta_end = xs[SP.X_ROAD_WHEEL_ANGLE]
     elif rig:
         delta_mid = delta0
@@ -266,39 +355,45 @@ def loop_tick(k, n_ticks, h, div_driver, div_foma, div_act, n_substeps,
         delta_end = command
     sv[SV_ALIGNING_PREV] = aligning
     # 10. vehicle RK4
+    vehicle_rk4_rest(t, h, delta_mid, delta_end, loop.recoil, loop.turret, p, ws)
+
+
+@kernel
+def vehicle_rk4_rest(t, h, delta_mid, delta_end, recoil, turret, p, ws):
+    """Stages 2-4 of the vehicle's RK4 step over [t, t + h] after stage 1 (``ws.k1``), then the update.
+
+    The road-wheel angle is ``delta_mid`` at the mid-step stages and ``delta_end`` at the last; the
+    recoil loads are evaluated at each stage's time and heading.
+    """
+    xv, uv, xt, loads, yscr = ws.vehicle_state, ws.vehicle_input, ws.vehicle_stage, ws.loads, ws.vehicle_output_scratch
+    k1, k2, k3, k4 = ws.k1, ws.k2, ws.k3, ws.k4
     n = VM.N_STATES
     for i in range(n):
         xt[i] = xv[i] + 0.5 * h * k1[i]
-    _apply_loads(t + 0.5 * h, xt[VM.HEADING], recoil, turret, loads, uv)
-    uv[VM.ROAD_WHEEL_ANGLE] = delta_mid
+    vehicle_inputs_into(t + 0.5 * h, xt[VM.HEADING], delta_mid, recoil, turret, loads, uv)
     VM.derivatives_into(t + 0.5 * h, xt, uv, p, k2, yscr)
     for i in range(n):
         xt[i] = xv[i] + 0.5 * h * k2[i]
-    _apply_loads(t + 0.5 * h, xt[VM.HEADING], recoil, turret, loads, uv)
+    vehicle_inputs_into(t + 0.5 * h, xt[VM.HEADING], delta_mid, recoil, turret, loads, uv)
     VM.derivatives_into(t + 0.5 * h, xt, uv, p, k3, yscr)
     for i in range(n):
         xt[i] = xv[i] + h * k3[i]
-    _apply_loads(t + h, xt[VM.HEADING], recoil, turret, loads, uv)
-    uv[VM.ROAD_WHEEL_ANGLE] = delta_end
+    vehicle_inputs_into(t + h, xt[VM.HEADING], delta_end, recoil, turret, loads, uv)
     VM.derivatives_into(t + h, xt, uv, p, k4, yscr)
     for i in range(n):
         xv[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit
-def run_loop(n_ticks, h, div_driver, div_foma, div_act, n_substeps,
-             vehicle_params, friction_ticks, xv0,
-             actuator_kind, sp, sc, xs0, aligning_index,
-             recoil, turret, dn, rn, cn, noise, traces):
-    """Run ``n_ticks`` steps; fills ``traces`` (``n_ticks + 1`` rows, :data:`ALL_COLUMNS`).
+def run_loop(loop, traces):
+    """Run ``loop`` (:class:`LoopArgs`); fills ``traces`` (``n_ticks + 1`` rows, :data:`ALL_COLUMNS`).
 
     See the module docstring for the step order (one :func:`loop_tick` per tick). Returns the
     final vehicle state. ``ACTUATOR_RIG`` is not run here: its ticks are driven by the HIL host
     (:mod:`hil.hostloop`), one :func:`loop_tick` per link cycle.
     """
-    ws = loop_workspace(xv0, xs0, dn, rn, cn)
-    loop_start(actuator_kind, sc, ws)
-    for k in range(n_ticks + 1):
-        loop_tick(k, n_ticks, h, div_driver, div_foma, div_act, n_substeps, vehicle_params, friction_ticks,
-                  actuator_kind, sp, sc, aligning_index, recoil, turret, dn, rn, cn, noise, ws, traces)
-    return ws[0]
+    ws = loop_workspace(loop)
+    loop_start(loop, ws)
+    for k in range(loop.n_ticks + 1):
+        loop_tick(k, loop, ws, traces)
+    return ws.vehicle_state

@@ -1,10 +1,9 @@
 """``as_nlsys()``: the coupled plant (vehicle + steering plant) as a python-control ``NonlinearIOSystem``.
 
-For users who design in python-control. One model definition: the update function calls the same
-compiled derivatives as the loop (:func:`vehicle.model.evaluate_into`,
-:func:`steering.plant.derivatives_into`), with the aligning moment fed from the vehicle to the plant
-continuously. Inputs (named): ``armature_voltage_v`` (SIL actuator) or ``road_wheel_angle_rad``
-(ideal actuator), then ``disturbance_fx_n``, ``disturbance_fy_n``, ``disturbance_mx_nm``,
+For users who design in python-control. One model definition: the update function is the coupled
+derivative of :mod:`scenarios.runtime.coupling` (the vehicle's and the plant's compiled derivatives,
+the aligning moment fed from the vehicle to the plant continuously). Inputs (named):
+``armature_voltage_v`` (SIL actuator) or ``road_wheel_angle_rad`` (ideal actuator), then ``disturbance_fx_n``, ``disturbance_fy_n``, ``disturbance_mx_nm``,
 ``disturbance_mz_nm`` (loads at the CG, vehicle frame, as the firing load path gives them). States:
 the vehicle's :data:`vehicle.model.STATE_NAMES` then (SIL) the plant's
 :data:`steering.plant.STATE_NAMES`. Outputs: :data:`OUTPUT_NAMES`. Vehicle parameters: the first
@@ -17,7 +16,7 @@ import control
 import numpy as np
 
 from scenarios.runtime import loop as L
-from scenarios.core.jit import njit
+from scenarios.runtime.coupling import CoupledPlant, coupled_derivatives_into, coupled_scratch, vehicle_inputs_into
 from steering import plant as SP
 from vehicle import model as VM
 
@@ -26,42 +25,23 @@ OUTPUT_NAMES = ("yaw_rate_rad_s", "heading_rad", "lateral_velocity_m_s", "world_
                 "road_wheel_angle_rad", "aligning_moment_nm")
 
 
-@njit
-def coupled_derivatives(y, u, sil, p, sp, aligning_index, uv, yv, us, dy):
-    """d/dt [vehicle, plant (SIL)] for inputs ``u`` = (voltage or wheel angle, Fx, Fy, Mx, Mz)."""
-    nv = VM.N_STATES
-    xv = y[:nv]
-    uv[VM.DISTURBANCE_FX] = u[1]
-    uv[VM.DISTURBANCE_FY] = u[2]
-    uv[VM.DISTURBANCE_MX] = u[3]
-    uv[VM.DISTURBANCE_MZ] = u[4]
-    uv[VM.ROAD_WHEEL_ANGLE] = y[nv + SP.X_ROAD_WHEEL_ANGLE] if sil else u[0]
-    VM.evaluate_into(0.0, xv, uv, p, dy[:nv], yv)
-    if sil:
-        us[SP.U_VOLTAGE] = u[0]
-        us[SP.U_ALIGNING_MOMENT] = yv[aligning_index]
-        SP.derivatives_into(y[nv:], us, sp, dy[nv:])
-    return uv[VM.ROAD_WHEEL_ANGLE], yv[aligning_index]
-
-
 def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
     """The coupled plant of a built closed loop (:func:`scenarios.runtime.compose.build_closed_loop`)."""
-    (_, _, _, _, _, _, vps, _, xv0, kind, sp, _, xs0, ai, *_rest) = closed.args
-    if kind == L.ACTUATOR_RIG:
+    lp = closed.loop
+    if lp.actuator_kind == L.ACTUATOR_RIG:
         raise ValueError("as_nlsys: a rig closed loop has no plant on the host")
-    sil = kind == L.ACTUATOR_SIL
-    p = vps[0]
+    sil = lp.actuator_kind == L.ACTUATOR_SIL
+    cp = CoupledPlant(sil, lp.vehicle_params[0], lp.plant, lp.aligning_index)
     n = VM.N_STATES + (SP.N_STATES if sil else 0)
-    uv, yv, us = np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(SP.N_INPUTS)
+    scratch = coupled_scratch()
+    uv = scratch.vehicle_input
 
     def _eval(x, u):
         dy = np.zeros(n)
         y = np.ascontiguousarray(x, dtype=np.float64)
-        if not sil:
-            y = np.concatenate([y, np.zeros(SP.N_STATES)])
-            dy = np.zeros(n + SP.N_STATES)
-        wheel, moment = coupled_derivatives(y, np.ascontiguousarray(u, dtype=np.float64), sil, p, sp, ai,
-                                            uv, yv, us, dy)
+        uv[VM.DISTURBANCE_FX], uv[VM.DISTURBANCE_FY], uv[VM.DISTURBANCE_MX], uv[VM.DISTURBANCE_MZ] = u[1:5]
+        wheel, moment = coupled_derivatives_into(0.0, y, float(u[0]), cp, uv, scratch.vehicle_output,
+                                                 scratch.plant_input, dy)
         return dy[:n], wheel, moment
 
     def updfcn(t, x, u, params):
@@ -81,8 +61,10 @@ def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
 
 def initial_state(closed) -> np.ndarray:
     """The closed loop's state at time zero in the order of :func:`as_nlsys`'s states."""
-    xv0, kind, xs0 = closed.args[8], closed.args[9], closed.args[12]
-    return np.concatenate([xv0, xs0]) if kind == L.ACTUATOR_SIL else np.array(xv0, dtype=float)
+    lp = closed.loop
+    if lp.actuator_kind == L.ACTUATOR_SIL:
+        return np.concatenate([lp.vehicle_state0, lp.plant_state0])
+    return np.array(lp.vehicle_state0, dtype=float)
 
 
 #: input samples per base step of :func:`loop_inputs` (the recoil pulse is resolved at h/10)
@@ -97,9 +79,8 @@ def loop_inputs(closed, traces: np.ndarray, n_ticks: int) -> tuple[np.ndarray, n
     recoil loads at the CG on a grid of ``h / INPUT_SAMPLES_PER_TICK``, with the heading of the trace.
     Returns ``(t of shape (m,), u of shape (5, m))``.
     """
-    from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
-
-    h, kind, recoil, turret = closed.args[1], closed.args[9], closed.args[14], closed.args[15]
+    lp = closed.loop
+    h, kind = lp.step_s, lp.actuator_kind
     n = int(n_ticks)
     held = traces[:n, L.COL["motor_voltage_v" if kind == L.ACTUATOR_SIL else "wheel_angle_cmd_rad"]]
     ticks = np.arange(n + 1) * h
@@ -107,9 +88,10 @@ def loop_inputs(closed, traces: np.ndarray, n_ticks: int) -> tuple[np.ndarray, n
                                      ticks[1:] - 1e-9]))
     u0 = held[np.clip(np.searchsorted(ticks, fine, side="right") - 1, 0, n - 1)]
     heading = np.interp(fine, traces[:, 0], traces[:, L.COL["heading_rad"]])
-    loads = np.zeros(6)
+    scratch = coupled_scratch()
+    uv = scratch.vehicle_input
     dist = np.zeros((4, fine.size))
     for i, t in enumerate(fine):
-        firing_loads_into(t, heading[i], recoil, turret, loads)
-        dist[:, i] = loads[FX], loads[FY], loads[MX], loads[MZ]
+        vehicle_inputs_into(t, heading[i], 0.0, lp.recoil, lp.turret, scratch.loads, uv)
+        dist[:, i] = uv[VM.DISTURBANCE_FX], uv[VM.DISTURBANCE_FY], uv[VM.DISTURBANCE_MX], uv[VM.DISTURBANCE_MZ]
     return fine, np.vstack([u0, dist])
