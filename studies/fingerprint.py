@@ -3,7 +3,7 @@
 ``python -m studies.fingerprint hash`` prints one SHA-256 per case over the raw float64 traces (bit
 identity on one machine and math backend, for checking a refactoring); ``python -m studies.fingerprint
 golden FILE`` writes the traces sampled every :data:`STRIDE_TICKS` ticks to a compressed ``.npz``
-that :mod:`tests.test_fingerprint` compares against with a round-off tolerance (other CPUs and math
+that ``tests/test_fingerprint.py`` compares against with a round-off tolerance (other CPUs and math
 backends round differently).
 """
 
@@ -29,13 +29,15 @@ HIL_SCENARIO = "hil_broadside_demo"
 TRACKING_CASES = (("sils", 0), ("hils_fc", 0), ("hils_nofc", 3), ("hils_fc", 5))
 
 
-def scenario_cases():
-    """(key, traces) of every bundled scenario and variant (SIL and ideal, the loop of ``foma run``)."""
+def scenario_cases(names=None):
+    """(key, traces) of every bundled scenario (or those in ``names``) and variant, as ``foma run`` runs them."""
     from scenarios.apps.run import run_resolved
     from scenarios.runtime.resolve import load_resolved
     from scenarios.runtime.schema import list_library
 
     for name, _ in list_library():
+        if names is not None and name not in names:
+            continue
         run = run_resolved(load_resolved(name))
         for v in run.variants:
             yield f"run/{name}/{v.name}", v.traces
@@ -63,11 +65,13 @@ def hil_cases():
             yield f"hil/{i}-{rig}/{v.name}", np.asarray(host.kept_traces())
 
 
-def tracking_cases():
+def tracking_cases(modes=None):
     """(key, traces) of the steering tracking experiments (the paper's cases, :mod:`steering.experiments`)."""
     from steering.experiments import PAPER_CASES, mode_setup, run_case
 
     for mode, index in TRACKING_CASES:
+        if modes is not None and mode not in modes:
+            continue
         tr = run_case(mode_setup(mode), PAPER_CASES[index])
         cols = sorted(k for k in tr if k != "final_state")
         yield f"tracking/{mode}/{index}", np.column_stack([np.asarray(tr[c], float) for c in cols])

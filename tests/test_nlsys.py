@@ -1,4 +1,5 @@
-"""``as_nlsys()`` against the project's own loop on a short case (the flagship's shot, 1 s run).
+"""``as_nlsys()`` against the project's own loop on a short case (the flagship's shot, 1 s run), and its
+linearisation against the independently written linear single-track model.
 
 The loop's discrete inputs (SIL: the held armature voltage; ideal: the held road-wheel command) are
 replayed as zero-order holds (two time points per tick), the recoil loads evaluated on a 0.1 ms grid
@@ -44,3 +45,36 @@ def test_as_nlsys_matches_the_loop(variant, first):
     assert np.abs(tr[: n + 1, COL["yaw_rate_rad_s"]] - out["yaw_rate_rad_s"]).max() <= TOL[variant]
     if first == "armature_voltage_v":  # the ideal wheel angle is the input itself
         assert np.abs(tr[: n + 1, COL["wheel_angle_rad"]] - out["road_wheel_angle_rad"]).max() <= TOL[variant]
+
+
+@pytest.mark.parametrize("relaxation, roll", [(False, False), (True, False), (True, True)])
+def test_as_nlsys_linearises_to_the_independent_single_track_model(relaxation, roll):
+    """python-control's linearisation of ``as_nlsys`` (ideal actuator, linear tyre) at straight running
+    against :func:`vehicle.linearize`, a separate implementation of the linear n-axle model.
+
+    Compared: the frequency responses yaw rate / road-wheel angle and yaw rate / yaw moment at 0.1-30
+    rad/s. With the linear tyre the nonlinear model is linear in the lateral states at straight
+    running, so python-control's forward-difference Jacobian (step 1e-6) has only the round-off of the
+    quotient, of order eps |f| / (step |df/dx|), about 1e-10: measured 5e-16 relative; bound 1e-9.
+    """
+    import vehicle
+    from scenarios.runtime.compose import ClosedLoop
+    from vehicle import model as VM
+
+    res, _, _ = _scenario(True)
+    veh = vehicle.with_options(res.vehicle, **{"tyre.model": "linear", "tyre.relaxation_enabled": relaxation,
+                                                "roll.enabled": roll})
+    ideal = next(v for v in res.variants if v.name == "ideal_actuator")
+    closed = build_closed_loop(res, ideal, {})
+    closed = ClosedLoop(ideal, closed.loop._replace(vehicle_params=(veh.numeric(),)), closed.design)
+    sys = as_nlsys(closed)
+    lin = sys.linearize(initial_state(closed), np.zeros(sys.ninputs))
+    ref = vehicle.linearize(veh, res.speed_m_s, tyre_relaxation=relaxation, roll=roll)
+    omega = np.array([0.1, 0.3, 1.0, 3.0, 10.0, 30.0])
+    for inp_sys, inp_ref in (("road_wheel_angle_rad", "road_wheel_angle_rad"), ("disturbance_mz_nm", "disturbance_mz_nm")):
+        g_sys = control.frequency_response(lin[sys.output_labels.index("yaw_rate_rad_s"),
+                                               sys.input_labels.index(inp_sys)], omega).complex
+        g_ref = control.frequency_response(ref[ref.output_labels.index("yaw_rate_rad_s"),
+                                               ref.input_labels.index(inp_ref)], omega).complex
+        assert np.abs(np.ravel(g_sys) - np.ravel(g_ref)).max() <= 1e-9 * np.abs(g_ref).max(), inp_sys
+    assert VM.N_STATES == len(sys.state_labels)
