@@ -138,6 +138,114 @@ def _check(name: str, arr) -> None:
         raise WiringError(f"{name}: non-finite values in the built closed loop")
 
 
+def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
+    """The loop's actuator kind of ``variant``, or of the replacing ``actuator`` (``"rig"`` for the HIL host)."""
+    if actuator is not None:
+        if actuator not in ("sil", "ideal", "rig"):
+            raise WiringError(f"variant {variant.name}: unknown actuator {actuator!r} (sil, ideal or rig)")
+        if actuator == "rig" and variant.actuator != "sil":
+            raise WiringError(f"variant {variant.name}: actuator {variant.actuator!r} cannot run on the rig "
+                              "(only sil variants have a steering actuator to put on it)")
+    if actuator == "rig":
+        return L.ACTUATOR_RIG
+    return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
+
+
+def _reference_model(res: Resolved, full: control.StateSpace, tau: float) -> ReferenceNumeric:
+    """The driver's intended motion: the nominal model (with the actuator lag ``tau``) sampled at the base step."""
+    ref_d = control.c2d(full[:, 0], res.base_step_s, method="zoh")
+    labels = list(full.state_labels)
+    return ReferenceNumeric(
+        a=np.ascontiguousarray(ref_d.A), b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
+        lateral_velocity_index=labels.index("lateral_velocity_m_s"), yaw_rate_index=labels.index("yaw_rate_rad_s"),
+        heading_index=labels.index("heading_rad"),
+        wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
+        speed_m_s=res.speed_m_s, step_s=res.base_step_s,
+    )
+
+
+def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, Any]) -> control.StateSpace:
+    """The variant's discrete feedback controller on the FOMA errors; its design figures go into ``info``."""
+    foma = res.foma
+    period = foma.period_s
+    if variant.feedback == "none":
+        return D.no_controller(period)
+    if variant.feedback == "pid":
+        info["pid"] = foma.pid.model_dump()
+        return D.pid_controller(foma.pid, period)
+    if variant.feedback == "lqr":
+        lq = D.lqr_design(res.vehicle, res.speed_m_s, tau, foma.lqr, period)
+        info["lqr"] = {"gain": lq.gain.tolist(), "design_states": list(lq.design_states),
+                       "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max())}
+        return lq.controller
+    raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
+
+
+def _feedforward(res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool,
+                 info: dict[str, Any]) -> np.ndarray:
+    """The fire-control feedforward profile, one value per FOMA tick (zeros without feedforward)."""
+    n, h, veh = res.n_ticks, res.base_step_s, res.vehicle
+    n_f = n // res.foma_ticks + 1
+    ff = np.zeros(n_f)
+    times = np.arange(n + 1) * h
+    heading = _predicted_heading(res, path, full, times)
+    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
+    cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
+    plan = plan_feedforward(full, ctrl, h, res.foma_ticks, np.column_stack(cols), res.shot_times_s,
+                            res.foma.feedforward, res.foma.limits.angle_rad, wheel_used)
+    ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
+    info["feedforward_plan"] = {"first_tick": plan.first_tick, "last_tick": plan.last_tick,
+                                "start_s": plan.first_tick * res.foma.period_s,
+                                "peak_profile_rad": float(np.abs(ff).max()),
+                                "predicted_peaks_feedback_only": plan.predicted_peak_without,
+                                "predicted_peaks_with_feedforward": plan.predicted_peak_with}
+    return ff
+
+
+def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel_used: bool) -> float:
+    """Spectral radius of the linear closed loop of the design on the full nominal model at the FOMA period."""
+    sampled = control.c2d(full[:, 0], res.foma.period_s, method="zoh")
+    ce = np.asarray(full.C).copy()
+    if not wheel_used:
+        ce[D.E_WHEEL, :] = 0.0
+    phi = _closed_loop(np.asarray(sampled.A), np.asarray(sampled.B), ce, ctrl)[0]
+    return float(np.abs(np.linalg.eigvals(phi)).max())
+
+
+def _controller_numeric(res: Resolved, ctrl, ff: np.ndarray, wheel_used: bool) -> ControllerNumeric:
+    """The feedback controller, feedforward profile and limits in compiled form (checked against the errors)."""
+    foma = res.foma
+    a_c = np.ascontiguousarray(np.atleast_2d(ctrl.A)) if ctrl.nstates else np.zeros((0, 0))
+    b_c = np.ascontiguousarray(np.atleast_2d(ctrl.B)) if ctrl.nstates else np.zeros((0, D.N_ERRORS))
+    c_c = np.ascontiguousarray(np.atleast_2d(ctrl.C)[0]) if ctrl.nstates else np.zeros(0)
+    d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
+    if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
+        raise WiringError(f"controller matrices do not match the {D.N_ERRORS} errors")
+    return ControllerNumeric(a=a_c, b=b_c, c=c_c, d=d_c, feedforward_rad=ff, angle_limit_rad=foma.limits.angle_rad,
+                             rate_limit_rad_s=foma.limits.rate_rad_s, period_s=foma.period_s,
+                             wheel_error_used=1.0 if wheel_used else 0.0)
+
+
+def _sensor_noise(res: Resolved) -> np.ndarray:
+    """Seeded sensor noise, one draw per base tick and sensor (NOISE_* columns), the same for every variant."""
+    rng = np.random.default_rng(res.scenario.seed)
+    sd = res.sensor_noise_si
+    std = np.array([sd["yaw_rate_rad_s"], sd["heading_rad"], sd["lateral_velocity_m_s"], sd["position_m"], sd["position_m"]])
+    return rng.standard_normal((res.n_ticks + 1, L.N_NOISE)) * std
+
+
+def _check_wiring(loop: L.LoopArgs) -> None:
+    """Shapes, finiteness and periods of a built loop, before time zero."""
+    if loop.reference.a.shape[0] != loop.reference.b.shape[0]:
+        raise WiringError("reference model: A and B sizes differ")
+    for name, arr in (("reference model", loop.reference.a), ("controller", loop.controller.d),
+                      ("feedforward profile", loop.controller.feedforward_rad), ("sensor noise", loop.noise),
+                      ("steering plant", loop.plant_state0)):
+        _check(name, arr)
+    if not (1 <= loop.driver_ticks and 1 <= loop.foma_ticks and 1 <= loop.actuator_ticks):
+        raise WiringError("periods must be at least one base step")
+
+
 def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = None,
                       actuator: str | None = None) -> ClosedLoop:
     """Build the closed loop of ``variant`` (``cache`` shares the actuator identification).
@@ -146,113 +254,40 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
     whose actuator is ``sil``: the ideal bound has nothing to put on a rig).
     """
     cache = {} if cache is None else cache
-    if actuator is not None:
-        if actuator not in ("sil", "ideal", "rig"):
-            raise WiringError(f"variant {variant.name}: unknown actuator {actuator!r} (sil, ideal or rig)")
-        if actuator == "rig" and variant.actuator != "sil":
-            raise WiringError(f"variant {variant.name}: actuator {variant.actuator!r} cannot run on the rig "
-                              "(only sil variants have a steering actuator to put on it)")
-    on_rig = actuator == "rig"
-    sc = res.scenario
-    h = res.base_step_s
-    foma = res.foma
-    period = foma.period_s
-    n = res.n_ticks
+    kind = _actuator_kind(variant, actuator)
     veh = res.vehicle
     vps = tuple(vehicle.with_options(veh, **{"tyre.road_friction_scale": float(m)}).numeric()
                 for m in res.friction_scales)
-    xv0 = VM.initial_state(res.speed_m_s)
     sp = res.plant.numeric()
-    scn = res.cascade.numeric(res.plant)
-    xs0 = SP.neutral_state(sp)
-    aligning_index = VM.OUT_ALIGNING_MOMENT if sc.actuator.aligning_moment == "whole_steering" else VM.OUT_ALIGNING_MOMENT_PER_WHEEL
-    kind = L.ACTUATOR_RIG if on_rig else (L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL)
+    aligning_index = (VM.OUT_ALIGNING_MOMENT if res.scenario.actuator.aligning_moment == "whole_steering"
+                      else VM.OUT_ALIGNING_MOMENT_PER_WHEEL)
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
-
     dn, path = _driver(res)
-
     # reference model: nominal vehicle (with the features the vehicle has) + actuator model
     full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
-    ref_d = control.c2d(full[:, 0], h, method="zoh")
-    labels = list(full.state_labels)
-    rn = ReferenceNumeric(
-        a=np.ascontiguousarray(ref_d.A), b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
-        lateral_velocity_index=labels.index("lateral_velocity_m_s"), yaw_rate_index=labels.index("yaw_rate_rad_s"),
-        heading_index=labels.index("heading_rad"),
-        wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
-        speed_m_s=res.speed_m_s, step_s=h,
-    )
-
-    # feedback design
-    info: dict[str, Any] = {"actuator": "rig" if on_rig else variant.actuator, "actuator_model": tau_info, "feedback": variant.feedback,
+    rn = _reference_model(res, full, tau)
+    info: dict[str, Any] = {"actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
+                            "actuator_model": tau_info, "feedback": variant.feedback,
                             "feedforward": variant.feedforward}
-    if variant.feedback == "none":
-        ctrl = D.no_controller(period)
-    elif variant.feedback == "pid":
-        ctrl = D.pid_controller(foma.pid, period)
-        info["pid"] = foma.pid.model_dump()
-    elif variant.feedback == "lqr":
-        lq = D.lqr_design(veh, res.speed_m_s, tau, foma.lqr, period)
-        ctrl = lq.controller
-        info["lqr"] = {"gain": lq.gain.tolist(), "design_states": list(lq.design_states),
-                       "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max())}
-    else:  # pragma: no cover - the schema restricts the names
-        raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")
+    ctrl = _feedback(res, variant, tau, info)
     wheel_used = variant.actuator == "sil"
-    n_f = n // res.foma_ticks + 1
-    ff = np.zeros(n_f)
     if variant.feedforward:
-        times = np.arange(n + 1) * h
-        heading = _predicted_heading(res, path, full, times)
-        grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
-        cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
-        plan = plan_feedforward(full, ctrl, h, res.foma_ticks, np.column_stack(cols), res.shot_times_s,
-                                foma.feedforward, foma.limits.angle_rad, wheel_used)
-        ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
-        info["feedforward_plan"] = {"first_tick": plan.first_tick, "last_tick": plan.last_tick,
-                                    "start_s": plan.first_tick * period,
-                                    "peak_profile_rad": float(np.abs(ff).max()),
-                                    "predicted_peaks_feedback_only": plan.predicted_peak_without,
-                                    "predicted_peaks_with_feedforward": plan.predicted_peak_with}
-    # linear closed-loop check of the design (on the full nominal model at the FOMA period)
-    sampled = control.c2d(full[:, 0], period, method="zoh")
-    ce = np.asarray(full.C).copy()
-    if not wheel_used:
-        ce[D.E_WHEEL, :] = 0.0
-    phi = _closed_loop(np.asarray(sampled.A), np.asarray(sampled.B), ce, ctrl)[0]
-    info["linear_closed_loop_spectral_radius"] = float(np.abs(np.linalg.eigvals(phi)).max())
-
-    a_c = np.ascontiguousarray(np.atleast_2d(ctrl.A)) if ctrl.nstates else np.zeros((0, 0))
-    b_c = np.ascontiguousarray(np.atleast_2d(ctrl.B)) if ctrl.nstates else np.zeros((0, D.N_ERRORS))
-    c_c = np.ascontiguousarray(np.atleast_2d(ctrl.C)[0]) if ctrl.nstates else np.zeros(0)
-    d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
-    cn = ControllerNumeric(a=a_c, b=b_c, c=c_c, d=d_c, feedforward_rad=ff, angle_limit_rad=foma.limits.angle_rad,
-                           rate_limit_rad_s=foma.limits.rate_rad_s, period_s=period,
-                           wheel_error_used=1.0 if wheel_used else 0.0)
-
-    # seeded sensor noise, one draw per base tick and sensor, the same for every variant
-    rng = np.random.default_rng(sc.seed)
-    sd = res.sensor_noise_si
-    std = np.array([sd["yaw_rate_rad_s"], sd["heading_rad"], sd["lateral_velocity_m_s"], sd["position_m"], sd["position_m"]])
-    noise = rng.standard_normal((n + 1, L.N_NOISE)) * std
-
-    # wiring checks before time zero
-    if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
-        raise WiringError(f"variant {variant.name}: controller matrices do not match the {D.N_ERRORS} errors")
-    if rn.a.shape[0] != rn.b.shape[0]:
-        raise WiringError("reference model: A and B sizes differ")
-    for name, arr in (("reference model", rn.a), ("controller", d_c), ("feedforward profile", ff),
-                      ("sensor noise", noise), ("steering plant", xs0)):
-        _check(name, arr)
-    if not (1 <= res.driver_ticks and 1 <= res.foma_ticks and 1 <= res.cascade_ticks):
-        raise WiringError("periods must be at least one base step")
-    loop = L.LoopArgs(
-        n_ticks=n, step_s=h, driver_ticks=res.driver_ticks, foma_ticks=res.foma_ticks,
-        actuator_ticks=res.cascade_ticks, substeps=sc.actuator.substeps, vehicle_params=vps,
-        friction_ticks=res.friction_ticks, vehicle_state0=xv0, actuator_kind=kind, plant=sp, cascade=scn,
-        plant_state0=xs0, aligning_index=aligning_index, recoil=res.recoil, turret=res.turret, driver=dn,
-        reference=rn, controller=cn, noise=noise,
-    )
+        ff = _feedforward(res, path, full, ctrl, wheel_used, info)
+    else:
+        ff = np.zeros(res.n_ticks // res.foma_ticks + 1)
+    info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
+    try:
+        loop = L.LoopArgs(
+            n_ticks=res.n_ticks, step_s=res.base_step_s, driver_ticks=res.driver_ticks, foma_ticks=res.foma_ticks,
+            actuator_ticks=res.cascade_ticks, substeps=res.scenario.actuator.substeps, vehicle_params=vps,
+            friction_ticks=res.friction_ticks, vehicle_state0=VM.initial_state(res.speed_m_s), actuator_kind=kind,
+            plant=sp, cascade=res.cascade.numeric(res.plant), plant_state0=SP.neutral_state(sp),
+            aligning_index=aligning_index, recoil=res.recoil, turret=res.turret, driver=dn, reference=rn,
+            controller=_controller_numeric(res, ctrl, ff, wheel_used), noise=_sensor_noise(res),
+        )
+        _check_wiring(loop)
+    except WiringError as exc:
+        raise WiringError(f"variant {variant.name}: {exc}") from None
     return ClosedLoop(variant=variant, loop=loop, design=info)
 
 
