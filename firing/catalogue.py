@@ -58,15 +58,20 @@ class GunParams(FrozenParams):
     mechanism: RecoilMechanismParams
 
     @model_validator(mode="after")
-    def _check(self) -> "GunParams":
+    def _check(self) -> GunParams:
         if self.pulse_shape == "trapezoid" and not 0.0 < self.pulse_rise_time_s <= 0.5 * self.pulse_duration_s:
             raise ValueError("pulse_rise_time_s: must be in (0, pulse_duration_s/2] for a trapezoid")
         if self.mechanism.brake_design_stroke_m > self.recoil_stroke_m:
             raise ValueError("mechanism.brake_design_stroke_m: must not exceed recoil_stroke_m")
         if self.mechanism.buffer_length_m >= self.recoil_stroke_m:
             raise ValueError("mechanism.buffer_length_m: must be shorter than recoil_stroke_m")
-        resistance = 0.5 * self.recoiling_mass_kg * self.free_recoil_velocity_m_s ** 2 / self.mechanism.brake_design_stroke_m
-        spring_end = self.mechanism.recuperator_preload_n + self.mechanism.recuperator_stiffness_n_per_m * self.mechanism.brake_design_stroke_m
+        resistance = (
+            0.5 * self.recoiling_mass_kg * self.free_recoil_velocity_m_s**2 / self.mechanism.brake_design_stroke_m
+        )
+        spring_end = (
+            self.mechanism.recuperator_preload_n
+            + self.mechanism.recuperator_stiffness_n_per_m * self.mechanism.brake_design_stroke_m
+        )
         if spring_end >= resistance:
             raise ValueError("mechanism: recuperator force exceeds the design recoil resistance (no brake force left)")
         return self
@@ -74,7 +79,9 @@ class GunParams(FrozenParams):
     @property
     def free_recoil_impulse_ns(self) -> float:
         """Free-recoil impulse ``m_p*v_0 + m_c*v_gas`` (N*s): projectile plus propellant-gas momentum."""
-        return self.projectile_mass_kg * self.muzzle_velocity_m_s + self.charge_mass_kg * self.propellant_gas_velocity_m_s
+        return (
+            self.projectile_mass_kg * self.muzzle_velocity_m_s + self.charge_mass_kg * self.propellant_gas_velocity_m_s
+        )
 
     @property
     def in_bore_impulse_ns(self) -> float:

@@ -277,7 +277,7 @@ def solve_mechanism(gun: GunParams, t_end_s: float = 1.5, sample_step_s: float =
     n = int(round(t_end_s / sample_step_s))
     grid = np.arange(n + 1) * sample_step_s
     states = np.where(grid <= tb, seg1.sol(np.minimum(grid, tb)), seg2.sol(np.maximum(grid, tb)))
-    force = np.array([_mechanism_forces(s, w, gun)[3] for s, w in zip(states[0], states[1])])
+    force = np.array([_mechanism_forces(s, w, gun)[3] for s, w in zip(states[0], states[1], strict=True)])
     force -= _mechanism_forces(s_battery, 0.0, gun)[3]  # exactly zero at rest (removes round-off)
     return MechanismResult(
         time_s=grid,

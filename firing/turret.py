@@ -9,7 +9,8 @@ trunnion_height)`` in hull axes from the CG (DESIGN.md section 5's P = (x_t, y_t
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 

@@ -232,7 +232,6 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
     """Plan the profile; ``loads`` holds the disturbance inputs of ``model`` (columns after the
     first input) on the base grid ``k * base_step_s``, ``k = 0..n-1``; the FOMA ticks are every
     ``ticks_per_period`` base ticks."""
-    n_base = loads.shape[0]
     period = base_step_s * ticks_per_period
     xd = disturbance_response(model, base_step_s, loads)[::ticks_per_period]
     n_f = xd.shape[0]

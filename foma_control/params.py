@@ -143,14 +143,6 @@ def _path(kind: str, name: str, relative_to: Path | None = None) -> Path:
     return PRESET_DIR / f"{kind}_{name}.yaml"
 
 
-def list_driver_presets() -> list[str]:
-    return _list("driver")
-
-
-def list_foma_presets() -> list[str]:
-    return _list("foma")
-
-
 def load_driver_preset(name: str, relative_to: Path | None = None) -> tuple[DriverParams, dict[str, str]]:
     """Driver preset ``foma_control/presets/driver_<name>.yaml`` or a preset file: (parameters, sources)."""
     return load_sourced_yaml(_path("driver", name, relative_to), DriverParams)

@@ -23,8 +23,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numpy as np
-
 from scenarios.core.jit import kernel
 from steering.plant import karnopp_friction
 
@@ -154,8 +152,3 @@ def cascade_step(wheel_ref_rad, wheel_meas_rad, column_meas_rad, c, s):
         )
         comp = _clip(-friction * c.motor_volts_per_nm, c.comp_voltage_limit_v)
     return _clip(voltage + comp, c.voltage_limit_v), column_ref, comp
-
-
-def new_controller_state() -> np.ndarray:
-    """Zeroed controller state array."""
-    return np.zeros(N_CONTROLLER_STATES)

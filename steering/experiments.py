@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy import signal as sp_signal
@@ -67,7 +67,7 @@ class ModeSetup:
     sensors: SensorNumeric
 
 
-@lru_cache(maxsize=None)
+@cache
 def mode_setup(mode: str) -> ModeSetup:
     """Build the bundled configuration of ``mode`` (one of :data:`MODES`)."""
     if mode == "sils":

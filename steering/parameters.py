@@ -99,7 +99,7 @@ class SteeringParams(FrozenParams):
     link_stick_velocity_m_s: float = Positive
 
     @model_validator(mode="after")
-    def _check_consistency(self) -> "SteeringParams":
+    def _check_consistency(self) -> SteeringParams:
         if self.orifice_area_leak_m2 >= self.orifice_area_max_m2:
             raise ValueError("orifice_area_leak_m2 must be smaller than orifice_area_max_m2")
         if self.relief_pressure_pa <= self.return_pressure_pa:
@@ -122,7 +122,7 @@ class SteeringParams(FrozenParams):
         """Static column angle per road-wheel angle (universal joint averaged to 1) [-]."""
         return self.worm_rad_per_linkage_m * self.linkage_ratio_m_per_rad
 
-    def numeric(self) -> "PlantNumeric":
+    def numeric(self) -> PlantNumeric:
         """Flat float tuple for the compiled dynamics (every field, plus the derived G)."""
         values = {name: float(value) for name, value in self.model_dump().items()}
         return PlantNumeric(**values, worm_rad_per_linkage_m=self.worm_rad_per_linkage_m)

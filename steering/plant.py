@@ -191,10 +191,7 @@ def derivatives_into(x, u, p, dx):
     twist = theta_k - g * x[X_LINKAGE_POS]
     twist_rate = uj_ratio * x[X_COLUMN_RATE] - g * x[X_LINKAGE_VEL]
     torsion_torque = p.torsion_bar_stiffness_nm_per_rad * twist + p.torsion_bar_damping_nm_s_per_rad * twist_rate
-    if u[U_IMPOSED] > 0.5:
-        theta_sw = u[U_STEERING_WHEEL_ANGLE]
-    else:
-        theta_sw = x[X_WHEEL_ANGLE_SW]
+    theta_sw = u[U_STEERING_WHEEL_ANGLE] if u[U_IMPOSED] > 0.5 else x[X_WHEEL_ANGLE_SW]
     column_spring = p.column_stiffness_nm_per_rad * (theta_sw - x[X_COLUMN_ANGLE])
     # --- hydraulic assist (acts on the worm, downstream of the torsion bar; no piston flow, D7)
     ps = x[X_SUPPLY_PRESSURE]

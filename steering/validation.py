@@ -97,23 +97,28 @@ def format_report(doc: dict) -> str:
     for r in doc["tracking"]:
         paper = r.get("paper")
         paper_txt = (
-            f"rise {paper['rise_time_10_90_s']:.2f} s, os {paper['overshoot_pct']} %, dead <= {paper['dead_time_s_max']} s"
+            f"rise {paper['rise_time_10_90_s']:.2f} s, os {paper['overshoot_pct']} %, "
+            f"dead <= {paper['dead_time_s_max']} s"
             if paper
             else ""
         )
         lines.append(
-            f"{r['mode']:10} {r['signal']:9} {_fmt(r['freq_hz'], 1):>5} {r['amplitude_deg']:>4.1f} {_fmt(r['stable']):>6} "
+            f"{r['mode']:10} {r['signal']:9} {_fmt(r['freq_hz'], 1):>5} {r['amplitude_deg']:>4.1f} "
+            f"{_fmt(r['stable']):>6} "
             f"{_fmt(r['rms_error_pct'], 1):>7} {_fmt(r['amplitude_error_pct'], 1):>7} {_fmt(r['delay_s']):>7} "
-            f"{_fmt(r['rise_time_10_90_s']):>7} {_fmt(r['overshoot_pct'], 1):>6} {_fmt(r['dead_time_s']):>6}  {paper_txt}"
+            f"{_fmt(r['rise_time_10_90_s']):>7} {_fmt(r['overshoot_pct'], 1):>6} {_fmt(r['dead_time_s']):>6}  "
+            f"{paper_txt}"
         )
     lines.append("")
     lines.append("Open loop (paper section 3.3, Table 2 method: model against the emulated rig)")
     lines.append(
-        f"{'manoeuvre':20} {'sw deg':>7} {'wheel deg':>9} {'ratio':>6} {'max err %':>9} {'rms diff %':>10}  paper max err %, rms diff %"
+        f"{'manoeuvre':20} {'sw deg':>7} {'wheel deg':>9} {'ratio':>6} {'max err %':>9} {'rms diff %':>10}  "
+        "paper max err %, rms diff %"
     )
     for r in doc["open_loop"]:
         lines.append(
-            f"{r['maneuver']:20} {r['peak_steering_wheel_deg']:>7.1f} {r['peak_wheel_angle_deg']:>9.2f} {r['steering_ratio']:>6.1f} "
+            f"{r['maneuver']:20} {r['peak_steering_wheel_deg']:>7.1f} {r['peak_wheel_angle_deg']:>9.2f} "
+            f"{r['steering_ratio']:>6.1f} "
             f"{r['model_vs_rig_max_error_pct']:>9.3f} {r['model_vs_rig_rms_difference_pct']:>10.3f}  "
             f"{r['paper_max_error_pct']}, {r['paper_rms_difference_pct']}"
         )
@@ -121,12 +126,14 @@ def format_report(doc: dict) -> str:
     lines.append("")
     lines.append(
         f"Convergence: observed order {c['observed_order']:.2f} (nominal {c['nominal_order']}), "
-        f"error at the default {c['default_substeps']} sub-steps {c['error_at_default_step_rad']:.2e} rad; reference {c['reference']}"
+        f"error at the default {c['default_substeps']} sub-steps {c['error_at_default_step_rad']:.2e} rad; "
+        f"reference {c['reference']}"
     )
     zn = doc["ziegler_nichols"]
     lines.append(
-        f"Ziegler-Nichols on the linearised model: inner K_u {zn['inner']['gain']:.1f} V/rad, T_u {zn['inner']['period_s']:.4f} s; "
-        f"outer K_u {zn['outer']['gain']:.1f}, T_u {zn['outer']['period_s']:.4f} s (paper Table 3 SILS: inner P 9.5, outer P 33)"
+        f"Ziegler-Nichols on the linearised model: inner K_u {zn['inner']['gain']:.1f} V/rad, "
+        f"T_u {zn['inner']['period_s']:.4f} s; outer K_u {zn['outer']['gain']:.1f}, "
+        f"T_u {zn['outer']['period_s']:.4f} s (paper Table 3 SILS: inner P 9.5, outer P 33)"
     )
     sr = doc["steering_ratio"]
     lines.append(

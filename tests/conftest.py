@@ -9,7 +9,10 @@ import pytest
 def dask_cluster():
     """A ``LocalCluster`` on 127.0.0.1 with one in-process worker thread (light on 2 cores); clients
     connect over TCP to its ``scheduler_address``."""
-    distributed = pytest.importorskip("distributed", reason="dask distributed is not installed (pip install dask distributed)")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+    distributed = pytest.importorskip(
+        "distributed", reason="dask distributed is not installed (pip install dask distributed)"
+    )
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         yield cluster

@@ -15,26 +15,35 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from scenarios.apps.run import run_resolved, summary_dict
+from scenarios.core.parameters import ParameterError
 from scenarios.runtime.compose import build_closed_loop, simulate
 from scenarios.runtime.loop import COL, TRACE_COLUMNS
-from scenarios.core.parameters import ParameterError
 from scenarios.runtime.resolve import resolve
-from scenarios.apps.run import run_resolved, summary_dict
 from scenarios.runtime.schema import parse_scenario
 
-GEOMETRY = {"ring_centre_x_m": 0.5, "ring_centre_y_m": 0.0, "ring_centre_z_m": 0.9,
-            "trunnion_forward_m": 0.0, "trunnion_height_m": 0.0}
+GEOMETRY = {
+    "ring_centre_x_m": 0.5,
+    "ring_centre_y_m": 0.0,
+    "ring_centre_z_m": 0.9,
+    "trunnion_forward_m": 0.0,
+    "trunnion_height_m": 0.0,
+}
 
 
 def scenario(**changes) -> dict:
     data = {
-        "schema_version": 1, "name": "loop_test", "vehicle": {"preset": "8x8_boxer_like"}, "speed_km_h": 40.0,
+        "schema_version": 1,
+        "name": "loop_test",
+        "vehicle": {"preset": "8x8_boxer_like"},
+        "speed_km_h": 40.0,
         "manoeuvre": {"kind": "straight"},
         "turret": {"mode": "fixed", "geometry": GEOMETRY, "azimuth_deg": 90.0},
         "firing": {"gun": "105mm_class", "recoil_model": "pulse", "events": [{"time_s": 1.0}]},
         "actuator": {"kind": "sil", "plant_overrides": {"wheel_damping_nm_s_per_rad": 800.0}},
         "variants": ["driver_only", "foma_lqr", "foma_ff", "ideal_actuator"],
-        "duration_s": 2.5, "seed": 3,
+        "duration_s": 2.5,
+        "seed": 3,
     }
     data.update(changes)
     return data
@@ -56,7 +65,9 @@ def base():
 
 
 def test_periods_must_be_whole_multiples_of_the_base_step():
-    with pytest.raises(ParameterError, match="controllers.period_s: 0.0025 s is not a whole multiple of base_step_s 0.002"):
+    with pytest.raises(
+        ParameterError, match="controllers.period_s: 0.0025 s is not a whole multiple of base_step_s 0.002"
+    ):
         resolved(base_step_s=0.002, controllers={"overrides": {"period_s": 0.0025}})
     with pytest.raises(ParameterError, match="sample_time_s"):  # the 1 ms cascade on a 2 ms base step
         resolved(base_step_s=0.002, controllers={"overrides": {"period_s": 0.004}})
@@ -123,16 +134,25 @@ def test_shot_starts_exactly_on_its_tick(base):
 
 
 def test_burst_round_times_are_snapped_to_ticks_and_recorded():
-    res = resolved(firing={"gun": "30mm_class", "recoil_model": "pulse",
-                           "events": [{"time_s": 0.5, "rounds": 4, "rate_rounds_per_min": 180.0}]})
+    res = resolved(
+        firing={
+            "gun": "30mm_class",
+            "recoil_model": "pulse",
+            "events": [{"time_s": 0.5, "rounds": 4, "rate_rounds_per_min": 180.0}],
+        }
+    )
     ticks = res.shot_times_s / res.base_step_s
     assert np.allclose(ticks, np.round(ticks), rtol=0, atol=1e-9)
     assert np.abs(res.shot_times_s - (0.5 + np.arange(4) / 3.0)).max() <= 0.5 * res.base_step_s
 
 
 def test_same_seed_same_traces_other_seed_other_traces():
-    noisy = {"yaw_rate_noise_deg_s": 0.05, "heading_noise_deg": 0.05, "lateral_velocity_noise_m_s": 0.01,
-             "position_noise_m": 0.02}
+    noisy = {
+        "yaw_rate_noise_deg_s": 0.05,
+        "heading_noise_deg": 0.05,
+        "lateral_velocity_noise_m_s": 0.01,
+        "position_noise_m": 0.02,
+    }
     a = traces_of(resolved(sensors=noisy), "foma_lqr")
     b = traces_of(resolved(sensors=noisy), "foma_lqr")
     c = traces_of(resolved(sensors=noisy, seed=4), "foma_lqr")

@@ -9,8 +9,9 @@ import firing
 from firing.loadpath import FX, FY, FZ, MX, MY, MZ
 
 F = 4.0e5
-GEO = firing.geometry(ring_centre_x_m=0.5, ring_centre_y_m=0.0, ring_centre_z_m=0.9,
-                      trunnion_forward_m=0.0, trunnion_height_m=0.0)
+GEO = firing.geometry(
+    ring_centre_x_m=0.5, ring_centre_y_m=0.0, ring_centre_z_m=0.9, trunnion_forward_m=0.0, trunnion_height_m=0.0
+)
 
 
 def loads(az, el, p=(0.5, 0.0, 0.9)):
@@ -60,17 +61,21 @@ def test_turret_modes():
     stab = firing.stabilised_turret(GEO, 0.3, 0.05)
     for heading in (-0.4, 0.0, 0.25, 7.0):
         az, _ = firing.turret_angles(0.0, heading, stab)
-        assert math.cos(az) == pytest.approx(math.cos(0.3 - heading)) and math.sin(az) == pytest.approx(math.sin(0.3 - heading))
-    offset = firing.geometry(ring_centre_x_m=0.5, ring_centre_y_m=0.1, ring_centre_z_m=0.9,
-                             trunnion_forward_m=0.6, trunnion_height_m=0.3)
+        assert math.cos(az) == pytest.approx(math.cos(0.3 - heading)) and math.sin(az) == pytest.approx(
+            math.sin(0.3 - heading)
+        )
+    offset = firing.geometry(
+        ring_centre_x_m=0.5, ring_centre_y_m=0.1, ring_centre_z_m=0.9, trunnion_forward_m=0.6, trunnion_height_m=0.3
+    )
     x, y, z = firing.trunnion_position(math.pi / 2, firing.fixed_turret(offset, 0.0, 0.0))
     assert (x, y, z) == pytest.approx((0.5, 0.7, 1.2))
 
 
 def test_scheduled_turret_respects_rate_limits_and_shortest_path():
     rate = math.radians(30.0)
-    sched = firing.scheduled_turret(GEO, [(0.0, 0.0, 0.0), (1.0, math.radians(170), 0.2), (4.0, math.radians(-170), 0.0)],
-                                    rate, 0.1)
+    sched = firing.scheduled_turret(
+        GEO, [(0.0, 0.0, 0.0), (1.0, math.radians(170), 0.2), (4.0, math.radians(-170), 0.0)], rate, 0.1
+    )
     ts = np.linspace(0.0, 8.0, 8001)
     angles = np.array([firing.turret_angles(t, 0.0, sched) for t in ts])
     az = np.unwrap(angles[:, 0])

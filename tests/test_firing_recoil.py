@@ -56,8 +56,11 @@ def test_pulse_area_is_the_transmitted_impulse(shape, duration):
     assert area == pytest.approx(GUN_105.transmitted_impulse_ns, rel=1e-9)  # quad on smooth pieces
     assert firing.recoil_force(0.199, r) == 0.0 and firing.recoil_force(0.2 + duration + 1e-6, r) == 0.0
     peak = max(firing.recoil_force(t, r) for t in np.linspace(0.2, 0.2 + duration, 2001))
-    closed = (GUN_105.transmitted_impulse_ns * math.pi / (2 * duration) if shape == "half_sine"
-              else GUN_105.transmitted_impulse_ns / (duration - GUN_105.pulse_rise_time_s))
+    closed = (
+        GUN_105.transmitted_impulse_ns * math.pi / (2 * duration)
+        if shape == "half_sine"
+        else GUN_105.transmitted_impulse_ns / (duration - GUN_105.pulse_rise_time_s)
+    )
     assert peak == pytest.approx(closed, rel=1e-6)  # grid hits the plateau / within 1e-6 of the sine top
 
 
@@ -117,7 +120,9 @@ def test_mechanism_energy_balance_and_pull(mech_105):
     # order of DESIGN.md §5: a few hundred kN for a few tens of ms
     assert 300e3 < res.peak_force_n < 700e3
     assert 0.02 < res.time_of_max_recoil_s < 0.08
-    assert firing.recoil_force(-1e-3, table) == 0.0 and firing.recoil_force(1.0, table) == pytest.approx(0.0, abs=10.0)  # 1e-8 m settling x 2e8 N/m stop
+    assert firing.recoil_force(-1e-3, table) == 0.0 and firing.recoil_force(1.0, table) == pytest.approx(
+        0.0, abs=10.0
+    )  # 1e-8 m settling x 2e8 N/m stop
 
 
 def test_30mm_mechanism_is_back_in_battery_before_next_round():
@@ -131,7 +136,7 @@ def test_measured_csv_with_units(tmp_path):
     path = tmp_path / "shot.csv"
     t_ms = np.linspace(0.0, 40.0, 81)
     f_kn = 400.0 * np.sin(np.pi * t_ms / 40.0)
-    path.write_text("force_kn,time_ms\n" + "".join(f"{f},{t}\n" for t, f in zip(t_ms, f_kn)))
+    path.write_text("force_kn,time_ms\n" + "".join(f"{f},{t}\n" for t, f in zip(t_ms, f_kn, strict=True)))
     r = firing.load_measured_recoil(path, shot_times_s=(1.0,))
     assert firing.recoil_force(1.02, r) == pytest.approx(400e3, rel=1e-12)
     assert r.impulse_ns == pytest.approx(np.trapezoid(f_kn * 1e3, t_ms * 1e-3), rel=1e-12)
@@ -140,15 +145,18 @@ def test_measured_csv_with_units(tmp_path):
     assert np.trapezoid([firing.recoil_force(t, r) for t in fine], fine) == pytest.approx(r.impulse_ns, rel=1e-6)
 
 
-@pytest.mark.parametrize("text,match", [
-    ("time_s,force_lbf\n0,1\n1,2\n", "force_lbf"),
-    ("time_s,force_n,extra\n0,1,2\n", "extra"),
-    ("time_s,time_ms\n0,1\n", "exactly one"),
-    ("time_s,force_n\n0,1\n0,2\n", "increase strictly"),
-    ("time_s,force_n\n0,1\n1,abc\n", "line 3"),
-    ("time_s,force_n\n0,1\n", ">= 2"),
-    ("", "empty"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("time_s,force_lbf\n0,1\n1,2\n", "force_lbf"),
+        ("time_s,force_n,extra\n0,1,2\n", "extra"),
+        ("time_s,time_ms\n0,1\n", "exactly one"),
+        ("time_s,force_n\n0,1\n0,2\n", "increase strictly"),
+        ("time_s,force_n\n0,1\n1,abc\n", "line 3"),
+        ("time_s,force_n\n0,1\n", ">= 2"),
+        ("", "empty"),
+    ],
+)
 def test_measured_csv_errors(tmp_path, text, match):
     path = tmp_path / "bad.csv"
     path.write_text(text)

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenarios.runtime.compose import aligning_stiffness, shimmy_check
 from scenarios.apps.run import acceptance, run_resolved
+from scenarios.runtime.compose import aligning_stiffness, shimmy_check
 from scenarios.runtime.resolve import load_resolved
 
 

@@ -41,9 +41,9 @@ def layer_of(module: str) -> int | None:
     """Index in :data:`LAYERS` (the longest matching prefix), None for the bare ``scenarios`` package."""
     best = None
     for i, prefix in enumerate(LAYERS):
-        if module == prefix or module.startswith(prefix + "."):
-            if best is None or len(prefix) > len(LAYERS[best]):
-                best = i
+        matches = module == prefix or module.startswith(prefix + ".")
+        if matches and (best is None or len(prefix) > len(LAYERS[best])):
+            best = i
     return best
 
 

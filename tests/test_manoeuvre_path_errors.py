@@ -18,7 +18,7 @@ def _brute_force(path, xs, ys):
     px, py, _ = path
     dx, dy = np.diff(px), np.diff(py)
     out = np.empty(xs.shape[0])
-    for i, (x, y) in enumerate(zip(xs, ys)):
+    for i, (x, y) in enumerate(zip(xs, ys, strict=True)):
         w = np.clip(((x - px[:-1]) * dx + (y - py[:-1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
         d2 = (x - px[:-1] - w * dx) ** 2 + (y - py[:-1] - w * dy) ** 2
         m = int(np.argmin(d2))

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from scenarios.apps.sweep import load_plan, table_schema
+from scenarios.outputs.runfolder import RunData
 from scenarios.runtime.loop import COL, N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import METRIC_NAMES, compute_metrics
-from scenarios.outputs.runfolder import RunData
 from scenarios.runtime.schema import Straight
-from scenarios.apps.sweep import load_plan, table_schema
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,8 +41,15 @@ def _traces(h: float = 1e-3) -> np.ndarray:
 @pytest.mark.parametrize("road", [None, Straight(kind="straight")], ids=["open_loop", "straight_road"])
 def test_compute_metrics_returns_exactly_the_listed_keys(road):
     path = None if road is None else build_path(road, 40.0)
-    m = compute_metrics(_traces(), first_shot_s=0.5, lead_s=0.1, base_step_s=1e-3, foma_period_ticks=5,
-                        settling_band_rad_s=1e-3, path=path)
+    m = compute_metrics(
+        _traces(),
+        first_shot_s=0.5,
+        lead_s=0.1,
+        base_step_s=1e-3,
+        foma_period_ticks=5,
+        settling_band_rad_s=1e-3,
+        path=path,
+    )
     assert tuple(m) == METRIC_NAMES  # the same keys in the same (table) order
     assert m["peak_yaw_rate_dev_rad_s"] == pytest.approx(0.02, rel=1e-9)  # the pulse peaks on a tick
     if road is None:
@@ -53,15 +60,22 @@ def test_compute_metrics_returns_exactly_the_listed_keys(road):
 
 
 def test_the_sweep_table_has_one_column_per_metric_and_variant(tmp_path):
-    doc = {"schema_version": 1, "name": "columns", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
-           "overrides": {"variants": ["driver_only", "foma_pid"]},
-           "parameters": [{"path": "turret.azimuth_deg", "values": [90]}]}
+    doc = {
+        "schema_version": 1,
+        "name": "columns",
+        "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+        "overrides": {"variants": ["driver_only", "foma_pid"]},
+        "parameters": [{"path": "turret.azimuth_deg", "values": [90]}],
+    }
     path = tmp_path / "sweep.yaml"
     path.write_text(json.dumps(doc), encoding="utf-8")
     names = table_schema(load_plan(path)).names
     for v in ("driver_only", "foma_pid"):
         assert [n.removeprefix(f"{v}.") for n in names if n.startswith(f"{v}.")] == [
-            *METRIC_NAMES, "wall_time_s", "corrections_within_limits"]
+            *METRIC_NAMES,
+            "wall_time_s",
+            "corrections_within_limits",
+        ]
 
 
 def test_the_report_labels_every_metric_and_orders_by_the_list():
@@ -75,7 +89,10 @@ def test_the_report_labels_every_metric_and_orders_by_the_list():
 
 
 def test_reading_the_names_does_not_load_the_loop():
-    code = ("import sys, scenarios.outputs.runfolder, scenarios.outputs.report, scenarios.apps.sweep, scenarios.runtime.metrics; "
-            "print('scenarios.runtime.loop' in sys.modules)")
+    code = (
+        "import sys, scenarios.outputs.runfolder, scenarios.outputs.report, scenarios.apps.sweep, "
+        "scenarios.runtime.metrics; "
+        "print('scenarios.runtime.loop' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out.stderr

@@ -24,8 +24,9 @@ TOL = {"ideal_actuator": 1e-5, "foma_ff": 1e-4}
 WINDOW_S = 0.7
 
 
-@pytest.mark.parametrize("variant, first", [("ideal_actuator", "road_wheel_angle_rad"),
-                                            ("foma_ff", "armature_voltage_v")])
+@pytest.mark.parametrize(
+    "variant, first", [("ideal_actuator", "road_wheel_angle_rad"), ("foma_ff", "armature_voltage_v")]
+)
 def test_as_nlsys_matches_the_loop(variant, first):
     res, _, _ = _scenario(True)
     closed = build_closed_loop(res, next(v for v in res.variants if v.name == variant), {})
@@ -37,9 +38,14 @@ def test_as_nlsys_matches_the_loop(variant, first):
     n = int(round(WINDOW_S / h))
     ticks = np.arange(n + 1) * h
     fine, inputs = loop_inputs(closed, tr, n)
-    resp = control.input_output_response(sys, fine, inputs, initial_state(closed),
-                                         solve_ivp_method="LSODA", solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-10,
-                                                                                      "max_step": h / 4})
+    resp = control.input_output_response(
+        sys,
+        fine,
+        inputs,
+        initial_state(closed),
+        solve_ivp_method="LSODA",
+        solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-10, "max_step": h / 4},
+    )
     at_ticks = np.searchsorted(fine, ticks - 1e-12)
     out = {name: np.asarray(resp.outputs)[i][at_ticks] for i, name in enumerate(sys.output_labels)}
     assert np.abs(tr[: n + 1, COL["yaw_rate_rad_s"]] - out["yaw_rate_rad_s"]).max() <= TOL[variant]
@@ -62,8 +68,9 @@ def test_as_nlsys_linearises_to_the_independent_single_track_model(relaxation, r
     from vehicle import model as VM
 
     res, _, _ = _scenario(True)
-    veh = vehicle.with_options(res.vehicle, **{"tyre.model": "linear", "tyre.relaxation_enabled": relaxation,
-                                                "roll.enabled": roll})
+    veh = vehicle.with_options(
+        res.vehicle, **{"tyre.model": "linear", "tyre.relaxation_enabled": relaxation, "roll.enabled": roll}
+    )
     ideal = next(v for v in res.variants if v.name == "ideal_actuator")
     closed = build_closed_loop(res, ideal, {})
     closed = ClosedLoop(ideal, closed.loop._replace(vehicle_params=(veh.numeric(),)), closed.design)
@@ -71,10 +78,15 @@ def test_as_nlsys_linearises_to_the_independent_single_track_model(relaxation, r
     lin = sys.linearize(initial_state(closed), np.zeros(sys.ninputs))
     ref = vehicle.linearize(veh, res.speed_m_s, tyre_relaxation=relaxation, roll=roll)
     omega = np.array([0.1, 0.3, 1.0, 3.0, 10.0, 30.0])
-    for inp_sys, inp_ref in (("road_wheel_angle_rad", "road_wheel_angle_rad"), ("disturbance_mz_nm", "disturbance_mz_nm")):
-        g_sys = control.frequency_response(lin[sys.output_labels.index("yaw_rate_rad_s"),
-                                               sys.input_labels.index(inp_sys)], omega).complex
-        g_ref = control.frequency_response(ref[ref.output_labels.index("yaw_rate_rad_s"),
-                                               ref.input_labels.index(inp_ref)], omega).complex
+    for inp_sys, inp_ref in (
+        ("road_wheel_angle_rad", "road_wheel_angle_rad"),
+        ("disturbance_mz_nm", "disturbance_mz_nm"),
+    ):
+        g_sys = control.frequency_response(
+            lin[sys.output_labels.index("yaw_rate_rad_s"), sys.input_labels.index(inp_sys)], omega
+        ).complex
+        g_ref = control.frequency_response(
+            ref[ref.output_labels.index("yaw_rate_rad_s"), ref.input_labels.index(inp_ref)], omega
+        ).complex
         assert np.abs(np.ravel(g_sys) - np.ravel(g_ref)).max() <= 1e-9 * np.abs(g_ref).max(), inp_sys
-    assert VM.N_STATES == len(sys.state_labels)
+    assert len(sys.state_labels) == VM.N_STATES

@@ -14,12 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.runtime.loop import COL
-from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
-from scenarios.core.parameters import ParameterError
-from scenarios.runtime.resolve import resolve
 from scenarios.apps.run import run_resolved
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.loop import COL
+from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import ActuatorSection, load_scenario
+from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
 
 FLAGSHIP = "broadside_105mm_8x8"
 METRIC_TOL = 1e-8

@@ -18,7 +18,9 @@ def short_flagship(tmp_path: Path) -> Path:
 
 
 def foma(*args):
-    return subprocess.run([sys.executable, "-m", "scenarios.apps.cli", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "scenarios.apps.cli", *args], capture_output=True, text=True, timeout=600
+    )
 
 
 def test_run_writes_recording_and_report(tmp_path):

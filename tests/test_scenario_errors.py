@@ -131,8 +131,12 @@ def test_console_script_has_no_traceback(tmp_path):
     data = _flagship()
     _wrong_type(data)
     path = _write(tmp_path, data)
-    proc = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "run", str(path), "--out", str(tmp_path / "out")],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "scenarios.apps.cli", "run", str(path), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "speed_km_h" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "out").exists()
@@ -142,8 +146,15 @@ def test_every_bundled_scenario_validates(capsys):
     from scenarios.runtime.schema import list_library
 
     names = [n for n, _ in list_library()]
-    for required in ("broadside_105mm_8x8", "burst_30mm_8x8", "double_lane_change_105mm_8x8", "low_friction_105mm_8x8",
-                     "stabilised_turn_105mm_8x8", "broadside_105mm_6x6", "burst_30mm_4x4"):
+    for required in (
+        "broadside_105mm_8x8",
+        "burst_30mm_8x8",
+        "double_lane_change_105mm_8x8",
+        "low_friction_105mm_8x8",
+        "stabilised_turn_105mm_8x8",
+        "broadside_105mm_6x6",
+        "burst_30mm_4x4",
+    ):
         assert required in names
     assert main(["list"]) == 0
     assert "INVALID" not in capsys.readouterr().out

@@ -14,16 +14,22 @@ import pyarrow.parquet as pq
 import pytest
 
 from scenarios.apps.cli import main
+from scenarios.apps.sweep import RESULTS_FILE, Sweep, load_plan, run_sweep, sample_points, set_path
 from scenarios.core.parameters import ParameterError
-from scenarios.apps.sweep import RESULTS_FILE, Sweep, expand, load_plan, run_sweep, sample_points, set_path
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 SHORT = {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only"]}
 
 
 def write_sweep(tmp_path: Path, parameters, sampling=None, overrides=None, name="s.yaml", **extra) -> Path:
-    doc = {"schema_version": 1, "name": "test_sweep", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
-           "overrides": dict(SHORT if overrides is None else overrides), "parameters": parameters, **extra}
+    doc = {
+        "schema_version": 1,
+        "name": "test_sweep",
+        "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+        "overrides": dict(SHORT if overrides is None else overrides),
+        "parameters": parameters,
+        **extra,
+    }
     if sampling is not None:
         doc["sampling"] = sampling
     path = tmp_path / name
@@ -32,8 +38,13 @@ def write_sweep(tmp_path: Path, parameters, sampling=None, overrides=None, name=
 
 
 def test_grid_expansion_order_and_stable_ids(tmp_path):
-    path = write_sweep(tmp_path, [{"path": "turret.azimuth_deg", "values": [0, 90, 180]},
-                                  {"path": "road.friction_scale", "linspace": {"start": 0.5, "stop": 1.0, "num": 2}}])
+    path = write_sweep(
+        tmp_path,
+        [
+            {"path": "turret.azimuth_deg", "values": [0, 90, 180]},
+            {"path": "road.friction_scale", "linspace": {"start": 0.5, "stop": 1.0, "num": 2}},
+        ],
+    )
     plan = load_plan(path)
     got = [(r.inputs["turret.azimuth_deg"], r.inputs["road.friction_scale"]) for r in plan.runs]
     assert got == [(0, 0.5), (0, 1.0), (90, 0.5), (90, 1.0), (180, 0.5), (180, 1.0)]  # first slowest
@@ -47,9 +58,11 @@ def test_grid_expansion_order_and_stable_ids(tmp_path):
 
 @pytest.mark.parametrize("method", ["lhs", "random"])
 def test_sampling_reproducible_from_seed(tmp_path, method):
-    params = [{"path": "speed_km_h", "low": 20.0, "high": 70.0},
-              {"path": "turret.azimuth_deg", "values": [0, 45, 90, 135]},
-              {"path": "firing.events.0.rounds", "low": 1, "high": 3, "integer": True}]
+    params = [
+        {"path": "speed_km_h", "low": 20.0, "high": 70.0},
+        {"path": "turret.azimuth_deg", "values": [0, 45, 90, 135]},
+        {"path": "firing.events.0.rounds", "low": 1, "high": 3, "integer": True},
+    ]
     a = load_plan(write_sweep(tmp_path, params, {"method": method, "samples": 16, "seed": 7}, name="a.yaml"))
     b = load_plan(write_sweep(tmp_path, params, {"method": method, "samples": 16, "seed": 7}, name="b.yaml"))
     c = load_plan(write_sweep(tmp_path, params, {"method": method, "samples": 16, "seed": 8}, name="c.yaml"))
@@ -63,9 +76,15 @@ def test_sampling_reproducible_from_seed(tmp_path, method):
 
 
 def test_lhs_is_stratified():
-    sweep = Sweep.model_validate({"schema_version": 1, "name": "x", "base": "b", "parameters": [
-        {"path": "speed_km_h", "low": 0.0, "high": 1.0}, {"path": "seed", "low": 0.0, "high": 1.0}],
-        "sampling": {"method": "lhs", "samples": 10, "seed": 3}})
+    sweep = Sweep.model_validate(
+        {
+            "schema_version": 1,
+            "name": "x",
+            "base": "b",
+            "parameters": [{"path": "speed_km_h", "low": 0.0, "high": 1.0}, {"path": "seed", "low": 0.0, "high": 1.0}],
+            "sampling": {"method": "lhs", "samples": 10, "seed": 3},
+        }
+    )
     pts = np.array(sample_points(sweep))
     for j in range(2):  # a Latin hypercube: exactly one point in each of the 10 strata of every axis
         assert sorted(np.floor(pts[:, j] * 10).astype(int).tolist()) == list(range(10))
@@ -83,21 +102,40 @@ def test_set_path_lists_and_new_sections():
         set_path(data, "controllers.preset.x", 1.0, "w")
 
 
-@pytest.mark.parametrize("doc_change, expected", [
-    ({"parameterz": []}, "parameterz: unknown key (did you mean 'parameters'?)"),
-    ({"parameters": [{"path": "speed_km_h", "low": 1.0, "high": 2.0}]}, "grid sampling needs values or linspace"),
-    ({"parameters": [{"path": "turret.azimuth_deg", "values": [0, 400]}]},
-     "run 1 (turret.azimuth_deg=400): broadside_105mm_8x8.yaml: turret.fixed.azimuth_deg: Input should be less than or equal to 360"),
-    ({"parameters": [{"path": "turret.azimuth_dg", "values": [0]}]}, "azimuth_dg: unknown key (did you mean 'azimuth_deg'?)"),
-    ({"parameters": [{"path": "speed_km_h", "values": [30]}], "sampling": {"method": "lhs", "samples": 4}},
-     "lhs sampling needs samples and seed"),
-    ({"base": "no_such_scenario"}, "base: no scenario file 'no_such_scenario'"),
-    ({"parameters": [{"path": "firing.events.0.time_s", "values": [0.2005]}]},
-     "firing.events.0.time_s: 0.2005 s is not a whole multiple of base_step_s"),
-])
+@pytest.mark.parametrize(
+    "doc_change, expected",
+    [
+        ({"parameterz": []}, "parameterz: unknown key (did you mean 'parameters'?)"),
+        ({"parameters": [{"path": "speed_km_h", "low": 1.0, "high": 2.0}]}, "grid sampling needs values or linspace"),
+        (
+            {"parameters": [{"path": "turret.azimuth_deg", "values": [0, 400]}]},
+            "run 1 (turret.azimuth_deg=400): broadside_105mm_8x8.yaml: turret.fixed.azimuth_deg: "
+            "Input should be less than or equal to 360",
+        ),
+        (
+            {"parameters": [{"path": "turret.azimuth_dg", "values": [0]}]},
+            "azimuth_dg: unknown key (did you mean 'azimuth_deg'?)",
+        ),
+        (
+            {"parameters": [{"path": "speed_km_h", "values": [30]}], "sampling": {"method": "lhs", "samples": 4}},
+            "lhs sampling needs samples and seed",
+        ),
+        ({"base": "no_such_scenario"}, "base: no scenario file 'no_such_scenario'"),
+        (
+            {"parameters": [{"path": "firing.events.0.time_s", "values": [0.2005]}]},
+            "firing.events.0.time_s: 0.2005 s is not a whole multiple of base_step_s",
+        ),
+    ],
+)
 def test_bad_sweep_files_exit_2_with_one_line(tmp_path, capsys, doc_change, expected):
-    doc = {"schema_version": 1, "name": "bad", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
-           "overrides": SHORT, "parameters": [{"path": "speed_km_h", "values": [30]}], **doc_change}
+    doc = {
+        "schema_version": 1,
+        "name": "bad",
+        "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+        "overrides": SHORT,
+        "parameters": [{"path": "speed_km_h", "values": [30]}],
+        **doc_change,
+    }
     path = tmp_path / "bad.yaml"
     path.write_text(json.dumps(doc), encoding="utf-8")
     out = tmp_path / "out"
@@ -159,15 +197,24 @@ def test_foreign_table_is_refused(tmp_path):
 
 
 def test_cli_sweep_writes_table_and_polar_figure(tmp_path, capsys):
-    path = write_sweep(tmp_path, [{"path": "turret.azimuth_deg", "values": [0, 90, 180, 270]},
-                                  {"path": "speed_km_h", "values": [30, 50]}],
-                       overrides={**SHORT, "variants": ["driver_only", "foma_pid"]})
+    path = write_sweep(
+        tmp_path,
+        [{"path": "turret.azimuth_deg", "values": [0, 90, 180, 270]}, {"path": "speed_km_h", "values": [30, 50]}],
+        overrides={**SHORT, "variants": ["driver_only", "foma_pid"]},
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "0"]) == 0
     table = pq.read_table(out / RESULTS_FILE)
     assert table.num_rows == 8
-    for col in ("run_id", "turret.azimuth_deg", "speed_km_h", "error", "driver_only.peak_heading_dev_rad",
-                "foma_pid.peak_heading_dev_rad", "foma_pid.lateral_dev_at_end_m"):
+    for col in (
+        "run_id",
+        "turret.azimuth_deg",
+        "speed_km_h",
+        "error",
+        "driver_only.peak_heading_dev_rad",
+        "foma_pid.peak_heading_dev_rad",
+        "foma_pid.lateral_dev_at_end_m",
+    ):
         assert col in table.column_names
     heading = np.array(table.column("driver_only.peak_heading_dev_rad").to_pylist())
     az = np.array(table.column("turret.azimuth_deg").to_pylist())

@@ -1,8 +1,9 @@
 """The same small sweep through the in-process, local process-pool and Dask executors: identical tables.
 
 The Dask cluster is the ``dask_cluster`` fixture (``conftest.py``: a ``LocalCluster`` on 127.0.0.1
-with one in-process worker thread, light on the 2-core machine); the local pool spawns two processes. Wall-time columns differ by nature and are
-left out of the comparison; every input and metric column must be equal bit for bit.
+with one in-process worker thread, light on the 2-core machine); the local pool spawns two processes.
+Wall-time columns differ by nature and are left out of the comparison; every input and metric
+column must be equal bit for bit.
 """
 
 from __future__ import annotations
@@ -13,18 +14,24 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from scenarios.core.parameters import ParameterError
 from scenarios.apps.sweep import RESULTS_FILE, load_plan, run_sweep
+from scenarios.core.parameters import ParameterError
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 
 
 def _plan(tmp_path: Path):
-    doc = {"schema_version": 1, "name": "executors", "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
-           "overrides": {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only", "foma_lqr"]},
-           "parameters": [{"path": "turret.azimuth_deg", "low": 0.0, "high": 360.0},
-                          {"path": "speed_km_h", "low": 20.0, "high": 60.0}],
-           "sampling": {"method": "lhs", "samples": 4, "seed": 11}}
+    doc = {
+        "schema_version": 1,
+        "name": "executors",
+        "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
+        "overrides": {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only", "foma_lqr"]},
+        "parameters": [
+            {"path": "turret.azimuth_deg", "low": 0.0, "high": 360.0},
+            {"path": "speed_km_h", "low": 20.0, "high": 60.0},
+        ],
+        "sampling": {"method": "lhs", "samples": 4, "seed": 11},
+    }
     path = tmp_path / "sweep.yaml"
     path.write_text(json.dumps(doc), encoding="utf-8")
     return load_plan(path)
@@ -52,8 +59,9 @@ def test_local_process_pool_matches_in_process(plan_and_reference, tmp_path):
 
 def test_dask_local_cluster_matches_in_process(plan_and_reference, tmp_path, dask_cluster):
     plan, reference = plan_and_reference
-    outcome = run_sweep(plan, tmp_path / "dask", executor="dask", scheduler=dask_cluster.scheduler_address,
-                        figures=False)
+    outcome = run_sweep(
+        plan, tmp_path / "dask", executor="dask", scheduler=dask_cluster.scheduler_address, figures=False
+    )
     assert outcome.computed == 4 and outcome.failed == 0
     assert _table(tmp_path / "dask") == reference
 

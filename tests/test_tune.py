@@ -21,9 +21,6 @@ import yaml
 
 from foma_control.params import load_foma_preset, with_overrides
 from scenarios.apps.cli import EXIT_BAD_INPUT, main
-from scenarios.runtime.loop import COL, N_COLUMNS
-from scenarios.runtime.metrics import compute_metrics
-from scenarios.core.parameters import load_sourced_yaml
 from scenarios.apps.sweep import TuneCost, run_id_of
 from scenarios.apps.tune import (
     FAILED_CASE_COST,
@@ -37,6 +34,9 @@ from scenarios.apps.tune import (
     preset_document,
     report_path,
 )
+from scenarios.core.parameters import load_sourced_yaml
+from scenarios.runtime.loop import COL, N_COLUMNS
+from scenarios.runtime.metrics import compute_metrics
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
 FLAGSHIP = LIBRARY / "broadside_105mm_8x8.yaml"
@@ -252,7 +252,7 @@ def test_the_bundled_example_is_a_valid_tuning():
 def test_pool_and_in_process_give_the_same_cases_in_order(tmp_path):
     problem = load_problem(str(write_sweep(tmp_path, {"variant": "foma_pid"})))
     cases = [case_scenario({**r.scenario, "duration_s": 0.5}, "foma_pid", {"pid.heading_gain": g})
-             for r, g in zip(problem.plan.runs, (1.0, 2.0))]
+             for r, g in zip(problem.plan.runs, (1.0, 2.0), strict=True)]
     with CaseRunner(problem.plan, 0) as inline, CaseRunner(problem.plan, 2) as pool:
         assert pool.run(cases[::-1], "foma_pid") == inline.run(cases[::-1], "foma_pid")
     assert inline.run(cases, "foma_pid")[0] != inline.run(cases, "foma_pid")[1]

@@ -73,7 +73,7 @@ def backend_outputs(path: str) -> None:
         x = x0 + rng.normal(0.0, 0.3, SP.N_STATES) * np.maximum(np.abs(x0), 1e-2)
         u = np.array([rng.normal(0.0, 12.0), 0.0, rng.normal(0.0, 2.0), rng.normal(0.0, 50.0), 0.0])
         dx.append(SP.derivatives(0.0, x, u, p))
-    lanes = {name: _lanes(function)(xs) for name, (function, _, xs, _) in zip(IDS, CASES)}
+    lanes = {name: _lanes(function)(xs) for name, (function, _, xs, _) in zip(IDS, CASES, strict=True)}
     np.savez(path, backend=vecmath.backend(), digest=source_digest(), plant=np.array(dx), **lanes)
 
 
@@ -96,7 +96,7 @@ def scalar_backend(tmp_path_factory) -> dict[str, np.ndarray]:
 
 def test_forcing_the_scalar_backend_gives_libm_bit_for_bit_and_its_own_cache(scalar_backend):
     assert str(scalar_backend["backend"]) == "libm"
-    for name, (_, _, xs, _) in zip(IDS, CASES):
+    for name, (_, _, xs, _) in zip(IDS, CASES, strict=True):
         scalar = {"tanh": math.tanh, "exp": math.exp, "log1p": math.log1p}[name]
         np.testing.assert_array_equal(scalar_backend[name], [scalar(x) for x in xs])
     if vecmath.backend() == "libmvec":

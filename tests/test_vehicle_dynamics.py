@@ -3,13 +3,14 @@
 import math
 
 import numpy as np
+import pydantic
 import pytest
 
 import firing
 import vehicle
 from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
-from vehicle import model
 from studies.broadside_check import broadside
+from vehicle import model
 from vehicle.params import GRAVITY_M_S2, PRESET_DIR, VehicleParams, static_axle_loads
 
 BOXER = "8x8_boxer_like"
@@ -18,19 +19,28 @@ BOXER = "8x8_boxer_like"
 def tyres_off(params):
     """Numeric parameters with zero tyre forces (linear tyre of zero stiffness)."""
     n = len(params.axles)
-    return params.numeric()._replace(tyre_model=0.0, axle_cornering_stiffness_n_per_rad=np.zeros(n),
-                                     axle_aligning_stiffness_nm_per_rad=np.zeros(n))
+    return params.numeric()._replace(
+        tyre_model=0.0, axle_cornering_stiffness_n_per_rad=np.zeros(n), axle_aligning_stiffness_nm_per_rad=np.zeros(n)
+    )
 
 
 def broadside_inputs(recoil, x_t=0.5, z_t=0.9):
-    turret = firing.fixed_turret(firing.geometry(ring_centre_x_m=x_t, ring_centre_y_m=0.0, ring_centre_z_m=z_t,
-                                                 trunnion_forward_m=0.0, trunnion_height_m=0.0), math.pi / 2, 0.0)
+    turret = firing.fixed_turret(
+        firing.geometry(
+            ring_centre_x_m=x_t, ring_centre_y_m=0.0, ring_centre_z_m=z_t, trunnion_forward_m=0.0, trunnion_height_m=0.0
+        ),
+        math.pi / 2,
+        0.0,
+    )
 
     def inputs(t, x):
         loads = firing.firing_loads(t, x[model.HEADING], recoil, turret)
         u = np.zeros(model.N_INPUTS)
-        u[[model.DISTURBANCE_FX, model.DISTURBANCE_FY, model.DISTURBANCE_MX, model.DISTURBANCE_MZ]] = loads[[0, 1, 3, 5]]
+        u[[model.DISTURBANCE_FX, model.DISTURBANCE_FY, model.DISTURBANCE_MX, model.DISTURBANCE_MZ]] = loads[
+            [0, 1, 3, 5]
+        ]
         return u
+
     return inputs
 
 
@@ -86,7 +96,9 @@ def steady_turn(params, u, delta):
 
 @pytest.mark.parametrize("name", vehicle.list_presets())
 def test_steady_roll_and_load_transfer_match_closed_form(name):
-    params = vehicle.with_options(vehicle.load_preset(name), **{"tyre.model": "linear", "tyre.relaxation_enabled": False})
+    params = vehicle.with_options(
+        vehicle.load_preset(name), **{"tyre.model": "linear", "tyre.relaxation_enabled": False}
+    )
     x, y, p = steady_turn(params, 12.0, 0.02)
     ay = y[model.OUT_LATERAL_ACCEL]
     assert ay == pytest.approx(12.0 * x[model.YAW_RATE], rel=1e-12)  # steady: dv/dt = 0
@@ -97,17 +109,21 @@ def test_steady_roll_and_load_transfer_match_closed_form(name):
     # affine model, one linear solve: round-off only -> 1e-9
     assert x[model.ROLL_ANGLE] == pytest.approx(phi_closed, rel=1e-9)
     assert x[model.ROLL_ANGLE] > 0.0  # left turn: right side down (ISO)
-    transfers = y[model.OUT_AXLE_TRANSFER_0:model.OUT_AXLE_TRANSFER_0 + len(params.axles)]
-    forces = y[model.OUT_AXLE_FORCE_0:model.OUT_AXLE_FORCE_0 + len(params.axles)]
-    for a, dfz, fy in zip(params.axles, transfers, forces):
+    transfers = y[model.OUT_AXLE_TRANSFER_0 : model.OUT_AXLE_TRANSFER_0 + len(params.axles)]
+    forces = y[model.OUT_AXLE_FORCE_0 : model.OUT_AXLE_FORCE_0 + len(params.axles)]
+    for a, dfz, fy in zip(params.axles, transfers, forces, strict=True):
         expected = (a.roll_stiffness_nm_per_rad * phi_closed + roll.roll_centre_height_m * fy) / a.track_m
         assert dfz == pytest.approx(expected, rel=1e-9)
     # whole-vehicle overturning balance about the ground (independent of the per-axle split):
     # sum t_i dF_i = m_s a_y (h + h_rc) + (m - m_s) a_y h_rc + m_s g h phi
-    overturning = (roll.sprung_mass_kg * ay * (h + roll.roll_centre_height_m)
-                   + (params.mass_kg - roll.sprung_mass_kg) * ay * roll.roll_centre_height_m
-                   + roll.sprung_mass_kg * GRAVITY_M_S2 * h * phi_closed)
-    assert sum(a.track_m * d for a, d in zip(params.axles, transfers)) == pytest.approx(overturning, rel=1e-9)
+    overturning = (
+        roll.sprung_mass_kg * ay * (h + roll.roll_centre_height_m)
+        + (params.mass_kg - roll.sprung_mass_kg) * ay * roll.roll_centre_height_m
+        + roll.sprung_mass_kg * GRAVITY_M_S2 * h * phi_closed
+    )
+    assert sum(a.track_m * d for a, d in zip(params.axles, transfers, strict=True)) == pytest.approx(
+        overturning, rel=1e-9
+    )
 
 
 def test_magic_formula_steady_turn_with_load_transfer_is_consistent():
@@ -121,7 +137,7 @@ def test_magic_formula_steady_turn_with_load_transfer_is_consistent():
     _, xs, ys = model.simulate(p, model.initial_state(12.0), 12.0, 2e-3, lambda t, x: inp)
     y = ys[-1]
     n = len(params.axles)
-    forces = y[model.OUT_AXLE_FORCE_0:model.OUT_AXLE_FORCE_0 + n]
+    forces = y[model.OUT_AXLE_FORCE_0 : model.OUT_AXLE_FORCE_0 + n]
     ay = y[model.OUT_LATERAL_ACCEL]
     assert params.mass_kg * ay == pytest.approx(forces.sum(), rel=1e-6)
     assert abs(p.axle_x_m @ forces) < 1e-6 * abs(forces.sum()) * 2.5
@@ -158,6 +174,7 @@ def test_speed_profile_and_longitudinal_force():
         u[model.LONGITUDINAL_ACCEL] = model.speed_profile(t, times, speeds)[1]
         u[model.DISTURBANCE_FX] = -1000.0
         return u
+
     _, x, _ = model.simulate(p, model.initial_state(10.0), 1.5, 1e-3, inputs)
     # du/dt = a_x + F_x/m with inputs constant inside the first segment: RK4 is exact on linear
     # growth, round-off only (1e-12). (A step straddling a breakpoint would see the jump.)
@@ -173,6 +190,7 @@ def test_straight_running_is_an_equilibrium():
 
 # --- presets and parameters ----------------------------------------------------------------------
 
+
 def test_presets_and_their_properties():
     assert vehicle.list_presets() == ["4x4_generic", "6x6_generic", "8x8_boxer_like", "8x8_generic_25t"]
     for name in vehicle.list_presets():
@@ -184,7 +202,7 @@ def test_presets_and_their_properties():
         assert abs(loads @ [a.x_m for a in params.axles]) < 1e-9 * loads.sum()
         k_deg_per_g = vehicle.steady_cornering(params, 10.0).understeer_gradient_deg_per_g
         assert 0.3 < k_deg_per_g < 1.5, name  # mildly understeering
-        with pytest.raises(Exception):
+        with pytest.raises(pydantic.ValidationError):
             params.mass_kg = 1.0  # frozen
     boxer = vehicle.load_preset(BOXER)
     assert [a.steer_ratio for a in boxer.axles][1] == pytest.approx(0.657, abs=1e-4)  # Chrono MROLE
@@ -200,14 +218,17 @@ def test_unknown_preset_names_a_close_match():
         vehicle.load_preset("8x8_boxerlike")
 
 
-@pytest.mark.parametrize("change,field", [
-    ({"mass_kg": -1.0}, "mass_kg"),
-    ({"tyre.road_friction_scale": 0.0}, "road_friction_scale"),
-    ({"tyre.model": "brush"}, "model"),
-    ({"roll.sprung_mass_kg": 1e6}, "sprung_mass_kg"),
-    ({"nonexistent": 1.0}, "nonexistent"),
-    ({"axles": []}, "axles"),
-])
+@pytest.mark.parametrize(
+    "change,field",
+    [
+        ({"mass_kg": -1.0}, "mass_kg"),
+        ({"tyre.road_friction_scale": 0.0}, "road_friction_scale"),
+        ({"tyre.model": "brush"}, "model"),
+        ({"roll.sprung_mass_kg": 1e6}, "sprung_mass_kg"),
+        ({"nonexistent": 1.0}, "nonexistent"),
+        ({"axles": []}, "axles"),
+    ],
+)
 def test_bad_values_raise_parameter_error_naming_the_field(change, field):
     with pytest.raises(ParameterError, match=field):
         vehicle.with_options(vehicle.load_preset(BOXER), **change)
@@ -223,7 +244,9 @@ def test_inconsistent_cornering_stiffness_is_rejected():
 def test_preset_file_errors(tmp_path):
     text = (PRESET_DIR / "4x4_generic.yaml").read_text()
     bad = tmp_path / "bad.yaml"
-    bad.write_text(text.replace('mass_kg: {value: 12000, source: "assumed: 12 t class 4x4"}', "mass_kg: {value: 12000}"))
+    bad.write_text(
+        text.replace('mass_kg: {value: 12000, source: "assumed: 12 t class 4x4"}', "mass_kg: {value: 12000}")
+    )
     with pytest.raises(ParameterError, match="mass_kg: missing 'source'"):
         load_sourced_yaml(bad, VehicleParams)
     bad.write_text(text.replace("mass_kg:", "mas_kg:"))
@@ -236,6 +259,7 @@ def test_preset_file_errors(tmp_path):
 
 
 # --- broadside shot (DESIGN.md section 5) ------------------------------------------------------------
+
 
 def test_broadside_105mm_on_boxer_like_order_of_magnitude():
     # DESIGN.md §5 rough figures: ~2.3 deg/s peak yaw rate, ~1 deg heading, ~1 m drift within 5 s.
@@ -260,9 +284,10 @@ def test_derivatives_alone_equal_those_of_the_full_evaluation(tyre):
     rng = np.random.default_rng(4)
     for _ in range(20):
         x = model.initial_state(12.0)
-        x[[model.LATERAL_VELOCITY, model.YAW_RATE, model.HEADING, model.ROLL_ANGLE, model.ROLL_RATE]] = (
-            rng.normal(0.0, [0.5, 0.1, 1.0, 0.02, 0.05]))
-        x[model.TRANSIENT_SLIP_0:] = rng.normal(0.0, 0.03, model.N_STATES - model.TRANSIENT_SLIP_0)
+        x[[model.LATERAL_VELOCITY, model.YAW_RATE, model.HEADING, model.ROLL_ANGLE, model.ROLL_RATE]] = rng.normal(
+            0.0, [0.5, 0.1, 1.0, 0.02, 0.05]
+        )
+        x[model.TRANSIENT_SLIP_0 :] = rng.normal(0.0, 0.03, model.N_STATES - model.TRANSIENT_SLIP_0)
         u = rng.normal(0.0, [0.05, 1e4, 2e4, 1e4, 3e4, 0.5])
         full, y = np.zeros(model.N_STATES), np.zeros(model.N_OUTPUTS)
         model.evaluate_into(0.0, x, u, p, full, y)
@@ -270,7 +295,10 @@ def test_derivatives_alone_equal_those_of_the_full_evaluation(tyre):
         model.derivatives_into(0.0, x, u, p, alone, scratch)
         np.testing.assert_array_equal(alone, full)
         # scratch is working storage: it holds the same per-axle slip, force and transfer as the outputs
-        axles = [slot + i for slot in (model.OUT_AXLE_SLIP_0, model.OUT_AXLE_FORCE_0, model.OUT_AXLE_TRANSFER_0)
-                 for i in range(p.axle_x_m.shape[0])]
+        axles = [
+            slot + i
+            for slot in (model.OUT_AXLE_SLIP_0, model.OUT_AXLE_FORCE_0, model.OUT_AXLE_TRANSFER_0)
+            for i in range(p.axle_x_m.shape[0])
+        ]
         np.testing.assert_array_equal(scratch[axles], y[axles])
         assert y[model.OUT_ALIGNING_MOMENT] != 0.0  # the full evaluation did compute the moments

@@ -16,7 +16,7 @@ def synthetic(n_axles, steer_ratios, roll=False):
     xs = np.linspace(2.4, -2.2, n_axles) + 0.03 * np.arange(n_axles) ** 2
     axles = [dict(x_m=float(x), cornering_stiffness_n_per_rad=3.0e5 + 4.0e4 * i, steer_ratio=k, track_m=2.3,
                   roll_stiffness_nm_per_rad=8e5, roll_damping_nms_per_rad=7e4)
-             for i, (x, k) in enumerate(zip(xs, steer_ratios))]
+             for i, (x, k) in enumerate(zip(xs, steer_ratios, strict=True))]
     return VehicleParams.model_validate(dict(
         name=f"synthetic_{n_axles}", mass_kg=2.0e4, yaw_inertia_kgm2=9.0e4, cg_height_m=1.3, axles=axles,
         tyre=dict(model="linear", coefficient_set="goodyear_335_65r22_5_g275",

@@ -93,7 +93,7 @@ class MagicFormulaCoefficients(FrozenParams):
     qhz4: float
 
     @model_validator(mode="after")
-    def _check(self) -> "MagicFormulaCoefficients":
+    def _check(self) -> MagicFormulaCoefficients:
         if self.fz_min_n >= self.fz_max_n:
             raise ValueError("fz_min_n must be below fz_max_n")
         if self.pdy1 == 0.0 or self.pky1 == 0.0:
@@ -101,7 +101,7 @@ class MagicFormulaCoefficients(FrozenParams):
         return self
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load_tyre_coefficients(name: str) -> tuple[MagicFormulaCoefficients, dict[str, str]]:
     """Load the coefficient set ``vehicle/presets/tyres/<name>.yaml`` (cached; frozen result)."""
     path = TYRE_DIR / f"{name}.yaml"
@@ -147,7 +147,7 @@ class RollParams(FrozenParams):
     roll_centre_height_m: float = Field(ge=0)
 
     @model_validator(mode="after")
-    def _check(self) -> "RollParams":
+    def _check(self) -> RollParams:
         if self.roll_centre_height_m >= self.sprung_cg_height_m:
             raise ValueError("roll_centre_height_m must be below sprung_cg_height_m")
         return self
@@ -205,12 +205,12 @@ class VehicleParams(FrozenParams):
         return {**data, "axles": axles}
 
     @model_validator(mode="after")
-    def _check(self) -> "VehicleParams":
+    def _check(self) -> VehicleParams:
         n = len(self.axles)
         if not 2 <= n <= MAX_AXLES:
             raise ValueError(f"axles: 2 to {MAX_AXLES} axles supported, got {n}")
         xs = [a.x_m for a in self.axles]
-        if any(b >= a for a, b in zip(xs, xs[1:])):
+        if any(b >= a for a, b in zip(xs, xs[1:], strict=False)):
             raise ValueError("axles: x_m must decrease strictly from the front axle to the rear")
         if not any(a.steer_ratio == 1.0 for a in self.axles):
             raise ValueError("axles: one axle must be the actuated axle (steer_ratio 1)")
@@ -229,7 +229,7 @@ class VehicleParams(FrozenParams):
                 raise ValueError("axles: total roll stiffness must exceed m_s*g*h (roll-unstable)")
         if self.tyre.model == "magic_formula":
             c = _tyre.symmetrised(self.tyre.coefficient_array())
-            for i, (axle, load) in enumerate(zip(self.axles, loads)):
+            for i, (axle, load) in enumerate(zip(self.axles, loads, strict=True)):
                 mf_c, _ = _tyre.axle_slopes(load, c, self.tyre.road_friction_scale)
                 lin = axle.cornering_stiffness_n_per_rad
                 if abs(lin - mf_c) > STIFFNESS_CONSISTENCY_RTOL * mf_c:
@@ -240,7 +240,7 @@ class VehicleParams(FrozenParams):
                     )
         return self
 
-    def numeric(self) -> "VehicleNumeric":
+    def numeric(self) -> VehicleNumeric:
         """The parameters as the numba-compatible :class:`VehicleNumeric` (build once per run)."""
         return to_numeric(self)
 

@@ -194,12 +194,6 @@ def mf_lateral(alpha_rad, fz_n, c, mu_scale):
 
 
 @kernel
-def mf_axle_force(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
-    """Lateral force (N) of one axle: left tyre plus the mirrored right tyre ``-F_y(-alpha)``."""
-    return mf_force(alpha_rad, fz_left_n, c, mu_scale) - mf_force(-alpha_rad, fz_right_n, c, mu_scale)
-
-
-@kernel
 def mf_axle(alpha_rad, fz_left_n, fz_right_n, c, mu_scale):
     """Lateral force and aligning moment of one axle: left tyre plus the mirrored right tyre.
 

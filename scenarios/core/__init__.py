@@ -1,1 +1,4 @@
-"""Foundation: the numba entry point, vector math, the sourced-parameter loader (imports nothing else of the project)."""
+"""Foundation: the numba entry point, vector math, the sourced-parameter loader.
+
+Imports nothing else of the project (``tests/test_import_contract.py``).
+"""

@@ -13,7 +13,6 @@ from __future__ import annotations
 import copy
 import csv
 import functools
-import math
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -125,10 +124,3 @@ def load_sourced_yaml(path: Path, model: type[ModelT]) -> tuple[ModelT, dict[str
     data.pop("description", None)
     values, sources = split_sourced(data, "")
     return validate_model(model, values, Path(path).stem), sources
-
-
-def require_finite(name: str, value: float) -> float:
-    """Return ``value`` if finite, else raise :class:`ParameterError` naming ``name``."""
-    if not math.isfinite(value):
-        raise ParameterError(f"{name}: must be a finite number, got {value!r}")
-    return value

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.runtime.loop import TRACE_COLUMNS
 from scenarios.outputs.runfolder import atomic_output
+from scenarios.runtime.loop import TRACE_COLUMNS
 
 
 def _clean(obj: Any) -> Any:

@@ -28,11 +28,9 @@ so the y coordinate is logged negated. Series are sent with the columnar API, on
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import sys
-import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -375,15 +373,6 @@ class LiveSink:
     def append(self, row: Sequence[float] | np.ndarray) -> None:
         """One sample, values in :attr:`columns` order."""
         self._buf[self._n] = row
-        self._n += 1
-        if self._n == self.capacity:
-            self.flush()
-
-    def append_values(self, **values: float) -> None:
-        """One sample by column name (every column of :attr:`columns`)."""
-        row = self._buf[self._n]
-        for name, v in values.items():
-            row[self.index[name]] = v
         self._n += 1
         if self._n == self.capacity:
             self.flush()

@@ -23,7 +23,6 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.core.parameters import ParameterError
 from scenarios.outputs.runfolder import (
     BASELINE,
@@ -34,6 +33,7 @@ from scenarios.outputs.runfolder import (
     shot_indices,
     variant_colour_mpl,
 )
+from scenarios.runtime.metrics import METRIC_NAMES
 
 REPORT_NAME = "report.html"
 FIGURES_DIR = "figures"
@@ -116,8 +116,11 @@ def _shots(ax: Any, run: RunData) -> None:
         ax.axvline(first["time_s"][k], color="crimson", lw=0.8, ls=":", alpha=0.7)
 
 
-def _trace_figure(run: RunData, title: str, ylabel: str,
-                  series: list[tuple[Callable[[dict[str, np.ndarray]], np.ndarray], str, str, float]]) -> Figure:  # fmt: skip
+#: one line per variant: (values from a variant's columns, label suffix, line style, width)
+Series = list[tuple[Callable[[dict[str, np.ndarray]], np.ndarray], str, str, float]]
+
+
+def _trace_figure(run: RunData, title: str, ylabel: str, series: Series) -> Figure:
     """One panel; ``series`` = (values of a variant's columns, label suffix, line style, width)."""
     fig, ax = _new_figure(title)
     order = run.variants
@@ -138,11 +141,12 @@ def build_figures(run: RunData) -> dict[str, Figure]:
     figs = {
         "yaw_rate": _trace_figure(run, "Yaw rate (solid: actual, dashed: reference)", "yaw rate [rad/s]", [
             (lambda c: c["yaw_rate_rad_s"], "", "-", 1.6), (lambda c: c["yaw_rate_ref_rad_s"], "ref.", "--", 0.9)]),
-        "heading_deviation": _trace_figure(run, "Heading deviation from the intended heading", "heading deviation [rad]",
-                                           [(lambda c: c["heading_dev_rad"], "", "-", 1.6)]),
+        "heading_deviation": _trace_figure(run, "Heading deviation from the intended heading",
+                                           "heading deviation [rad]", [(lambda c: c["heading_dev_rad"], "", "-", 1.6)]),
         "lateral_deviation": _trace_figure(run, "Lateral deviation from the intended path (left positive)",
                                            "lateral deviation [m]", [(lambda c: c["lateral_dev_m"], "", "-", 1.6)]),
-        "wheel_angle": _trace_figure(run, "Road-wheel angle (dashed: command, solid: actual)", "road-wheel angle [rad]", [
+        "wheel_angle": _trace_figure(run, "Road-wheel angle (dashed: command, solid: actual)",
+                                     "road-wheel angle [rad]", [
             (lambda c: c["wheel_angle_cmd_rad"], "cmd.", "--", 0.9), (lambda c: c["wheel_angle_rad"], "", "-", 1.6)]),
         "motor_voltage": _trace_figure(run, "Steering motor voltage", "motor voltage [V]",
                                        [(lambda c: c["motor_voltage_v"], "", "-", 1.2)]),

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.core.parameters import ParameterError, read_csv_rows
+from scenarios.runtime.metrics import METRIC_NAMES
 
 #: columns every ``traces/<variant>.csv`` must carry (issue 4)
 TRACE_COLUMNS: tuple[str, ...] = (
@@ -294,7 +294,7 @@ def shot_indices(recoil_force_n: np.ndarray) -> np.ndarray:
     on = f > 0.05 * peak
     starts = np.flatnonzero(on & ~np.concatenate(([False], on[:-1])))
     ends = np.flatnonzero(on & ~np.concatenate((on[1:], [False])))
-    return np.array([s + int(np.argmax(f[s : e + 1])) for s, e in zip(starts, ends)], dtype=np.int64)
+    return np.array([s + int(np.argmax(f[s : e + 1])) for s, e in zip(starts, ends, strict=True)], dtype=np.int64)
 
 
 def _find_key(value: Any, key: str, depth: int = 0) -> Any:

@@ -21,16 +21,16 @@ import control
 import numpy as np
 
 import vehicle
+from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
 from foma_control import design as D
 from foma_control.actuator_model import identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward
 from foma_control.runtime import ControllerNumeric, ReferenceNumeric
-from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
-from scenarios.runtime import loop as L
 from scenarios.core.jit import njit
-from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.core.parameters import ParameterError
+from scenarios.runtime import loop as L
+from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.runtime.resolve import Resolved, VariantDef
 from steering import plant as SP
 from vehicle import model as VM
@@ -73,7 +73,11 @@ def loads_on_grid(times, headings, recoil, turret):
 def aligning_stiffness(res: Resolved) -> float:
     """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running, as configured."""
     lin = vehicle.linearize(res.vehicle, res.speed_m_s)
-    name = "aligning_moment_nm" if res.scenario.actuator.aligning_moment == "whole_steering" else "aligning_moment_per_wheel_nm"
+    name = (
+        "aligning_moment_nm"
+        if res.scenario.actuator.aligning_moment == "whole_steering"
+        else "aligning_moment_per_wheel_nm"
+    )
     return float(-lin.D[list(lin.output_labels).index(name), 0])
 
 
@@ -87,8 +91,14 @@ def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float
     key = "sil_identification"
     if key not in cache:
         plant, cascade = res.plant.numeric(), res.cascade.numeric(res.plant)
-        ident = identify_time_constant(plant, cascade, aligning_stiffness(res), am.identification_step_rad,
-                                       am.identification_window_s, res.scenario.actuator.substeps)
+        ident = identify_time_constant(
+            plant,
+            cascade,
+            aligning_stiffness(res),
+            am.identification_step_rad,
+            am.identification_window_s,
+            res.scenario.actuator.substeps,
+        )
         cache[key] = ident
     ident = cache[key]
     return ident.time_constant_s, {"method": "identified", **vars(ident)}
@@ -113,11 +123,20 @@ def _driver(res: Resolved) -> tuple[DriverNumeric, Any]:
         prof_t = np.zeros(1)
         prof_a = np.zeros(1)
     dn = DriverNumeric(
-        mode=mode, preview_time_s=d.preview_time_s, min_preview_distance_m=d.min_preview_distance_m,
-        gain=d.gain, effective_wheelbase_m=corner.effective_wheelbase_m,
-        understeer_rad_per_m_s2=corner.understeer_gradient_rad_per_m_s2, max_wheel_angle_rad=d.max_wheel_angle_rad,
-        delay_ticks=int(res.reaction_delay_driver_ticks), lag_coefficient=math.exp(-d.period_s / d.neuromuscular_time_constant_s),
-        path_x_m=px, path_y_m=py, path_s_m=ps, profile_time_s=prof_t, profile_angle_rad=prof_a,
+        mode=mode,
+        preview_time_s=d.preview_time_s,
+        min_preview_distance_m=d.min_preview_distance_m,
+        gain=d.gain,
+        effective_wheelbase_m=corner.effective_wheelbase_m,
+        understeer_rad_per_m_s2=corner.understeer_gradient_rad_per_m_s2,
+        max_wheel_angle_rad=d.max_wheel_angle_rad,
+        delay_ticks=int(res.reaction_delay_driver_ticks),
+        lag_coefficient=math.exp(-d.period_s / d.neuromuscular_time_constant_s),
+        path_x_m=px,
+        path_y_m=py,
+        path_s_m=ps,
+        profile_time_s=prof_t,
+        profile_angle_rad=prof_a,
     )
     return dn, path
 
@@ -144,8 +163,10 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
         if actuator not in ("sil", "ideal", "rig"):
             raise WiringError(f"variant {variant.name}: unknown actuator {actuator!r} (sil, ideal or rig)")
         if actuator == "rig" and variant.actuator != "sil":
-            raise WiringError(f"variant {variant.name}: actuator {variant.actuator!r} cannot run on the rig "
-                              "(only sil variants have a steering actuator to put on it)")
+            raise WiringError(
+                f"variant {variant.name}: actuator {variant.actuator!r} cannot run on the rig "
+                "(only sil variants have a steering actuator to put on it)"
+            )
     if actuator == "rig":
         return L.ACTUATOR_RIG
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
@@ -156,11 +177,14 @@ def _reference_model(res: Resolved, full: control.StateSpace, tau: float) -> Ref
     ref_d = control.c2d(full[:, 0], res.base_step_s, method="zoh")
     labels = list(full.state_labels)
     return ReferenceNumeric(
-        a=np.ascontiguousarray(ref_d.A), b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
-        lateral_velocity_index=labels.index("lateral_velocity_m_s"), yaw_rate_index=labels.index("yaw_rate_rad_s"),
+        a=np.ascontiguousarray(ref_d.A),
+        b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
+        lateral_velocity_index=labels.index("lateral_velocity_m_s"),
+        yaw_rate_index=labels.index("yaw_rate_rad_s"),
         heading_index=labels.index("heading_rad"),
         wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
-        speed_m_s=res.speed_m_s, step_s=res.base_step_s,
+        speed_m_s=res.speed_m_s,
+        step_s=res.base_step_s,
     )
 
 
@@ -175,14 +199,18 @@ def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, An
         return D.pid_controller(foma.pid, period)
     if variant.feedback == "lqr":
         lq = D.lqr_design(res.vehicle, res.speed_m_s, tau, foma.lqr, period)
-        info["lqr"] = {"gain": lq.gain.tolist(), "design_states": list(lq.design_states),
-                       "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max())}
+        info["lqr"] = {
+            "gain": lq.gain.tolist(),
+            "design_states": list(lq.design_states),
+            "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max()),
+        }
         return lq.controller
     raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
 
 
-def _feedforward(res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool,
-                 info: dict[str, Any]) -> np.ndarray:
+def _feedforward(
+    res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool, info: dict[str, Any]
+) -> np.ndarray:
     """The fire-control feedforward profile, one value per FOMA tick (zeros without feedforward)."""
     n, h, veh = res.n_ticks, res.base_step_s, res.vehicle
     n_f = n // res.foma_ticks + 1
@@ -191,14 +219,26 @@ def _feedforward(res: Resolved, path, full: control.StateSpace, ctrl, wheel_used
     heading = _predicted_heading(res, path, full, times)
     grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
     cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
-    plan = plan_feedforward(full, ctrl, h, res.foma_ticks, np.column_stack(cols), res.shot_times_s,
-                            res.foma.feedforward, res.foma.limits.angle_rad, wheel_used)
+    plan = plan_feedforward(
+        full,
+        ctrl,
+        h,
+        res.foma_ticks,
+        np.column_stack(cols),
+        res.shot_times_s,
+        res.foma.feedforward,
+        res.foma.limits.angle_rad,
+        wheel_used,
+    )
     ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
-    info["feedforward_plan"] = {"first_tick": plan.first_tick, "last_tick": plan.last_tick,
-                                "start_s": plan.first_tick * res.foma.period_s,
-                                "peak_profile_rad": float(np.abs(ff).max()),
-                                "predicted_peaks_feedback_only": plan.predicted_peak_without,
-                                "predicted_peaks_with_feedforward": plan.predicted_peak_with}
+    info["feedforward_plan"] = {
+        "first_tick": plan.first_tick,
+        "last_tick": plan.last_tick,
+        "start_s": plan.first_tick * res.foma.period_s,
+        "peak_profile_rad": float(np.abs(ff).max()),
+        "predicted_peaks_feedback_only": plan.predicted_peak_without,
+        "predicted_peaks_with_feedforward": plan.predicted_peak_with,
+    }
     return ff
 
 
@@ -221,16 +261,26 @@ def _controller_numeric(res: Resolved, ctrl, ff: np.ndarray, wheel_used: bool) -
     d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
     if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
         raise WiringError(f"controller matrices do not match the {D.N_ERRORS} errors")
-    return ControllerNumeric(a=a_c, b=b_c, c=c_c, d=d_c, feedforward_rad=ff, angle_limit_rad=foma.limits.angle_rad,
-                             rate_limit_rad_s=foma.limits.rate_rad_s, period_s=foma.period_s,
-                             wheel_error_used=1.0 if wheel_used else 0.0)
+    return ControllerNumeric(
+        a=a_c,
+        b=b_c,
+        c=c_c,
+        d=d_c,
+        feedforward_rad=ff,
+        angle_limit_rad=foma.limits.angle_rad,
+        rate_limit_rad_s=foma.limits.rate_rad_s,
+        period_s=foma.period_s,
+        wheel_error_used=1.0 if wheel_used else 0.0,
+    )
 
 
 def _sensor_noise(res: Resolved) -> np.ndarray:
     """Seeded sensor noise, one draw per base tick and sensor (NOISE_* columns), the same for every variant."""
     rng = np.random.default_rng(res.scenario.seed)
     sd = res.sensor_noise_si
-    std = np.array([sd["yaw_rate_rad_s"], sd["heading_rad"], sd["lateral_velocity_m_s"], sd["position_m"], sd["position_m"]])
+    std = np.array(
+        [sd["yaw_rate_rad_s"], sd["heading_rad"], sd["lateral_velocity_m_s"], sd["position_m"], sd["position_m"]]
+    )
     return rng.standard_normal((res.n_ticks + 1, L.N_NOISE)) * std
 
 
@@ -238,16 +288,21 @@ def _check_wiring(loop: L.LoopArgs) -> None:
     """Shapes, finiteness and periods of a built loop, before time zero."""
     if loop.reference.a.shape[0] != loop.reference.b.shape[0]:
         raise WiringError("reference model: A and B sizes differ")
-    for name, arr in (("reference model", loop.reference.a), ("controller", loop.controller.d),
-                      ("feedforward profile", loop.controller.feedforward_rad), ("sensor noise", loop.noise),
-                      ("steering plant", loop.plant_state0)):
+    for name, arr in (
+        ("reference model", loop.reference.a),
+        ("controller", loop.controller.d),
+        ("feedforward profile", loop.controller.feedforward_rad),
+        ("sensor noise", loop.noise),
+        ("steering plant", loop.plant_state0),
+    ):
         _check(name, arr)
-    if not (1 <= loop.driver_ticks and 1 <= loop.foma_ticks and 1 <= loop.actuator_ticks):
+    if not (loop.driver_ticks >= 1 and loop.foma_ticks >= 1 and loop.actuator_ticks >= 1):
         raise WiringError("periods must be at least one base step")
 
 
-def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = None,
-                      actuator: str | None = None) -> ClosedLoop:
+def build_closed_loop(
+    res: Resolved, variant: VariantDef, cache: dict | None = None, actuator: str | None = None
+) -> ClosedLoop:
     """Build the closed loop of ``variant`` (``cache`` shares the actuator identification).
 
     ``actuator`` replaces the variant's actuator kind: ``"rig"`` for the HIL host (only for variants
@@ -256,19 +311,26 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
     cache = {} if cache is None else cache
     kind = _actuator_kind(variant, actuator)
     veh = res.vehicle
-    vps = tuple(vehicle.with_options(veh, **{"tyre.road_friction_scale": float(m)}).numeric()
-                for m in res.friction_scales)
+    vps = tuple(
+        vehicle.with_options(veh, **{"tyre.road_friction_scale": float(m)}).numeric() for m in res.friction_scales
+    )
     sp = res.plant.numeric()
-    aligning_index = (VM.OUT_ALIGNING_MOMENT if res.scenario.actuator.aligning_moment == "whole_steering"
-                      else VM.OUT_ALIGNING_MOMENT_PER_WHEEL)
+    aligning_index = (
+        VM.OUT_ALIGNING_MOMENT
+        if res.scenario.actuator.aligning_moment == "whole_steering"
+        else VM.OUT_ALIGNING_MOMENT_PER_WHEEL
+    )
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
     dn, path = _driver(res)
     # reference model: nominal vehicle (with the features the vehicle has) + actuator model
     full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
     rn = _reference_model(res, full, tau)
-    info: dict[str, Any] = {"actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
-                            "actuator_model": tau_info, "feedback": variant.feedback,
-                            "feedforward": variant.feedforward}
+    info: dict[str, Any] = {
+        "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
+        "actuator_model": tau_info,
+        "feedback": variant.feedback,
+        "feedforward": variant.feedforward,
+    }
     ctrl = _feedback(res, variant, tau, info)
     wheel_used = variant.actuator == "sil"
     if variant.feedforward:
@@ -278,12 +340,26 @@ def build_closed_loop(res: Resolved, variant: VariantDef, cache: dict | None = N
     info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
     try:
         loop = L.LoopArgs(
-            n_ticks=res.n_ticks, step_s=res.base_step_s, driver_ticks=res.driver_ticks, foma_ticks=res.foma_ticks,
-            actuator_ticks=res.cascade_ticks, substeps=res.scenario.actuator.substeps, vehicle_params=vps,
-            friction_ticks=res.friction_ticks, vehicle_state0=VM.initial_state(res.speed_m_s), actuator_kind=kind,
-            plant=sp, cascade=res.cascade.numeric(res.plant), plant_state0=SP.neutral_state(sp),
-            aligning_index=aligning_index, recoil=res.recoil, turret=res.turret, driver=dn, reference=rn,
-            controller=_controller_numeric(res, ctrl, ff, wheel_used), noise=_sensor_noise(res),
+            n_ticks=res.n_ticks,
+            step_s=res.base_step_s,
+            driver_ticks=res.driver_ticks,
+            foma_ticks=res.foma_ticks,
+            actuator_ticks=res.cascade_ticks,
+            substeps=res.scenario.actuator.substeps,
+            vehicle_params=vps,
+            friction_ticks=res.friction_ticks,
+            vehicle_state0=VM.initial_state(res.speed_m_s),
+            actuator_kind=kind,
+            plant=sp,
+            cascade=res.cascade.numeric(res.plant),
+            plant_state0=SP.neutral_state(sp),
+            aligning_index=aligning_index,
+            recoil=res.recoil,
+            turret=res.turret,
+            driver=dn,
+            reference=rn,
+            controller=_controller_numeric(res, ctrl, ff, wheel_used),
+            noise=_sensor_noise(res),
         )
         _check_wiring(loop)
     except WiringError as exc:
@@ -321,10 +397,18 @@ def shimmy_check(res: Resolved) -> dict[str, Any]:
     osc = roots[np.argmax(np.abs(roots.imag))]
     growth = float(roots.real.max())
     stable = growth < 0.0
-    msg = (f"road-wheel mode {abs(osc.imag) / (2 * np.pi):.1f} Hz, growth rate {growth:+.2f} 1/s: the wheel on the "
-           f"linkage compliance K_SL = {p.linkage_stiffness_nm_per_rad:g} N m/rad shimmies under the aligning "
-           f"stiffness {c_al:.0f} N m/rad with tyre relaxation; consider actuator.plant_overrides "
-           f"wheel_damping_nm_s_per_rad (a steering damper)")
-    return {"stable": stable, "growth_rate_per_s": growth, "frequency_hz": float(abs(osc.imag) / (2 * np.pi)),
-            "aligning_stiffness_nm_per_rad": c_al, "relaxation_time_constant_s": tau,
-            "wheel_damping_nm_s_per_rad": p.wheel_damping_nm_s_per_rad, "message": msg}
+    msg = (
+        f"road-wheel mode {abs(osc.imag) / (2 * np.pi):.1f} Hz, growth rate {growth:+.2f} 1/s: the wheel on the "
+        f"linkage compliance K_SL = {p.linkage_stiffness_nm_per_rad:g} N m/rad shimmies under the aligning "
+        f"stiffness {c_al:.0f} N m/rad with tyre relaxation; consider actuator.plant_overrides "
+        f"wheel_damping_nm_s_per_rad (a steering damper)"
+    )
+    return {
+        "stable": stable,
+        "growth_rate_per_s": growth,
+        "frequency_hz": float(abs(osc.imag) / (2 * np.pi)),
+        "aligning_stiffness_nm_per_rad": c_al,
+        "relaxation_time_constant_s": tau,
+        "wheel_damping_nm_s_per_rad": p.wheel_damping_nm_s_per_rad,
+        "message": msg,
+    }

@@ -3,11 +3,11 @@
 For users who design in python-control. One model definition: the update function is the coupled
 derivative of :mod:`scenarios.runtime.coupling` (the vehicle's and the plant's compiled derivatives,
 the aligning moment fed from the vehicle to the plant continuously). Inputs (named):
-``armature_voltage_v`` (SIL actuator) or ``road_wheel_angle_rad`` (ideal actuator), then ``disturbance_fx_n``, ``disturbance_fy_n``, ``disturbance_mx_nm``,
-``disturbance_mz_nm`` (loads at the CG, vehicle frame, as the firing load path gives them). States:
-the vehicle's :data:`vehicle.model.STATE_NAMES` then (SIL) the plant's
-:data:`steering.plant.STATE_NAMES`. Outputs: :data:`OUTPUT_NAMES`. Vehicle parameters: the first
-road-friction segment of the closed loop.
+``armature_voltage_v`` (SIL actuator) or ``road_wheel_angle_rad`` (ideal actuator), then
+``disturbance_fx_n``, ``disturbance_fy_n``, ``disturbance_mx_nm``, ``disturbance_mz_nm`` (loads at
+the CG, vehicle frame, as the firing load path gives them). States: the vehicle's
+:data:`vehicle.model.STATE_NAMES` then (SIL) the plant's :data:`steering.plant.STATE_NAMES`. Outputs:
+:data:`OUTPUT_NAMES`. Vehicle parameters: the first road-friction segment of the closed loop.
 """
 
 from __future__ import annotations
@@ -21,8 +21,15 @@ from steering import plant as SP
 from vehicle import model as VM
 
 DISTURBANCE_NAMES = ("disturbance_fx_n", "disturbance_fy_n", "disturbance_mx_nm", "disturbance_mz_nm")
-OUTPUT_NAMES = ("yaw_rate_rad_s", "heading_rad", "lateral_velocity_m_s", "world_x_m", "world_y_m",
-                "road_wheel_angle_rad", "aligning_moment_nm")
+OUTPUT_NAMES = (
+    "yaw_rate_rad_s",
+    "heading_rad",
+    "lateral_velocity_m_s",
+    "world_x_m",
+    "world_y_m",
+    "road_wheel_angle_rad",
+    "aligning_moment_nm",
+)
 
 
 def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
@@ -40,8 +47,9 @@ def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
         dy = np.zeros(n)
         y = np.ascontiguousarray(x, dtype=np.float64)
         uv[VM.DISTURBANCE_FX], uv[VM.DISTURBANCE_FY], uv[VM.DISTURBANCE_MX], uv[VM.DISTURBANCE_MZ] = u[1:5]
-        wheel, moment = coupled_derivatives_into(0.0, y, float(u[0]), cp, uv, scratch.vehicle_output,
-                                                 scratch.plant_input, dy)
+        wheel, moment = coupled_derivatives_into(
+            0.0, y, float(u[0]), cp, uv, scratch.vehicle_output, scratch.plant_input, dy
+        )
         return dy[:n], wheel, moment
 
     def updfcn(t, x, u, params):
@@ -49,13 +57,15 @@ def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
 
     def outfcn(t, x, u, params):
         _, wheel, moment = _eval(x, u)
-        return np.array([x[VM.YAW_RATE], x[VM.HEADING], x[VM.LATERAL_VELOCITY], x[VM.WORLD_X], x[VM.WORLD_Y],
-                         wheel, moment])
+        return np.array(
+            [x[VM.YAW_RATE], x[VM.HEADING], x[VM.LATERAL_VELOCITY], x[VM.WORLD_X], x[VM.WORLD_Y], wheel, moment]
+        )
 
     first = "armature_voltage_v" if sil else "road_wheel_angle_rad"
     states = list(VM.STATE_NAMES) + ([f"steering_{s}" for s in SP.STATE_NAMES] if sil else [])
-    sys = control.nlsys(updfcn, outfcn, states=states, inputs=[first, *DISTURBANCE_NAMES],
-                        outputs=list(OUTPUT_NAMES), name=name)
+    sys = control.nlsys(
+        updfcn, outfcn, states=states, inputs=[first, *DISTURBANCE_NAMES], outputs=list(OUTPUT_NAMES), name=name
+    )
     return sys
 
 
@@ -84,8 +94,9 @@ def loop_inputs(closed, traces: np.ndarray, n_ticks: int) -> tuple[np.ndarray, n
     n = int(n_ticks)
     held = traces[:n, L.COL["motor_voltage_v" if kind == L.ACTUATOR_SIL else "wheel_angle_cmd_rad"]]
     ticks = np.arange(n + 1) * h
-    fine = np.unique(np.concatenate([np.arange(n * INPUT_SAMPLES_PER_TICK + 1) * (h / INPUT_SAMPLES_PER_TICK),
-                                     ticks[1:] - 1e-9]))
+    fine = np.unique(
+        np.concatenate([np.arange(n * INPUT_SAMPLES_PER_TICK + 1) * (h / INPUT_SAMPLES_PER_TICK), ticks[1:] - 1e-9])
+    )
     u0 = held[np.clip(np.searchsorted(ticks, fine, side="right") - 1, 0, n - 1)]
     heading = np.interp(fine, traces[:, 0], traces[:, L.COL["heading_rad"]])
     scratch = coupled_scratch()

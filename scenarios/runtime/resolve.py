@@ -28,7 +28,6 @@ from foma_control.params import (
     load_foma_preset,
     with_overrides,
 )
-from steering.numerics import aligning_stiffness_of, plant_substep_bound
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.schema import (
     BUILTIN_VARIANTS,
@@ -39,6 +38,7 @@ from scenarios.runtime.schema import (
     SteerStep,
     load_scenario,
 )
+from steering.numerics import aligning_stiffness_of, plant_substep_bound
 
 #: relative tolerance for "is a whole multiple": far above float round-off of decimal periods
 #: (1e-16 relative), far below any meaningful mismatch (a 1 us offset on a 1 ms step is 1e-3)
@@ -135,29 +135,44 @@ class Resolved:
             "source_file": str(self.source_path),
             "schema_version": sc.schema_version,
             "seed": sc.seed,
-            "time": {"base_step_s": self.base_step_s, "duration_s": self.duration_s, "n_ticks": self.n_ticks,
-                     "driver_period_ticks": self.driver_ticks, "foma_period_ticks": self.foma_ticks,
-                     "cascade_period_ticks": self.cascade_ticks,
-                     "driver_reaction_delay_driver_ticks": self.reaction_delay_driver_ticks},
+            "time": {
+                "base_step_s": self.base_step_s,
+                "duration_s": self.duration_s,
+                "n_ticks": self.n_ticks,
+                "driver_period_ticks": self.driver_ticks,
+                "foma_period_ticks": self.foma_ticks,
+                "cascade_period_ticks": self.cascade_ticks,
+                "driver_reaction_delay_driver_ticks": self.reaction_delay_driver_ticks,
+            },
             "speed_m_s": self.speed_m_s,
-            "road_friction_schedule": [{"time_s": float(k * self.base_step_s), "friction_scale": float(m)}
-                                       for k, m in zip(self.friction_ticks, self.friction_scales)],
+            "road_friction_schedule": [
+                {"time_s": float(k * self.base_step_s), "friction_scale": float(m)}
+                for k, m in zip(self.friction_ticks, self.friction_scales, strict=True)
+            ],
             "manoeuvre": self.manoeuvre_si,
             "vehicle": self.vehicle.model_dump(mode="json"),
             "gun": self.gun.model_dump(mode="json"),
-            "recoil": {"model": sc.firing.recoil_model, "kind": float(self.recoil.kind),
-                       "impulse_per_round_ns": float(self.recoil.impulse_ns),
-                       "duration_s": float(self.recoil.duration_s), "rise_s": float(self.recoil.rise_s),
-                       "table_points": int(self.recoil.table_time_s.size)},
+            "recoil": {
+                "model": sc.firing.recoil_model,
+                "kind": float(self.recoil.kind),
+                "impulse_per_round_ns": float(self.recoil.impulse_ns),
+                "duration_s": float(self.recoil.duration_s),
+                "rise_s": float(self.recoil.rise_s),
+                "table_points": int(self.recoil.table_time_s.size),
+            },
             "shot_times_s": [float(t) for t in self.shot_times_s],
             "turret": self.turret_si,
-            "actuator": {"kind": sc.actuator.kind, "aligning_moment": sc.actuator.aligning_moment,
-                         "substeps_per_base_step": sc.actuator.substeps,
-                         "plant_preset": sc.actuator.plant_preset, "control_preset": sc.actuator.control_preset,
-                         "plant_overrides": dict(sc.actuator.plant_overrides),
-                         "control_overrides": dict(sc.actuator.control_overrides),
-                         "plant": self.plant.model_dump(mode="json"),
-                         "cascade": self.cascade.model_dump(mode="json")},
+            "actuator": {
+                "kind": sc.actuator.kind,
+                "aligning_moment": sc.actuator.aligning_moment,
+                "substeps_per_base_step": sc.actuator.substeps,
+                "plant_preset": sc.actuator.plant_preset,
+                "control_preset": sc.actuator.control_preset,
+                "plant_overrides": dict(sc.actuator.plant_overrides),
+                "control_overrides": dict(sc.actuator.control_overrides),
+                "plant": self.plant.model_dump(mode="json"),
+                "cascade": self.cascade.model_dump(mode="json"),
+            },
             "driver": {"preset": sc.driver.preset, **self.driver.model_dump(mode="json")},
             "foma": {"preset": sc.controllers.preset, **self.foma.model_dump(mode="json")},
             "sensor_noise": self.sensor_noise_si,
@@ -172,16 +187,27 @@ def _turret(sc: Scenario) -> tuple[firing.TurretNumeric, dict[str, Any]]:
     g = firing.geometry(**t.geometry.model_dump())
     geo = t.geometry.model_dump()
     if isinstance(t, FixedTurret):
-        return (firing.fixed_turret(g, deg(t.azimuth_deg), deg(t.elevation_deg)),
-                {"mode": "fixed", "azimuth_rad": deg(t.azimuth_deg), "elevation_rad": deg(t.elevation_deg), **geo})
+        return (
+            firing.fixed_turret(g, deg(t.azimuth_deg), deg(t.elevation_deg)),
+            {"mode": "fixed", "azimuth_rad": deg(t.azimuth_deg), "elevation_rad": deg(t.elevation_deg), **geo},
+        )
     if isinstance(t, StabilisedTurret):
-        return (firing.stabilised_turret(g, deg(t.bearing_deg), deg(t.elevation_deg)),
-                {"mode": "stabilised", "bearing_rad": deg(t.bearing_deg), "elevation_rad": deg(t.elevation_deg), **geo})
+        return (
+            firing.stabilised_turret(g, deg(t.bearing_deg), deg(t.elevation_deg)),
+            {"mode": "stabilised", "bearing_rad": deg(t.bearing_deg), "elevation_rad": deg(t.elevation_deg), **geo},
+        )
     assert isinstance(t, ScheduledTurret)
     sched = [(c.time_s, deg(c.azimuth_deg), deg(c.elevation_deg)) for c in t.schedule]
-    return (firing.scheduled_turret(g, sched, deg(t.azimuth_rate_deg_s), deg(t.elevation_rate_deg_s)),
-            {"mode": "scheduled", "schedule": [{"time_s": a, "azimuth_rad": b, "elevation_rad": c} for a, b, c in sched],
-             "azimuth_rate_rad_s": deg(t.azimuth_rate_deg_s), "elevation_rate_rad_s": deg(t.elevation_rate_deg_s), **geo})
+    return (
+        firing.scheduled_turret(g, sched, deg(t.azimuth_rate_deg_s), deg(t.elevation_rate_deg_s)),
+        {
+            "mode": "scheduled",
+            "schedule": [{"time_s": a, "azimuth_rad": b, "elevation_rad": c} for a, b, c in sched],
+            "azimuth_rate_rad_s": deg(t.azimuth_rate_deg_s),
+            "elevation_rate_rad_s": deg(t.elevation_rate_deg_s),
+            **geo,
+        },
+    )
 
 
 def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
@@ -211,7 +237,9 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
     for i, change in enumerate(sc.road.changes):
         k = whole_multiple(f"road.changes.{i}.time_s", change.time_s, h, "base_step_s")
         if k >= n_ticks:
-            raise ParameterError(f"road.changes.{i}.time_s: {change.time_s:g} s is not before the end ({sc.duration_s:g} s)")
+            raise ParameterError(
+                f"road.changes.{i}.time_s: {change.time_s:g} s is not before the end ({sc.duration_s:g} s)"
+            )
         if k == 0:
             f_vals[0] = change.friction_scale
         else:
@@ -226,8 +254,9 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         burst = firing.burst_times(k0 * h, ev.rounds, rate)
         ticks = np.rint(burst / h).astype(np.int64)
         if ticks[-1] >= n_ticks:
-            raise ParameterError(f"firing.events.{i}: the last round at {ticks[-1] * h:g} s is not before the end "
-                                 f"({sc.duration_s:g} s)")
+            raise ParameterError(
+                f"firing.events.{i}: the last round at {ticks[-1] * h:g} s is not before the end ({sc.duration_s:g} s)"
+            )
         times.extend(ticks.tolist())
     if len(set(times)) != len(times):
         raise ParameterError("firing.events: two rounds fall on the same base tick")
@@ -258,16 +287,19 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         foma = with_overrides(foma, dict(sc.controllers.overrides), "controllers.overrides")
     driver_ticks = positive_multiple("driver.period_s", driver.period_s, h, "base_step_s")
     foma_ticks = positive_multiple("controllers.period_s", foma.period_s, h, "base_step_s")
-    cascade_ticks = positive_multiple(f"actuator control preset {sc.actuator.control_preset!r} sample_time_s",
-                                      cascade.sample_time_s, h, "base_step_s")
+    cascade_ticks = positive_multiple(
+        f"actuator control preset {sc.actuator.control_preset!r} sample_time_s", cascade.sample_time_s, h, "base_step_s"
+    )
     delay_ticks = whole_multiple("driver.reaction_delay_s", driver.reaction_delay_s, driver.period_s, "driver.period_s")
     bound = plant_substep_bound(plant, aligning_stiffness_of(veh, km_h(sc.speed_km_h), sc.actuator.aligning_moment))
     if h / sc.actuator.substeps > bound["max_substep_s"] * (1 + MULTIPLE_RTOL):
         raise ParameterError(
             f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the plant's stable "
-            f"RK4 sub-step {bound['max_substep_s']:.3g} s ({bound['safety_factor']:g} x {bound['rk4_stability_limit']:g}"
-            f" / {bound['max_abs_eigenvalue_per_s']:.4g} rad/s, its fastest mode); use at least "
-            f"{2 * math.ceil(h / bound['max_substep_s'] / 2)} sub-steps")
+            f"RK4 sub-step {bound['max_substep_s']:.3g} s "
+            f"({bound['safety_factor']:g} x {bound['rk4_stability_limit']:g} / "
+            f"{bound['max_abs_eigenvalue_per_s']:.4g} rad/s, its fastest mode); use at least "
+            f"{2 * math.ceil(h / bound['max_substep_s'] / 2)} sub-steps"
+        )
 
     m = sc.manoeuvre
     man = m.model_dump(mode="json")
@@ -275,18 +307,45 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         whole_multiple("manoeuvre.time_s", m.time_s, driver.period_s, "driver.period_s")
         man = {"kind": m.kind, "time_s": m.time_s, "wheel_angle_rad": deg(m.wheel_angle_deg)}
 
-    noise = {"yaw_rate_rad_s": deg(sc.sensors.yaw_rate_noise_deg_s), "heading_rad": deg(sc.sensors.heading_noise_deg),
-             "lateral_velocity_m_s": sc.sensors.lateral_velocity_noise_m_s, "position_m": sc.sensors.position_noise_m}
+    noise = {
+        "yaw_rate_rad_s": deg(sc.sensors.yaw_rate_noise_deg_s),
+        "heading_rad": deg(sc.sensors.heading_noise_deg),
+        "lateral_velocity_m_s": sc.sensors.lateral_velocity_noise_m_s,
+        "position_m": sc.sensors.position_noise_m,
+    }
     return Resolved(
-        scenario=sc, source_path=source_path, vehicle=veh,
-        sources={"vehicle": vsources, "gun": gsources, "plant": psources, "cascade": csources,
-                 "driver": dsources, "foma": fsources},
+        scenario=sc,
+        source_path=source_path,
+        vehicle=veh,
+        sources={
+            "vehicle": vsources,
+            "gun": gsources,
+            "plant": psources,
+            "cascade": csources,
+            "driver": dsources,
+            "foma": fsources,
+        },
         speed_m_s=km_h(sc.speed_km_h),
-        friction_ticks=np.array(f_ticks, dtype=np.int64), friction_scales=np.array(f_vals, dtype=np.float64),
-        gun=gun, recoil=recoil, shot_times_s=shot_times, turret=turret, turret_si=turret_si, manoeuvre_si=man,
-        plant=plant, cascade=cascade, driver=driver, foma=foma, sensor_noise_si=noise,
-        variants=_variants(sc, foma), base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
-        foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,
+        friction_ticks=np.array(f_ticks, dtype=np.int64),
+        friction_scales=np.array(f_vals, dtype=np.float64),
+        gun=gun,
+        recoil=recoil,
+        shot_times_s=shot_times,
+        turret=turret,
+        turret_si=turret_si,
+        manoeuvre_si=man,
+        plant=plant,
+        cascade=cascade,
+        driver=driver,
+        foma=foma,
+        sensor_noise_si=noise,
+        variants=_variants(sc, foma),
+        base_step_s=h,
+        n_ticks=n_ticks,
+        driver_ticks=driver_ticks,
+        foma_ticks=foma_ticks,
+        cascade_ticks=cascade_ticks,
+        reaction_delay_driver_ticks=delay_ticks,
         settling_band_rad_s=deg(sc.metrics.yaw_rate_settling_band_deg_s),
     )
 

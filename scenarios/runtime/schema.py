@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import typing
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -39,7 +39,7 @@ class Strict(BaseModel):
 
 class VehicleSection(Strict):
     preset: str
-    overrides: dict[str, Union[float, int, bool, str]] = Field(default_factory=dict)
+    overrides: dict[str, float | int | bool | str] = Field(default_factory=dict)
 
 
 class FrictionChange(Strict):
@@ -48,14 +48,15 @@ class FrictionChange(Strict):
 
 
 class RoadSection(Strict):
-    friction_scale: float | None = Field(default=None, gt=0, le=2.0,
-                                         description="from t = 0; default: the vehicle preset's value")
+    friction_scale: float | None = Field(
+        default=None, gt=0, le=2.0, description="from t = 0; default: the vehicle preset's value"
+    )
     changes: list[FrictionChange] = Field(default_factory=list)
 
     @model_validator(mode="after")
-    def _increasing(self) -> "RoadSection":
+    def _increasing(self) -> RoadSection:
         times = [c.time_s for c in self.changes]
-        if any(b <= a for a, b in zip(times, times[1:])):
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError("changes: time_s must increase strictly")
         return self
 
@@ -92,8 +93,9 @@ class SteerStep(Strict):
     wheel_angle_deg: float = Field(ge=-30, le=30)
 
 
-Manoeuvre = Annotated[Union[Straight, LaneChange, DoubleLaneChange, ConstantRadius, SteerStep],
-                      Field(discriminator="kind")]
+Manoeuvre = Annotated[
+    Straight | LaneChange | DoubleLaneChange | ConstantRadius | SteerStep, Field(discriminator="kind")
+]
 
 
 class TurretGeometrySection(Strict):
@@ -132,24 +134,27 @@ class ScheduledTurret(Strict):
     elevation_rate_deg_s: float = Field(gt=0, le=360)
 
 
-Turret = Annotated[Union[FixedTurret, StabilisedTurret, ScheduledTurret], Field(discriminator="mode")]
+Turret = Annotated[FixedTurret | StabilisedTurret | ScheduledTurret, Field(discriminator="mode")]
 
 
 class ShotEvent(Strict):
     time_s: float = Field(ge=0)
     rounds: int = Field(default=1, ge=1, le=1000)
-    rate_rounds_per_min: float | None = Field(default=None, gt=0, le=10000,
-                                              description="burst rate; default: the gun's rate of fire")
+    rate_rounds_per_min: float | None = Field(
+        default=None, gt=0, le=10000, description="burst rate; default: the gun's rate of fire"
+    )
 
 
 class FiringSection(Strict):
     gun: str
     recoil_model: Literal["pulse", "mechanism", "table"]
-    table_file: str | None = Field(default=None, description="CSV (time_s|time_ms, force_n|force_kn), relative to the scenario")
+    table_file: str | None = Field(
+        default=None, description="CSV (time_s|time_ms, force_n|force_kn), relative to the scenario"
+    )
     events: list[ShotEvent] = Field(min_length=1)
 
     @model_validator(mode="after")
-    def _table(self) -> "FiringSection":
+    def _table(self) -> FiringSection:
         if (self.recoil_model == "table") != (self.table_file is not None):
             raise ValueError("table_file: required with recoil_model 'table' and only then")
         return self
@@ -161,10 +166,12 @@ class ActuatorSection(Strict):
     control_preset: str = "sils"
     aligning_moment: Literal["whole_steering", "per_wheel"] = "whole_steering"
     substeps: int = Field(default=4, ge=2, le=1000)
-    plant_overrides: dict[str, float] = Field(default_factory=dict,
-                                              description="steering plant parameters replaced by name")
-    control_overrides: dict[str, Union[float, bool]] = Field(default_factory=dict,
-                                                             description="cascade settings replaced by dotted path")
+    plant_overrides: dict[str, float] = Field(
+        default_factory=dict, description="steering plant parameters replaced by name"
+    )
+    control_overrides: dict[str, float | bool] = Field(
+        default_factory=dict, description="cascade settings replaced by dotted path"
+    )
 
     @field_validator("substeps")
     @classmethod
@@ -175,9 +182,12 @@ class ActuatorSection(Strict):
 
 
 class PresetSection(Strict):
-    preset: str = Field(default="default", description="a bundled preset's name, or a preset file (a name ending in "
-                                                       ".yaml/.yml) relative to the scenario file")
-    overrides: dict[str, Union[float, int, bool, str]] = Field(default_factory=dict)
+    preset: str = Field(
+        default="default",
+        description="a bundled preset's name, or a preset file (a name ending in "
+        ".yaml/.yml) relative to the scenario file",
+    )
+    overrides: dict[str, float | int | bool | str] = Field(default_factory=dict)
 
 
 class SensorSection(Strict):
@@ -217,7 +227,7 @@ class Scenario(Strict):
     controllers: PresetSection = Field(default_factory=PresetSection)
     sensors: SensorSection = Field(default_factory=SensorSection)
     metrics: MetricsSection = Field(default_factory=MetricsSection)
-    variants: list[Union[str, VariantSpec]] = Field(default_factory=lambda: list(DEFAULT_VARIANTS))
+    variants: list[str | VariantSpec] = Field(default_factory=lambda: list(DEFAULT_VARIANTS))
     duration_s: float = Field(gt=0, le=600)
     base_step_s: float = Field(default=1e-3, gt=0, le=0.01)
     seed: int = Field(ge=0, le=2**63 - 1)
