@@ -4,9 +4,12 @@ The controllers run at 1 kHz (paper section 4.2); inputs are held over a tick.
 The plant's fastest modes (torsion bar against the linkage mass, about 6.9e3 rad/s;
 hydraulic nodes, 2e3 s^-1; armature, 1e3 s^-1) make a single explicit RK4 step of
 1 ms unstable (|h lambda| = 6.9 > 2.78), so each tick is split into ``n_substeps``
-classical RK4 steps. With the default of 10 sub-steps |h lambda| <= 0.7: stable and
-well inside RK4's accuracy region. ``tests/test_steering_convergence.py`` measures
-the order (4) and the error against a Radau reference.
+classical RK4 steps. :data:`DEFAULT_SUBSTEPS` (10, |h lambda| <= 0.7: stable and well
+inside RK4's accuracy region) is the count of the steering experiments, the emulated rig
+and the convergence study. The co-simulation's ``actuator.substeps`` (scenario schema,
+default 4: 0.25 ms) is checked per scenario against the plant's RK4 stability bound of
+:mod:`steering.numerics` (0.31 ms for the paper plant on the 8x8). ``tests/test_steering_numerics.py``
+measures the order (4) and the error against a Radau reference.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-"""Flagship acceptance (issue 4) and properties of the FOMA designs on it.
+"""Flagship acceptance and properties of the FOMA designs on it.
 
-The thresholds are the issue's; they are checked on the deterministic flagship run (seeded sensor
+The thresholds are those of :func:`scenarios.apps.run.acceptance`; they are checked on the deterministic flagship run (seeded sensor
 noise), so no further tolerance applies.
 """
 

@@ -5,7 +5,7 @@ The loop's discrete inputs (SIL: the held armature voltage; ideal: the held road
 replayed as zero-order holds (two time points per tick), the recoil loads evaluated on a 0.1 ms grid
 with the loop's heading; ``control.input_output_response`` (solve_ivp LSODA, rtol 1e-9) then
 reproduces the loop's yaw rate to 1e-5 rad/s (ideal actuator; measured 4e-6) and, SIL, yaw rate and road-wheel
-angle to 1e-4 (the issue's loop-vs-reference bound; measured 1.6e-5; the differences are
+angle to 1e-4 (the loop-vs-reference acceptance bound of ``foma bench``; measured 1.6e-5; the differences are
 the loop's RK4 steps, its extrapolated aligning-moment hold and the load grid's interpolation).
 """
 

@@ -109,7 +109,7 @@ def _has_run_command() -> bool:
     return "run" in cli.build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
 
 
-@pytest.mark.skipif(not _has_run_command(), reason="'foma run' (issue 4) not in scenarios/apps/cli.py yet")
+@pytest.mark.skipif(not _has_run_command(), reason="'foma run' not in scenarios/apps/cli.py")
 def test_flagship_run_then_recording_and_report(tmp_path: Path) -> None:
     flagship = Path(__file__).resolve().parents[1] / "scenarios" / "library" / "broadside_105mm_8x8.yaml"
     out = tmp_path / "flagship"

@@ -1,4 +1,4 @@
-"""Sweeps (issue 7): expansion (grid, seeded LHS and random), dotted paths, bad files, resume.
+"""Sweeps: expansion (grid, seeded LHS and random), dotted paths, bad files, resume.
 
 The runs are the flagship shortened to 0.5 s (shot at 0.2 s) with the driver-only variant, so
 each costs tens of milliseconds; the sweep machinery, not the physics, is under test here.

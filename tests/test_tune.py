@@ -1,4 +1,4 @@
-"""``foma tune`` (issue 7): cost formula, bounded seeded optimisers, bad input, the written preset.
+"""``foma tune``: cost formula, bounded seeded optimisers, bad input, the written preset.
 
 The optimiser tests use analytic costs (no simulation). The end-to-end test tunes the flagship's PID
 over two 1 s cases (shot at 0.2 s) with five cost evaluations in this process, then runs a scenario

@@ -22,7 +22,7 @@ from scenarios.outputs.files import write_outputs
 from scenarios.runtime.resolve import Resolved, load_resolved
 from scenarios.runtime.schema import list_library, load_scenario
 
-#: acceptance thresholds of the flagship (issue 4)
+#: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one
 ACCEPT_HEADING_REDUCTION = 0.70
 ACCEPT_LATERAL_END_REDUCTION = 0.80
 ACCEPT_FF_YAW_RATE_REDUCTION = 0.30
@@ -84,7 +84,7 @@ def reduction(base: float, value: float) -> float:
 
 
 def acceptance(run: RunResult) -> dict[str, Any]:
-    """The issue's acceptance figures (for scenarios that have the default variants)."""
+    """The flagship's acceptance figures (for scenarios that have the default variants)."""
     v = run.by_name()
     need = {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"}
     if not need <= set(v):
@@ -173,7 +173,7 @@ def format_acceptance(acc: dict[str, Any]) -> str:
     p = acc["pass"]
     best = acc["best_real_variant"]
     lines = [
-        "acceptance (issue 4):",
+        "acceptance:",
         f"  best real-actuator variant {best}: peak heading dev -{100 * acc['heading_dev_reduction'][best]:.1f} % "
         f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), lateral dev at end "
         f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % (>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",

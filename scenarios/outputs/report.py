@@ -79,7 +79,7 @@ def metrics_from_traces(run: RunData) -> dict[str, dict[str, float]]:
 
 
 def metrics_table(run: RunData) -> tuple[list[str], dict[str, dict[str, float]], set[str]]:
-    """Metric names (issue order first), per-variant values, and the variants computed from traces."""
+    """Metric names (table order first), per-variant values, and the variants computed from traces."""
     metrics = {v: dict(m) for v, m in run.metrics.items()}
     computed = {v for v in run.variants if v not in metrics}
     if computed:

@@ -1,6 +1,6 @@
 """Reading a ``foma run`` output folder, and what the viewer and the report share.
 
-A run folder (issue 4) holds ``summary.json`` (the resolved scenario and the metrics
+A run folder holds ``summary.json`` (the resolved scenario and the metrics
 of every variant) and ``traces/<variant>.csv`` with the columns of
 :data:`TRACE_COLUMNS` (SI, unit in the name). :func:`load_run` reads and checks both;
 every problem is a :class:`~scenarios.core.parameters.ParameterError` naming the file.
@@ -31,7 +31,7 @@ import numpy as np
 from scenarios.core.parameters import ParameterError, read_csv_rows
 from scenarios.runtime.metrics import METRIC_NAMES
 
-#: columns every ``traces/<variant>.csv`` must carry (issue 4)
+#: columns every ``traces/<variant>.csv`` must carry
 TRACE_COLUMNS: tuple[str, ...] = (
     "time_s", "x_m", "y_m", "heading_rad", "lateral_velocity_m_s", "yaw_rate_rad_s", "yaw_rate_ref_rad_s",
     "sideslip_rad", "lateral_accel_m_s2", "driver_wheel_angle_rad", "foma_correction_rad",
@@ -413,7 +413,7 @@ def atomic_output(final: Path, *, directory: bool = False) -> Iterator[Path]:
 
 
 def save_run(run: RunData, folder: str | os.PathLike[str]) -> Path:
-    """Write ``summary.json`` and ``traces/<variant>.csv`` (the issue-4 layout; used by tests)."""
+    """Write ``summary.json`` and ``traces/<variant>.csv`` (the run-folder layout; used by tests)."""
     folder = Path(folder)
     (folder / "traces").mkdir(parents=True, exist_ok=True)
     (folder / "summary.json").write_text(json.dumps(run.summary, indent=1), encoding="utf-8")

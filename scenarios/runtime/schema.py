@@ -165,7 +165,10 @@ class ActuatorSection(Strict):
     plant_preset: str = "paper"
     control_preset: str = "sils"
     aligning_moment: Literal["whole_steering", "per_wheel"] = "whole_steering"
-    substeps: int = Field(default=4, ge=2, le=1000)
+    substeps: int = Field(
+        default=4, ge=2, le=1000,
+        description="RK4 sub-steps of the steering plant per base step (even; checked against steering.numerics)",
+    )
     plant_overrides: dict[str, float] = Field(
         default_factory=dict, description="steering plant parameters replaced by name"
     )
