@@ -23,8 +23,8 @@ import pytest
 
 import vehicle
 from foma_control.design import lqr_design
+from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop, simulate
-from scenarios.runtime.loop import COL
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import parse_scenario
 

@@ -17,8 +17,8 @@ import pytest
 
 from scenarios.apps.run import run_resolved, summary_dict
 from scenarios.core.parameters import ParameterError
+from scenarios.runtime.columns import COL, TRACE_COLUMNS
 from scenarios.runtime.compose import build_closed_loop, simulate
-from scenarios.runtime.loop import COL, TRACE_COLUMNS
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import parse_scenario
 
@@ -192,8 +192,3 @@ def test_outputs_are_complete_and_atomic(tmp_path, base):
     assert (out / "summary.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
-
-def test_trace_columns_match_the_run_folder_reader():
-    from scenarios.outputs.runfolder import TRACE_COLUMNS as READER_COLUMNS
-
-    assert TRACE_COLUMNS == READER_COLUMNS

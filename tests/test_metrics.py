@@ -18,7 +18,7 @@ import pytest
 
 from scenarios.apps.sweep import load_plan, table_schema
 from scenarios.outputs.runfolder import RunData
-from scenarios.runtime.loop import COL, N_COLUMNS
+from scenarios.runtime.columns import COL, N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import METRIC_NAMES, compute_metrics
 from scenarios.runtime.schema import Straight

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from scenarios.apps.bench import _scenario
+from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop, simulate
-from scenarios.runtime.loop import COL
 from scenarios.runtime.nlsys import DISTURBANCE_NAMES, as_nlsys, initial_state, loop_inputs
 
 TOL = {"ideal_actuator": 1e-5, "foma_ff": 1e-4}

@@ -16,7 +16,7 @@ import pytest
 
 from scenarios.apps.run import run_resolved
 from scenarios.core.parameters import ParameterError
-from scenarios.runtime.loop import COL
+from scenarios.runtime.columns import COL
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import ActuatorSection, load_scenario
 from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification

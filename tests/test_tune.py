@@ -35,7 +35,7 @@ from scenarios.apps.tune import (
     report_path,
 )
 from scenarios.core.parameters import load_sourced_yaml
-from scenarios.runtime.loop import COL, N_COLUMNS
+from scenarios.runtime.columns import COL, N_COLUMNS
 from scenarios.runtime.metrics import compute_metrics
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"

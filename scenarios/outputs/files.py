@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from scenarios.outputs.runfolder import atomic_output
-from scenarios.runtime.loop import TRACE_COLUMNS
+from scenarios.runtime.columns import TRACE_COLUMNS
 
 
 def _clean(obj: Any) -> Any:

@@ -29,15 +29,8 @@ from typing import Any
 import numpy as np
 
 from scenarios.core.parameters import ParameterError, read_csv_rows
+from scenarios.runtime.columns import TRACE_COLUMNS
 from scenarios.runtime.metrics import METRIC_NAMES
-
-#: columns every ``traces/<variant>.csv`` must carry
-TRACE_COLUMNS: tuple[str, ...] = (
-    "time_s", "x_m", "y_m", "heading_rad", "lateral_velocity_m_s", "yaw_rate_rad_s", "yaw_rate_ref_rad_s",
-    "sideslip_rad", "lateral_accel_m_s2", "driver_wheel_angle_rad", "foma_correction_rad",
-    "wheel_angle_cmd_rad", "wheel_angle_rad", "column_angle_rad", "motor_voltage_v", "motor_current_a",
-    "recoil_force_n", "dist_fx_n", "dist_fy_n", "dist_mz_nm",
-)  # fmt: skip
 
 BASELINE = "driver_only"
 

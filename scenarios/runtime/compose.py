@@ -30,6 +30,7 @@ from foma_control.runtime import ControllerNumeric, ReferenceNumeric
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime import loop as L
+from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.runtime.resolve import Resolved, VariantDef
 from steering import plant as SP
@@ -369,7 +370,7 @@ def build_closed_loop(
 
 def simulate(closed: ClosedLoop) -> np.ndarray:
     """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.runtime.loop.ALL_COLUMNS`)."""
-    traces = np.empty((closed.n_ticks + 1, L.N_COLUMNS))
+    traces = np.empty((closed.n_ticks + 1, N_COLUMNS))
     L.run_loop(closed.loop, traces)
     return traces
 

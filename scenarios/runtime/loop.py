@@ -56,6 +56,7 @@ from foma_control.runtime import (
     wrap,
 )
 from scenarios.core.jit import kernel, njit
+from scenarios.runtime.columns import ALL_COLUMNS, COL, N_COLUMNS, TRACE_COLUMNS  # noqa: F401 (re-exported)
 from scenarios.runtime.coupling import vehicle_inputs_into
 from steering import plant as SP
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
@@ -66,21 +67,6 @@ ACTUATOR_SIL = 0
 ACTUATOR_IDEAL = 1
 ACTUATOR_RIG = 2  # the HIL rig over CAN: the road-wheel angle is an input of the tick
 
-#: columns of ``traces/<variant>.csv`` (SI, unit in the name)
-TRACE_COLUMNS = (
-    "time_s", "x_m", "y_m", "heading_rad", "lateral_velocity_m_s", "yaw_rate_rad_s", "yaw_rate_ref_rad_s",
-    "sideslip_rad", "lateral_accel_m_s2", "driver_wheel_angle_rad", "foma_correction_rad",
-    "wheel_angle_cmd_rad", "wheel_angle_rad", "column_angle_rad", "motor_voltage_v", "motor_current_a",
-    "recoil_force_n", "dist_fx_n", "dist_fy_n", "dist_mz_nm",
-)
-#: further columns kept in memory for the metrics (not written to the CSV)
-EXTRA_COLUMNS = (
-    "heading_ref_rad", "heading_dev_rad", "lateral_dev_m", "x_ref_m", "y_ref_m", "lateral_velocity_ref_m_s",
-    "aligning_moment_nm", "foma_correction_raw_rad",
-)
-ALL_COLUMNS = TRACE_COLUMNS + EXTRA_COLUMNS
-COL = {name: i for i, name in enumerate(ALL_COLUMNS)}
-N_COLUMNS = len(ALL_COLUMNS)
 #: column index of each trace column by name (compile-time constants of the loop)
 C_TIME_S = COL["time_s"]
 C_X_M = COL["x_m"]

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.runtime.columns import COL
+
 #: every key :func:`compute_metrics` returns, in table order (SI units as named; lower is better for
 #: each): the source of the ``<variant>.<metric>`` columns of ``results.parquet``, of ``foma tune``'s
 #: per-case metrics and of the report's column order. The path errors are None for open-loop manoeuvres.
@@ -37,10 +39,9 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
                     foma_period_ticks: int, settling_band_rad_s: float, path) -> dict[str, Any]:
     """The metrics of :data:`METRIC_NAMES` (SI), keyed by name.
 
-    The loop's column map and the path errors are imported here, not with the module: run folders,
-    reports and sweep tables read :data:`METRIC_NAMES` without loading the compiled loop.
+    The path errors are imported here, not with the module: run folders, reports and sweep tables read
+    :data:`METRIC_NAMES` without loading compiled code.
     """
-    from scenarios.runtime.loop import COL
     from scenarios.runtime.manoeuvres import path_errors
 
     k0 = window_start_tick(first_shot_s, lead_s, base_step_s)

@@ -16,6 +16,7 @@ import control
 import numpy as np
 
 from scenarios.runtime import loop as L
+from scenarios.runtime.columns import COL
 from scenarios.runtime.coupling import CoupledPlant, coupled_derivatives_into, coupled_scratch, vehicle_inputs_into
 from steering import plant as SP
 from vehicle import model as VM
@@ -92,13 +93,13 @@ def loop_inputs(closed, traces: np.ndarray, n_ticks: int) -> tuple[np.ndarray, n
     lp = closed.loop
     h, kind = lp.step_s, lp.actuator_kind
     n = int(n_ticks)
-    held = traces[:n, L.COL["motor_voltage_v" if kind == L.ACTUATOR_SIL else "wheel_angle_cmd_rad"]]
+    held = traces[:n, COL["motor_voltage_v" if kind == L.ACTUATOR_SIL else "wheel_angle_cmd_rad"]]
     ticks = np.arange(n + 1) * h
     fine = np.unique(
         np.concatenate([np.arange(n * INPUT_SAMPLES_PER_TICK + 1) * (h / INPUT_SAMPLES_PER_TICK), ticks[1:] - 1e-9])
     )
     u0 = held[np.clip(np.searchsorted(ticks, fine, side="right") - 1, 0, n - 1)]
-    heading = np.interp(fine, traces[:, 0], traces[:, L.COL["heading_rad"]])
+    heading = np.interp(fine, traces[:, 0], traces[:, COL["heading_rad"]])
     scratch = coupled_scratch()
     uv = scratch.vehicle_input
     dist = np.zeros((4, fine.size))

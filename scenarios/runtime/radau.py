@@ -18,6 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from scenarios.runtime import loop as L
+from scenarios.runtime.columns import COL
 from scenarios.runtime.coupling import CoupledPlant, coupled_jacobian, coupled_rhs, coupled_scratch
 from steering import plant as SP
 from vehicle import model as VM
@@ -53,7 +54,7 @@ def radau_reference(closed, traces: np.ndarray, rtol: float = RADAU_RTOL, n_tick
     h = lp.step_s
     nv = VM.N_STATES
     y = np.concatenate([lp.vehicle_state0, lp.plant_state0]) if sil else np.array(lp.vehicle_state0, dtype=float)
-    held = traces[:, L.COL["motor_voltage_v" if sil else "wheel_angle_cmd_rad"]]
+    held = traces[:, COL["motor_voltage_v" if sil else "wheel_angle_cmd_rad"]]
     scratch = coupled_scratch()
     atol = absolute_tolerances(sil)
     f0, f1 = np.empty(y.shape[0]), np.empty(y.shape[0])
