@@ -45,7 +45,7 @@ def hil_cases():
     """(key, traces) of the HIL host's kept traces in lock-step on the virtual bus."""
     from hil.config import load_link_preset
     from hil.faults import parse_fault
-    from scenarios.apps.hil import run_variant
+    from scenarios.apps.hil import VariantOptions, run_variant
     from scenarios.runtime.compose import build_closed_loop
     from scenarios.runtime.resolve import load_resolved
 
@@ -57,9 +57,10 @@ def hil_cases():
             if v.actuator != "sil":
                 continue
             closed = build_closed_loop(res, v, {}, actuator="rig")
-            host, _ = run_variant(res, closed, cfg, f"virtual:fp{i}{v.name}", rig, [parse_fault(f) for f in faults],
-                                  True, {"signal": None}, seed=res.scenario.seed, duration_ticks=ticks,
-                                  rig_faults=[parse_fault(f) for f in rig_faults])
+            opts = VariantOptions(f"virtual:fp{i}{v.name}", rig, tuple(parse_fault(f) for f in faults),
+                                  tuple(parse_fault(f) for f in rig_faults), seed=res.scenario.seed,
+                                  duration_ticks=ticks, lockstep=True)
+            host, _ = run_variant(res, closed, cfg, opts, stop={"signal": None})
             yield f"hil/{i}-{rig}/{v.name}", np.asarray(host.kept_traces())
 
 

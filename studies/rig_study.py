@@ -1,21 +1,20 @@
 """HIL-vs-SIL difference of a scenario with each emulated-rig imperfection alone (the table in ``hil/NOTES.md``).
 
-``python -m studies.rig_study [--scenario S] [CASE ...]`` runs ``foma hil --lockstep`` on each case's bench
-(the ideal bench with the named imperfections switched on, values of ``paper_rig``, or the
-``demo_rig`` of ``--rig emulated`` with a change, as the case's name says) and prints one Markdown row per case: the yaw-rate RMS difference of each variant as a percentage of the
-SIL peak deviation, and the FOMA's peak yaw-rate deviation reduction on the rig and in SIL.
+``python -m studies.rig_study [--scenario S] [CASE ...]`` runs each rig-capable variant as ``foma hil
+--lockstep`` does (:func:`scenarios.apps.hil.compare_variant`), on each case's bench built here (the ideal
+bench with the named imperfections switched on, values of ``paper_rig``, or the ``demo_rig`` of ``--rig
+emulated`` with a change, as the case's name says) and prints one Markdown row per case: the yaw-rate RMS
+difference of each variant as a percentage of the SIL peak deviation, and the FOMA's peak yaw-rate
+deviation reduction on the rig and in SIL.
 """
 
 from __future__ import annotations
 
 import argparse
-import io
-import json
-import tempfile
-from pathlib import Path
 
-from scenarios.apps.hil import run_hil
-from hil.emulated import load_emulated_preset, rig_setup
+from hil.config import load_link_preset
+from hil.emulated import emulated_rig, load_emulated_preset, rig_setup
+from scenarios.apps.hil import VariantOptions, compare_variant, hil_variants, variant_infos, warmed_rig
 from scenarios.runtime.resolve import load_resolved
 from steering.experiments import ModeSetup
 from steering.parameters import load_rig_preset
@@ -61,13 +60,19 @@ def case_setup(res, case: str) -> ModeSetup:
 
 
 def run_case(scenario: str, case: str | None) -> dict:
-    """``foma hil --lockstep`` summary of ``case`` (None: the default ``--rig emulated``)."""
+    """The ``hil.variants`` entries of ``foma hil --lockstep`` on the bench of ``case`` (None: ``--rig emulated``)."""
     res = load_resolved(scenario)
+    cfg, _ = load_link_preset()
     setup = case_setup(res, case) if case is not None else rig_setup(res)
-    with tempfile.TemporaryDirectory() as d:
-        run_hil(scenario, f"virtual:study-{abs(hash(case))}", lockstep=True, out=str(Path(d) / "o"), rrd=False,
-                rig_setup=setup, stream=io.StringIO())
-        return json.loads((Path(d) / "o" / "summary.json").read_text())["hil"]["variants"]
+    opts = VariantOptions(f"virtual:study-{abs(hash(case))}", seed=res.scenario.seed, lockstep=True)
+    cache: dict = {}
+    outcomes = []
+    for v in hil_variants(res):
+        rig = warmed_rig(lambda: emulated_rig(res, cfg, setup=setup))
+        outcomes.append(compare_variant(res, v, cache, cfg, opts, rig))
+        if outcomes[-1].info["aborted"]:
+            break
+    return variant_infos(outcomes)
 
 
 def row(case: str, variants: dict) -> str:

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from can.interfaces.virtual import VirtualBus
 
-from scenarios.apps.hil import run_variant
 from hil.config import load_link_preset
 from hil.fastcall import bind_trailing
 from hil.rig_step import RigStepState, rig_step
 from hil.transport import FastVirtualBus, open_bus
+from scenarios.apps.hil import VariantOptions, run_variant
 from scenarios.runtime import loop as L
 from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.resolve import load_resolved
@@ -140,8 +140,8 @@ def test_port_send_and_poll_on_the_fast_bus_deliver_what_python_can_delivers():
 
 def test_unpaced_timing_mode_runs_and_arms(demo):
     res, closed = demo
-    host, block = run_variant(res, closed, CFG, "virtual:fastpath-unpaced", "emulated", [], False, {},
-                              duration_ticks=199, unpaced=True)
+    opts = VariantOptions("virtual:fastpath-unpaced", duration_ticks=199, unpaced=True)
+    host, block = run_variant(res, closed, CFG, opts)
     u = block["unpaced"]
     assert u["cycles"] == 200 and host.armed and not host.aborted
     assert u["wall_ns"].shape == u["cpu_ns"].shape == (200, 2) and (u["wall_ns"] > 0).all()

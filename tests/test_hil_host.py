@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.apps.hil import run_variant
 from hil.config import load_link_preset
 from hil.faults import FaultSpec
 from scenarios.apps.cli import main
+from scenarios.apps.hil import VariantOptions, run_variant
+from scenarios.core.parameters import ParameterError
 from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.loop import COL
-from scenarios.core.parameters import ParameterError
 from scenarios.runtime.resolve import load_resolved
 
 CFG, _ = load_link_preset()
@@ -58,7 +58,8 @@ def test_demo_hil_matches_sil_and_keeps_the_foma_improvement(tmp_path, rig):
     t = s["timing"]["foma_ff"]
     assert t["frames_sent"] == 6001 and sum(t["rejected"].values()) == 0
     # lock-step: feedback of rig tick k is read in host cycle k+1, so the round trip is one cycle
-    assert t["round_trip_latency"]["p50_s"] == pytest.approx(DT) and t["round_trip_latency"]["p99_s"] == pytest.approx(DT)
+    lat = t["round_trip_latency"]
+    assert lat["p50_s"] == pytest.approx(DT) and lat["p99_s"] == pytest.approx(DT)
     header = (out / "traces" / "foma_ff.csv").read_text().splitlines()[0]
     assert header.startswith("time_s,") and len((out / "traces" / "foma_ff.csv").read_text().splitlines()) == 6002
 
@@ -101,8 +102,8 @@ def test_each_fault_reaches_the_host_safe_state_within_the_configured_cycles(dem
     res, closed = demo
     spec, within = FAULTS[name]
     n = round((FAULT_AT_S + 0.3) / DT)
-    host, block = run_variant(res, closed, CFG, f"virtual:fault-{name}", "emulated", [spec], True, {},
-                              seed=1, duration_ticks=n)
+    opts = VariantOptions(f"virtual:fault-{name}", "emulated", (spec,), seed=1, duration_ticks=n, lockstep=True)
+    host, block = run_variant(res, closed, CFG, opts)
     k0 = round(FAULT_AT_S / DT)
     assert host.aborted and host.abort_reason, name
     assert k0 <= host.safe_since <= k0 + within, (name, host.safe_since - k0, host.abort_reason)
@@ -138,10 +139,11 @@ def test_feedback_silence_times_out_on_the_host(demo, monkeypatch):
     from hil.realtime import SimulatedClock
 
     clock = SimulatedClock()
-    monkeypatch.setattr(C, "run_paced", lambda step, dt, n, should_stop, **kw: __import__("hil.realtime").realtime.run_paced(
+    real_paced = C.run_paced
+    monkeypatch.setattr(C, "run_paced", lambda step, dt, n, should_stop, **kw: real_paced(
         step, dt, n, clock_ns=clock.clock_ns, sleep=clock.sleep, should_stop=should_stop, **kw))
     monkeypatch.setattr(C.time, "perf_counter", lambda: clock.now_ns * 1e-9)
-    host, _ = run_variant(res, closed, CFG, "virtual:fb-silence", "emulated", [], False, {}, duration_ticks=k0 + 100)
+    host, _ = run_variant(res, closed, CFG, VariantOptions("virtual:fb-silence", duration_ticks=k0 + 100))
     assert host.aborted and "timeout" in host.abort_reason
     assert host.safe_since - k0 <= CFG.host_receiver.timeout_cycles + 1
 
@@ -150,10 +152,8 @@ def test_loopback_transport_gives_the_same_run_as_virtual(demo, tmp_path):
     res, closed = demo
     n = 800
     spec = FaultSpec(kind="silence", start_s=0.6)
-    a, _ = run_variant(res, closed, CFG, "virtual:same", "emulated", [spec], True, {}, duration_ticks=n)
-    b, _ = run_variant(res, closed, CFG, f"loopback:unix:{tmp_path / 'rig.sock'}", "emulated", [spec], True, {},
-                       duration_ticks=n)
-    c, _ = run_variant(res, closed, CFG, "loopback:tcp:127.0.0.1:0", "emulated", [spec], True, {}, duration_ticks=n)
+    a, b, c = (run_variant(res, closed, CFG, VariantOptions(bus, faults=(spec,), duration_ticks=n, lockstep=True))[0]
+               for bus in ("virtual:same", f"loopback:unix:{tmp_path / 'rig.sock'}", "loopback:tcp:127.0.0.1:0"))
     np.testing.assert_array_equal(a.kept_traces(), b.kept_traces())
     np.testing.assert_array_equal(a.kept_traces(), c.kept_traces())
     assert a.abort_reason == b.abort_reason == c.abort_reason and a.safe_since == b.safe_since
@@ -209,8 +209,8 @@ def test_each_rig_side_fault_reaches_the_host_safe_state(demo, name):
     res, closed = demo
     spec, within = RIG_FAULTS[name]
     n = round((FAULT_AT_S + 0.3) / DT)
-    host, block = run_variant(res, closed, CFG, f"virtual:rigfault-{name}", "emulated", [], True, {},
-                              seed=1, duration_ticks=n, rig_faults=[spec])
+    opts = VariantOptions(f"virtual:rigfault-{name}", rig_faults=(spec,), seed=1, duration_ticks=n, lockstep=True)
+    host, block = run_variant(res, closed, CFG, opts)
     k0 = round(FAULT_AT_S / DT)
     assert host.aborted and k0 <= host.safe_since <= k0 + within, (name, host.safe_since - k0, host.abort_reason)
     assert "feedback" in host.abort_reason
@@ -249,13 +249,14 @@ def test_live_sink_run_saved_to_a_file(tmp_path):
     """``--live`` path with the recording stream saving to a file instead of a viewer."""
     from rerun.chunk import RrdReader
 
-    from scenarios.apps.hil import run_hil
+    from scenarios.apps.hil import HilOptions, run_hil
     from scenarios.outputs.recording import new_recording, variant_root
 
     rec = new_recording()
     rec.save(tmp_path / "live.rrd")
-    rc = run_hil(DEMO, "virtual:live", duration_s=0.35, live=True, live_recording=rec, lockstep=True,
-                 out=str(tmp_path / "run"), rrd=False)
+    opts = HilOptions(DEMO, "virtual:live", duration_s=0.35, live=True, lockstep=True, out=str(tmp_path / "run"),
+                      rrd=False)
+    rc = run_hil(opts, live_recording=rec)
     rec.flush()
     rec.disconnect()
     assert rc == 0

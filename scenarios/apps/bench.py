@@ -249,12 +249,14 @@ def _fixed_work_reference(n: int) -> dict[str, Any]:
             "p99_over_p50": st["p99_us"] / st["p50_us"]}
 
 
-def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
-    """Unpaced per-cycle compute of ``foma hil`` (host, emulated rig, whole cycle) on the virtual bus.
+def hil_bench_case(n_cycles: int):
+    """(resolved scenario, closed loop, link configuration, variant options) of the HIL per-tick measurement.
 
-    ``between()``, if given, runs untimed before each cycle (:mod:`studies.gap_study`)."""
-    from scenarios.apps.hil import run_variant
+    :data:`HIL_VARIANT` of :data:`HIL_SCENARIO` built for the rig, with the emulated rig on an in-process
+    ``virtual`` bus, ``n_cycles`` cycles unpaced (:class:`scenarios.apps.hil.VariantOptions`).
+    """
     from hil.config import load_link_preset
+    from scenarios.apps.hil import VariantOptions
     from scenarios.runtime.compose import build_closed_loop
     from scenarios.runtime.resolve import load_resolved
 
@@ -262,8 +264,16 @@ def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
     cfg, _ = load_link_preset()
     v = next(x for x in res.variants if x.name == HIL_VARIANT)
     closed = build_closed_loop(res, v, {}, actuator="rig")
-    host, block = run_variant(res, closed, cfg, f"virtual:foma-bench-{os.getpid()}", "emulated", [], False, {},
-                              duration_ticks=n_cycles - 1, unpaced=True, between=between)
+    opts = VariantOptions(f"virtual:foma-bench-{os.getpid()}", "emulated", duration_ticks=n_cycles - 1, unpaced=True)
+    return res, closed, cfg, opts
+
+
+def hil_per_tick(n_cycles: int) -> dict[str, Any]:
+    """Unpaced per-cycle compute of ``foma hil`` (host, emulated rig, whole cycle) on the virtual bus."""
+    from scenarios.apps.hil import run_variant
+
+    res, closed, cfg, opts = hil_bench_case(n_cycles)
+    host, block = run_variant(res, closed, cfg, opts, stop={})
     u = block["unpaced"]
     out: dict[str, Any] = {"scenario": HIL_SCENARIO, "variant": HIL_VARIANT, "bus": "virtual (in-process)",
                            "rig": "emulated", "cycles": u["cycles"], "armed": host.armed,
@@ -279,10 +289,10 @@ def hil_per_tick(n_cycles: int, between=None) -> dict[str, Any]:
 
 
 def _scenario(smoke: bool):
+    from scenarios.apps.sweep import set_path
+    from scenarios.core.parameters import read_yaml_mapping
     from scenarios.runtime.resolve import resolve
     from scenarios.runtime.schema import parse_scenario, scenario_path
-    from scenarios.core.parameters import read_yaml_mapping
-    from scenarios.apps.sweep import set_path
 
     path = scenario_path(FLAGSHIP).resolve()
     data = read_yaml_mapping(path)

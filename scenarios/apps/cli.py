@@ -109,36 +109,49 @@ def _add_sweep_bench_commands(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a scenario over a grid or a sample of parameters")
     sweep.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (or the name of a bundled one)")
     sweep.add_argument("--out", required=True, metavar="DIR", help="output folder (DIR/results.parquet, DIR/figures)")
-    sweep.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs (default: CPU count; 0: in this process)")
+    sweep.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="parallel runs (default: CPU count; 0: in this process)")
     sweep.add_argument("--executor", choices=("local", "dask"), default="local", help="default: %(default)s")
-    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)")
     sweep.set_defaults(func=_cmd_sweep)
     tune = sub.add_parser("tune", help="tune a FOMA controller's gains over a sweep's cases, write a preset")
     tune.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (its runs are the cases; optional tune section)")
-    tune.add_argument("--out", required=True, metavar="PRESET.yaml", help="tuned preset (and PRESET.tune.json beside it)")
-    tune.add_argument("--variant", default=None, help="variant whose controller is tuned, e.g. foma_pid, foma_lqr, foma_ff (not the tune section's variant: its default knobs are tuned)")
+    tune.add_argument("--out", required=True, metavar="PRESET.yaml",
+                      help="tuned preset (and PRESET.tune.json beside it)")
+    tune.add_argument("--variant", default=None,
+                      help="variant whose controller is tuned, e.g. foma_pid, foma_lqr, foma_ff (not the tune "
+                           "section's variant: its default knobs are tuned)")
     tune.add_argument("--method", choices=("nelder-mead", "powell", "differential-evolution"), default=None,
                       help="scipy.optimize method (default: the tune section's, else nelder-mead)")
-    tune.add_argument("--maxiter", type=int, default=None, metavar="N", help="optimiser iterations (default: the tune section's, else 30)")
-    tune.add_argument("--max-evaluations", type=int, default=None, metavar="N", help="cost evaluations, each runs every case (default: the tune section's, else 40)")
-    tune.add_argument("--seed", type=int, default=None, metavar="N", help="seed of differential-evolution (default: the tune section's, else 0)")
-    tune.add_argument("--workers", type=int, default=None, metavar="N", help="parallel cases (default: min(CPUs, cases); 0: in this process)")
-    tune.add_argument("--executor", choices=("local", "dask"), default="local", help="where the cases run (default: %(default)s)")
-    tune.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster of --workers processes)")
+    tune.add_argument("--maxiter", type=int, default=None, metavar="N",
+                      help="optimiser iterations (default: the tune section's, else 30)")
+    tune.add_argument("--max-evaluations", type=int, default=None, metavar="N",
+                      help="cost evaluations, each runs every case (default: the tune section's, else 40)")
+    tune.add_argument("--seed", type=int, default=None, metavar="N",
+                      help="seed of differential-evolution (default: the tune section's, else 0)")
+    tune.add_argument("--workers", type=int, default=None, metavar="N",
+                      help="parallel cases (default: min(CPUs, cases); 0: in this process)")
+    tune.add_argument("--executor", choices=("local", "dask"), default="local",
+                      help="where the cases run (default: %(default)s)")
+    tune.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                      help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster of --workers processes)")
     tune.set_defaults(func=_cmd_tune)
     bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference")
     bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")
     bench.add_argument("--smoke", action="store_true", help="a 1 s case and a tiny sweep (CI)")
-    bench.add_argument("--workers", type=int, default=2, metavar="N", help="workers of the sweep-throughput run (default: %(default)s)")
+    bench.add_argument("--workers", type=int, default=2, metavar="N",
+                       help="workers of the sweep-throughput run (default: %(default)s)")
     bench.set_defaults(func=_cmd_bench)
 
 
 def _cmd_hil(args: argparse.Namespace) -> int:
-    from scenarios.apps.hil import run_hil
+    from scenarios.apps.hil import HilOptions, run_hil
 
-    return run_hil(args.scenario, args.bus, rig=args.rig, out=args.out, duration_s=args.duration,
-                   faults=args.fault, live=args.live, lockstep=args.lockstep, rrd=not args.no_rrd, report=args.report,
-                   rig_faults=args.rig_fault, fifo_priority=args.fifo, cpu=args.cpu, spin_s=args.spin_ms * 1e-3)
+    return run_hil(HilOptions(args.scenario, args.bus, rig=args.rig, out=args.out, duration_s=args.duration,
+                              faults=tuple(args.fault), rig_faults=tuple(args.rig_fault), lockstep=args.lockstep,
+                              live=args.live, rrd=not args.no_rrd, report=args.report, fifo_priority=args.fifo,
+                              cpu=args.cpu, spin_s=args.spin_ms * 1e-3))
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
@@ -176,29 +189,48 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_commands(sub)
     _add_sweep_bench_commands(sub)
     rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus")
-    rig.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
-    rig.add_argument("--duration", type=float, default=None, metavar="S", help="seconds to run (default: until SIGINT/SIGTERM)")
-    rig.add_argument("--preset", default="default", help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
+    rig.add_argument("--bus", required=True, metavar="SPEC",
+                     help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
+    rig.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="seconds to run (default: until SIGINT/SIGTERM)")
+    rig.add_argument("--preset", default="default",
+                     help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
     rig.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority")
     rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
     rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
-    rig.add_argument("--scenario", default=None, metavar="SCENARIO.yaml", help="emulate that scenario's loaded steering rig (as foma hil --rig emulated) instead of the preset's bench")
-    rig.add_argument("--ideal", action="store_true", help="with --scenario: the ideal bench (as foma hil --rig emulated-ideal)")
-    rig.add_argument("--fault", action="append", default=[], metavar="SPEC", help="inject a fault on the rig's feedback/status frames, KIND[@START[-END]][,key=value...] (repeatable)")
+    rig.add_argument("--scenario", default=None, metavar="SCENARIO.yaml",
+                     help="emulate that scenario's loaded steering rig (as foma hil --rig emulated) instead of the "
+                          "preset's bench")
+    rig.add_argument("--ideal", action="store_true",
+                     help="with --scenario: the ideal bench (as foma hil --rig emulated-ideal)")
+    rig.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault on the rig's feedback/status frames, KIND[@START[-END]][,key=value...] "
+                          "(repeatable)")
     rig.set_defaults(func=_cmd_rig)
     hil = sub.add_parser("hil", help="run a scenario's variants in real time with the steering rig over CAN")
     hil.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
-    hil.add_argument("--bus", required=True, metavar="SPEC", help="INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig")
-    hil.add_argument("--rig", choices=("emulated", "emulated-ideal", "none"), default="emulated", help="start the emulated rig with its imperfections (default), the ideal bench (exact encoders, no dead time), or use the rig on the bus")
+    hil.add_argument("--bus", required=True, metavar="SPEC",
+                     help="INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig")
+    hil.add_argument("--rig", choices=("emulated", "emulated-ideal", "none"), default="emulated",
+                     help="start the emulated rig with its imperfections (default), the ideal bench (exact encoders, "
+                          "no dead time), or use the rig on the bus")
     hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
-    hil.add_argument("--duration", type=float, default=None, metavar="S", help="run only the first S seconds of each variant")
-    hil.add_argument("--fault", action="append", default=[], metavar="SPEC", help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
-    hil.add_argument("--rig-fault", action="append", default=[], metavar="SPEC", help="inject a fault rig->host on the emulated rig's frames (repeatable)")
-    hil.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority (refusal reported)")
+    hil.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="run only the first S seconds of each variant")
+    hil.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
+    hil.add_argument("--rig-fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault rig->host on the emulated rig's frames (repeatable)")
+    hil.add_argument("--fifo", type=int, default=None, metavar="PRIO",
+                     help="try SCHED_FIFO at this priority (refusal reported)")
     hil.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N (refusal reported)")
-    hil.add_argument("--spin-ms", type=float, default=0.2, metavar="MS", help="spin this long before each deadline, sleep before that (default: %(default)s; the period or more never sleeps: lowest lateness, one core busy; not with --fifo under the kernel's RT throttling)")
+    hil.add_argument("--spin-ms", type=float, default=0.2, metavar="MS",
+                     help="spin this long before each deadline, sleep before that (default: %(default)s; the period "
+                          "or more never sleeps: lowest lateness, one core busy; not with --fifo under the kernel's "
+                          "RT throttling)")
     hil.add_argument("--live", action="store_true", help="stream to a running Rerun viewer")
-    hil.add_argument("--lockstep", action="store_true", help="simulated time, cycle by cycle (no pacing; deterministic)")
+    hil.add_argument("--lockstep", action="store_true",
+                     help="simulated time, cycle by cycle (no pacing; deterministic)")
     hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     hil.add_argument("--report", action="store_true", help="also write DIR/report.html")
     hil.set_defaults(func=_cmd_hil)
