@@ -155,10 +155,62 @@ def _cmd_hil(args: argparse.Namespace) -> int:
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
-    from hil.service import run_rig
+    from hil.service import RigOptions, run_rig
 
-    return run_rig(args.bus, args.duration, preset=args.preset, fifo_priority=args.fifo, cpu=args.cpu, json_out=args.json,
-                   scenario=args.scenario, faults=args.fault, ideal=args.ideal)
+    return run_rig(RigOptions(args.bus, args.duration, preset=args.preset, fifo_priority=args.fifo, cpu=args.cpu,
+                              json_out=args.json, scenario=args.scenario, faults=tuple(args.fault), ideal=args.ideal))
+
+
+def _add_rig_command(sub) -> None:
+    rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus")
+    rig.add_argument("--bus", required=True, metavar="SPEC",
+                     help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
+    rig.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="seconds to run (default: until SIGINT/SIGTERM)")
+    rig.add_argument("--preset", default="default",
+                     help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
+    rig.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority")
+    rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
+    rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
+    rig.add_argument("--scenario", default=None, metavar="SCENARIO.yaml",
+                     help="emulate that scenario's loaded steering rig (as foma hil --rig emulated) instead of the "
+                          "preset's bench")
+    rig.add_argument("--ideal", action="store_true",
+                     help="with --scenario: the ideal bench (as foma hil --rig emulated-ideal)")
+    rig.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault on the rig's feedback/status frames, KIND[@START[-END]][,key=value...] "
+                          "(repeatable)")
+    rig.set_defaults(func=_cmd_rig)
+
+
+def _add_hil_command(sub) -> None:
+    hil = sub.add_parser("hil", help="run a scenario's variants in real time with the steering rig over CAN")
+    hil.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
+    hil.add_argument("--bus", required=True, metavar="SPEC",
+                     help="INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig")
+    hil.add_argument("--rig", choices=("emulated", "emulated-ideal", "none"), default="emulated",
+                     help="start the emulated rig with its imperfections (default), the ideal bench (exact encoders, "
+                          "no dead time), or use the rig on the bus")
+    hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
+    hil.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="run only the first S seconds of each variant")
+    hil.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
+    hil.add_argument("--rig-fault", action="append", default=[], metavar="SPEC",
+                     help="inject a fault rig->host on the emulated rig's frames (repeatable)")
+    hil.add_argument("--fifo", type=int, default=None, metavar="PRIO",
+                     help="try SCHED_FIFO at this priority (refusal reported)")
+    hil.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N (refusal reported)")
+    hil.add_argument("--spin-ms", type=float, default=0.2, metavar="MS",
+                     help="spin this long before each deadline, sleep before that (default: %(default)s; the period "
+                          "or more never sleeps: lowest lateness, one core busy; not with --fifo under the kernel's "
+                          "RT throttling)")
+    hil.add_argument("--live", action="store_true", help="stream to a running Rerun viewer")
+    hil.add_argument("--lockstep", action="store_true",
+                     help="simulated time, cycle by cycle (no pacing; deterministic)")
+    hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
+    hil.add_argument("--report", action="store_true", help="also write DIR/report.html")
+    hil.set_defaults(func=_cmd_hil)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -188,52 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.set_defaults(func=_cmd_view)
     _add_scenario_commands(sub)
     _add_sweep_bench_commands(sub)
-    rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus")
-    rig.add_argument("--bus", required=True, metavar="SPEC",
-                     help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
-    rig.add_argument("--duration", type=float, default=None, metavar="S",
-                     help="seconds to run (default: until SIGINT/SIGTERM)")
-    rig.add_argument("--preset", default="default",
-                     help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
-    rig.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="try SCHED_FIFO at this priority")
-    rig.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N")
-    rig.add_argument("--json", action="store_true", help="print the timing summary as one JSON line")
-    rig.add_argument("--scenario", default=None, metavar="SCENARIO.yaml",
-                     help="emulate that scenario's loaded steering rig (as foma hil --rig emulated) instead of the "
-                          "preset's bench")
-    rig.add_argument("--ideal", action="store_true",
-                     help="with --scenario: the ideal bench (as foma hil --rig emulated-ideal)")
-    rig.add_argument("--fault", action="append", default=[], metavar="SPEC",
-                     help="inject a fault on the rig's feedback/status frames, KIND[@START[-END]][,key=value...] "
-                          "(repeatable)")
-    rig.set_defaults(func=_cmd_rig)
-    hil = sub.add_parser("hil", help="run a scenario's variants in real time with the steering rig over CAN")
-    hil.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
-    hil.add_argument("--bus", required=True, metavar="SPEC",
-                     help="INTERFACE[:CHANNEL][,key=value...], e.g. virtual:rig")
-    hil.add_argument("--rig", choices=("emulated", "emulated-ideal", "none"), default="emulated",
-                     help="start the emulated rig with its imperfections (default), the ideal bench (exact encoders, "
-                          "no dead time), or use the rig on the bus")
-    hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
-    hil.add_argument("--duration", type=float, default=None, metavar="S",
-                     help="run only the first S seconds of each variant")
-    hil.add_argument("--fault", action="append", default=[], metavar="SPEC",
-                     help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
-    hil.add_argument("--rig-fault", action="append", default=[], metavar="SPEC",
-                     help="inject a fault rig->host on the emulated rig's frames (repeatable)")
-    hil.add_argument("--fifo", type=int, default=None, metavar="PRIO",
-                     help="try SCHED_FIFO at this priority (refusal reported)")
-    hil.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N (refusal reported)")
-    hil.add_argument("--spin-ms", type=float, default=0.2, metavar="MS",
-                     help="spin this long before each deadline, sleep before that (default: %(default)s; the period "
-                          "or more never sleeps: lowest lateness, one core busy; not with --fifo under the kernel's "
-                          "RT throttling)")
-    hil.add_argument("--live", action="store_true", help="stream to a running Rerun viewer")
-    hil.add_argument("--lockstep", action="store_true",
-                     help="simulated time, cycle by cycle (no pacing; deterministic)")
-    hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
-    hil.add_argument("--report", action="store_true", help="also write DIR/report.html")
-    hil.set_defaults(func=_cmd_hil)
+    _add_rig_command(sub)
+    _add_hil_command(sub)
     return parser
 
 
