@@ -49,6 +49,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -343,14 +344,21 @@ def _throughput(data: dict, base_path: Path, smoke: bool, workers: int) -> dict[
                         "(designs, feedforward plan), the loop and the metrics"}
 
 
-def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None = None) -> dict[str, Any]:
-    import numba
-    import scipy
+@dataclass
+class VariantTimings:
+    """Per-variant figures of :func:`time_variants` (``variants``: the JSON block), closed loops, traces of the last
+    run and the wall time [s] of the first call of the loop in this process."""
 
-    from scenarios.runtime import loop as L
+    variants: dict[str, Any]
+    closed: dict[str, Any]
+    traces: dict[str, np.ndarray]
+    first_call_s: float | None
+
+
+def time_variants(res, smoke: bool) -> VariantTimings:
+    """Build each variant (build time [s]) and call its loop once, then the best of the repeats of each run."""
     from scenarios.runtime.compose import ClosedLoop, build_closed_loop, simulate
 
-    res, path, data = _scenario(smoke)
     duration = res.duration_s
     cache: dict = {}
     variants: dict[str, Any] = {}
@@ -381,21 +389,35 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
         entry.update({"wall_time_s": wall, "cpu_time_s": min(entry["cpu_times_s"]),
                       "real_time_factor": duration / wall, "ticks": res.n_ticks,
                       "us_per_tick": wall / res.n_ticks * 1e6})
+    return VariantTimings(variants, closed_by, traces_by, first_call)
+
+
+def _compile_info(first_call_s: float | None, cold_compile: bool) -> dict[str, Any]:
+    """The first call's time [s] and the numba cache counts; with ``cold_compile``, a cold compilation's time."""
+    from scenarios.runtime import loop as L
+
     stats = getattr(L.run_loop, "stats", None)
     compile_info = {
-        "first_call_in_process_s": first_call,
+        "first_call_in_process_s": first_call_s,
         "numba_cache_hits": int(sum(stats.cache_hits.values())) if stats is not None else None,
         "numba_cache_misses": int(sum(stats.cache_misses.values())) if stats is not None else None,
         "cold_compile_s": None,
         "note": "first call in this process is a cache load when numba_cache_hits > 0; cold_compile_s is a first "
                 "call in a fresh process with an empty NUMBA_CACHE_DIR",
     }
-    if cold_compile if cold_compile is not None else not smoke:
+    if cold_compile:
         compile_info["cold_compile_s"] = _cold_compile_s()
+    return compile_info
 
+
+def _radau_variants(res, timed: VariantTimings, smoke: bool) -> dict[str, Any]:
+    """Radau reference of ``foma_ff`` and ``ideal_actuator`` (else the first variant) against the loop."""
+    from scenarios.runtime import loop as L
+
+    variants, closed_by, traces_by = timed.variants, timed.closed, timed.traces
     radau: dict[str, Any] = {}
     ref_variants = [n for n in ("foma_ff", "ideal_actuator") if n in variants] or [next(iter(variants))]
-    window = min(SMOKE_RADAU_WINDOW_S, duration) if smoke else duration
+    window = min(SMOKE_RADAU_WINDOW_S, res.duration_s) if smoke else res.duration_s
     n_ref = int(round(window / res.base_step_s))
     for name in ref_variants:
         ref = radau_reference(closed_by[name], traces_by[name], n_ticks=n_ref)
@@ -409,38 +431,67 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
                        "max_abs_diff_road_wheel_angle_rad": float(dd.max()),
                        "time_of_max_yaw_rate_diff_s": float(np.argmax(dr) * res.base_step_s),
                        "within_1e-4": bool(dr.max() <= 1e-4 and dd.max() <= 1e-4)}
+    return radau
+
+
+def _python_control(res, timed: VariantTimings, smoke: bool) -> dict[str, Any]:
+    """python-control's response of :data:`NLSYS_VARIANT` (else the first SIL variant) against the loop."""
+    from scenarios.runtime import loop as L
+
+    variants = timed.variants
     nl_variant = NLSYS_VARIANT if NLSYS_VARIANT in variants else next(
         (n for n, x in variants.items() if x["actuator"] == "sil"), None)
     nlsys: dict[str, Any] = {"variant": nl_variant}
-    if nl_variant is not None:
-        shot = float(res.shot_times_s[0]) if len(res.shot_times_s) else math.inf
-        window = min(SMOKE_NLSYS_WINDOW_S if smoke else shot + NLSYS_AFTER_SHOT_S, duration)
-        n_nl = round(window / res.base_step_s)
-        nl = nlsys_response(res, closed_by[nl_variant], traces_by[nl_variant], n_nl)
-        tr = traces_by[nl_variant][: n_nl + 1]
-        dr = np.abs(tr[:, L.COL["yaw_rate_rad_s"]] - nl["yaw_rate_rad_s"])
-        dd = np.abs(tr[:, L.COL["wheel_angle_rad"]] - nl["road_wheel_angle_rad"])
-        loop_wall = variants[nl_variant]["wall_time_s"] * n_nl / res.n_ticks
-        nlsys.update({"window_s": window, "includes_shot": window > shot,
-                      "wall_time_s": nl["wall_time_s"], "inputs_build_s": nl["inputs_build_s"],
-                      "time_points": nl["time_points"], "loop_wall_time_s": loop_wall,
-                      "speed_ratio": nl["wall_time_s"] / loop_wall,
-                      "max_abs_diff_yaw_rate_rad_s": float(dr.max()),
-                      "max_abs_diff_road_wheel_angle_rad": float(dd.max()),
-                      "method": "control.input_output_response, solve_ivp LSODA rtol 1e-9 atol 1e-10 max_step h/4, "
-                                "the loop's held armature voltage (ZOH) and recoil loads on an h/10 grid as inputs"})
+    if nl_variant is None:
+        return nlsys
+    shot = float(res.shot_times_s[0]) if len(res.shot_times_s) else math.inf
+    window = min(SMOKE_NLSYS_WINDOW_S if smoke else shot + NLSYS_AFTER_SHOT_S, res.duration_s)
+    n_nl = round(window / res.base_step_s)
+    nl = nlsys_response(res, timed.closed[nl_variant], timed.traces[nl_variant], n_nl)
+    tr = timed.traces[nl_variant][: n_nl + 1]
+    dr = np.abs(tr[:, L.COL["yaw_rate_rad_s"]] - nl["yaw_rate_rad_s"])
+    dd = np.abs(tr[:, L.COL["wheel_angle_rad"]] - nl["road_wheel_angle_rad"])
+    loop_wall = variants[nl_variant]["wall_time_s"] * n_nl / res.n_ticks
+    nlsys.update({"window_s": window, "includes_shot": window > shot,
+                  "wall_time_s": nl["wall_time_s"], "inputs_build_s": nl["inputs_build_s"],
+                  "time_points": nl["time_points"], "loop_wall_time_s": loop_wall,
+                  "speed_ratio": nl["wall_time_s"] / loop_wall,
+                  "max_abs_diff_yaw_rate_rad_s": float(dr.max()),
+                  "max_abs_diff_road_wheel_angle_rad": float(dd.max()),
+                  "method": "control.input_output_response, solve_ivp LSODA rtol 1e-9 atol 1e-10 max_step h/4, "
+                            "the loop's held armature voltage (ZOH) and recoil loads on an h/10 grid as inputs"})
+    return nlsys
+
+
+def _machine() -> dict[str, Any]:
+    import numba
+    import scipy
+
+    return {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+            "cpu_count": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+            "numba": numba.__version__, "scipy": scipy.__version__}
+
+
+def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None = None) -> dict[str, Any]:
+    """Every measurement of the module docstring, in that order; returns the JSON document of ``foma bench``.
+
+    ``cold_compile`` (default: not ``smoke``) adds the cold compilation in a subprocess.
+    """
+    res, path, data = _scenario(smoke)
+    timed = time_variants(res, smoke)
+    compile_info = _compile_info(timed.first_call_s, cold_compile if cold_compile is not None else not smoke)
+    radau = _radau_variants(res, timed, smoke)
+    nlsys = _python_control(res, timed, smoke)
     hil = hil_per_tick(SMOKE_HIL_CYCLES if smoke else HIL_CYCLES)
     throughput = _throughput(data, path, smoke, workers)
     return {
         "foma_bench_version": 1,
         "smoke": smoke,
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                    "cpu_count": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-                    "numba": numba.__version__, "scipy": scipy.__version__},
-        "scenario": {"name": res.scenario.name, "file": str(path), "duration_s": duration,
+        "machine": _machine(),
+        "scenario": {"name": res.scenario.name, "file": str(path), "duration_s": res.duration_s,
                      "base_step_s": res.base_step_s, "plant_substeps": res.scenario.actuator.substeps,
                      "overrides": SMOKE_OVERRIDES if smoke else {}},
-        "variants": variants,
+        "variants": timed.variants,
         "compile": compile_info,
         "radau_reference": {"method": "scipy solve_ivp Radau, per-tick restart with the loop's held discrete "
                                       "inputs (SIL: armature voltage; ideal: road-wheel command), aligning moment "
