@@ -81,8 +81,6 @@ import yaml
 from pydantic import ValidationError
 
 from foma_control.params import PRESET_FILE_SUFFIXES, FomaParams, with_overrides
-from scenarios.runtime.metrics import METRIC_NAMES
-from scenarios.core.parameters import ParameterError
 from scenarios.apps.sweep import (
     Plan,
     TuneCost,
@@ -98,6 +96,8 @@ from scenarios.apps.sweep import (
     local_pool,
     run_task,
 )
+from scenarios.core.parameters import ParameterError
+from scenarios.runtime.metrics import METRIC_NAMES
 
 #: cost of one case whose run failed (a stable loop's case costs about 0.2-2)
 FAILED_CASE_COST = 100.0
@@ -206,7 +206,7 @@ def build_knobs(spec: list[TuneParameter] | None, foma: FomaParams, variant: str
     else:
         where_of = [f"{where}.parameters.{i}" for i in range(len(spec))]
     knobs = []
-    for p, at in zip(spec, where_of):
+    for p, at in zip(spec, where_of, strict=False):
         try:
             value = _value_at(data, p.path)
         except (KeyError, TypeError):
@@ -263,26 +263,29 @@ def optimise(cost: Callable[[tuple[float, ...]], float], knobs: Sequence[Knob], 
             raise _Budget
         j = float(cost(values))
         seen[values] = j
-        history.append({"evaluation": len(history), "values": dict(zip((k.path for k in knobs), values)), "cost": j})
+        history.append({"evaluation": len(history), "values": dict(zip((k.path for k in knobs), values, strict=False)),
+                        "cost": j})
         return j
 
     def f(z: np.ndarray) -> float:
-        return run(tuple(k.from_unit(zi) for k, zi in zip(knobs, z)))
+        return run(tuple(k.from_unit(zi) for k, zi in zip(knobs, z, strict=False)))
 
     start = tuple(k.initial for k in knobs)
     run(start)
-    z0 = np.array([k.to_unit(x) for k, x in zip(knobs, start)])
+    z0 = np.array([k.to_unit(x) for k, x in zip(knobs, start, strict=False)])
     n = len(knobs)
     bounds = [(0.0, 1.0)] * n
     stop = ""
     try:
         if method == "nelder-mead":
-            simplex = np.vstack([z0] + [z0 + np.eye(n)[i] * (SIMPLEX_STEP if z0[i] + SIMPLEX_STEP <= 1 else -SIMPLEX_STEP)
+            simplex = np.vstack([z0] + [z0 + np.eye(n)[i] * (SIMPLEX_STEP if z0[i] + SIMPLEX_STEP <= 1
+                                                             else -SIMPLEX_STEP)
                                         for i in range(n)])
             res = minimize(f, z0, method="Nelder-Mead", bounds=bounds,
                            options={"maxiter": maxiter, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-4})
         elif method == "powell":
-            res = minimize(f, z0, method="Powell", bounds=bounds, options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-4})
+            res = minimize(f, z0, method="Powell", bounds=bounds,
+                           options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-4})
         elif method == "differential-evolution":
             res = differential_evolution(f, bounds, maxiter=maxiter, popsize=DE_POPSIZE, seed=seed, x0=z0, polish=False,
                                          tol=1e-3, init="latinhypercube", updating="immediate")
@@ -437,7 +440,7 @@ def baseline_metrics(problem: TuneProblem, runner: CaseRunner) -> list[dict[str,
     """driver_only metrics of every case; a failed run or a zero deviation is a :class:`ParameterError`."""
     w = problem.section.cost
     base = runner.run([case_scenario(r.scenario, BASELINE, None) for r in problem.plan.runs], BASELINE)
-    for r, m in zip(problem.plan.runs, base):
+    for r, m in zip(problem.plan.runs, base, strict=False):
         where = f"{problem.plan.sweep_path}: run {r.index} ({_inputs(r.inputs)})"
         if "error" in m:
             raise ParameterError(f"{where}: driver_only: {m['error']}")
@@ -499,10 +502,11 @@ def format_table(problem: TuneProblem, before: list[dict], after: list[dict]) ->
         fa, fb = (f"{m[key] * scale:.3f}" if m.get(key) is not None else "n/a" for m in (a["metrics"], b["metrics"]))
         return f"{fa} -> {fb}"
 
-    for i, (lab, a, b) in enumerate(zip(labels, before, after)):
+    for i, (lab, a, b) in enumerate(zip(labels, before, after, strict=False)):
         change = 100 * (b["cost"] / a["cost"] - 1) if a["cost"] > 0 else float("nan")
         lines.append(f"{i:>4}  {lab:<{width}}{a['cost']:>10.4f}{b['cost']:>10.4f}{change:>8.1f}%"
-                     f"{arrow(a, b, 'peak_heading_dev_rad', 180 / math.pi):>20}{arrow(a, b, 'peak_lateral_dev_m', 1):>18}")
+                     f"{arrow(a, b, 'peak_heading_dev_rad', 180 / math.pi):>20}"
+                     f"{arrow(a, b, 'peak_lateral_dev_m', 1):>18}")
     ja, jb = (float(np.mean([c["cost"] for c in x])) for x in (before, after))
     lines.append(f"{'mean':>4}  {'':<{width}}{ja:>10.4f}{jb:>10.4f}{100 * (jb / ja - 1):>8.1f}%")
     return "\n".join(lines)
@@ -524,10 +528,10 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
     base = baseline_metrics(problem, runner)
 
     def cost(values: tuple[float, ...]) -> float:
-        cand = dict(zip(paths, values))
+        cand = dict(zip(paths, values, strict=False))
         scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
         cases = []
-        for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base):
+        for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base, strict=False):
             j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
             cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
                           **({"error": m["error"]} if "error" in m else {})})
@@ -551,13 +555,14 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
         "limits": {"angle_rad": limits.angle_rad, "rate_rad_s": limits.rate_rad_s},
         "failed_case_cost": FAILED_CASE_COST,
         "parameters": [{"path": k.path, "low": k.low, "high": k.high, "scale": "log" if k.log else "linear",
-                        "initial": k.initial, "tuned": v} for k, v in zip(problem.knobs, opt.values)],
+                        "initial": k.initial, "tuned": v} for k, v in zip(problem.knobs, opt.values, strict=False)],
         "cost_initial": opt.history[0]["cost"], "cost_tuned": opt.cost,
         "evaluations": len(opt.history), "stop": opt.stop, "wall_time_s": time.perf_counter() - t0,
         "cases": [{"index": r.index, "inputs": r.inputs, "driver_only": b, "initial": per_eval[start][i],
-                   "tuned": per_eval[opt.values][i]} for i, (r, b) in enumerate(zip(problem.plan.runs, base))],
+                   "tuned": per_eval[opt.values][i]}
+                  for i, (r, b) in enumerate(zip(problem.plan.runs, base, strict=False))],
         "history": opt.history,
-        "tuned": dict(zip(paths, opt.values)),
+        "tuned": dict(zip(paths, opt.values, strict=False)),
     }
 
 
@@ -573,16 +578,8 @@ def _check_writable(out_path: Path) -> None:
         raise ParameterError(f"--out: cannot create files under {parent}")
 
 
-def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None, maxiter: int | None,
-             max_evaluations: int | None, seed: int | None, workers: int | None, executor: str = "local",
-             scheduler: str | None = None) -> int:
-    """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json.
-
-    ``executor`` ``local`` or ``dask``, ``scheduler`` a Dask address (only with ``dask``; default: a
-    LocalCluster of ``workers`` processes on 127.0.0.1).
-    """
-    from scenarios.outputs.runfolder import atomic_output
-
+def _check_tune_args(out: str, workers: int | None, executor: str, scheduler: str | None) -> Path:
+    """The ``--out`` path, after the checks that need no sweep (ParameterError on bad input)."""
     out_path = Path(out)
     if not out.endswith(PRESET_FILE_SUFFIXES):
         raise ParameterError(f"--out: {out}: must end in .yaml or .yml (a scenario names a preset file by it)")
@@ -590,7 +587,11 @@ def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None,
         raise ParameterError("--workers: must be 0 (in this process) or more")
     check_executor(executor, scheduler)
     _check_writable(out_path)
-    problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+    return out_path
+
+
+def _run_tune(problem: TuneProblem, workers: int | None, executor: str, scheduler: str | None) -> dict[str, Any]:
+    """:func:`tune` on a :class:`CaseRunner`, the start-up line on stderr once the runner is up."""
     n_cases = len(problem.plan.runs)
     n_workers = min(os.cpu_count() or 1, n_cases) if workers is None else workers
     s = problem.section
@@ -600,25 +601,52 @@ def cmd_tune(sweep_file: str, out: str, variant: str | None, method: str | None,
         print(f"{problem.plan.sweep.name}: tuning {problem.variant} ({', '.join(k.path for k in problem.knobs)}) "
               f"over {n_cases} case(s) of {problem.plan.base_path.name}, {s.method}, at most {s.max_evaluations} "
               f"evaluation(s), executor {where}", file=sys.stderr)
-        report = tune(problem, runner)
+        return tune(problem, runner)
+
+
+def tuned_preset_text(problem: TuneProblem, report: dict[str, Any], out_path: Path, today: str) -> str:
+    """The tuned preset's YAML; its source and description name the sweep, the date ``today``, the cost and
+    the report file beside ``out_path``."""
     j0, j1 = report["cost_initial"], report["cost_tuned"]
-    today = datetime.date.today().isoformat()
-    source = (f"tuned by foma tune over {problem.plan.sweep.name} ({problem.plan.sweep_path.name}, {n_cases} case(s)) "
-              f"on {today}, variant {problem.variant}, {s.method}, cost {j0:.4g} → {j1:.4g} "
-              f"(see {report_path(out_path).name})")
+    s = problem.section
+    source = (f"tuned by foma tune over {problem.plan.sweep.name} ({problem.plan.sweep_path.name}, "
+              f"{len(problem.plan.runs)} case(s)) on {today}, variant {problem.variant}, {s.method}, cost {j0:.4g} → "
+              f"{j1:.4g} (see {report_path(out_path).name})")
     tuned = dict(report["tuned"])
     description = (f"FOMA preset tuned by foma tune on {today} from preset {problem.preset!r} over sweep "
                    f"{problem.plan.sweep.name} for variant {problem.variant}: {COST_FORMULA}; weights "
                    f"{report['weights']}; cost {j0:.6g} → {j1:.6g}.")
-    text = dump_preset(preset_document(problem, tuned, source, description))
-    report["date"] = today
-    report["preset_file"] = str(out_path)
-    with atomic_output(out_path) as tmp_preset, atomic_output(report_path(out_path)) as tmp_report:
-        tmp_preset.write_text(text, encoding="utf-8")
-        tmp_report.write_text(json.dumps(report, indent=1), encoding="utf-8")
+    return dump_preset(preset_document(problem, tuned, source, description))
+
+
+def _print_tuned(problem: TuneProblem, report: dict[str, Any], out_path: Path) -> None:
     print(format_table(problem, [c["initial"] for c in report["cases"]], [c["tuned"] for c in report["cases"]]))
     print("parameters: " + "; ".join(f"{p['path']} {p['initial']:.6g} -> {p['tuned']:.6g} [{p['low']:.4g}, "
                                      f"{p['high']:.4g}]" for p in report["parameters"]))
     print(f"{report['evaluations']} evaluation(s) in {report['wall_time_s']:.1f} s ({report['stop']})")
     print(f"wrote {out_path} and {report_path(out_path)}")
+
+
+def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: str | None = None,
+             maxiter: int | None = None, max_evaluations: int | None = None, seed: int | None = None,
+             workers: int | None = None, executor: str = "local", scheduler: str | None = None) -> int:
+    """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json.
+
+    ``executor`` ``local`` or ``dask``, ``scheduler`` a Dask address (only with ``dask``; default: a
+    LocalCluster of ``workers`` processes on 127.0.0.1). The other options default to the sweep's tune
+    section (:func:`load_problem`).
+    """
+    from scenarios.outputs.runfolder import atomic_output
+
+    out_path = _check_tune_args(out, workers, executor, scheduler)
+    problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+    report = _run_tune(problem, workers, executor, scheduler)
+    today = datetime.date.today().isoformat()
+    text = tuned_preset_text(problem, report, out_path, today)
+    report["date"] = today
+    report["preset_file"] = str(out_path)
+    with atomic_output(out_path) as tmp_preset, atomic_output(report_path(out_path)) as tmp_report:
+        tmp_preset.write_text(text, encoding="utf-8")
+        tmp_report.write_text(json.dumps(report, indent=1), encoding="utf-8")
+    _print_tuned(problem, report, out_path)
     return 0
