@@ -51,15 +51,15 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
+from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.runtime.schema import field_vocabulary
 
 SWEEP_SCHEMA_VERSION = 1
@@ -72,7 +72,7 @@ _DATA_PACKAGES = ("steering", "vehicle", "firing", "foma_control")
 _DATA_SUFFIXES = (".yaml", ".yml", ".csv")
 _THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
-Scalar = Union[bool, int, float, str]
+Scalar = bool | int | float | str
 
 
 # --------------------------------------------------------------------------------- schema
@@ -99,7 +99,7 @@ class SweepParameter(_Strict):
     integer: bool = False
 
     @model_validator(mode="after")
-    def _one_kind(self) -> "SweepParameter":
+    def _one_kind(self) -> SweepParameter:
         kinds = [self.values is not None, self.linspace is not None, self.low is not None or self.high is not None]
         if sum(kinds) != 1:
             raise ValueError("give exactly one of values, linspace or low/high")
@@ -126,7 +126,7 @@ class Sampling(_Strict):
     seed: int | None = Field(default=None, ge=0, le=2**63 - 1)
 
     @model_validator(mode="after")
-    def _needs(self) -> "Sampling":
+    def _needs(self) -> Sampling:
         if self.method == "grid" and (self.samples is not None or self.seed is not None):
             raise ValueError("samples and seed are for lhs and random sampling, not grid")
         if self.method != "grid" and (self.samples is None or self.seed is None):
@@ -212,7 +212,7 @@ class Sweep(_Strict):
         return v
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Sweep":
+    def _consistent(self) -> Sweep:
         paths = [p.path for p in self.parameters]
         dup = sorted({p for p in paths if paths.count(p) > 1})
         if dup:
@@ -350,7 +350,7 @@ def sample_points(sweep: Sweep) -> list[tuple[Any, ...]]:
     points = []
     for row in u:
         point = []
-        for p, x in zip(params, row):
+        for p, x in zip(params, row, strict=False):
             if p.continuous:
                 v = p.low + float(x) * (p.high - p.low)
                 point.append(int(min(round(v), math.floor(p.high))) if p.integer else float(v))
@@ -405,7 +405,7 @@ def run_id_of(scenario: dict[str, Any], base_path: Path) -> str:
 
 
 def _describe(paths: Iterable[str], values: Iterable[Any]) -> str:
-    return ", ".join(f"{p}={v!r}" for p, v in zip(paths, values))
+    return ", ".join(f"{p}={v!r}" for p, v in zip(paths, values, strict=False))
 
 
 def expand(sweep: Sweep, sweep_path: Path) -> Plan:
@@ -422,7 +422,7 @@ def expand(sweep: Sweep, sweep_path: Path) -> Plan:
     variants: tuple[str, ...] | None = None
     for index, point in enumerate(sample_points(sweep)):
         data = json.loads(json.dumps(base))
-        for i, (path, value) in enumerate(zip(paths, point)):
+        for i, (path, value) in enumerate(zip(paths, point, strict=False)):
             set_path(data, path, value, f"{sweep_path}: parameters.{i}.path")
         try:
             sc = parse_scenario(data, base_path.name)
@@ -435,7 +435,7 @@ def expand(sweep: Sweep, sweep_path: Path) -> Plan:
         seen[rid] = index
         names = tuple(v if isinstance(v, str) else v["name"] for v in dumped["variants"]) or DEFAULT_VARIANTS
         variants = names if variants is None else variants
-        runs.append(RunSpec(index=len(runs), run_id=rid, inputs=dict(zip(paths, point)), scenario=dumped))
+        runs.append(RunSpec(index=len(runs), run_id=rid, inputs=dict(zip(paths, point, strict=False)), scenario=dumped))
     return Plan(sweep=sweep, sweep_path=sweep_path, base_path=base_path, runs=tuple(runs), variants=variants or ())
 
 
@@ -452,8 +452,8 @@ def _task(plan: Plan, spec: RunSpec) -> dict[str, Any]:
 
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
     """Run every variant of one sweep run (picklable; the same function for every executor)."""
-    from scenarios.runtime.resolve import resolve
     from scenarios.apps.run import run_resolved
+    from scenarios.runtime.resolve import resolve
     from scenarios.runtime.schema import parse_scenario
 
     t0 = time.perf_counter()
@@ -758,6 +758,65 @@ def _existing(path: Path, plan: Plan) -> list[dict[str, Any]]:
     return rows
 
 
+@dataclass(eq=False)
+class _Table:
+    """The results table being filled: ``rows`` so far, rewritten at ``path`` every ``chunk`` new rows or
+    ``seconds`` [s] (:meth:`maybe_flush`) and once more at the end (:meth:`flush_pending`)."""
+
+    path: Path
+    schema: Any
+    rows: list[dict[str, Any]]
+    chunk: int
+    seconds: float
+    pending: int = 0
+    last_flush: float = field(default_factory=time.perf_counter)
+
+    def add(self, row: dict[str, Any]) -> None:
+        self.rows.append(row)
+        self.pending += 1
+
+    def maybe_flush(self) -> None:
+        if self.pending >= self.chunk or time.perf_counter() - self.last_flush >= self.seconds:
+            write_table(self.path, self.rows, self.schema)
+            self.pending, self.last_flush = 0, time.perf_counter()
+
+    def flush_pending(self) -> None:
+        if self.pending:
+            write_table(self.path, self.rows, self.schema)
+
+
+def _results(client, todo: list[dict[str, Any]], workers: int) -> Iterator[dict[str, Any]]:
+    """The runs' results as they finish: on the Dask client, in this process (``workers`` 0) or a local pool."""
+    if client is not None:
+        return _iter_dask(client, todo)
+    if workers == 0:
+        return _iter_inline(todo)
+    return _iter_local(todo, workers)
+
+
+def _consume(results: Iterator[dict[str, Any]], table: _Table, by_id: dict[str, RunSpec], digest: str,
+             progress: Progress, on_result: Callable[[dict[str, Any]], None] | None) -> tuple[int, int]:
+    """Each result into the table and the progress bar, then ``on_result``; returns (computed, failed).
+
+    ``results`` is closed afterwards, errors included (a pool's workers stop).
+    """
+    computed = failed = 0
+    try:
+        for result in results:
+            table.add(_row(by_id, result, digest))
+            computed += 1
+            failed += result["error"] is not None
+            progress.update(result["error"] is not None)
+            table.maybe_flush()
+            if on_result is not None:
+                on_result(result)
+    finally:
+        close = getattr(results, "close", None)
+        if close is not None:
+            close()
+    return computed, failed
+
+
 def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, executor: str = "local",
               scheduler: str | None = None, chunk_rows: int | None = None, chunk_seconds: float = 10.0,
               figures: bool = True, progress_stream=None,
@@ -792,37 +851,15 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
         progress = Progress(len(plan.runs), len(done), progress_stream)
         t0 = time.perf_counter()
         computed = failed = 0
-        pending = 0
-        last_flush = time.perf_counter()
+        table = _Table(table_path, schema, rows, chunk, chunk_seconds)
         if not table_path.exists():
             write_table(table_path, rows, schema)  # an empty, valid table from the start
         try:
             if todo:
-                if client is not None:
-                    results = _iter_dask(client, todo)
-                elif workers == 0:
-                    results = _iter_inline(todo)
-                else:
-                    results = _iter_local(todo, workers)
-                try:
-                    for result in results:
-                        rows.append(_row(by_id, result, digest))
-                        computed += 1
-                        pending += 1
-                        failed += result["error"] is not None
-                        progress.update(result["error"] is not None)
-                        if pending >= chunk or time.perf_counter() - last_flush >= chunk_seconds:
-                            write_table(table_path, rows, schema)
-                            pending, last_flush = 0, time.perf_counter()
-                        if on_result is not None:
-                            on_result(result)
-                finally:
-                    close = getattr(results, "close", None)
-                    if close is not None:
-                        close()
+                results = _results(client, todo, workers)
+                computed, failed = _consume(results, table, by_id, digest, progress, on_result)
         finally:
-            if pending:
-                write_table(table_path, rows, schema)
+            table.flush_pending()
             progress.close()
     wall = time.perf_counter() - t0
     figs = write_figures(plan, rows, out / "figures") if figures and rows else []
@@ -838,6 +875,50 @@ def _numeric(rows: list[dict[str, Any]], key: str) -> np.ndarray:
     return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=float)
 
 
+def _heading_polar(plt, ok: list[dict[str, Any]], p: str, variants: list[str], others: bool):
+    """Polar figure: peak heading deviation [deg] over azimuth parameter ``p`` per variant, the worst over the
+    other parameters (``others``: there are some, said in the title)."""
+    from scenarios.outputs.runfolder import variant_colour_mpl
+
+    az = _numeric(ok, p)
+    order = np.unique(az)
+    fig = plt.figure(figsize=(6.4, 6.4))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    for v in variants:
+        val = np.degrees(_numeric(ok, f"{v}.peak_heading_dev_rad"))
+        worst = np.array([np.nanmax(val[az == a]) for a in order])
+        th = np.radians(np.append(order, order[0]))
+        ax.plot(th, np.append(worst, worst[0]), marker="o", ms=3, label=v,
+                color=variant_colour_mpl(v, variants))
+    ax.set_title(f"peak heading deviation (deg) over {p}" + ("\n(worst over the other parameters)"
+                                                           if others else ""), fontsize=10)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.12, -0.12), fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _metrics_over(plt, ok: list[dict[str, Any]], p: str, variants: list[str]):
+    """Peak heading deviation [deg] and lateral deviation at the end [m] over parameter ``p``, per variant."""
+    from scenarios.outputs.runfolder import variant_colour_mpl
+
+    x = _numeric(ok, p)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (key, scale, label) in zip(axes, (
+            ("peak_heading_dev_rad", 180 / math.pi, "peak heading deviation (deg)"),
+            ("lateral_dev_at_end_m", 1.0, "lateral deviation at the end (m)")), strict=False):
+        for v in variants:
+            ax.plot(x, _numeric(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
+                    color=variant_colour_mpl(v, variants))
+        ax.set_xlabel(p)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"metrics over {p}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list[Path]:
     """Summary figures (matplotlib Agg), rewritten as one folder atomically.
 
@@ -851,7 +932,7 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from scenarios.outputs.runfolder import atomic_output, variant_colour_mpl
+    from scenarios.outputs.runfolder import atomic_output
 
     ok = [r for r in rows if r.get("error") is None]
     if not ok:
@@ -863,45 +944,14 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
     with atomic_output(fig_dir, directory=True) as tmp:
         for p in numeric:
             if p.endswith(_AZIMUTH_SUFFIXES):
-                az = _numeric(ok, p)
-                order = np.unique(az)
-                fig = plt.figure(figsize=(6.4, 6.4))
-                ax = fig.add_subplot(projection="polar")
-                ax.set_theta_zero_location("N")
-                for v in variants:
-                    val = np.degrees(_numeric(ok, f"{v}.peak_heading_dev_rad"))
-                    worst = np.array([np.nanmax(val[az == a]) for a in order])
-                    th = np.radians(np.append(order, order[0]))
-                    ax.plot(th, np.append(worst, worst[0]), marker="o", ms=3, label=v,
-                            color=variant_colour_mpl(v, variants))
-                others = len(plan.parameter_paths) > 1
-                ax.set_title(f"peak heading deviation (deg) over {p}" + ("\n(worst over the other parameters)"
-                                                                       if others else ""), fontsize=10)
-                ax.legend(loc="lower left", bbox_to_anchor=(-0.12, -0.12), fontsize=8)
-                fig.tight_layout()
+                fig = _heading_polar(plt, ok, p, variants, len(plan.parameter_paths) > 1)
                 name = "heading_dev_polar.png" if "heading_dev_polar.png" not in names else f"heading_dev_polar_{p}.png"
-                fig.savefig(tmp / name, dpi=110)
-                plt.close(fig)
-                names.append(name)
             else:
-                x = _numeric(ok, p)
-                fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-                for ax, (key, scale, label) in zip(axes, (
-                        ("peak_heading_dev_rad", 180 / math.pi, "peak heading deviation (deg)"),
-                        ("lateral_dev_at_end_m", 1.0, "lateral deviation at the end (m)"))):
-                    for v in variants:
-                        ax.plot(x, _numeric(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
-                                color=variant_colour_mpl(v, variants))
-                    ax.set_xlabel(p)
-                    ax.set_ylabel(label)
-                    ax.grid(True, alpha=0.3)
-                axes[0].legend(fontsize=8)
-                fig.suptitle(f"metrics over {p}", fontsize=10)
-                fig.tight_layout()
+                fig = _metrics_over(plt, ok, p, variants)
                 name = f"metrics_over_{p}.png"
-                fig.savefig(tmp / name, dpi=110)
-                plt.close(fig)
-                names.append(name)
+            fig.savefig(tmp / name, dpi=110)
+            plt.close(fig)
+            names.append(name)
     return [fig_dir / n for n in names]
 
 
