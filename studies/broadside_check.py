@@ -88,7 +88,8 @@ def main() -> None:
           f"window {WINDOW_S:g} s after the shot")
     for name in ("pulse", "mechanism"):
         f = broadside(recoil_model=name)
-        print(f"  {name:9s}: peak yaw rate {f.peak_yaw_rate_deg_s:+.2f} deg/s at +{f.time_of_peak_after_shot_s * 1e3:.0f} ms, "
+        print(f"  {name:9s}: peak yaw rate {f.peak_yaw_rate_deg_s:+.2f} deg/s "
+              f"at +{f.time_of_peak_after_shot_s * 1e3:.0f} ms, "
               f"heading change {f.heading_change_deg:+.2f} deg, lateral drift {f.lateral_drift_m:+.2f} m, "
               f"peak roll {f.peak_roll_deg:.2f} deg")
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from scenarios.outputs.recording import synthetic_run, write_recording
 
+
 def measure_logging_share(out: str | os.PathLike[str], simulation_s: float | None = None) -> dict[str, float]:
     """Time :func:`write_recording` for a 10 s, 1 ms, 5-variant run (synthetic traces)."""
     run = synthetic_run()
@@ -30,14 +31,14 @@ def measure_logging_share(out: str | os.PathLike[str], simulation_s: float | Non
 def measure_scenario(scenario: str, out: str | os.PathLike[str]) -> dict[str, float]:
     """Run a scenario as ``foma run`` does and time the recording of its in-memory traces."""
     from scenarios.apps.run import run_resolved, summary_dict
+    from scenarios.runtime.columns import ALL_COLUMNS
     from scenarios.runtime.resolve import load_resolved
-    from scenarios.runtime.loop import ALL_COLUMNS
 
     t0 = time.perf_counter()
     result = run_resolved(load_resolved(scenario))
     total_s = time.perf_counter() - t0
     simulation_s = sum(v.wall_time_s for v in result.variants)
-    traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T)) for v in result.variants}
+    traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in result.variants}
     t1 = time.perf_counter()
     write_recording(traces=traces, summary=summary_dict(result), out=out)
     log_s = time.perf_counter() - t1
