@@ -1,7 +1,7 @@
 """Flagship acceptance and properties of the FOMA designs on it.
 
-The thresholds are those of :func:`scenarios.apps.run.acceptance`; they are checked on the deterministic flagship run (seeded sensor
-noise), so no further tolerance applies.
+The thresholds are those of :func:`scenarios.apps.run.acceptance`; they are checked on the deterministic
+flagship run (seeded sensor noise), so no further tolerance applies.
 """
 
 from __future__ import annotations

@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 import yaml
 
+from scenarios.outputs.files import write_outputs
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import compute_metrics
-from scenarios.outputs.files import write_outputs
 from scenarios.runtime.resolve import Resolved, load_resolved
-from scenarios.runtime.schema import list_library, load_scenario
+from scenarios.runtime.schema import list_library
 
 #: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one
 ACCEPT_HEADING_REDUCTION = 0.70
@@ -91,8 +91,9 @@ def acceptance(run: RunResult) -> dict[str, Any]:
         return {}
     base = v["driver_only"].metrics
     real = ["foma_pid", "foma_lqr", "foma_ff"]
-    head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in real + ["ideal_actuator"]}
-    lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in real + ["ideal_actuator"]}
+    every = [*real, "ideal_actuator"]
+    head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in every}
+    lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in every}
     best = max(real, key=lambda n: head[n])
     ff_yaw = reduction(base["peak_yaw_rate_dev_rad_s"], v["foma_ff"].metrics["peak_yaw_rate_dev_rad_s"])
     ratio = {n: head[n] / head["ideal_actuator"] for n in real}
@@ -176,7 +177,8 @@ def format_acceptance(acc: dict[str, Any]) -> str:
         "acceptance:",
         f"  best real-actuator variant {best}: peak heading dev -{100 * acc['heading_dev_reduction'][best]:.1f} % "
         f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), lateral dev at end "
-        f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % (>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",
+        f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % "
+        f"(>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",
         f"  foma_ff peak yaw-rate dev -{100 * acc['foma_ff_yaw_rate_dev_reduction']:.1f} % "
         f"(>= 30 %: {'yes' if p['foma_ff_yaw_rate_reduction_ge_30pct'] else 'NO'})",
         "  heading-dev reduction relative to ideal_actuator: " + ", ".join(
@@ -212,8 +214,8 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         print(format_acceptance(acc))
     print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
     if rrd or view:
-        from scenarios.runtime.loop import ALL_COLUMNS
         from scenarios.outputs.recording import write_recording
+        from scenarios.runtime.loop import ALL_COLUMNS
 
         traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
         write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")

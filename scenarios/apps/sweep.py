@@ -487,7 +487,7 @@ def _worker_init(warm_task: dict[str, Any] | None) -> None:
         os.environ.setdefault(k, v)
     if warm_task is None:
         return
-    from scenarios.runtime.compose import build_closed_loop, compile_loop, simulate
+    from scenarios.runtime.compose import build_closed_loop, compile_loop
     from scenarios.runtime.resolve import resolve
     from scenarios.runtime.schema import parse_scenario
 
