@@ -31,8 +31,9 @@ TRACKING_CASES = (("sils", 0), ("hils_fc", 0), ("hils_nofc", 3), ("hils_fc", 5))
 
 def scenario_cases():
     """(key, traces) of every bundled scenario and variant (SIL and ideal, the loop of ``foma run``)."""
-    from scenarios.run import load_resolved, run_resolved
-    from scenarios.schema import list_library
+    from scenarios.apps.run import run_resolved
+    from scenarios.runtime.resolve import load_resolved
+    from scenarios.runtime.schema import list_library
 
     for name, _ in list_library():
         run = run_resolved(load_resolved(name))
@@ -42,11 +43,11 @@ def scenario_cases():
 
 def hil_cases():
     """(key, traces) of the HIL host's kept traces in lock-step on the virtual bus."""
-    from hil.command import run_variant
     from hil.config import load_link_preset
     from hil.faults import parse_fault
-    from scenarios.compose import build_closed_loop
-    from scenarios.run import load_resolved
+    from scenarios.apps.hil import run_variant
+    from scenarios.runtime.compose import build_closed_loop
+    from scenarios.runtime.resolve import load_resolved
 
     cfg, _ = load_link_preset()
     res = load_resolved(HIL_SCENARIO)
