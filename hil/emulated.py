@@ -74,9 +74,9 @@ class LoadedRig(RigEmulator):
 
 def rig_setup(res, rig: str = "emulated"):
     """The :class:`steering.experiments.ModeSetup` of bench ``rig`` (:data:`EMULATED_RIGS`) for scenario ``res``."""
+    from steering.actuator import EXACT_SENSORS, SensorNumeric
     from steering.experiments import ModeSetup
     from steering.parameters import load_rig_preset
-    from steering.simulate import EXACT_SENSORS, SensorNumeric
 
     if rig not in EMULATED_RIGS:
         raise ParameterError(f"rig: must be one of {', '.join(EMULATED_RIGS)}, got {rig!r}")

@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy import signal as sp_signal
 
+from steering.actuator import EXACT_SENSORS, SensorNumeric
 from steering.metrics import error_metrics, periodic_metrics, step_metrics
 from steering.parameters import SteeringParams, load_plant_preset, load_rig_preset
-from steering.simulate import EXACT_SENSORS, SensorNumeric, simulate_tracking
+from steering.simulate import simulate_tracking
 from steering.tracking_config import TrackingConfig, load_control_preset
 
 MODES = ("sils", "hils_nofc", "hils_fc")
@@ -67,7 +68,7 @@ class ModeSetup:
     sensors: SensorNumeric
 
 
-@lru_cache(maxsize=None)
+@cache
 def mode_setup(mode: str) -> ModeSetup:
     """Build the bundled configuration of ``mode`` (one of :data:`MODES`)."""
     if mode == "sils":

@@ -1,6 +1,6 @@
 """Closed-loop position-tracking runs: cascade + plant, on the model or on the emulated rig.
 
-Step order of one tick k (t_k = k dt), the same for every run:
+Step order of one tick k (t_k = k dt), the same for every run (the kernels of :mod:`steering.actuator`):
 
 1. sample the sensors at t_k (encoder quantisation on the rig; exact on the model);
 2. controller tick: wheel reference r_k and the samples -> voltage command;
@@ -11,14 +11,19 @@ Step order of one tick k (t_k = k dt), the same for every run:
 
 from __future__ import annotations
 
-import math
-from typing import NamedTuple
-
 import numpy as np
 
 from scenarios.core.jit import kernel, njit
 from steering import plant as P
-from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
+from steering.actuator import (
+    EXACT_SENSORS,
+    SensorNumeric,
+    controller_reset,
+    controller_tick,
+    new_actuator_state,
+    plant_advance,
+    sample_sensors,
+)
 from steering.integrator import DEFAULT_SUBSTEPS, rk4_hold
 
 TRACE_COLUMNS = (
@@ -37,24 +42,21 @@ TRACE_COLUMNS = (
 N_TRACE = len(TRACE_COLUMNS)
 
 
-class SensorNumeric(NamedTuple):
-    """Sensor and actuation imperfections in compiled form (0 counts: exact sensor)."""
-
-    column_counts_per_rev: float
-    wheel_counts_per_rev: float
-    dead_ticks: int
-
-
-EXACT_SENSORS = SensorNumeric(0.0, 0.0, 0)
-
-
 @kernel
-def encoder(angle, counts_per_rev):
-    """Incremental-encoder reading of ``angle`` [rad] (floor to whole counts; 0: exact)."""
-    if counts_per_rev <= 0.0:
-        return angle
-    step = 2.0 * math.pi / counts_per_rev
-    return math.floor(angle / step) * step
+def write_trace_row(row, time_s, wheel_ref_rad, act, wheel_meas_rad, column_ref_rad, voltage_v, compensation_v, p):
+    """Trace row (:data:`TRACE_COLUMNS`, the first :data:`N_TRACE` entries of ``row``) at ``time_s`` [s]."""
+    x = act.x
+    row[0] = time_s
+    row[1] = wheel_ref_rad
+    row[2] = x[P.X_ROAD_WHEEL_ANGLE]
+    row[3] = wheel_meas_rad
+    row[4] = x[P.X_COLUMN_ANGLE]
+    row[5] = column_ref_rad
+    row[6] = voltage_v
+    row[7] = compensation_v
+    row[8] = x[P.X_CURRENT]
+    row[9] = P.torsion_bar_torque(x, p)
+    row[10] = P.assist_torque(x, p)
 
 
 @njit
@@ -62,42 +64,16 @@ def run_tracking_loop(wheel_ref, aligning_moment, x0, p, c, sensors, n_substeps)
     """Run the tracking loop over ``len(wheel_ref)`` ticks; returns (traces, final state)."""
     n = wheel_ref.shape[0]
     dt = c.sample_time_s
-    x = x0.copy()
-    u = np.zeros(P.N_INPUTS)
-    work = np.zeros((5, P.N_STATES))
-    s = np.zeros(N_CONTROLLER_STATES)
+    act = new_actuator_state(x0, sensors.dead_ticks)
     traces = np.empty((n, N_TRACE))
-    delay = np.zeros(sensors.dead_ticks + 1)
-    cascade_reset(
-        s,
-        wheel_ref[0],
-        encoder(x[P.X_ROAD_WHEEL_ANGLE], sensors.wheel_counts_per_rev),
-        encoder(x[P.X_COLUMN_ANGLE], sensors.column_counts_per_rev),
-        c,
-    )
+    wheel_meas, column_meas = sample_sensors(act, sensors)
+    controller_reset(act, wheel_ref[0], wheel_meas, column_meas, c)
     for k in range(n):
-        wheel_meas = encoder(x[P.X_ROAD_WHEEL_ANGLE], sensors.wheel_counts_per_rev)
-        column_meas = encoder(x[P.X_COLUMN_ANGLE], sensors.column_counts_per_rev)
-        voltage, column_ref, comp = cascade_step(wheel_ref[k], wheel_meas, column_meas, c, s)
-        for j in range(sensors.dead_ticks):
-            delay[j] = delay[j + 1]
-        delay[sensors.dead_ticks] = voltage
-        applied = delay[0]
-        u[P.U_VOLTAGE] = applied
-        u[P.U_ALIGNING_MOMENT] = aligning_moment[k]
-        traces[k, 0] = k * dt
-        traces[k, 1] = wheel_ref[k]
-        traces[k, 2] = x[P.X_ROAD_WHEEL_ANGLE]
-        traces[k, 3] = wheel_meas
-        traces[k, 4] = x[P.X_COLUMN_ANGLE]
-        traces[k, 5] = column_ref
-        traces[k, 6] = applied
-        traces[k, 7] = comp
-        traces[k, 8] = x[P.X_CURRENT]
-        traces[k, 9] = P.torsion_bar_torque(x, p)
-        traces[k, 10] = P.assist_torque(x, p)
-        rk4_hold(x, u, p, dt, n_substeps, work)
-    return traces, x
+        wheel_meas, column_meas = sample_sensors(act, sensors)
+        applied, column_ref, comp = controller_tick(act, wheel_ref[k], wheel_meas, column_meas, c)
+        write_trace_row(traces[k], k * dt, wheel_ref[k], act, wheel_meas, column_ref, applied, comp, p)
+        plant_advance(act, p, applied, aligning_moment[k], dt, n_substeps)
+    return traces, act.x
 
 
 def simulate_tracking(

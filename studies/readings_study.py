@@ -11,8 +11,9 @@ import math
 
 import numpy as np
 
+from steering.actuator import EXACT_SENSORS
 from steering.experiments import DURATION_S, TrackingCase, case_metrics, mode_setup
-from steering.simulate import EXACT_SENSORS, simulate_tracking
+from steering.simulate import simulate_tracking
 
 TABLE3 = {"sils": ((9.5, 0.01, 2.7), (33.0, 2.7, 0.03)), "hils": ((15.0, 0.01, 6.0), (40.0, 0.15, 0.03))}
 REV_PER_RAD = 1.0 / (2.0 * math.pi)

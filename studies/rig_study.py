@@ -2,8 +2,9 @@
 
 ``python -m studies.rig_study [--scenario S] [CASE ...]`` runs ``foma hil --lockstep`` on each case's bench
 (the ideal bench with the named imperfections switched on, values of ``paper_rig``, or the
-``demo_rig`` of ``--rig emulated`` with a change, as the case's name says) and prints one Markdown row per case: the yaw-rate RMS difference of each variant as a percentage of the
-SIL peak deviation, and the FOMA's peak yaw-rate deviation reduction on the rig and in SIL.
+``demo_rig`` of ``--rig emulated`` with a change, as the case's name says) and prints one Markdown row per
+case: the yaw-rate RMS difference of each variant as a percentage of the SIL peak deviation, and the FOMA's
+peak yaw-rate deviation reduction on the rig and in SIL.
 """
 
 from __future__ import annotations
@@ -14,12 +15,12 @@ import json
 import tempfile
 from pathlib import Path
 
-from scenarios.apps.hil import run_hil
 from hil.emulated import load_emulated_preset, rig_setup
+from scenarios.apps.hil import run_hil
 from scenarios.runtime.resolve import load_resolved
+from steering.actuator import SensorNumeric
 from steering.experiments import ModeSetup
 from steering.parameters import load_rig_preset
-from steering.simulate import SensorNumeric
 from steering.tracking_config import load_control_preset
 
 DEMO = "hil_broadside_demo"
