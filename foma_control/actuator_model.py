@@ -11,7 +11,6 @@ configured size against that spring and fits tau by least squares on the normali
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,25 +18,31 @@ from scipy.optimize import minimize_scalar
 
 from scenarios.core.jit import njit
 from steering import plant as P
-from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
-from steering.integrator import rk4_hold
+from steering.actuator import (
+    EXACT_SENSORS,
+    controller_reset,
+    controller_tick,
+    new_actuator_state,
+    plant_advance,
+    sample_sensors,
+)
 
 
 @njit
 def loaded_step_response(step_rad, aligning_stiffness_nm_per_rad, n_ticks, p, c, x0, n_substeps):
-    """Road-wheel angle per tick for a wheel-angle step at tick 0 against ``-K_al * delta``."""
-    x = x0.copy()
-    u = np.zeros(P.N_INPUTS)
-    work = np.zeros((5, P.N_STATES))
-    s = np.zeros(N_CONTROLLER_STATES)
+    """Road-wheel angle [rad] per tick for a wheel-angle step at tick 0 against ``-K_al * delta``.
+
+    Exact sensors, no dead time (the actuator tick of :mod:`steering.actuator`).
+    """
+    act = new_actuator_state(x0, 0)
     out = np.empty(n_ticks)
-    cascade_reset(s, 0.0, x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], c)
+    wheel, column = sample_sensors(act, EXACT_SENSORS)
+    controller_reset(act, 0.0, wheel, column, c)
     for k in range(n_ticks):
-        out[k] = x[P.X_ROAD_WHEEL_ANGLE]
-        voltage, _, _ = cascade_step(step_rad, x[P.X_ROAD_WHEEL_ANGLE], x[P.X_COLUMN_ANGLE], c, s)
-        u[P.U_VOLTAGE] = voltage
-        u[P.U_ALIGNING_MOMENT] = -aligning_stiffness_nm_per_rad * x[P.X_ROAD_WHEEL_ANGLE]
-        rk4_hold(x, u, p, c.sample_time_s, n_substeps, work)
+        wheel, column = sample_sensors(act, EXACT_SENSORS)
+        out[k] = wheel
+        voltage, _, _ = controller_tick(act, step_rad, wheel, column, c)
+        plant_advance(act, p, voltage, -aligning_stiffness_nm_per_rad * wheel, c.sample_time_s, n_substeps)
     return out
 
 
