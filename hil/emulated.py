@@ -33,8 +33,8 @@ from pathlib import Path
 
 from hil.config import LinkConfig
 from hil.rig import RigEmulator
+from hil.rig_step import RS_LOAD_MOMENT
 from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
-from steering import plant as SP
 from steering.tracking_config import FrictionCompensation
 
 #: ``--rig`` names of the in-process benches -> emulated preset (None: the ideal bench)
@@ -68,7 +68,7 @@ class LoadedRig(RigEmulator):
     def tick(self, k, frames, t=None):
         # the set point received in tick k acts from the plant step of tick k+1 on
         out = super().tick(k, frames, t)
-        self.state.u[SP.U_ALIGNING_MOMENT] = self.load_moment_nm if self.energised else 0.0
+        self.state.rig[RS_LOAD_MOMENT] = self.load_moment_nm if self.energised else 0.0
         return out
 
 

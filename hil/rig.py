@@ -24,8 +24,22 @@ from hil import codec as K
 from hil.config import LinkConfig
 from hil.fastcall import bind_trailing
 from hil.receiver import COUNT_KEY, GOOD_VERDICTS, E2EReceiver, LinkState
-from hil.rig_step import OUT_COLUMN_MEAS, OUT_CURRENT, OUT_VOLTAGE, OUT_WHEEL_MEAS, N_OUT, RigStepState, rig_step
+from hil.rig_step import (
+    N_OUT,
+    OUT_COLUMN_MEAS,
+    OUT_CURRENT,
+    OUT_VOLTAGE,
+    OUT_WHEEL_MEAS,
+    RS_ENERGISED,
+    new_rig_step_state,
+    rig_step,
+)
 from steering.integrator import DEFAULT_SUBSTEPS
+
+# columns of RigEmulator.trace: the rig_step ``out`` row (N_OUT), then these
+TRACE_LINK_STATE = N_OUT  # the rig receiver's LinkState
+TRACE_FAULTS = N_OUT + 1  # the fault bits reported
+N_RIG_TRACE = N_OUT + 2
 
 
 class RigEmulator:
@@ -37,18 +51,16 @@ class RigEmulator:
         self.cfg = cfg
         self.setup = setup if setup is not None else mode_setup(cfg.rig_mode)
         cascade = self.setup.control.numeric(self.setup.plant, compensate=self.setup.compensate)
-        self.state = RigStepState(
+        self.state = new_rig_step_state(
             self.setup.plant.numeric(),
             cascade,
             self.setup.sensors,
-            cfg.limits.wheel_angle_limit_rad,
-            cfg.limits.wheel_rate_limit_rad_per_s,
+            angle_limit_rad=cfg.limits.wheel_angle_limit_rad,
+            rate_limit_rad_per_s=cfg.limits.wheel_rate_limit_rad_per_s,
+            n_substeps=n_substeps,
         )
-        self.n_substeps = int(n_substeps)
-        st = self.state
-        # rig_step(k, command, energise, ...) on its compiled entry point, the state arrays bound (hil.fastcall)
-        self._step = bind_trailing(rig_step, (0, 0.0, False), st.x, st.u, st.work, st.s, st.delay, st.rs, st.lim,
-                                   st.p, st.c, st.sensors, self.n_substeps, st.out)
+        # rig_step(k, command, energise, state) on its compiled entry point, the state bound (hil.fastcall)
+        self._step = bind_trailing(rig_step, (0, 0.0, False), self.state)
         self.codec = K.RigCodec()
         self.receiver = E2EReceiver(cfg.rig_receiver, cfg.cycle_time_s)
         self.command_rad = 0.0
@@ -64,7 +76,7 @@ class RigEmulator:
         self.energised = False
         self.faults = 0
         self.overruns = 0
-        self.trace = np.full((trace_ticks, N_OUT + 2), np.nan) if trace_ticks else None
+        self.trace = np.full((trace_ticks, N_RIG_TRACE), np.nan) if trace_ticks else None
 
     @property
     def link_state(self) -> LinkState:
@@ -80,7 +92,8 @@ class RigEmulator:
             self.rejected[COUNT_KEY[verdict]] += 1
             return
         self.echo = cmd.counter
-        in_range = math.isfinite(cmd.wheel_angle_rad) and abs(cmd.wheel_angle_rad) <= self.cfg.limits.wheel_angle_limit_rad
+        limit = self.cfg.limits.wheel_angle_limit_rad
+        in_range = math.isfinite(cmd.wheel_angle_rad) and abs(cmd.wheel_angle_rad) <= limit
         known_mode = cmd.mode in (K.MODE_DISABLED, K.MODE_POSITION)
         if not (in_range and known_mode):
             self.rejected["range"] += 1
@@ -125,8 +138,8 @@ class RigEmulator:
         self.faults = faults
         if self.trace is not None and k < self.trace.shape[0]:
             self.trace[k, :N_OUT] = st.out
-            self.trace[k, N_OUT] = int(link)
-            self.trace[k, N_OUT + 1] = faults
+            self.trace[k, TRACE_LINK_STATE] = int(link)
+            self.trace[k, TRACE_FAULTS] = faults
         state = K.STATE_FAULT if faults else (K.STATE_ACTIVE if energise else K.STATE_DISABLED)
         out = st.out
         frames_out = [
@@ -146,22 +159,21 @@ class RigEmulator:
         ]
         self.tx_counter = (self.tx_counter + 1) % K.COUNTER_MODULO
         if k % self.cfg.heartbeat_period_cycles == 0:
-            frames_out.append(
-                (
-                    K.STATUS_ID,
-                    self.codec.encode_status(self.status_counter, state, faults, sum(self.rejected.values()), self.overruns),
-                )
-            )
+            status = self.codec.encode_status(self.status_counter, state, faults, sum(self.rejected.values()),
+                                              self.overruns)
+            frames_out.append((K.STATUS_ID, status))
             self.status_counter = (self.status_counter + 1) % K.COUNTER_MODULO
         return frames_out
 
     def safe_stop(self) -> list[tuple[int, bytes]]:
         """De-energise (as for a lost command) and return the last feedback and status frames."""
         self.command_mode = K.MODE_DISABLED
-        self.state.rs[0] = 0.0
-        self.state.delay[:] = 0.0
+        self.state.rig[RS_ENERGISED] = 0.0
+        self.state.actuator.delay[:] = 0.0
         self.energised = False
-        return [
-            (K.FEEDBACK_ID, self.codec.encode_feedback(self.tx_counter, self.echo, 0.0, 0.0, 0.0, 0.0, K.STATE_DISABLED, self.faults)),
-            (K.STATUS_ID, self.codec.encode_status(self.status_counter, K.STATE_DISABLED, self.faults, sum(self.rejected.values()), self.overruns)),
-        ]
+        feedback = self.codec.encode_feedback(self.tx_counter, self.echo, wheel_angle_rad=0.0, column_angle_rad=0.0,
+                                              motor_current_a=0.0, motor_voltage_v=0.0, state=K.STATE_DISABLED,
+                                              faults=self.faults)
+        status = self.codec.encode_status(self.status_counter, K.STATE_DISABLED, self.faults,
+                                          sum(self.rejected.values()), self.overruns)
+        return [(K.FEEDBACK_ID, feedback), (K.STATUS_ID, status)]

@@ -1,16 +1,17 @@
 """Compiled per-tick step of the emulated rig's ECU and plant; state in preallocated arrays.
 
-The tick is the tick of :func:`steering.simulate.run_tracking_loop` (same functions, same
-order), with the rig's command conditioning and safety in front of it. Tick k at t_k:
+The tick is the actuator tick of :mod:`steering.actuator` (as in
+:func:`steering.simulate.run_tracking_loop`), with the rig's command conditioning and safety in
+front of it. Tick k at t_k:
 
 1. sample the encoders at t_k;
 2. if de-energising (``energise`` false): applied voltage 0, delay line cleared, the
    cascade left to be reset; if energising after being off: the rate-limited reference
-   starts at the measured wheel angle and ``cascade_reset`` runs as at the start of a run;
+   starts at the measured wheel angle and the cascade is reset as at the start of a run;
 3. rate limit, then clamp, the commanded angle -> reference r_k;
-4. ``cascade_step`` -> voltage; the voltage enters the dead-time delay line;
+4. controller tick -> voltage; the voltage enters the dead-time delay line;
 5. ``out`` row: the samples, the command and the plant state at t_k;
-6. ``rk4_hold`` over [t_k, t_k+1] with the delayed voltage held.
+6. the plant over [t_k, t_k+1] with the delayed voltage and the load moment held.
 
 De-energised, the drive short-circuits the armature (0 V), as in
 :func:`steering.simulate.simulate_open_loop`. The contactor acts at once: the dead
@@ -19,39 +20,81 @@ time models the DAQ/PWM command path, not the safety cut-out.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from scenarios.core.jit import kernel
 from steering import plant as P
-from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
-from steering.integrator import rk4_hold
-from steering.simulate import N_TRACE, encoder
+from steering.actuator import (
+    ActuatorState,
+    SensorNumeric,
+    clear_delay_line,
+    controller_reset,
+    controller_tick,
+    new_actuator_state,
+    plant_advance,
+    sample_sensors,
+)
+from steering.control import CascadeNumeric
+from steering.parameters import PlantNumeric
+from steering.simulate import N_TRACE, write_trace_row
 
-# rig state indices (array ``rs``)
+# rig state indices (array ``RigStepState.rig``)
 RS_ENERGISED = 0
-RS_REFERENCE = 1
-N_RIG_STATES = 2
+RS_REFERENCE = 1  # rate-limited, clamped wheel-angle reference [rad]
+RS_LOAD_MOMENT = 2  # load simulator's moment on the road wheel [N m] (plant U_ALIGNING_MOMENT), held over a tick
+N_RIG_STATES = 3
 
-# limits array ``lim``
-LIM_ANGLE = 0
-LIM_STEP = 1  # rate limit times the tick [rad per tick]
-N_LIMITS = 2
-
-# ``out`` holds one trace row in the column order of steering.simulate.TRACE_COLUMNS
+# ``out`` holds one trace row in the column order of steering.simulate.TRACE_COLUMNS, then the column reading
 OUT_WHEEL_MEAS = 3
-OUT_COLUMN_MEAS = 11
 OUT_VOLTAGE = 6
 OUT_CURRENT = 8
+OUT_COLUMN_MEAS = N_TRACE
 N_OUT = N_TRACE + 1
 
 
+class RigLimits(NamedTuple):
+    """The ECU's own limits on the commanded angle."""
+
+    angle_rad: float
+    step_rad: float  # rate limit times the tick [rad per tick]
+
+
+class RigStepState(NamedTuple):
+    """One emulated rig for :func:`rig_step`: its arrays (modified in place) and its settings."""
+
+    actuator: ActuatorState
+    rig: np.ndarray  # rig state (RS_*)
+    out: np.ndarray  # the tick's trace row (N_OUT)
+    limits: RigLimits
+    plant: PlantNumeric
+    cascade: CascadeNumeric
+    sensors: SensorNumeric
+    n_substeps: int
+
+
+def new_rig_step_state(plant_numeric, cascade, sensors, angle_limit_rad, rate_limit_rad_per_s, n_substeps,
+                       x0=None) -> RigStepState:
+    """A rig at ``x0`` (default: the plant's neutral state), de-energised, no load moment."""
+    start = P.neutral_state(plant_numeric) if x0 is None else np.asarray(x0, dtype=float)
+    return RigStepState(
+        actuator=new_actuator_state(start, sensors.dead_ticks),
+        rig=np.zeros(N_RIG_STATES),
+        out=np.zeros(N_OUT),
+        limits=RigLimits(float(angle_limit_rad), rate_limit_rad_per_s * cascade.sample_time_s),
+        plant=plant_numeric,
+        cascade=cascade,
+        sensors=sensors,
+        n_substeps=int(n_substeps),
+    )
+
+
 @kernel
-def rig_step(k, command_rad, energise, x, u, work, s, delay, rs, lim, p, c, sensors, n_substeps, out):
-    """Advance the rig by one tick (see the module docstring); writes ``out`` (N_OUT)."""
-    dt = c.sample_time_s
-    wheel_meas = encoder(x[P.X_ROAD_WHEEL_ANGLE], sensors.wheel_counts_per_rev)
-    column_meas = encoder(x[P.X_COLUMN_ANGLE], sensors.column_counts_per_rev)
-    voltage = 0.0
+def rig_step(k, command_rad, energise, st):
+    """Advance the rig ``st`` by tick ``k`` with the commanded angle [rad] (module docstring); writes ``st.out``."""
+    act, rs, lim, c = st.actuator, st.rig, st.limits, st.cascade
+    wheel_meas, column_meas = sample_sensors(act, st.sensors)
     column_ref = 0.0
     comp = 0.0
     reference = rs[RS_REFERENCE]
@@ -59,50 +102,17 @@ def rig_step(k, command_rad, energise, x, u, work, s, delay, rs, lim, p, c, sens
         if rs[RS_ENERGISED] < 0.5:
             reference = wheel_meas
         step = command_rad - reference
-        step = max(-lim[LIM_STEP], min(lim[LIM_STEP], step))
-        reference = max(-lim[LIM_ANGLE], min(lim[LIM_ANGLE], reference + step))
+        step = max(-lim.step_rad, min(lim.step_rad, step))
+        reference = max(-lim.angle_rad, min(lim.angle_rad, reference + step))
         if rs[RS_ENERGISED] < 0.5:
-            cascade_reset(s, reference, wheel_meas, column_meas, c)
+            controller_reset(act, reference, wheel_meas, column_meas, c)
             rs[RS_ENERGISED] = 1.0
-        voltage, column_ref, comp = cascade_step(reference, wheel_meas, column_meas, c, s)
-        for j in range(sensors.dead_ticks):
-            delay[j] = delay[j + 1]
-        delay[sensors.dead_ticks] = voltage
-        applied = delay[0]
+        applied, column_ref, comp = controller_tick(act, reference, wheel_meas, column_meas, c)
     else:
         rs[RS_ENERGISED] = 0.0
-        for j in range(sensors.dead_ticks + 1):
-            delay[j] = 0.0
+        clear_delay_line(act)
         applied = 0.0
     rs[RS_REFERENCE] = reference
-    u[P.U_VOLTAGE] = applied
-    out[0] = k * dt
-    out[1] = reference
-    out[2] = x[P.X_ROAD_WHEEL_ANGLE]
-    out[3] = wheel_meas
-    out[4] = x[P.X_COLUMN_ANGLE]
-    out[5] = column_ref
-    out[6] = applied
-    out[7] = comp
-    out[8] = x[P.X_CURRENT]
-    out[9] = P.torsion_bar_torque(x, p)
-    out[10] = P.assist_torque(x, p)
-    out[11] = column_meas
-    rk4_hold(x, u, p, dt, n_substeps, work)
-
-
-class RigStepState:
-    """The preallocated arrays of one emulated rig (plant, controller, delay line, limits)."""
-
-    def __init__(self, plant_numeric, cascade, sensors, angle_limit_rad, rate_limit_rad_per_s, x0=None):
-        self.p = plant_numeric
-        self.c = cascade
-        self.sensors = sensors
-        self.x = P.neutral_state(plant_numeric) if x0 is None else np.array(x0, dtype=float)
-        self.u = np.zeros(P.N_INPUTS)
-        self.work = np.zeros((5, P.N_STATES))
-        self.s = np.zeros(N_CONTROLLER_STATES)
-        self.delay = np.zeros(sensors.dead_ticks + 1)
-        self.rs = np.zeros(N_RIG_STATES)
-        self.lim = np.array([angle_limit_rad, rate_limit_rad_per_s * cascade.sample_time_s])
-        self.out = np.zeros(N_OUT)
+    write_trace_row(st.out, k * c.sample_time_s, reference, act, wheel_meas, column_ref, applied, comp, st.plant)
+    st.out[OUT_COLUMN_MEAS] = column_meas
+    plant_advance(act, st.plant, applied, rs[RS_LOAD_MOMENT], c.sample_time_s, st.n_substeps)

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from can.interfaces.virtual import VirtualBus
 
-from scenarios.apps.hil import run_variant
 from hil.config import load_link_preset
 from hil.fastcall import bind_trailing
-from hil.rig_step import RigStepState, rig_step
+from hil.rig_step import new_rig_step_state, rig_step
 from hil.transport import FastVirtualBus, open_bus
+from scenarios.apps.hil import run_variant
 from scenarios.runtime import loop as L
 from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.resolve import load_resolved
@@ -62,17 +62,17 @@ def test_bound_rig_step_is_bit_identical_to_the_dispatcher():
     from steering.experiments import mode_setup
 
     setup = mode_setup(CFG.rig_mode)
-    states = [RigStepState(setup.plant.numeric(), setup.control.numeric(setup.plant, compensate=setup.compensate),
-                           setup.sensors, 0.7, 1.0) for _ in range(2)]
+    states = [new_rig_step_state(setup.plant.numeric(), setup.control.numeric(setup.plant, compensate=setup.compensate),
+                                 setup.sensors, angle_limit_rad=0.7, rate_limit_rad_per_s=1.0, n_substeps=4)
+              for _ in range(2)]
     a, b = states
-    bound = bind_trailing(rig_step, (0, 0.0, False), b.x, b.u, b.work, b.s, b.delay, b.rs, b.lim, b.p, b.c,
-                          b.sensors, 4, b.out)
+    bound = bind_trailing(rig_step, (0, 0.0, False), b)
     for k in range(600):
         cmd, on = 0.05 * np.sin(0.01 * k), 20 <= k < 400 or k >= 450
-        rig_step(k, cmd, on, a.x, a.u, a.work, a.s, a.delay, a.rs, a.lim, a.p, a.c, a.sensors, 4, a.out)
+        rig_step(k, cmd, on, a)
         bound(k, float(cmd), on)
         assert np.array_equal(a.out, b.out)
-    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(a.actuator.x, b.actuator.x)
 
 
 def _fields(m: can.Message) -> tuple:
