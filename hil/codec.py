@@ -393,7 +393,10 @@ def _clamp(value, layout, i):
 
 @kernel
 def encode_command_word(counter, mode, wheel_angle_rad, load_moment_nm, layout):
-    """Command payload (uint64, CRC set). Non-finite or beyond the field: the angle is SNA; the moment saturates, 0 if non-finite."""
+    """Command payload (uint64, CRC set).
+
+    Non-finite or beyond the field: the angle is SNA; the moment saturates, 0 if non-finite.
+    """
     moment = _clamp(load_moment_nm, layout, 4) if math.isfinite(load_moment_nm) else 0.0
     word = _bits(counter % COUNTER_MODULO, layout, 1) | _bits(mode, layout, 2) | _bits(moment, layout, 4)
     if math.isfinite(wheel_angle_rad) and abs(wheel_angle_rad) <= layout[3, LAY_MAX]:
@@ -417,8 +420,10 @@ def encode_feedback_word(counter, command_counter_echo, wheel_angle_rad, column_
                          motor_voltage_v, state, faults, layout):
     """Feedback payload (uint64, CRC set); the four measurements saturate at their fields."""
     word = (_bits(counter % COUNTER_MODULO, layout, 1) | _bits(command_counter_echo % COUNTER_MODULO, layout, 2)
-            | _bits(_clamp(wheel_angle_rad, layout, 3), layout, 3) | _bits(_clamp(column_angle_rad, layout, 4), layout, 4)
-            | _bits(_clamp(motor_current_a, layout, 5), layout, 5) | _bits(_clamp(motor_voltage_v, layout, 6), layout, 6)
+            | _bits(_clamp(wheel_angle_rad, layout, 3), layout, 3)
+            | _bits(_clamp(column_angle_rad, layout, 4), layout, 4)
+            | _bits(_clamp(motor_current_a, layout, 5), layout, 5)
+            | _bits(_clamp(motor_voltage_v, layout, 6), layout, 6)
             | _bits(state, layout, 7) | _bits(faults & 0x0F, layout, 8))
     return _finish(word, _ROW_FEEDBACK)
 
@@ -446,8 +451,16 @@ def decode_status_word(word, layout):
             _raw(word, layout, 5), _crc_matches(word, _ROW_STATUS))
 
 
+class MessageLayouts(NamedTuple):
+    """The signal layouts (:func:`message_layout`) of the three rig frames."""
+
+    command: np.ndarray
+    feedback: np.ndarray
+    status: np.ndarray
+
+
 @lru_cache(maxsize=1)
-def layouts() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def layouts() -> MessageLayouts:
     """Layouts of the command, feedback and status frames from the DBC, signal order checked (cached, read-only)."""
     db = load_database()
     out = []
@@ -459,7 +472,7 @@ def layouts() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         layout = message_layout(message)
         layout.flags.writeable = False
         out.append(layout)
-    return tuple(out)
+    return MessageLayouts(*out)
 
 
 def _word(message_id: int, data) -> int:
@@ -476,14 +489,14 @@ class RigCodec:
     """
 
     def __init__(self) -> None:
-        self.layout_command, self.layout_feedback, self.layout_status = layouts()
+        self.layouts = lay = layouts()
         # the compiled encoders and decoders on their entry points, the layout bound (hil.fastcall)
-        self._enc_cmd = bind_trailing(encode_command_word, (0, 0, 0.0, 0.0), self.layout_command)
-        self._dec_cmd = bind_trailing(decode_command_word, (np.uint64(0),), self.layout_command)
-        self._enc_fb = bind_trailing(encode_feedback_word, (0, 0, 0.0, 0.0, 0.0, 0.0, 0, 0), self.layout_feedback)
-        self._dec_fb = bind_trailing(decode_feedback_word, (np.uint64(0),), self.layout_feedback)
-        self._enc_st = bind_trailing(encode_status_word, (0, 0, 0, 0, 0), self.layout_status)
-        self._dec_st = bind_trailing(decode_status_word, (np.uint64(0),), self.layout_status)
+        self._enc_cmd = bind_trailing(encode_command_word, (0, 0, 0.0, 0.0), lay.command)
+        self._dec_cmd = bind_trailing(decode_command_word, (np.uint64(0),), lay.command)
+        self._enc_fb = bind_trailing(encode_feedback_word, (0, 0, 0.0, 0.0, 0.0, 0.0, 0, 0), lay.feedback)
+        self._dec_fb = bind_trailing(decode_feedback_word, (np.uint64(0),), lay.feedback)
+        self._enc_st = bind_trailing(encode_status_word, (0, 0, 0, 0, 0), lay.status)
+        self._dec_st = bind_trailing(decode_status_word, (np.uint64(0),), lay.status)
 
     # --- command ---------------------------------------------------------------------------
     def encode_command(self, counter: int, mode: int, wheel_angle_rad: float, load_moment_nm: float = 0.0) -> bytes:

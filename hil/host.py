@@ -6,14 +6,16 @@ round-trip latency comes from the echoed command counter: the send time of each 
 16 counter values is kept, so latencies of 16 cycles or more alias (reported as is).
 
 The work per frame and per command is compiled (:func:`link_receive`, :func:`link_command`)
-over the link's preallocated arrays, so that the host's compiled cycle (:mod:`hil.hostloop`)
-runs the same code; :class:`HostLink` is its Python face. Received frames are staged as
-(identifier, length, payload as a little-endian uint64) in the arrays of :class:`FrameStage`.
+over the link's preallocated arrays (:class:`LinkArrays`), so that the host's compiled cycle
+(:mod:`hil.hostloop`) runs the same code; :class:`HostLink` is its Python face. Received frames
+are staged as (identifier, length, payload as a little-endian uint64) in the arrays of
+:class:`FrameStage`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,6 +30,7 @@ from hil.receiver import (
     RX_STATE,
     E2EReceiver,
     LinkState,
+    ReceiverArrays,
     receiver_on_frame,
     receiver_update,
 )
@@ -46,7 +49,8 @@ HL_REJECTED = 19  # rejected frames: repeated, wrong_sequence, bad_crc (verdict 
 N_HL = HL_REJECTED + 4
 
 # the feedback fields within hl (K.Feedback order)
-FB_COUNTER, FB_ECHO, FB_WHEEL, FB_COLUMN, FB_CURRENT, FB_VOLTAGE, FB_STATE, FB_FAULTS = range(HL_FEEDBACK, HL_FEEDBACK + 8)
+(FB_COUNTER, FB_ECHO, FB_WHEEL, FB_COLUMN, FB_CURRENT, FB_VOLTAGE, FB_STATE,
+ FB_FAULTS) = range(HL_FEEDBACK, HL_FEEDBACK + 8)
 ST_COUNTER, ST_STATE, ST_FAULTS, ST_RX_REJECTED, ST_OVERRUNS = range(HL_STATUS, HL_STATUS + 5)
 _REJ_FOREIGN = HL_REJECTED + 3
 #: the key and index in hl of each rejected count, in the order of the run's summary
@@ -57,6 +61,46 @@ REJECTED_KEYS = (("bad_crc", HL_REJECTED + _BAD_CRC - _REPEATED), ("repeated", H
 HLP_STEP = 0  # rate limit times the cycle [rad per cycle]
 HLP_ANGLE_LIMIT = 1  # [rad]
 N_HLP = 2
+
+
+class FrameStage(NamedTuple):
+    """Preallocated arrays for received frames: identifier, data length, payload (uint64, 0 unless 8 bytes)."""
+
+    ids: np.ndarray
+    lens: np.ndarray
+    words: np.ndarray
+
+    @classmethod
+    def empty(cls, capacity: int) -> FrameStage:
+        """A stage for ``capacity`` frames."""
+        return cls(np.zeros(capacity, dtype=np.int64), np.zeros(capacity, dtype=np.int64),
+                   np.zeros(capacity, dtype=np.uint64))
+
+    def load(self, frames) -> int:
+        """Copy python-can messages into the arrays; returns how many. More than ``capacity`` raise IndexError
+        (:meth:`HostLink.stage_frames` splits a longer batch)."""
+        ids, lens, words = self.ids, self.lens, self.words
+        n = 0
+        for msg in frames:
+            data = msg.data
+            size = len(data)
+            ids[n] = msg.arbitration_id
+            lens[n] = size
+            words[n] = int.from_bytes(data, "little") if size == K.FRAME_LENGTH else 0
+            n += 1
+        return n
+
+
+class LinkArrays(NamedTuple):
+    """The host link's arrays for :func:`link_receive` and :func:`link_command` (modified in place)."""
+
+    stage: FrameStage  # the frames received in the cycle
+    hl: np.ndarray  # link state (HL_*)
+    hlp: np.ndarray  # link parameters (HLP_*)
+    sent_at: np.ndarray  # send time [s] of the command frame with each counter value, NaN: none sent
+    latency_s: np.ndarray  # round-trip latency samples [s] (HL_N_LATENCY written)
+    receiver: ReceiverArrays  # the feedback and status receiver
+    layouts: K.MessageLayouts
 
 
 # Python's min/max spelled out (``a`` on ties, so the sign of a zero result is Python's too)
@@ -73,11 +117,15 @@ def _py_max(a, b):
 
 
 @kernel
-def link_receive(t, n, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout):
+def link_receive(t, n, link):
     """Staged frames 0..n-1 at time ``t`` [s]: E2E check, keep the newest good feedback and status, latency.
 
     The receiver's timeout check (:func:`hil.receiver.receiver_update`) is the caller's, once per cycle.
     """
+    ids, lens, words = link.stage
+    hl, sent_at, latency_s = link.hl, link.sent_at, link.latency_s
+    rx, rxp = link.receiver
+    fb_layout, st_layout = link.layouts.feedback, link.layouts.status
     for i in range(n):
         if ids[i] == K.FEEDBACK_ID and lens[i] == K.FRAME_LENGTH:
             (counter, echo, wheel, column, current, voltage, state, faults,
@@ -118,11 +166,13 @@ def link_receive(t, n, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_lay
 
 
 @kernel
-def link_command(t, wheel_angle_rad, enable, load_moment_nm, hl, hlp, sent_at, cmd_layout):
+def link_command(t, wheel_angle_rad, enable, load_moment_nm, link):
     """The command payload for time ``t`` [s] (uint64): host-side rate and angle limits, then encode.
 
-    A non-finite angle holds the last one sent and disables the rig.
+    A non-finite angle [rad] holds the last one sent and disables the rig; ``load_moment_nm`` is the
+    load simulator's set point [N m] (sent as 0 when disabled).
     """
+    hl, hlp, sent_at = link.hl, link.hlp, link.sent_at
     step = hlp[HLP_STEP]
     limit = hlp[HLP_ANGLE_LIMIT]
     last = hl[HL_LAST_SENT]
@@ -134,36 +184,15 @@ def link_command(t, wheel_angle_rad, enable, load_moment_nm, hl, hlp, sent_at, c
     hl[HL_LAST_SENT] = angle
     counter = int(hl[HL_COUNTER])
     word = K.encode_command_word(counter, K.MODE_POSITION if enable else K.MODE_DISABLED, angle,
-                                 load_moment_nm if enable else 0.0, cmd_layout)
+                                 load_moment_nm if enable else 0.0, link.layouts.command)
     sent_at[counter] = t
     hl[HL_COUNTER] = (counter + 1) % K.COUNTER_MODULO
     return word
 
 
-class FrameStage:
-    """Preallocated arrays for ``capacity`` received frames: identifier, data length, payload (uint64, 0 unless 8 bytes)."""
-
-    def __init__(self, capacity: int) -> None:
-        self.ids = np.zeros(capacity, dtype=np.int64)
-        self.lens = np.zeros(capacity, dtype=np.int64)
-        self.words = np.zeros(capacity, dtype=np.uint64)
-
-    def load(self, frames) -> int:
-        """Copy python-can messages into the arrays; returns how many. More than ``capacity`` raise IndexError
-        (:meth:`HostLink.stage_frames` splits a longer batch)."""
-        ids, lens, words = self.ids, self.lens, self.words
-        n = 0
-        for msg in frames:
-            data = msg.data
-            size = len(data)
-            ids[n] = msg.arbitration_id
-            lens[n] = size
-            words[n] = int.from_bytes(data, "little") if size == K.FRAME_LENGTH else 0
-            n += 1
-        return n
-
-
 class HostLink:
+    """The host's end of the rig link, over :attr:`arrays` (:class:`LinkArrays`; ``hl``, ``stage``, ... its fields)."""
+
     def __init__(self, cfg: LinkConfig, max_samples: int = 0) -> None:
         self.cfg = cfg
         self.codec = K.RigCodec()
@@ -175,15 +204,13 @@ class HostLink:
         self.hlp[HLP_ANGLE_LIMIT] = cfg.limits.wheel_angle_limit_rad
         self.sent_at = np.full(K.COUNTER_MODULO, np.nan)
         self.latency_s = np.full(max_samples, np.nan)
-        self.stage = FrameStage(cfg.rx_budget_frames_per_cycle)
-        rx, rxp = self.receiver.rx, self.receiver.rxp
-        st = self.stage
+        self.stage = FrameStage.empty(cfg.rx_budget_frames_per_cycle)
+        self.arrays = LinkArrays(stage=self.stage, hl=self.hl, hlp=self.hlp, sent_at=self.sent_at,
+                                 latency_s=self.latency_s, receiver=self.receiver.arrays, layouts=self.codec.layouts)
         # the kernels on their entry points, the arrays bound (hil.fastcall)
-        self._receive = bind_trailing(link_receive, (0.0, 0), st.ids, st.lens, st.words, self.hl, self.sent_at,
-                                      self.latency_s, rx, rxp, self.codec.layout_feedback, self.codec.layout_status)
-        self._update = bind_trailing(receiver_update, (0.0,), rx, rxp)
-        self._command = bind_trailing(link_command, (0.0, 0.0, True, 0.0), self.hl, self.hlp, self.sent_at,
-                                      self.codec.layout_command)
+        self._receive = bind_trailing(link_receive, (0.0, 0), self.arrays)
+        self._update = bind_trailing(receiver_update, (0.0,), *self.receiver.arrays)
+        self._command = bind_trailing(link_command, (0.0, 0.0, True, 0.0), self.arrays)
 
     # the link's state, from its arrays
     @property
@@ -200,17 +227,20 @@ class HostLink:
         """The newest valid feedback frame (None before the first)."""
         if not self.hl[HL_HAS_FEEDBACK]:
             return None
-        f = self.hl[HL_FEEDBACK:HL_FEEDBACK + 8]
-        return K.Feedback(int(f[0]), int(f[1]), float(f[2]), float(f[3]), float(f[4]), float(f[5]), int(f[6]),
-                          int(f[7]), True)
+        hl = self.hl
+        return K.Feedback(counter=int(hl[FB_COUNTER]), command_counter_echo=int(hl[FB_ECHO]),
+                          wheel_angle_rad=float(hl[FB_WHEEL]), column_angle_rad=float(hl[FB_COLUMN]),
+                          motor_current_a=float(hl[FB_CURRENT]), motor_voltage_v=float(hl[FB_VOLTAGE]),
+                          state=int(hl[FB_STATE]), faults=int(hl[FB_FAULTS]), crc_ok=True)
 
     @property
     def status(self) -> K.Status | None:
         """The newest status frame with a good CRC (None before the first, or once discarded)."""
         if not self.hl[HL_HAS_STATUS]:
             return None
-        s = self.hl[HL_STATUS:HL_STATUS + 5]
-        return K.Status(int(s[0]), int(s[1]), int(s[2]), int(s[3]), int(s[4]), True)
+        hl = self.hl
+        return K.Status(counter=int(hl[ST_COUNTER]), state=int(hl[ST_STATE]), faults=int(hl[ST_FAULTS]),
+                        rx_rejected=int(hl[ST_RX_REJECTED]), overruns=int(hl[ST_OVERRUNS]), crc_ok=True)
 
     def discard_status(self) -> None:
         self.hl[HL_HAS_STATUS] = 0.0
@@ -230,7 +260,9 @@ class HostLink:
         return K.COMMAND_ID, word.to_bytes(K.FRAME_LENGTH, "little")
 
     def stage_frames(self, t: float, frames) -> int:
-        """Stage ``frames`` for :func:`link_receive`; full stages beyond the capacity are received here. Returns the staged count."""
+        """Stage ``frames`` for :func:`link_receive`; returns the staged count.
+
+        Full stages beyond the capacity are received here."""
         cap = self.stage.ids.shape[0]
         if not isinstance(frames, (list, tuple)):
             frames = list(frames)

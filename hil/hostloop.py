@@ -26,15 +26,17 @@ command, no rig in the path), and the run ends when the ramp is done, marked abo
 reason. Every trace row up to the last cycle run is kept. A stop request (SIGINT/SIGTERM) takes the
 same path, with the reason ``signal``.
 
-Steps 1-4 run in one compiled call, :func:`host_cycle`, over preallocated arrays (the link's, the
-receiver's, the host's ``hc``); Python stages the received frames (:class:`hil.host.FrameStage`)
-and turns the returned command payload into bytes. The safety verdict is a reason code
+Steps 1-4 run in one compiled call, :func:`host_cycle`, over preallocated arrays in named records
+(the host's :class:`HostArrays`, the link's :class:`hil.host.LinkArrays` with its receiver's, the
+loop's workspace); Python stages the received frames (:class:`hil.host.FrameStage`) and turns the
+returned command payload into bytes. The safety verdict is a reason code
 (:func:`safety_check`), worded once when the reason is read (:attr:`HilHost.abort_reason`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -55,8 +57,8 @@ from hil.host import (
     link_receive,
 )
 from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
-from scenarios.runtime import loop as L
 from scenarios.core.jit import kernel
+from scenarios.runtime import loop as L
 
 #: seconds over which the FOMA correction is ramped out in the safe state
 DEFAULT_RAMP_S = 0.1
@@ -78,6 +80,25 @@ HCP_RAMP_TICKS = 0
 HCP_STARTUP_CYCLES = 1
 HCP_N_TICKS = 2
 N_HCP = 3
+
+
+class HostArrays(NamedTuple):
+    """The host's own arrays for :func:`host_cycle`."""
+
+    hc: np.ndarray  # host state (HC_*)
+    hcp: np.ndarray  # host parameters (HCP_*)
+
+
+def host_arrays(ramp_ticks: int, startup_cycles: int, n_ticks: int) -> HostArrays:
+    """Host state before cycle 0 (not armed, no safe state, no cycle run) and its parameters [cycles]."""
+    hc = np.zeros(N_HC)
+    hc[HC_SAFE_SINCE] = hc[HC_LAST_TICK] = -1.0
+    hcp = np.zeros(N_HCP)
+    hcp[HCP_RAMP_TICKS] = ramp_ticks
+    hcp[HCP_STARTUP_CYCLES] = startup_cycles
+    hcp[HCP_N_TICKS] = n_ticks
+    return HostArrays(hc, hcp)
+
 
 # reasons for the safe state
 REASON_NONE = 0
@@ -130,14 +151,17 @@ def safety_check(k, command_rad, hc, hcp, hl, rx):
 
 
 @kernel
-def host_cycle(k, t, n_frames, hc, hcp, io, ids, lens, words, hl, hlp, sent_at, latency_s, rx, rxp,
-               cmd_layout, fb_layout, st_layout, tick_args):
+def host_cycle(k, t, n_frames, host, link, io, tick_args):
     """Host cycle ``k`` at link time ``t`` [s] with ``n_frames`` staged frames (module docstring, steps 1-4).
 
-    ``tick_args``: the arguments of :func:`scenarios.runtime.loop.loop_tick` after ``k`` (``io`` is the
-    workspace's port array). Returns the command payload (uint64).
+    ``host``: :class:`HostArrays`; ``link``: :class:`hil.host.LinkArrays`; ``tick_args``: the arguments of
+    :func:`scenarios.runtime.loop.loop_tick` after ``k`` (``io`` is the workspace's port array). Returns
+    the command payload (uint64).
     """
-    link_receive(t, n_frames, ids, lens, words, hl, sent_at, latency_s, rx, rxp, fb_layout, st_layout)
+    hc, hcp = host
+    hl = link.hl
+    rx, rxp = link.receiver
+    link_receive(t, n_frames, link)
     receiver_update(t, rx, rxp)
     if hc[HC_SAFE_SINCE] < 0.0:
         reason = safety_check(k, io[L.IO_COMMAND], hc, hcp, hl, rx)
@@ -159,7 +183,7 @@ def host_cycle(k, t, n_frames, hc, hcp, io, ids, lens, words, hl, hlp, sent_at, 
     hc[HC_LAST_TICK] = k
     if k >= hcp[HCP_N_TICKS] or (safe_since >= 0.0 and k - safe_since >= hcp[HCP_RAMP_TICKS]):
         hc[HC_DONE] = 1.0
-    return link_command(t, io[L.IO_COMMAND], safe_since < 0.0, io[L.IO_ALIGNING], hl, hlp, sent_at, cmd_layout)
+    return link_command(t, io[L.IO_COMMAND], safe_since < 0.0, io[L.IO_ALIGNING], link)
 
 
 class HilHost:
@@ -187,17 +211,12 @@ class HilHost:
         self.link = HostLink(cfg, max_samples=self.n_ticks + 1)
         self.ramp_ticks = max(1, round(ramp_s / self.h))
         self.startup_cycles = int(startup_cycles)
-        self.hc = np.zeros(N_HC)
-        self.hc[HC_SAFE_SINCE] = self.hc[HC_LAST_TICK] = -1.0
-        self.hcp = np.array([self.ramp_ticks, self.startup_cycles, self.n_ticks], dtype=np.float64)
+        self.arrays = host_arrays(self.ramp_ticks, self.startup_cycles, self.n_ticks)
+        self.hc, self.hcp = self.arrays
         self._stop_requested: str | None = None
         self._abort_reason: str | None = None
-        link, rx = self.link, self.link.receiver
-        st, codec = link.stage, link.codec
         # host_cycle(k, t, n_frames, ...) on its compiled entry point, everything else bound (hil.fastcall)
-        self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.hc, self.hcp, self.io, st.ids, st.lens, st.words,
-                                    link.hl, link.hlp, link.sent_at, link.latency_s, rx.rx, rx.rxp,
-                                    codec.layout_command, codec.layout_feedback, codec.layout_status,
+        self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.arrays, self.link.arrays, self.io,
                                     (*self._tick_args, self.ws, self.traces))
 
     @staticmethod

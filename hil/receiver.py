@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -81,6 +82,13 @@ _OK, _OK_SOME_LOST, _INITIAL, _REPEATED, _WRONG_SEQUENCE, _BAD_CRC = (v.value fo
 _INIT, _VALID, _FAULT, _TIMEOUT = (s.value for s in LinkState)
 
 
+class ReceiverArrays(NamedTuple):
+    """One receiver's arrays for compiled callers."""
+
+    rx: np.ndarray  # state (RX_*)
+    rxp: np.ndarray  # parameters (RXP_*)
+
+
 def receiver_state() -> np.ndarray:
     """A fresh receiver state (INIT, no reference, no frames)."""
     rx = np.zeros(N_RX)
@@ -129,7 +137,7 @@ def receiver_on_frame(t, counter, crc_ok, rx, rxp):
         rx[RX_BAD_RUN] = 0.0
         rx[RX_T_LAST_GOOD] = t
         if ((state == _INIT and rx[RX_GOOD_RUN] >= rxp[RXP_VALID_AFTER])
-                or ((state == _FAULT or state == _TIMEOUT) and rx[RX_GOOD_RUN] >= rxp[RXP_CLEAR_AFTER])):
+                or (state in (_FAULT, _TIMEOUT) and rx[RX_GOOD_RUN] >= rxp[RXP_CLEAR_AFTER])):
             rx[RX_STATE] = _VALID
     else:
         rx[RX_BAD_RUN] += 1.0
@@ -164,6 +172,7 @@ class E2EReceiver:
         self.cycle_time_s = float(cycle_time_s)
         self.rx = receiver_state()
         self.rxp = receiver_params(cfg, self.cycle_time_s)
+        self.arrays = ReceiverArrays(self.rx, self.rxp)
         # the kernels on their entry points, the arrays bound (hil.fastcall)
         self._on_frame = bind_trailing(receiver_on_frame, (0.0, 0, True), self.rx, self.rxp)
         self._update = bind_trailing(receiver_update, (0.0,), self.rx, self.rxp)
