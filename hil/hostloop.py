@@ -151,14 +151,15 @@ def safety_check(k, command_rad, hc, hcp, hl, rx):
 
 
 @kernel
-def host_cycle(k, t, n_frames, host, link, io, tick_args):
+def host_cycle(k, t, n_frames, host, link, loop, ws, traces):
     """Host cycle ``k`` at link time ``t`` [s] with ``n_frames`` staged frames (module docstring, steps 1-4).
 
-    ``host``: :class:`HostArrays`; ``link``: :class:`hil.host.LinkArrays`; ``tick_args``: the arguments of
-    :func:`scenarios.runtime.loop.loop_tick` after ``k`` (``io`` is the workspace's port array). Returns
-    the command payload (uint64).
+    ``host``: :class:`HostArrays`; ``link``: :class:`hil.host.LinkArrays`; ``loop``, ``ws``, ``traces``: the
+    arguments of :func:`scenarios.runtime.loop.loop_tick` (its port ``ws.io`` carries the measured angle in
+    and the command out). Returns the command payload (uint64).
     """
     hc, hcp = host
+    io = ws.io
     hl = link.hl
     rx, rxp = link.receiver
     link_receive(t, n_frames, link)
@@ -179,7 +180,7 @@ def host_cycle(k, t, n_frames, host, link, io, tick_args):
         if k > safe_since and math.isfinite(io[L.IO_COMMAND]):
             io[L.IO_WHEEL_IN] = io[L.IO_COMMAND]
         io[L.IO_CORRECTION_SCALE] = _py_max(0.0, 1.0 - (k - safe_since) / hcp[HCP_RAMP_TICKS])
-    L.loop_tick(k, *tick_args)
+    L.loop_tick(k, loop, ws, traces)
     hc[HC_LAST_TICK] = k
     if k >= hcp[HCP_N_TICKS] or (safe_since >= 0.0 and k - safe_since >= hcp[HCP_RAMP_TICKS]):
         hc[HC_DONE] = 1.0
@@ -191,22 +192,21 @@ class HilHost:
 
     def __init__(self, closed, cfg: LinkConfig, ramp_s: float = DEFAULT_RAMP_S,
                  startup_cycles: int = DEFAULT_STARTUP_CYCLES) -> None:
-        (n, h, dd, df, da, nsub, vps, fticks, xv0, kind, sp, sc, xs0, ai,
-         recoil, turret, dn, rn, cn, noise) = closed.args
-        if kind != L.ACTUATOR_RIG:
+        loop = closed.loop
+        if loop.actuator_kind != L.ACTUATOR_RIG:
             raise ValueError("HilHost needs a closed loop built with actuator='rig'")
-        if abs(h - cfg.cycle_time_s) > 1e-12:
+        if abs(loop.step_s - cfg.cycle_time_s) > 1e-12:
             from scenarios.core.parameters import ParameterError
 
-            raise ParameterError(f"base_step_s {h} must equal the link cycle {cfg.cycle_time_s} s "
+            raise ParameterError(f"base_step_s {loop.step_s} must equal the link cycle {cfg.cycle_time_s} s "
                                  "(one host tick per link cycle)")
         self.cfg = cfg
-        self.n_ticks = int(n)
-        self.h = float(h)
-        self._tick_args = (n, h, dd, df, da, nsub, vps, fticks, kind, sp, sc, ai, recoil, turret, dn, rn, cn, noise)
-        self.ws = L.loop_workspace(xv0, xs0, dn, rn, cn)
-        L.loop_start(kind, sc, self.ws)
-        self.io = self.ws[-1]
+        self.n_ticks = int(loop.n_ticks)
+        self.h = float(loop.step_s)
+        self.loop = loop
+        self.ws = L.loop_workspace(loop)
+        L.loop_start(loop, self.ws)
+        self.io = self.ws.io
         self.traces = np.full((self.n_ticks + 1, L.N_COLUMNS), np.nan)
         self.link = HostLink(cfg, max_samples=self.n_ticks + 1)
         self.ramp_ticks = max(1, round(ramp_s / self.h))
@@ -216,8 +216,8 @@ class HilHost:
         self._stop_requested: str | None = None
         self._abort_reason: str | None = None
         # host_cycle(k, t, n_frames, ...) on its compiled entry point, everything else bound (hil.fastcall)
-        self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.arrays, self.link.arrays, self.io,
-                                    (*self._tick_args, self.ws, self.traces))
+        self._cycle = bind_trailing(host_cycle, (0, 0.0, 0), self.arrays, self.link.arrays, self.loop, self.ws,
+                                    self.traces)
 
     @staticmethod
     def warm_up(closed, cfg: LinkConfig) -> None:

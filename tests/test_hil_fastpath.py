@@ -36,22 +36,22 @@ def demo():
 
 
 def _rig_ws(closed):
-    (n, h, dd, df, da, nsub, vps, fticks, xv0, kind, sp, sc, xs0, ai, recoil, turret, dn, rn, cn, noise) = closed.args
-    ws = L.loop_workspace(xv0, xs0, dn, rn, cn)
-    L.loop_start(kind, sc, ws)
-    rest = (n, h, dd, df, da, nsub, vps, fticks, kind, sp, sc, ai, recoil, turret, dn, rn, cn, noise)
-    return ws, rest, np.full((n + 1, L.N_COLUMNS), np.nan)
+    loop = closed.loop
+    ws = L.loop_workspace(loop)
+    L.loop_start(loop, ws)
+    return ws, np.full((loop.n_ticks + 1, L.N_COLUMNS), np.nan)
 
 
 def test_bound_loop_tick_is_bit_identical_to_the_dispatcher(demo):
     _, closed = demo
-    ws_a, rest, tr_a = _rig_ws(closed)
-    ws_b, _, tr_b = _rig_ws(closed)
-    bound = bind_trailing(L.loop_tick, (0,), *rest, ws_b, tr_b)
+    loop = closed.loop
+    ws_a, tr_a = _rig_ws(closed)
+    ws_b, tr_b = _rig_ws(closed)
+    bound = bind_trailing(L.loop_tick, (0,), loop, ws_b, tr_b)
     for k in range(2300):  # through the shot at 2 s
         wheel = 1e-3 * np.sin(1e-2 * k)
-        ws_a[-1][L.IO_WHEEL_IN] = ws_b[-1][L.IO_WHEEL_IN] = wheel
-        L.loop_tick(k, *rest, ws_a, tr_a)
+        ws_a.io[L.IO_WHEEL_IN] = ws_b.io[L.IO_WHEEL_IN] = wheel
+        L.loop_tick(k, loop, ws_a, tr_a)
         bound(k)
     assert np.array_equal(tr_a[:2300], tr_b[:2300], equal_nan=True)
     for a, b in zip(ws_a, ws_b, strict=True):
