@@ -222,15 +222,15 @@ class CantoolsCodec:
         self._check_length(FEEDBACK_ID, data)
         v = self._fb.decode(bytes(data), decode_choices=False)
         return Feedback(
-            int(v["E2E_Counter"]),
-            int(v["CmdCounterEcho"]),
-            float(v["WheelAngle"]),
-            float(v["ColumnAngle"]),
-            float(v["MotorCurrent"]),
-            float(v["MotorVoltage"]),
-            int(v["State"]),
-            int(v["Faults"]),
-            crc_ok(FEEDBACK_ID, data),
+            counter=int(v["E2E_Counter"]),
+            command_counter_echo=int(v["CmdCounterEcho"]),
+            wheel_angle_rad=float(v["WheelAngle"]),
+            column_angle_rad=float(v["ColumnAngle"]),
+            motor_current_a=float(v["MotorCurrent"]),
+            motor_voltage_v=float(v["MotorVoltage"]),
+            state=int(v["State"]),
+            faults=int(v["Faults"]),
+            crc_ok=crc_ok(FEEDBACK_ID, data),
         )
 
     # --- status ----------------------------------------------------------------------------

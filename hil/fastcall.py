@@ -1,9 +1,9 @@
 """Per-tick calls of compiled kernels without numba's per-call type dispatch.
 
 Calling a numba dispatcher types every argument on each call (a fingerprint of each value, then
-an overload lookup). For :func:`scenarios.runtime.loop.loop_tick` with its 21 arguments (parameter
-namedtuples of up to 57 fields, the 24-array workspace) that dispatch cost about 20-25 us per
-call against 2-3 us of compute; the emulated rig's :func:`hil.rig_step.rig_step` about 10 us.
+an overload lookup), field by field through named records. For :func:`scenarios.runtime.loop.loop_tick`
+(parameter namedtuples of up to 57 fields, the 24-array workspace) that dispatch cost about 20-25 us
+per call against 2-3 us of compute; the emulated rig's :func:`hil.rig_step.rig_step` about 10 us.
 
 :func:`bind_trailing` types the arguments that stay the same over a run once, selects (or
 compiles) the matching overload and returns a call on its compiled entry point: the same

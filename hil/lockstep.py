@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hil import codec as K
 from hil.config import LinkConfig
 from hil.faults import FaultInjector
 from hil.host import HostLink
@@ -43,8 +44,8 @@ def run_lockstep(
         t = k * dt
         value = command_rad(k) if callable(command_rad) else float(command_rad[k])
         if raw_commands:
-            frame = (0x100, host.codec.encode_command(host.counter, 1, value))
-            host.counter = (host.counter + 1) % 16
+            frame = (K.COMMAND_ID, host.codec.encode_command(host.counter, K.MODE_POSITION, value))
+            host.counter = (host.counter + 1) % K.COUNTER_MODULO
         else:
             frame = host.command(t, value)
         frames = [frame] if faults is None else faults.process(t, [frame])

@@ -20,6 +20,7 @@ Errors: a malformed SPEC or an unavailable interface raises
 
 from __future__ import annotations
 
+import contextlib
 import os
 import queue
 import select
@@ -29,6 +30,7 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import can
 from can.bus import BusABC
@@ -107,6 +109,21 @@ def open_bus(spec: BusSpec | str, **overrides) -> BusABC:
         raise ParameterError(f"bus: cannot open {spec.interface}:{spec.channel}: {exc}") from None
 
 
+class _FrameFlags(NamedTuple):
+    """The flags of a CAN frame, as python-can's ``Message`` names them."""
+
+    is_extended_id: bool
+    is_remote_frame: bool
+    is_error_frame: bool
+    is_fd: bool
+    bitrate_switch: bool
+    error_state_indicator: bool
+
+
+#: an 11-bit-identifier classic CAN data frame (what the rig link sends)
+_CLASSIC_DATA_FRAME = _FrameFlags(False, False, False, False, False, False)
+
+
 class FastVirtualBus(VirtualBus):
     """python-can's ``virtual`` bus with a cheaper send and poll; channels, queues and ordering are python-can's.
 
@@ -121,19 +138,22 @@ class FastVirtualBus(VirtualBus):
     """
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self._deliver(msg.arbitration_id, msg.data, msg.timestamp, msg.is_extended_id, msg.is_remote_frame,
-                      msg.is_error_frame, msg.dlc, msg.is_fd, msg.bitrate_switch, msg.error_state_indicator, timeout)
+        flags = _FrameFlags(msg.is_extended_id, msg.is_remote_frame, msg.is_error_frame, msg.is_fd,
+                            msg.bitrate_switch, msg.error_state_indicator)
+        self._deliver(msg.arbitration_id, msg.data, msg.timestamp, msg.dlc, flags, timeout)
 
     def send_frame(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> None:
-        """``send(can.Message(arbitration_id=..., data=data, is_extended_id=False, timestamp=...))``, without that message."""
-        self._deliver(arbitration_id, data, timestamp, False, False, False, len(data), False, False, False, None)
+        """``send(can.Message(arbitration_id=..., data=data, is_extended_id=False, timestamp=...))``.
 
-    def _deliver(self, arbitration_id, data, timestamp, is_extended_id, is_remote_frame, is_error_frame, dlc, is_fd,
-                 bitrate_switch, error_state_indicator, timeout) -> None:
+        Without building that message."""
+        self._deliver(arbitration_id, data, timestamp, len(data), _CLASSIC_DATA_FRAME, None)
+
+    def _deliver(self, arbitration_id, data, timestamp, dlc, flags: _FrameFlags, timeout) -> None:
         """A copy of the frame into every other queue on the channel (and our own with receive_own_messages)."""
         self._check_if_open()
         if not self.preserve_timestamps:
             timestamp = time.time()
+        is_extended_id, is_remote_frame, is_error_frame, is_fd, bitrate_switch, error_state_indicator = flags
         all_sent = True
         for bus_queue in self.channel:
             if bus_queue is self.queue and not self.receive_own_messages:
@@ -374,10 +394,8 @@ class LoopbackBus(BusABC):
             self._server.close()
             self._server = None
             if self._family == socket.AF_UNIX and self.role == "listen":
-                try:
+                with contextlib.suppress(OSError):
                     os.unlink(self._address)
-                except OSError:
-                    pass
 
 
 # --- port: the tick-oriented view both ends use -----------------------------------------------

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import can
-import numpy as np
 import pytest
 
 from hil import codec as K
@@ -54,9 +53,8 @@ def arrays(armed: bool, link_state: LinkState, fb_state=K.STATE_ACTIVE, fb_fault
         hl[HL_HAS_STATUS] = 1.0
         hl[H.ST_STATE], hl[H.ST_FAULTS] = st
     rx[RX_STATE] = link_state
-    hc = np.zeros(H.N_HC)
+    hc, hcp = H.host_arrays(ramp_ticks=100, startup_cycles=500, n_ticks=6000)
     hc[H.HC_ARMED] = float(armed)
-    hcp = np.array([100.0, 500.0, 6000.0])
     return hc, hcp, hl, rx
 
 
@@ -117,7 +115,8 @@ def test_status_fault_after_arming_enters_the_safe_state_and_ramps_out(closed):
     assert host.armed and host.safe_since == k_fault
     assert host.abort_reason == "rig status fault: rig overrun"
     assert host.done and host.last_tick == k_fault + host.ramp_ticks and len(sent) == host.last_tick + 1
-    assert all(c.mode == K.MODE_POSITION for c in sent[:k_fault]) and all(c.mode == K.MODE_DISABLED for c in sent[k_fault:])
+    assert all(c.mode == K.MODE_POSITION for c in sent[:k_fault])
+    assert all(c.mode == K.MODE_DISABLED for c in sent[k_fault:])
     assert all(c.crc_ok and c.counter == k % 16 for k, c in enumerate(sent))
 
 
