@@ -17,9 +17,10 @@ from functools import cache
 import numpy as np
 from scipy import signal as sp_signal
 
+from steering.actuator import EXACT_SENSORS, SensorNumeric
 from steering.metrics import error_metrics, periodic_metrics, step_metrics
 from steering.parameters import SteeringParams, load_plant_preset, load_rig_preset
-from steering.simulate import EXACT_SENSORS, SensorNumeric, simulate_tracking
+from steering.simulate import simulate_tracking
 from steering.tracking_config import TrackingConfig, load_control_preset
 
 MODES = ("sils", "hils_nofc", "hils_fc")

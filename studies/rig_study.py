@@ -16,9 +16,9 @@ from hil.config import load_link_preset
 from hil.emulated import emulated_rig, load_emulated_preset, rig_setup
 from scenarios.apps.hil import VariantOptions, compare_variant, hil_variants, variant_infos, warmed_rig
 from scenarios.runtime.resolve import load_resolved
+from steering.actuator import SensorNumeric
 from steering.experiments import ModeSetup
 from steering.parameters import load_rig_preset
-from steering.simulate import SensorNumeric
 from steering.tracking_config import load_control_preset
 
 DEMO = "hil_broadside_demo"

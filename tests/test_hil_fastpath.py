@@ -18,9 +18,9 @@ from can.interfaces.virtual import VirtualBus
 
 from hil.config import load_link_preset
 from hil.fastcall import bind_trailing
-from hil.rig_step import RigStepState, rig_step
+from hil.rig_step import new_rig_step_state, rig_step
 from hil.transport import FastVirtualBus, open_bus
-from scenarios.apps.hil import VariantOptions, run_variant
+from scenarios.apps.hil import run_variant
 from scenarios.runtime import loop as L
 from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.resolve import load_resolved
@@ -36,20 +36,22 @@ def demo():
 
 
 def _rig_ws(closed):
-    ws = L.loop_workspace(closed.loop)
-    L.loop_start(closed.loop, ws)
-    return ws, np.full((closed.n_ticks + 1, L.N_COLUMNS), np.nan)
+    loop = closed.loop
+    ws = L.loop_workspace(loop)
+    L.loop_start(loop, ws)
+    return ws, np.full((loop.n_ticks + 1, L.N_COLUMNS), np.nan)
 
 
 def test_bound_loop_tick_is_bit_identical_to_the_dispatcher(demo):
     _, closed = demo
+    loop = closed.loop
     ws_a, tr_a = _rig_ws(closed)
     ws_b, tr_b = _rig_ws(closed)
-    bound = bind_trailing(L.loop_tick, (0,), closed.loop, ws_b, tr_b)
+    bound = bind_trailing(L.loop_tick, (0,), loop, ws_b, tr_b)
     for k in range(2300):  # through the shot at 2 s
         wheel = 1e-3 * np.sin(1e-2 * k)
         ws_a.io[L.IO_WHEEL_IN] = ws_b.io[L.IO_WHEEL_IN] = wheel
-        L.loop_tick(k, closed.loop, ws_a, tr_a)
+        L.loop_tick(k, loop, ws_a, tr_a)
         bound(k)
     assert np.array_equal(tr_a[:2300], tr_b[:2300], equal_nan=True)
     for a, b in zip(ws_a, ws_b, strict=True):
@@ -60,17 +62,17 @@ def test_bound_rig_step_is_bit_identical_to_the_dispatcher():
     from steering.experiments import mode_setup
 
     setup = mode_setup(CFG.rig_mode)
-    states = [RigStepState(setup.plant.numeric(), setup.control.numeric(setup.plant, compensate=setup.compensate),
-                           setup.sensors, 0.7, 1.0) for _ in range(2)]
+    states = [new_rig_step_state(setup.plant.numeric(), setup.control.numeric(setup.plant, compensate=setup.compensate),
+                                 setup.sensors, angle_limit_rad=0.7, rate_limit_rad_per_s=1.0, n_substeps=4)
+              for _ in range(2)]
     a, b = states
-    bound = bind_trailing(rig_step, (0, 0.0, False), b.x, b.u, b.work, b.s, b.delay, b.rs, b.lim, b.p, b.c,
-                          b.sensors, 4, b.out)
+    bound = bind_trailing(rig_step, (0, 0.0, False), b)
     for k in range(600):
         cmd, on = 0.05 * np.sin(0.01 * k), 20 <= k < 400 or k >= 450
-        rig_step(k, cmd, on, a.x, a.u, a.work, a.s, a.delay, a.rs, a.lim, a.p, a.c, a.sensors, 4, a.out)
+        rig_step(k, cmd, on, a)
         bound(k, float(cmd), on)
         assert np.array_equal(a.out, b.out)
-    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(a.actuator.x, b.actuator.x)
 
 
 def _fields(m: can.Message) -> tuple:
@@ -138,8 +140,8 @@ def test_port_send_and_poll_on_the_fast_bus_deliver_what_python_can_delivers():
 
 def test_unpaced_timing_mode_runs_and_arms(demo):
     res, closed = demo
-    opts = VariantOptions("virtual:fastpath-unpaced", duration_ticks=199, unpaced=True)
-    host, block = run_variant(res, closed, CFG, opts)
+    host, block = run_variant(res, closed, CFG, "virtual:fastpath-unpaced", "emulated", [], False, {},
+                              duration_ticks=199, unpaced=True)
     u = block["unpaced"]
     assert u["cycles"] == 200 and host.armed and not host.aborted
     assert u["wall_ns"].shape == u["cpu_ns"].shape == (200, 2) and (u["wall_ns"] > 0).all()
