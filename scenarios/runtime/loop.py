@@ -2,18 +2,18 @@
 
 Time is an integer tick ``k`` (``t_k = k h``, ``h`` = base step). Discrete blocks run when ``k`` is a
 multiple of their period in ticks and hold their output in between (zero-order hold): the driver
-(``div_driver``), the FOMA controller (``div_foma``) and the steering cascade (``div_act``).
+(``driver_ticks``), the FOMA controller (``foma_ticks``) and the steering cascade (``actuator_ticks``).
 
 Step order of tick ``k`` (the only place it is written down)::
 
     1. events: switch the road-friction segment whose start tick is k (the vehicle parameters);
     2. sensors: sample the vehicle state at t_k (plus the pre-drawn noise of tick k) and the
        actuator's road-wheel angle at t_k (rig: the latest measured angle of the rig's feedback);
-    3. driver tick (k % div_driver == 0): new driver road-wheel angle from the sensors;
-    4. FOMA tick (k % div_foma == 0): errors against the reference model's state at t_k, feedback
+    3. driver tick (k % driver_ticks == 0): new driver road-wheel angle from the sensors;
+    4. FOMA tick (k % foma_ticks == 0): errors against the reference model's state at t_k, feedback
        + feedforward sample, rate and angle limits -> correction; command = driver + correction;
-    5. actuator tick: SIL: cascade tick (k % div_act == 0) from the command and the plant's angles
-       at t_k -> armature voltage; ideal: the road-wheel angle becomes the command at once;
+    5. actuator tick: SIL: cascade tick (k % actuator_ticks == 0, :func:`steering.actuator.controller_tick`)
+       from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel angle becomes the command at once;
        rig: the command is published for the host to send (the rig's ECU runs the cascade);
     6. vehicle evaluation at t_k with the road-wheel angle and the recoil loads at t_k (RK4 stage 1,
        and the outputs: lateral acceleration, sideslip, aligning moment);
@@ -21,7 +21,8 @@ Step order of tick ``k`` (the only place it is written down)::
     8. reference model advance over [t_k, t_k+1] with the driver angle held;
     9. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
        extrapolated to mid-step (M_k + (M_k - M_k-1)/2, second order), RK4 sub-steps in two halves
-       so the road-wheel angle is known at t_k + h/2 and t_k+1 (rig: the measured angle held);
+       (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at t_k + h/2 and
+       t_k+1 (rig: the measured angle held);
    10. vehicle RK4 over [t_k, t_k+1] with the road-wheel angle and the recoil loads (exact shot
        times, stabilised turret at the stage's heading) evaluated at the stage times; stages 2-4
        compute derivatives only (:func:`vehicle.model.derivatives_into`: no aligning moments).
@@ -59,8 +60,7 @@ from scenarios.core.jit import kernel, njit
 from scenarios.runtime.columns import ALL_COLUMNS, COL, N_COLUMNS, TRACE_COLUMNS  # noqa: F401 (re-exported)
 from scenarios.runtime.coupling import vehicle_inputs_into
 from steering import plant as SP
-from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
-from steering.integrator import rk4_hold
+from steering.actuator import ActuatorState, controller_reset, controller_tick, new_actuator_state, plant_advance
 from vehicle import model as VM
 
 ACTUATOR_SIL = 0
@@ -167,10 +167,7 @@ class LoopWorkspace(NamedTuple):
     k4: np.ndarray
     vehicle_stage: np.ndarray        # vehicle state at an RK4 stage
     loads: np.ndarray                # firing loads at the CG (firing.loadpath layout)
-    plant_state: np.ndarray          # steering plant state
-    plant_input: np.ndarray          # steering plant input
-    plant_work: np.ndarray           # (5, SP.N_STATES) scratch of rk4_hold
-    cascade_state: np.ndarray        # steering cascade controller state
+    actuator: ActuatorState          # steering plant, cascade and delay line (SIL; exact sensors, no dead time)
     driver_state: np.ndarray
     driver_delay: np.ndarray         # driver reaction-delay line
     reference_state: np.ndarray      # discrete reference model state
@@ -192,7 +189,7 @@ def loop_workspace(loop):
         loop.vehicle_state0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
         np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES),
         np.zeros(VM.N_STATES), np.zeros(6),
-        loop.plant_state0.copy(), np.zeros(SP.N_INPUTS), np.zeros((5, SP.N_STATES)), np.zeros(N_CONTROLLER_STATES),
+        new_actuator_state(loop.plant_state0, 0),
         np.zeros(N_DRIVER_STATES), np.zeros(max(loop.driver.delay_ticks, 1)),
         np.zeros(n_ref), np.zeros(n_ref), np.zeros(N_REFERENCE_KINEMATICS),
         np.zeros(n_ctrl), np.zeros(n_ctrl), np.zeros(N_ERRORS),
@@ -203,10 +200,10 @@ def loop_workspace(loop):
 @kernel
 def loop_start(loop, ws):
     """State at time zero (before tick 0): driver and, for SIL, the cascade reset; io defaults."""
-    xs = ws.plant_state
+    xs = ws.actuator.x
     driver_reset(ws.driver_state, ws.driver_delay, 0.0)
     if loop.actuator_kind == ACTUATOR_SIL:
-        cascade_reset(ws.cascade_state, 0.0, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], loop.cascade)
+        controller_reset(ws.actuator, 0.0, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], loop.cascade)
     ws.io[IO_WHEEL_IN] = xs[SP.X_ROAD_WHEEL_ANGLE]
     ws.io[IO_CORRECTION_SCALE] = 1.0
 
@@ -220,7 +217,7 @@ def loop_tick(k, loop, ws, traces):
     ``io[IO_ALIGNING]``), step 9 holds the measured angle over the step (no plant on the host).
     """
     xv, uv, yv, k1, xs, loads, sv, io = (ws.vehicle_state, ws.vehicle_input, ws.vehicle_output, ws.k1,
-                                         ws.plant_state, ws.loads, ws.scalars, ws.io)
+                                         ws.actuator.x, ws.loads, ws.scalars, ws.io)
     kin = ws.reference_kinematics
     noise = loop.noise
     h = loop.step_s
@@ -267,8 +264,8 @@ def loop_tick(k, loop, ws, traces):
     # 5. actuator
     if sil:
         if k % loop.actuator_ticks == 0:
-            sv[SV_VOLTAGE], _, _ = cascade_step(command, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE],
-                                                loop.cascade, ws.cascade_state)
+            sv[SV_VOLTAGE], _, _ = controller_tick(ws.actuator, command, xs[SP.X_ROAD_WHEEL_ANGLE],
+                                                   xs[SP.X_COLUMN_ANGLE], loop.cascade)
         delta0 = xs[SP.X_ROAD_WHEEL_ANGLE]
     elif rig:
         delta0 = wheel_m
@@ -326,12 +323,9 @@ def loop_tick(k, loop, ws, traces):
         half_sub = loop.substeps // 2
         aligning_prev = sv[SV_ALIGNING_PREV]
         hold = aligning if k == 0 else aligning + 0.5 * (aligning - aligning_prev)
-        us = ws.plant_input
-        us[SP.U_VOLTAGE] = voltage
-        us[SP.U_ALIGNING_MOMENT] = hold
-        rk4_hold(xs, us, loop.plant, 0.5 * h, half_sub, ws.plant_work)
+        plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
         delta_mid = xs[SP.X_ROAD_WHEEL_ANGLE]
-        rk4_hold(xs, us, loop.plant, 0.5 * h, half_sub, ws.plant_work)
+        plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
         delta_end = xs[SP.X_ROAD_WHEEL_ANGLE]
     elif rig:
         delta_mid = delta0
