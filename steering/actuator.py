@@ -36,7 +36,7 @@ import numpy as np
 from scenarios.core.jit import kernel, njit
 from steering import plant as P
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
-from steering.integrator import rk4_hold
+from steering.integrator import WORK_ROWS, rk4_hold
 
 
 class SensorNumeric(NamedTuple):
@@ -55,7 +55,7 @@ class ActuatorState(NamedTuple):
 
     x: np.ndarray  # plant state (steering.plant X_*)
     u: np.ndarray  # plant input (steering.plant U_*)
-    work: np.ndarray  # (5, N_STATES) scratch of rk4_hold
+    work: np.ndarray  # (WORK_ROWS, N_STATES) scratch of rk4_hold
     s: np.ndarray  # cascade state (steering.control S_*)
     delay: np.ndarray  # dead-time delay line [V], dead_ticks + 1 entries, delay[0] is applied
 
@@ -63,8 +63,8 @@ class ActuatorState(NamedTuple):
 @njit
 def new_actuator_state(x0, dead_ticks):
     """A fresh :class:`ActuatorState` at plant state ``x0`` (copied), inputs zero, delay line of ``dead_ticks``."""
-    return ActuatorState(x0.copy(), np.zeros(P.N_INPUTS), np.zeros((5, P.N_STATES)), np.zeros(N_CONTROLLER_STATES),
-                         np.zeros(dead_ticks + 1))
+    return ActuatorState(x0.copy(), np.zeros(P.N_INPUTS), np.zeros((WORK_ROWS, P.N_STATES)),
+                         np.zeros(N_CONTROLLER_STATES), np.zeros(dead_ticks + 1))
 
 
 @kernel

@@ -20,13 +20,15 @@ from scenarios.core.jit import kernel
 from steering.plant import N_STATES, derivatives_into
 
 DEFAULT_SUBSTEPS = 10
+#: rows of :func:`rk4_hold`'s scratch: the four stage derivatives, the stage state, the plant outputs
+WORK_ROWS = 6
 
 
 @kernel
 def rk4_hold(x, u, p, dt, n_substeps, work):
     """Advance ``x`` in place over ``dt`` [s] with input ``u`` held, in ``n_substeps`` RK4 steps.
 
-    ``work`` is a (5, N_STATES) scratch array so no allocation happens per call.
+    ``work`` is a (WORK_ROWS, N_STATES) scratch array so no allocation happens per call.
     """
     h = dt / n_substeps
     k1 = work[0]
@@ -34,22 +36,23 @@ def rk4_hold(x, u, p, dt, n_substeps, work):
     k3 = work[2]
     k4 = work[3]
     xs = work[4]
+    y = work[5]
     n = x.shape[0]
     for _ in range(n_substeps):
-        derivatives_into(x, u, p, k1)
+        derivatives_into(0.0, x, u, p, k1, y)
         for i in range(n):
             xs[i] = x[i] + 0.5 * h * k1[i]
-        derivatives_into(xs, u, p, k2)
+        derivatives_into(0.0, xs, u, p, k2, y)
         for i in range(n):
             xs[i] = x[i] + 0.5 * h * k2[i]
-        derivatives_into(xs, u, p, k3)
+        derivatives_into(0.0, xs, u, p, k3, y)
         for i in range(n):
             xs[i] = x[i] + h * k3[i]
-        derivatives_into(xs, u, p, k4)
+        derivatives_into(0.0, xs, u, p, k4, y)
         for i in range(n):
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 def new_work() -> np.ndarray:
     """Scratch array for :func:`rk4_hold`."""
-    return np.zeros((5, N_STATES))
+    return np.zeros((WORK_ROWS, N_STATES))

@@ -1,4 +1,4 @@
-"""Pitman arm steering plant: states, inputs and the pure dynamics ``derivatives(t, x, u, p)``.
+"""Pitman arm steering plant: states, inputs, outputs and the pure dynamics ``derivatives(t, x, u, p)``.
 
 The chain follows paper section 2 (Aparow et al. 2016) with the deviations listed in
 ``steering/MODEL_NOTES.md``:
@@ -75,6 +75,13 @@ INPUT_NAMES = (
     "aligning_moment_nm",
     "steering_wheel_imposed",
 )
+
+# ---- output indices (written by derivatives_into) -------------------------
+OUT_TORSION_BAR_TORQUE = 0  # torque through the torsion bar, stiffness and damping [N m]
+OUT_ASSIST_TORQUE = 1  # hydraulic assist torque on the worm, l_p A_p (P_l - P_r) [N m]
+N_OUTPUTS = 2
+
+OUTPUT_NAMES = ("torsion_bar_torque_nm", "assist_torque_nm")
 
 
 @kernel
@@ -178,8 +185,12 @@ def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
 
 
 @kernel(inline="always")
-def derivatives_into(x, u, p, dx):
-    """Write dx/dt of the plant into ``dx``. Pure: depends on (x, u, p) only.
+def derivatives_into(t, x, u, p, dx, y):
+    """Write dx/dt of the plant into ``dx`` (N_STATES) and its outputs into ``y`` (at least N_OUTPUTS).
+
+    The model-function signature of the project (:func:`vehicle.model.derivatives_into` and
+    :func:`scenarios.runtime.coupling.coupled_derivatives_into` alike). Pure: depends on (x, u, p)
+    only; ``t`` [s] is unused (time invariant).
 
     Inlined into its callers at numba's IR level: the integrator calls it 4 times per sub-step, and
     a call passes the 57 fields of ``p`` one by one (21 % of the tick's plant time, measured).
@@ -225,6 +236,8 @@ def derivatives_into(x, u, p, dx):
     dx[X_LEFT_PRESSURE] = beta / chamber_volume * (q_sl - q_lr)
     dx[X_RIGHT_PRESSURE] = beta / chamber_volume * (q_sr - q_rr)
     assist_torque = p.piston_lever_m_per_rad * p.piston_area_m2 * (pl - pr)
+    y[OUT_TORSION_BAR_TORQUE] = torsion_torque
+    y[OUT_ASSIST_TORQUE] = assist_torque
     # --- DC motor, electrical (eq. 3 without the N1 on the inductance: MODEL_NOTES D3)
     motor_rate = x[X_MOTOR_RATE]
     dx[X_CURRENT] = (
@@ -292,7 +305,7 @@ def derivatives_into(x, u, p, dx):
 def derivatives(t, x, u, p):
     """dx/dt of the plant as a new array (``t`` unused: the plant is time invariant)."""
     dx = np.empty(N_STATES)
-    derivatives_into(x, u, p, dx)
+    derivatives_into(t, x, u, p, dx, np.empty(N_OUTPUTS))
     return dx
 
 

@@ -24,7 +24,7 @@ from steering.actuator import (
     plant_advance,
     sample_sensors,
 )
-from steering.integrator import DEFAULT_SUBSTEPS, rk4_hold
+from steering.integrator import DEFAULT_SUBSTEPS, WORK_ROWS, rk4_hold
 
 TRACE_COLUMNS = (
     "time_s",
@@ -110,7 +110,7 @@ def run_open_loop(steering_wheel_angle, voltage, aligning_moment, imposed, x0, p
     x = x0.copy()
     u = np.zeros(P.N_INPUTS)
     u[P.U_IMPOSED] = imposed
-    work = np.zeros((5, P.N_STATES))
+    work = np.zeros((WORK_ROWS, P.N_STATES))
     out = np.empty((n, 2))
     for k in range(n):
         out[k, 0] = x[P.X_ROAD_WHEEL_ANGLE]

@@ -143,10 +143,13 @@ def evaluate_into(t, x, u, p, dx, y):
 
 
 @kernel
-def derivatives_into(t, x, u, p, dx, scratch):
+def derivatives_into(t, x, u, p, dx, y):
     """Write the derivatives alone into ``dx``: as :func:`evaluate_into`, without the aligning moments
-    and the outputs (RK4 stages that need no output); ``scratch`` (``N_OUTPUTS``) is working storage."""
-    _evaluate(x, u, p, dx, scratch, False)
+    and the outputs (RK4 stages that need no output); ``y`` (``N_OUTPUTS``) is working storage.
+
+    The project's model-function signature (:func:`steering.plant.derivatives_into` alike).
+    """
+    _evaluate(x, u, p, dx, y, False)
 
 
 @kernel(inline="always")

@@ -13,8 +13,9 @@ Step order of tick ``k`` (the only place it is written down)::
     4. FOMA tick (k % foma_ticks == 0): errors against the reference model's state at t_k, feedback
        + feedforward sample, rate and angle limits -> correction; command = driver + correction;
     5. actuator tick: SIL: cascade tick (k % actuator_ticks == 0, :func:`steering.actuator.controller_tick`)
-       from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel angle becomes the command at once;
-       rig: the command is published for the host to send (the rig's ECU runs the cascade);
+       from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel
+       angle becomes the command at once; rig: the command is published for the host to send (the
+       rig's ECU runs the cascade);
     6. vehicle evaluation at t_k with the road-wheel angle and the recoil loads at t_k (RK4 stage 1,
        and the outputs: lateral acceleration, sideslip, aligning moment);
     7. trace row k: the state at t_k and everything computed at t_k; after row n the loop ends;

@@ -42,16 +42,12 @@ def as_nlsys(closed, name: str = "foma_plant") -> control.NonlinearIOSystem:
     cp = CoupledPlant(sil, lp.vehicle_params[0], lp.plant, lp.aligning_index)
     n = VM.N_STATES + (SP.N_STATES if sil else 0)
     scratch = coupled_scratch()
-    uv = scratch.vehicle_input
 
     def _eval(x, u):
-        dy = np.zeros(n)
-        y = np.ascontiguousarray(x, dtype=np.float64)
-        uv[VM.DISTURBANCE_FX], uv[VM.DISTURBANCE_FY], uv[VM.DISTURBANCE_MX], uv[VM.DISTURBANCE_MZ] = u[1:5]
-        wheel, moment = coupled_derivatives_into(
-            0.0, y, float(u[0]), cp, uv, scratch.vehicle_output, scratch.plant_input, dy
-        )
-        return dy[:n], wheel, moment
+        dx = np.zeros(n)
+        coupled_derivatives_into(0.0, np.ascontiguousarray(x, dtype=np.float64),
+                                 np.ascontiguousarray(u, dtype=np.float64), cp, dx, scratch)
+        return dx, scratch.vehicle_input[VM.ROAD_WHEEL_ANGLE], scratch.vehicle_output[lp.aligning_index]
 
     def updfcn(t, x, u, params):
         return _eval(x, u)[0]
