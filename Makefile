@@ -16,6 +16,7 @@ demo: $(STAMP)
 	$(VENV)/bin/foma run scenarios/library/broadside_105mm_8x8.yaml --out out/broadside_105mm_8x8 --report
 
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q -n 2
 
 clean:

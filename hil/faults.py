@@ -47,7 +47,8 @@ FAULT_KINDS = (
 
 class FaultSpec(FrozenParams):
     kind: Literal[
-        "drop", "silence", "delay", "duplicate", "reorder", "corrupt_crc", "freeze_counter", "out_of_range", "nan", "flood"
+        "drop", "silence", "delay", "duplicate", "reorder", "corrupt_crc", "freeze_counter", "out_of_range", "nan",
+        "flood",
     ]
     start_s: float = Field(default=0.0, ge=0.0)
     end_s: float | None = Field(default=None, ge=0.0)

@@ -136,8 +136,8 @@ def test_fast_codec_frames_are_byte_identical_to_cantools_for_random_values(mess
             a, b = fast.encode_feedback(*args), ref.encode_feedback(*args)
             da, db = fast.decode_feedback(a), ref.decode_feedback(b)
         else:
-            args = (ints["E2E_Counter"], ints["State"], ints["Faults"], ints["RxRejected"] + int(rng.integers(0, 2)) * 70000,
-                    ints["Overruns"])
+            rejected = ints["RxRejected"] + int(rng.integers(0, 2)) * 70000
+            args = (ints["E2E_Counter"], ints["State"], ints["Faults"], rejected, ints["Overruns"])
             a, b = fast.encode_status(*args), ref.encode_status(*args)
             da, db = fast.decode_status(a), ref.decode_status(b)
         assert a == b, (args, a.hex(), b.hex())
@@ -175,8 +175,8 @@ def test_the_compiled_codec_refuses_layouts_it_does_not_support():
     from cantools.database.conversion import BaseConversion
 
     scaled = BaseConversion.factory(scale=2, offset=0)
-    for sig, why in ((Signal("Big", 7, 8, byte_order="big_endian"), "little-endian"), (Signal("Wide", 0, 64), "63 bits"),
-                     (Signal("State", 0, 8, conversion=scaled), "scale 1")):
+    for sig, why in ((Signal("Big", 7, 8, byte_order="big_endian"), "little-endian"),
+                     (Signal("Wide", 0, 64), "63 bits"), (Signal("State", 0, 8, conversion=scaled), "scale 1")):
         with pytest.raises(K.CodecError, match=why):
             K.message_layout(Message(0x1, "M", 8, [sig]))
 

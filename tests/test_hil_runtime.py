@@ -50,7 +50,8 @@ def test_bus_spec_parser(text, spec):
 
 @pytest.mark.parametrize(
     "text",
-    ["", ":x", "virtual:a,bitrate=fast", "virtual:a,junk", "udp_multicast:239.0.0.1", "nosuch:a", "loopback:tcp:10.0.0.1:5"],
+    ["", ":x", "virtual:a,bitrate=fast", "virtual:a,junk", "udp_multicast:239.0.0.1", "nosuch:a",
+     "loopback:tcp:10.0.0.1:5"],
 )
 def test_bad_bus_specs_are_parameter_errors(text):
     with pytest.raises(ParameterError):
@@ -124,8 +125,8 @@ def test_foma_rig_with_a_scenario_and_foma_hil_run_as_two_processes(tmp_path):
     out = tmp_path / "hil"
     demo = "hil_broadside_demo"
     rig = subprocess.Popen(
-        [sys.executable, "-m", "scenarios.apps.cli", "rig", "--scenario", demo, "--bus", f"loopback:unix:{path},role=listen",
-         "--json", "--duration", "120"],
+        [sys.executable, "-m", "scenarios.apps.cli", "rig", "--scenario", demo,
+         "--bus", f"loopback:unix:{path},role=listen", "--json", "--duration", "120"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     try:
