@@ -59,6 +59,7 @@ from hil.host import (
 from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
 from scenarios.core.jit import kernel
 from scenarios.runtime import loop as L
+from scenarios.runtime.columns import N_COLUMNS
 
 #: seconds over which the FOMA correction is ramped out in the safe state
 DEFAULT_RAMP_S = 0.1
@@ -207,7 +208,7 @@ class HilHost:
         self.ws = L.loop_workspace(loop)
         L.loop_start(loop, self.ws)
         self.io = self.ws.io
-        self.traces = np.full((self.n_ticks + 1, L.N_COLUMNS), np.nan)
+        self.traces = np.full((self.n_ticks + 1, N_COLUMNS), np.nan)
         self.link = HostLink(cfg, max_samples=self.n_ticks + 1)
         self.ramp_ticks = max(1, round(ramp_s / self.h))
         self.startup_cycles = int(startup_cycles)

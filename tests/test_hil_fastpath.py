@@ -20,8 +20,9 @@ from hil.config import load_link_preset
 from hil.fastcall import bind_trailing
 from hil.rig_step import new_rig_step_state, rig_step
 from hil.transport import FastVirtualBus, open_bus
-from scenarios.apps.hil import run_variant
+from scenarios.apps.hil import VariantOptions, run_variant
 from scenarios.runtime import loop as L
+from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.resolve import load_resolved
 
@@ -39,7 +40,7 @@ def _rig_ws(closed):
     loop = closed.loop
     ws = L.loop_workspace(loop)
     L.loop_start(loop, ws)
-    return ws, np.full((loop.n_ticks + 1, L.N_COLUMNS), np.nan)
+    return ws, np.full((loop.n_ticks + 1, N_COLUMNS), np.nan)
 
 
 def test_bound_loop_tick_is_bit_identical_to_the_dispatcher(demo):
@@ -54,8 +55,17 @@ def test_bound_loop_tick_is_bit_identical_to_the_dispatcher(demo):
         L.loop_tick(k, loop, ws_a, tr_a)
         bound(k)
     assert np.array_equal(tr_a[:2300], tr_b[:2300], equal_nan=True)
-    for a, b in zip(ws_a, ws_b, strict=True):
+    for a, b in zip(_arrays(ws_a), _arrays(ws_b), strict=True):
         assert np.array_equal(a, b, equal_nan=True)
+
+
+def _arrays(record):
+    """Every array of a (nested) named record of arrays, in field order."""
+    for field in record:
+        if isinstance(field, tuple):
+            yield from _arrays(field)
+        else:
+            yield field
 
 
 def test_bound_rig_step_is_bit_identical_to_the_dispatcher():
@@ -140,8 +150,8 @@ def test_port_send_and_poll_on_the_fast_bus_deliver_what_python_can_delivers():
 
 def test_unpaced_timing_mode_runs_and_arms(demo):
     res, closed = demo
-    host, block = run_variant(res, closed, CFG, "virtual:fastpath-unpaced", "emulated", [], False, {},
-                              duration_ticks=199, unpaced=True)
+    opts = VariantOptions("virtual:fastpath-unpaced", duration_ticks=199, unpaced=True)
+    host, block = run_variant(res, closed, CFG, opts)
     u = block["unpaced"]
     assert u["cycles"] == 200 and host.armed and not host.aborted
     assert u["wall_ns"].shape == u["cpu_ns"].shape == (200, 2) and (u["wall_ns"] > 0).all()

@@ -15,8 +15,8 @@ from hil.faults import FaultSpec
 from scenarios.apps.cli import main
 from scenarios.apps.hil import VariantOptions, run_variant
 from scenarios.core.parameters import ParameterError
+from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop
-from scenarios.runtime.loop import COL
 from scenarios.runtime.resolve import load_resolved
 
 CFG, _ = load_link_preset()

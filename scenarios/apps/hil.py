@@ -66,7 +66,7 @@ from hil.realtime import (
 )
 from hil.transport import BusSpec, Port, open_bus, parse_bus_spec
 from scenarios.core.parameters import ParameterError
-from scenarios.runtime.loop import COL, TRACE_COLUMNS
+from scenarios.runtime.columns import COL, TRACE_COLUMNS
 
 if TYPE_CHECKING:
     from scenarios.apps.run import RunResult, VariantResult
@@ -649,7 +649,7 @@ def write_extras(opts: HilOptions, run: HilRun, summary: dict[str, Any], target:
     """After summary and traces in ``target``: the recording (``rrd`` or ``live``) and the report, each announced."""
     if opts.rrd or opts.live:
         from scenarios.outputs.recording import write_recording
-        from scenarios.runtime.loop import ALL_COLUMNS
+        from scenarios.runtime.columns import ALL_COLUMNS
 
         traces = {o.hil.name: dict(zip(ALL_COLUMNS, o.hil.traces.T, strict=True)) for o in run.outcomes}
         write_recording(traces=traces, summary=summary, out=target / "run.rrd")

@@ -215,7 +215,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
     if rrd or view:
         from scenarios.outputs.recording import write_recording
-        from scenarios.runtime.loop import ALL_COLUMNS
+        from scenarios.runtime.columns import ALL_COLUMNS
 
         traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
         write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")

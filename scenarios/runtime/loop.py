@@ -58,7 +58,7 @@ from foma_control.runtime import (
     wrap,
 )
 from scenarios.core.jit import kernel, njit
-from scenarios.runtime.columns import ALL_COLUMNS, COL, N_COLUMNS, TRACE_COLUMNS  # noqa: F401 (re-exported)
+from scenarios.runtime.columns import COL
 from scenarios.runtime.coupling import vehicle_inputs_into
 from steering import plant as SP
 from steering.actuator import ActuatorState, controller_reset, controller_tick, new_actuator_state, plant_advance
