@@ -2,8 +2,8 @@
 
 Calling a numba dispatcher types every argument on each call (a fingerprint of each value, then
 an overload lookup), field by field through named records. For :func:`scenarios.runtime.loop.loop_tick`
-(parameter namedtuples of up to 57 fields, the 24-array workspace) that dispatch cost about 20-25 us
-per call against 2-3 us of compute; the emulated rig's :func:`hil.rig_step.rig_step` about 10 us.
+(parameter namedtuples of up to 57 fields, the workspace's arrays) a dispatched call costs about 60 us
+against 11 us on the bound entry point (``python -m studies.dispatch_cost``).
 
 :func:`bind_trailing` types the arguments that stay the same over a run once, selects (or
 compiles) the matching overload and returns a call on its compiled entry point: the same
