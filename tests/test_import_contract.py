@@ -127,3 +127,21 @@ def test_the_contract_sees_a_violation(tmp_path):
     deps = imports_of(fake["scenarios.core.a"], fake)
     assert deps == {"scenarios.apps.b"}
     assert layer_of("scenarios.apps.b") > layer_of("scenarios.core.a")
+
+
+def test_the_cache_key_covers_every_module_compiled_code_depends_on():
+    """:func:`scenarios.core.jit.compiled_sources` (a fast regex scan, run at every import) against this
+    file's AST reading: every module with a compiled function and everything it imports, transitively."""
+    from scenarios.core import jit
+
+    compiled = {m for m, p in MODULES.items() if jit._COMPILED.search(p.read_text(encoding="utf-8"))}
+    assert {"scenarios.runtime.loop", "steering.plant", "vehicle.model", "hil.hostloop"} <= compiled
+    want, todo = set(compiled), list(compiled)
+    while todo:
+        for dep in imports_of(MODULES[todo.pop()], MODULES):
+            if dep not in want:
+                want.add(dep)
+                todo.append(dep)
+    got = {module_name(p) for p in jit.compiled_sources()}
+    assert got == want
+    assert not any(m.startswith(("scenarios.apps", "scenarios.outputs")) for m in got)

@@ -54,8 +54,11 @@ def _imported_modules(text: str, files: dict[str, Path]) -> set[str]:
     found = set()
     for m in _IMPORT.finditer(text):
         base = m.group(1) or m.group(3)
-        names = [n.strip(" ()") for n in (m.group(2) or "").split(",")]
-        for name in [base] + [f"{base}.{n}" for n in names if n]:
+        names = (m.group(2) or "").strip(" ()").split(",")
+        subs = [f"{base}.{n.split(' as ')[0].strip()}" for n in names if n.strip()]
+        # ``from pkg import mod`` depends on pkg.mod; on pkg itself only for names that are not modules
+        needs_base = not subs or any(s not in files for s in subs)
+        for name in [s for s in subs if s in files] + ([base] if needs_base else []):
             parts = name.split(".")
             for i in range(len(parts), 0, -1):
                 candidate = ".".join(parts[:i])
