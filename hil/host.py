@@ -242,9 +242,6 @@ class HostLink:
         return K.Status(counter=int(hl[ST_COUNTER]), state=int(hl[ST_STATE]), faults=int(hl[ST_FAULTS]),
                         rx_rejected=int(hl[ST_RX_REJECTED]), overruns=int(hl[ST_OVERRUNS]), crc_ok=True)
 
-    def discard_status(self) -> None:
-        self.hl[HL_HAS_STATUS] = 0.0
-
     @property
     def rejected(self) -> dict[str, int]:
         return {key: int(self.hl[i]) for key, i in REJECTED_KEYS}

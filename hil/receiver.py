@@ -177,9 +177,6 @@ class E2EReceiver:
         self._on_frame = bind_trailing(receiver_on_frame, (0.0, 0, True), self.rx, self.rxp)
         self._update = bind_trailing(receiver_update, (0.0,), self.rx, self.rxp)
 
-    def reset(self) -> None:
-        self.rx[:] = receiver_state()
-
     @property
     def state(self) -> LinkState:
         return LinkState(int(self.rx[RX_STATE]))

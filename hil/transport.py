@@ -427,10 +427,6 @@ class Port:
                                       timestamp=timestamp))
         self.tx_frames += 1
 
-    def send_message(self, msg: can.Message) -> None:
-        self.bus.send(msg)
-        self.tx_frames += 1
-
     def _drain(self, timeout: float) -> bool:
         msg = self.bus.recv(timeout=timeout)
         if msg is None:
