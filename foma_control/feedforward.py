@@ -227,7 +227,7 @@ def _gram_factor(g, scales, nv, params) -> tuple[np.ndarray, bool]:
 
 
 def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, base_step_s: float,
-                     ticks_per_period: int, loads: np.ndarray, shot_times_s: np.ndarray,
+                     ticks_per_period: int, loads: np.ndarray, shot_times_s: np.ndarray, *,
                      params: FeedforwardParams, angle_limit_rad: float, wheel_error_used: bool) -> FeedforwardPlan:
     """Plan the profile; ``loads`` holds the disturbance inputs of ``model`` (columns after the
     first input) on the base grid ``k * base_step_s``, ``k = 0..n-1``; the FOMA ticks are every

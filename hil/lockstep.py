@@ -27,6 +27,7 @@ def run_lockstep(
     rig_port: Port,
     command_rad: Callable[[int], float] | np.ndarray,
     n_ticks: int,
+    *,
     faults: FaultInjector | None = None,
     rig: RigEmulator | None = None,
     host: HostLink | None = None,

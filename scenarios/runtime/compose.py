@@ -227,9 +227,9 @@ def _feedforward(
         res.foma_ticks,
         np.column_stack(cols),
         res.shot_times_s,
-        res.foma.feedforward,
-        res.foma.limits.angle_rad,
-        wheel_used,
+        params=res.foma.feedforward,
+        angle_limit_rad=res.foma.limits.angle_rad,
+        wheel_error_used=wheel_used,
     )
     ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
     info["feedforward_plan"] = {
