@@ -221,17 +221,9 @@ def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
     return tuple(out)
 
 
-def resolve(sc: Scenario, source_path: Path) -> Resolved:
-    """Load every preset the scenario names and convert it to SI; errors are :class:`ParameterError`."""
-    from steering.parameters import load_plant_preset
-    from steering.tracking_config import load_control_preset
-
+def _road(sc: Scenario, veh, n_ticks: int) -> tuple[list[int], list[float]]:
+    """Start tick and road-friction scale of each road segment (the first starts at tick 0)."""
     h = sc.base_step_s
-    n_ticks = positive_multiple("duration_s", sc.duration_s, h, "base_step_s")
-    base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
-    veh = vehicle.with_options(base, **dict(sc.vehicle.overrides)) if sc.vehicle.overrides else base
-    if sc.road.friction_scale is not None:
-        veh = vehicle.with_options(veh, **{"tyre.road_friction_scale": sc.road.friction_scale})
     f_ticks = [0]
     f_vals = [veh.tyre.road_friction_scale]
     for i, change in enumerate(sc.road.changes):
@@ -245,8 +237,12 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         else:
             f_ticks.append(k)
             f_vals.append(change.friction_scale)
+    return f_ticks, f_vals
 
-    gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
+
+def _shot_times(sc: Scenario, gun, n_ticks: int) -> np.ndarray:
+    """Every round's time [s], on base ticks, sorted; refused when two share a tick or one is past the end."""
+    h = sc.base_step_s
     times = []
     for i, ev in enumerate(sc.firing.events):
         k0 = whole_multiple(f"firing.events.{i}.time_s", ev.time_s, h, "base_step_s")
@@ -260,17 +256,51 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         times.extend(ticks.tolist())
     if len(set(times)) != len(times):
         raise ParameterError("firing.events: two rounds fall on the same base tick")
-    shot_times = np.sort(np.array(times, dtype=np.int64)) * h
+    return np.sort(np.array(times, dtype=np.int64)) * h
+
+
+def _recoil(sc: Scenario, source_path: Path, gun, shot_times: np.ndarray):
+    """The recoil force model the scenario names, in compiled form."""
     if sc.firing.recoil_model == "pulse":
-        recoil = firing.pulse_recoil(gun, shot_times_s=shot_times)
-    elif sc.firing.recoil_model == "mechanism":
+        return firing.pulse_recoil(gun, shot_times_s=shot_times)
+    if sc.firing.recoil_model == "mechanism":
         tt, ff = _mechanism(sc.firing.gun)
-        recoil = firing.table_recoil(tt, ff, shot_times)
-    else:
-        table = Path(sc.firing.table_file)
-        if not table.is_absolute():
-            table = source_path.parent / table
-        recoil = firing.load_measured_recoil(table, shot_times)
+        return firing.table_recoil(tt, ff, shot_times)
+    table = Path(sc.firing.table_file)
+    if not table.is_absolute():
+        table = source_path.parent / table
+    return firing.load_measured_recoil(table, shot_times)
+
+
+def _check_substeps(sc: Scenario, plant, veh) -> None:
+    """The plant's RK4 sub-step within its stability bound at the scenario's load (:mod:`steering.numerics`)."""
+    h = sc.base_step_s
+    bound = plant_substep_bound(plant, aligning_stiffness_of(veh, km_h(sc.speed_km_h), sc.actuator.aligning_moment))
+    if h / sc.actuator.substeps > bound["max_substep_s"] * (1 + MULTIPLE_RTOL):
+        raise ParameterError(
+            f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the plant's stable "
+            f"RK4 sub-step {bound['max_substep_s']:.3g} s "
+            f"({bound['safety_factor']:g} x {bound['rk4_stability_limit']:g} / "
+            f"{bound['max_abs_eigenvalue_per_s']:.4g} rad/s, its fastest mode); use at least "
+            f"{2 * math.ceil(h / bound['max_substep_s'] / 2)} sub-steps"
+        )
+
+
+def resolve(sc: Scenario, source_path: Path) -> Resolved:
+    """Load every preset the scenario names and convert it to SI; errors are :class:`ParameterError`."""
+    from steering.parameters import load_plant_preset
+    from steering.tracking_config import load_control_preset
+
+    h = sc.base_step_s
+    n_ticks = positive_multiple("duration_s", sc.duration_s, h, "base_step_s")
+    base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
+    veh = vehicle.with_options(base, **dict(sc.vehicle.overrides)) if sc.vehicle.overrides else base
+    if sc.road.friction_scale is not None:
+        veh = vehicle.with_options(veh, **{"tyre.road_friction_scale": sc.road.friction_scale})
+    f_ticks, f_vals = _road(sc, veh, n_ticks)
+    gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
+    shot_times = _shot_times(sc, gun, n_ticks)
+    recoil = _recoil(sc, source_path, gun, shot_times)
     turret, turret_si = _turret(sc)
 
     plant, psources = load_plant_preset(sc.actuator.plant_preset)
@@ -291,15 +321,7 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         f"actuator control preset {sc.actuator.control_preset!r} sample_time_s", cascade.sample_time_s, h, "base_step_s"
     )
     delay_ticks = whole_multiple("driver.reaction_delay_s", driver.reaction_delay_s, driver.period_s, "driver.period_s")
-    bound = plant_substep_bound(plant, aligning_stiffness_of(veh, km_h(sc.speed_km_h), sc.actuator.aligning_moment))
-    if h / sc.actuator.substeps > bound["max_substep_s"] * (1 + MULTIPLE_RTOL):
-        raise ParameterError(
-            f"actuator.substeps: base_step_s/substeps = {h / sc.actuator.substeps:g} s exceeds the plant's stable "
-            f"RK4 sub-step {bound['max_substep_s']:.3g} s "
-            f"({bound['safety_factor']:g} x {bound['rk4_stability_limit']:g} / "
-            f"{bound['max_abs_eigenvalue_per_s']:.4g} rad/s, its fastest mode); use at least "
-            f"{2 * math.ceil(h / bound['max_substep_s'] / 2)} sub-steps"
-        )
+    _check_substeps(sc, plant, veh)
 
     m = sc.manoeuvre
     man = m.model_dump(mode="json")
@@ -313,39 +335,15 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
         "lateral_velocity_m_s": sc.sensors.lateral_velocity_noise_m_s,
         "position_m": sc.sensors.position_noise_m,
     }
+    sources = {"vehicle": vsources, "gun": gsources, "plant": psources, "cascade": csources, "driver": dsources,
+               "foma": fsources}
     return Resolved(
-        scenario=sc,
-        source_path=source_path,
-        vehicle=veh,
-        sources={
-            "vehicle": vsources,
-            "gun": gsources,
-            "plant": psources,
-            "cascade": csources,
-            "driver": dsources,
-            "foma": fsources,
-        },
-        speed_m_s=km_h(sc.speed_km_h),
-        friction_ticks=np.array(f_ticks, dtype=np.int64),
-        friction_scales=np.array(f_vals, dtype=np.float64),
-        gun=gun,
-        recoil=recoil,
-        shot_times_s=shot_times,
-        turret=turret,
-        turret_si=turret_si,
-        manoeuvre_si=man,
-        plant=plant,
-        cascade=cascade,
-        driver=driver,
-        foma=foma,
-        sensor_noise_si=noise,
-        variants=_variants(sc, foma),
-        base_step_s=h,
-        n_ticks=n_ticks,
-        driver_ticks=driver_ticks,
-        foma_ticks=foma_ticks,
-        cascade_ticks=cascade_ticks,
-        reaction_delay_driver_ticks=delay_ticks,
+        scenario=sc, source_path=source_path, vehicle=veh, sources=sources, speed_m_s=km_h(sc.speed_km_h),
+        friction_ticks=np.array(f_ticks, dtype=np.int64), friction_scales=np.array(f_vals, dtype=np.float64),
+        gun=gun, recoil=recoil, shot_times_s=shot_times, turret=turret, turret_si=turret_si, manoeuvre_si=man,
+        plant=plant, cascade=cascade, driver=driver, foma=foma, sensor_noise_si=noise,
+        variants=_variants(sc, foma), base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
+        foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,
         settling_band_rad_s=deg(sc.metrics.yaw_rate_settling_band_deg_s),
     )
 
