@@ -44,8 +44,8 @@ from steering.metrics import step_metrics
 
 #: commanded road-wheel steps of the step-response table [rad] (0.5, 1, 2, 4 deg)
 STEP_SIZES_RAD = tuple(math.radians(d) for d in (0.5, 1.0, 2.0, 4.0))
-#: window of each step response [s]: the loaded 4 deg step settles within 2 % in about 2 s on the 8x8
-STEP_WINDOW_S = 4.0
+#: window of each step response [s]: the loaded 4 deg step settles within 2 % in 4.1 s on the 8x8
+STEP_WINDOW_S = 6.0
 #: settling band, fraction of the step
 SETTLING_FRACTION = 0.02
 #: large step for the slew rate [rad] (10 deg; the angle limit when that is larger)
@@ -126,11 +126,18 @@ def _run(ref, moment, k_al, p, c, n_substeps, relaxation_s: float = 0.0) -> tupl
                            float(k_al), p, c, P.neutral_state(p), int(n_substeps), lag)
 
 
+def step_response(step_rad: float, k_al: float, p, c, n_substeps: int,
+                  window_s: float = STEP_WINDOW_S) -> tuple[np.ndarray, np.ndarray]:
+    """(road-wheel angle [rad], voltage [V]) per tick of a step of ``step_rad`` at t = 0 against ``-K_al * delta``."""
+    n = int(round(window_s / c.sample_time_s))
+    return _run(np.full(n, step_rad), np.zeros(n), k_al, p, c, n_substeps)
+
+
 def step_figures(step_rad: float, k_al: float, p, c, n_substeps: int, window_s: float = STEP_WINDOW_S) -> StepFigures:
     """Figures of a loaded step of ``step_rad`` at t = 0 (``k_al`` [N m/rad], 0: unloaded)."""
     dt = c.sample_time_s
-    n = int(round(window_s / dt))
-    wheel, volt = _run(np.full(n, step_rad), np.zeros(n), k_al, p, c, n_substeps)
+    wheel, volt = step_response(step_rad, k_al, p, c, n_substeps, window_s)
+    n = wheel.size
     t = np.arange(n) * dt
     m = step_metrics(t, wheel, 0.0, 0.0, step_rad)
     progress = wheel / step_rad

@@ -67,6 +67,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return cmd_show(args.scenario)
 
 
+def _cmd_actuator(args: argparse.Namespace) -> int:
+    from scenarios.apps.actuator import cmd_actuator
+
+    return cmd_actuator(args.scenario, args.out)
+
+
 def _add_scenario_commands(sub) -> None:
     run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
     run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
@@ -83,6 +89,12 @@ def _add_scenario_commands(sub) -> None:
     show = sub.add_parser("show", help="print a scenario with every preset resolved (SI units)")
     show.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
     show.set_defaults(func=_cmd_show)
+    act = sub.add_parser("actuator", help="the scenario's SIL actuator against its vehicle's aligning stiffness: "
+                                          "steps, slew, bandwidth, compliance, deflection under the shot")
+    act.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
+    act.add_argument("--out", default=None, metavar="DIR",
+                     help="output folder for actuator.json and actuator.png (default: out/<scenario name>_actuator)")
+    act.set_defaults(func=_cmd_actuator)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:

@@ -189,6 +189,15 @@ def format_acceptance(acc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def format_capability_line(cap: dict[str, Any]) -> str:
+    """One line of the SIL actuator's loaded capability (:func:`scenarios.runtime.capability.capability_summary`)."""
+    rise, t63 = cap["step_1deg_rise_time_10_90_s"], cap["step_1deg_time_to_63pct_s"]
+    return (f"SIL actuator, loaded: slew {math.degrees(cap['slew_rate_loaded_rad_s']):.2f} deg/s, 1 deg step rise "
+            f"{'n/a' if rise is None else f'{rise * 1e3:.0f} ms'} (63 % at "
+            f"{'n/a' if t63 is None else f'{t63 * 1e3:.0f} ms'}), deflection under the shot "
+            f"{math.degrees(cap['shot_deflection_rad']):.2f} deg (foma actuator: the full figures)")
+
+
 # --- sub-commands ---------------------------------------------------------------------------------
 
 def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False) -> int:
@@ -202,6 +211,14 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     shim = run.checks["shimmy"]
     if not shim["stable"]:
         print(f"foma run: warning: {shim['message']}", file=sys.stderr)
+    capability = None
+    if any(v.actuator == "sil" for v in res.variants):
+        from scenarios.runtime.capability import capability_summary, capability_warnings
+
+        capability = capability_summary(res)
+        run.checks["actuator_capability"] = capability
+        for line in capability_warnings(capability):
+            print(f"foma run: warning: {line}", file=sys.stderr)
     out_dir = Path(out) if out else Path("out") / res.scenario.name
     target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
     sc = res.scenario
@@ -209,6 +226,8 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
           f"{len(res.shot_times_s)} round(s) of {res.gun.name} from {res.shot_times_s[0]:g} s, "
           f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms")
     print(format_table(run))
+    if capability is not None:
+        print(format_capability_line(capability))
     acc = acceptance(run)
     if acc:
         print(format_acceptance(acc))
