@@ -12,9 +12,9 @@ stiffness at the scenario speed (:func:`steering.numerics.aligning_stiffness_of`
 - slew rate: peak road-wheel rate of a large step (:data:`SLEW_STEP_RAD` or the angle limit if larger),
   loaded and unloaded; the largest angle that step reaches in :data:`SLEW_WINDOW_S`;
 - small-signal frequency response: the fundamental of the response to sine commands of
-  :data:`SINE_AMPLITUDE_RAD` (:func:`steering.metrics.fundamental`) and the linear closed loop
-  (:func:`linear_closed_loop`: the plant's Jacobian at rest with the spring closed around the road wheel,
-  zero-order hold at the cascade period, the cascade's exact linear form); their -3 dB frequencies;
+  :data:`SINE_AMPLITUDE_RAD` (:func:`fundamental_with_drift`) and the linear closed loop
+  (:func:`linear_closed_loop`: the plant's Jacobian at rest, voltage and spring moment held over the
+  tick, the cascade's exact linear form); their -3 dB frequencies;
 - static compliance: road-wheel angle per aligning moment with the steering column held
   (:func:`static_compliance`);
 - deflection under an external moment history with zero command (:func:`moment_deflection`).
@@ -56,8 +56,9 @@ SLEW_WINDOW_S = 4.0
 SINE_AMPLITUDE_RAD = math.radians(0.1)
 #: sine frequencies [Hz]
 SINE_FREQUENCIES_HZ = (0.2, 0.5, 1.0, 2.0, 3.0, 5.0)
-#: time before the fundamental is measured [s]: the slowest closed-loop transient has decayed
-SINE_SETTLE_S = 3.0
+#: time before the fundamental is measured [s]: the 0.64 s closed-loop mode of the 8x8 flagship has
+#: decayed to e^-9 (at 3 s it leaves 1e-3 in the gain)
+SINE_SETTLE_S = 6.0
 #: whole periods measured after the settling time
 SINE_PERIODS = 3
 #: gain of the -3 dB point
@@ -167,9 +168,10 @@ def fundamental_with_drift(time_s: np.ndarray, signal: np.ndarray, freq_hz: floa
     """Complex amplitude of the ``freq_hz`` component, fitted with an offset and a linear drift.
 
     Least squares on (sin, cos, 1, t). The cascade's inner integrator gives the closed loop a pole
-    of about 100 s (8x8 flagship): its start-up transient is a slow drift over the window that a
-    plain Fourier projection (:func:`steering.metrics.fundamental`) folds into the fundamental
-    (1 % at 0.5 Hz); fitted as a line it leaves (window / 100 s)^2.
+    of about 100 s (8x8 flagship): its start-up transient is a slow drift over the window, which a
+    plain projection over whole periods (:func:`steering.metrics.fundamental`) partly folds into the
+    fundamental. On the linear closed loop after 6 s: within 9e-6 of its frequency response at
+    0.2-5 Hz (the projection: 2e-5).
     """
     w = 2.0 * math.pi * freq_hz * time_s
     tc = time_s - time_s.mean()
