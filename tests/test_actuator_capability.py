@@ -10,7 +10,7 @@ import pytest
 
 from foma_control.actuator_model import loaded_step_response
 from scenarios.apps import cli
-from scenarios.runtime.capability import actuator_numerics
+from scenarios.runtime.capability import actuator_numerics, capability_warnings
 from scenarios.runtime.resolve import load_resolved
 from steering import capability as C
 from steering import plant as P
@@ -144,3 +144,13 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("foma actuator: error:")
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_foma_run_warns_only_for_limits_beyond_the_actuator():
+    base = {"slew_rate_loaded_rad_s": 0.08, "slew_reached_loaded_rad": 0.08, "rate_limit_rad_s": 0.08,
+            "angle_limit_rad": 0.07}
+    assert capability_warnings(base) == []
+    fast = capability_warnings({**base, "rate_limit_rad_s": 0.35})
+    assert len(fast) == 1 and "limits.rate_rad_s = 20.1 deg/s" in fast[0]
+    wide = capability_warnings({**base, "angle_limit_rad": 0.1})
+    assert len(wide) == 1 and "limits.angle_rad" in wide[0]
