@@ -99,7 +99,9 @@ def loaded_response(ref_rad, moment_nm, aligning_stiffness_nm_per_rad, p, c, x0,
 
 @dataclass(frozen=True)
 class StepFigures:
-    """One loaded step response (times from the step, at tick resolution)."""
+    """One loaded step response: times [s] from the step at tick resolution (None: not reached in the
+    window), overshoot in % of the step, ``rail_share`` the fraction of the window's ticks with the
+    voltage at the limit, ``peak_rate_rad_s`` the largest tick-to-tick road-wheel rate."""
 
     step_rad: float
     rise_time_10_90_s: float | None

@@ -154,3 +154,21 @@ def test_foma_run_warns_only_for_limits_beyond_the_actuator():
     assert len(fast) == 1 and "limits.rate_rad_s = 20.1 deg/s" in fast[0]
     wide = capability_warnings({**base, "angle_limit_rad": 0.1})
     assert len(wide) == 1 and "limits.angle_rad" in wide[0]
+
+
+def test_shot_deflection_agrees_with_the_coupled_loop(flagship):
+    """Against the full loop's driver_only run (nonlinear vehicle and tyres, relaxed aligning moment fed back):
+    the peak of wheel angle minus command in the 3 s after the shot. Tolerance 2 %: the capability's
+    vehicle is linear and its wheel's deflection does not move the vehicle (measured: 0.2 %)."""
+    from scenarios.runtime.capability import scenario_capability
+    from scenarios.runtime.columns import COL
+    from scenarios.runtime.compose import build_closed_loop, simulate
+
+    res = flagship[0]
+    variant = next(v for v in res.variants if v.name == "driver_only")
+    traces = simulate(build_closed_loop(res, variant, {}))
+    t = traces[:, COL["time_s"]]
+    shot = float(res.shot_times_s[0])
+    window = (t >= shot) & (t <= shot + 3.0)
+    error = traces[window, COL["wheel_angle_rad"]] - traces[window, COL["wheel_angle_cmd_rad"]]
+    assert scenario_capability(res).shot_deflection_rad == pytest.approx(float(np.abs(error).max()), rel=0.02)
