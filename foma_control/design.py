@@ -5,7 +5,7 @@ Every feedback design is a discrete linear controller at the FOMA period, held a
 correction (rad). The same matrices run in the compiled loop (:mod:`foma_control.runtime`), in the
 feedforward planner and in the python-control oracle of the tests: one definition of each controller.
 
-Errors are actual minus intended motion (:mod:`foma_control.reference`): lateral velocity, yaw rate,
+Errors are actual minus intended motion (:mod:`foma_control.runtime`, the reference model): lateral velocity, yaw rate,
 heading, lateral offset from the intended path (in the intended path's frame) and the road-wheel
 angle minus the reference model's actuator angle. A positive error (vehicle left of / turning left
 of the intention) asks for a negative (rightward) correction.

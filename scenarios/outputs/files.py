@@ -36,7 +36,7 @@ def _clean(obj: Any) -> Any:
 
 
 def write_trace_csv(path: Path, traces: np.ndarray) -> None:
-    """The CSV columns of :data:`scenarios.runtime.loop.TRACE_COLUMNS` (the first columns of ``traces``)."""
+    """The CSV columns of :data:`scenarios.runtime.columns.TRACE_COLUMNS` (the first columns of ``traces``)."""
     data = traces[:, : len(TRACE_COLUMNS)]
     with path.open("w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(TRACE_COLUMNS) + "\n")
