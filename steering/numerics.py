@@ -15,7 +15,7 @@ magnitude wins:
   dampers there (slope C/v_s), so this is the stiffest point of the friction model;
 - **loaded**: the same plus the tyres' aligning moment reflected to the road wheel as a stiffness,
   ``M = -C_al delta`` (``C_al`` from the linear vehicle at the scenario's speed,
-  :func:`aligning_stiffness`), the quasi-static limit of the relaxed moment (relaxation only lags it).
+  :func:`aligning_stiffness_of`), the quasi-static limit of the relaxed moment (relaxation only lags it).
 
 The safety factor leaves 25 % for the nonlinear terms (orifice flow, friction bands) that the
 linearisation at these two points does not see. Paper plant, 8x8 at 40 km/h: fastest mode

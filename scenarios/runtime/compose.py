@@ -369,7 +369,7 @@ def build_closed_loop(
 
 
 def simulate(closed: ClosedLoop) -> np.ndarray:
-    """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.runtime.loop.ALL_COLUMNS`)."""
+    """Run the closed loop; returns the traces (``n_ticks + 1`` rows, :data:`scenarios.runtime.columns.ALL_COLUMNS`)."""
     traces = np.empty((closed.n_ticks + 1, N_COLUMNS))
     L.run_loop(closed.loop, traces)
     return traces

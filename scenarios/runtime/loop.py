@@ -97,7 +97,6 @@ C_Y_REF_M = COL["y_ref_m"]
 C_LATERAL_VELOCITY_REF_M_S = COL["lateral_velocity_ref_m_s"]
 C_ALIGNING_MOMENT_NM = COL["aligning_moment_nm"]
 C_FOMA_CORRECTION_RAW_RAD = COL["foma_correction_raw_rad"]
-#: column index of each trace column by name (compile-time constants of the loop)
 
 # noise columns
 NOISE_YAW_RATE = 0
@@ -367,7 +366,8 @@ def vehicle_rk4_rest(t, h, delta_mid, delta_end, recoil, turret, p, ws):
 
 @njit
 def run_loop(loop, traces):
-    """Run ``loop`` (:class:`LoopArgs`); fills ``traces`` (``n_ticks + 1`` rows, :data:`ALL_COLUMNS`).
+    """Run ``loop`` (:class:`LoopArgs`); fills ``traces`` (``n_ticks + 1`` rows, ``ALL_COLUMNS`` of
+    :mod:`scenarios.runtime.columns`).
 
     See the module docstring for the step order (one :func:`loop_tick` per tick). Returns the
     final vehicle state. ``ACTUATOR_RIG`` is not run here: its ticks are driven by the HIL host
