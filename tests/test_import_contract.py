@@ -9,8 +9,11 @@ Layers, lowest first; a module may import its own layer and the layers below it,
 7. ``scenarios.outputs``: run files, run folders, Rerun recordings, report;
 8. ``scenarios.apps``: the command line and its commands.
 
-Imports inside a function count as well (a lazy import is still a dependency). Module-level
-imports must also form no cycle.
+Imports inside a function count as well (a lazy import is still a dependency). The imports run at
+import time (module body, ``if``/``try`` blocks, class bodies; not ``if TYPE_CHECKING:``) must also
+form no cycle. Relative and dynamic imports (``importlib.import_module``, ``__import__``) are refused,
+since this reading and the numba cache key's would not see them; installed modules import nothing of
+``studies`` or ``tests``.
 """
 
 from __future__ import annotations
@@ -47,10 +50,32 @@ def layer_of(module: str) -> int | None:
     return best
 
 
+def _is_type_checking(node: ast.AST) -> bool:
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and (
+        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
+        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+    )
+
+
+def module_level_nodes(tree: ast.Module) -> list[ast.AST]:
+    """The statements run at import time: the module body, into ``if``/``try``/``with`` blocks and class
+    bodies, not into functions nor ``if TYPE_CHECKING:`` blocks."""
+    found: list[ast.AST] = []
+    todo: list[ast.AST] = list(tree.body)
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)) or _is_type_checking(node):
+            continue
+        found.append(node)
+        todo.extend(ast.iter_child_nodes(node))
+    return found
+
+
 def imports_of(path: Path, modules: dict[str, Path], top_level_only: bool = False) -> set[str]:
     """Project modules that ``path`` imports (``from a.b import c`` names a.b.c when that is a module)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    nodes = module_level_nodes(tree) if top_level_only else list(ast.walk(tree))
     found: set[str] = set()
     for node in nodes:
         names: list[str] = []
@@ -120,6 +145,36 @@ def test_no_import_cycles():
     assert not cycles, f"import cycles: {cycles}"
 
 
+DYNAMIC_IMPORTS = {"import_module", "__import__"}
+
+
+def test_every_import_is_static_and_absolute():
+    """The contract (and the cache key's scan) read absolute import statements only: a relative import or
+    a dynamic one (``importlib.import_module``, ``__import__``) would escape them."""
+    found = []
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                found.append(f"{module}:{node.lineno}: relative import")
+            elif isinstance(node, ast.Call):
+                f = node.func
+                name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+                if name in DYNAMIC_IMPORTS:
+                    found.append(f"{module}:{node.lineno}: {name}()")
+    assert not found, found
+
+
+def test_installed_packages_import_no_studies_or_tests():
+    """``studies`` and ``tests`` are not installed (pyproject's package list): no installed module imports them."""
+    found = []
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            found += [f"{module}:{node.lineno}: {n}" for n in names if n.split(".")[0] in ("studies", "tests")]
+    assert not found, found
+
+
 def test_the_contract_sees_a_violation(tmp_path):
     """The checker itself: an upward import in a foundation module is found."""
     fake = {"scenarios.core.a": tmp_path / "a.py", "scenarios.apps.b": tmp_path / "b.py"}
@@ -127,6 +182,8 @@ def test_the_contract_sees_a_violation(tmp_path):
     deps = imports_of(fake["scenarios.core.a"], fake)
     assert deps == {"scenarios.apps.b"}
     assert layer_of("scenarios.apps.b") > layer_of("scenarios.core.a")
+    fake["scenarios.core.a"].write_text("try:\n    import scenarios.apps.b as b\nexcept ImportError:\n    b = None\n")
+    assert imports_of(fake["scenarios.core.a"], fake, top_level_only=True) == {"scenarios.apps.b"}
 
 
 def test_the_cache_key_covers_every_module_compiled_code_depends_on():
