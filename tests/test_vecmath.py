@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from scenarios.core import vecmath
-from scenarios.core.jit import source_digest
+from scenarios.core.jit import compiled_digest
 from scenarios.core.vecmath import exp4, log1p4, tanh4
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -74,7 +74,7 @@ def backend_outputs(path: str) -> None:
         u = np.array([rng.normal(0.0, 12.0), 0.0, rng.normal(0.0, 2.0), rng.normal(0.0, 50.0), 0.0])
         dx.append(SP.derivatives(0.0, x, u, p))
     lanes = {name: _lanes(function)(xs) for name, (function, _, xs, _) in zip(IDS, CASES, strict=True)}
-    np.savez(path, backend=vecmath.backend(), digest=source_digest(), plant=np.array(dx), **lanes)
+    np.savez(path, backend=vecmath.backend(), digest=compiled_digest(), plant=np.array(dx), **lanes)
 
 
 def _outputs_in_subprocess(tmp_path: Path, name: str, env_extra: dict[str, str]) -> dict[str, np.ndarray]:
@@ -100,7 +100,7 @@ def test_forcing_the_scalar_backend_gives_libm_bit_for_bit_and_its_own_cache(sca
         scalar = {"tanh": math.tanh, "exp": math.exp, "log1p": math.log1p}[name]
         np.testing.assert_array_equal(scalar_backend[name], [scalar(x) for x in xs])
     if vecmath.backend() == "libmvec":
-        assert str(scalar_backend["digest"]) != source_digest()
+        assert str(scalar_backend["digest"]) != compiled_digest()
 
 
 @pytest.mark.skipif(vecmath.backend() != "libmvec", reason="libmvec (glibc >= 2.35, AVX2) not available here")

@@ -16,7 +16,7 @@ features (``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` unset: the caller must p
 one ymm register, which needs AVX code) and the JIT is on; ``libm`` forces the scalar lanes;
 ``libmvec`` requires the vector calls (a :class:`~scenarios.core.parameters.ParameterError` naming what is
 missing); any other value is refused. The choice is part of the numba cache key
-(:func:`scenarios.core.jit.source_digest`), since cached machine code embeds it.
+(:func:`scenarios.core.jit.compiled_digest`), since cached machine code embeds it.
 """
 
 from __future__ import annotations
