@@ -42,7 +42,8 @@ def rk4_amplification(z: np.ndarray) -> np.ndarray:
 
 
 def aligning_stiffness_of(vehicle_params, speed_m_s: float, aligning_moment: str) -> float:
-    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running (as in compose)."""
+    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running (``aligning_moment``: the scenario's
+    ``actuator.aligning_moment``, ``whole_steering`` or ``per_wheel``)."""
     import vehicle
 
     lin = vehicle.linearize(vehicle_params, speed_m_s)

@@ -34,6 +34,7 @@ from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.runtime.resolve import Resolved, VariantDef
 from steering import plant as SP
+from steering.numerics import aligning_stiffness_of
 from vehicle import model as VM
 
 #: extra path beyond the distance the vehicle covers (m): preview distance plus margin
@@ -73,13 +74,7 @@ def loads_on_grid(times, headings, recoil, turret):
 
 def aligning_stiffness(res: Resolved) -> float:
     """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running, as configured."""
-    lin = vehicle.linearize(res.vehicle, res.speed_m_s)
-    name = (
-        "aligning_moment_nm"
-        if res.scenario.actuator.aligning_moment == "whole_steering"
-        else "aligning_moment_per_wheel_nm"
-    )
-    return float(-lin.D[list(lin.output_labels).index(name), 0])
+    return aligning_stiffness_of(res.vehicle, res.speed_m_s, res.scenario.actuator.aligning_moment)
 
 
 def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float, dict[str, Any]]:
