@@ -202,3 +202,22 @@ def test_the_cache_key_covers_every_module_compiled_code_depends_on():
     got = {module_name(p) for p in jit.compiled_sources()}
     assert got == want
     assert not any(m.startswith(("scenarios.apps", "scenarios.outputs")) for m in got)
+
+
+def test_the_cache_key_scan_finds_every_compiled_function():
+    """The scan's notion of a module with compiled code (:data:`scenarios.core.jit._COMPILED`) against the
+    imported modules: every module that defines a numba dispatcher is one the scan names."""
+    import importlib
+
+    from numba.core.dispatcher import Dispatcher
+
+    from scenarios.core import jit
+
+    scanned = {m for m, p in MODULES.items() if jit._COMPILED.search(p.read_text(encoding="utf-8"))}
+    defining = set()
+    for name in MODULES:
+        values = vars(importlib.import_module(name)).values()
+        if any(isinstance(v, Dispatcher) and getattr(v, "__module__", None) == name for v in values):
+            defining.add(name)
+    assert defining, "no compiled function found: the check reads nothing"
+    assert defining <= scanned, f"compiled code the cache key's scan misses: {sorted(defining - scanned)}"
