@@ -2,7 +2,7 @@
 
 Two benches (:data:`EMULATED_RIGS`):
 
-- ``emulated`` (default): the emulated rig of issue 6, with the rig's imperfections. Plant: the
+- ``emulated`` (default): the emulated rig with its imperfections. Plant: the
   scenario's steering plant (``actuator.plant_preset`` with its ``plant_overrides``, so the steering
   damper of the bundled scenarios is on the rig too) with the overrides of the rig preset named in
   ``hil/presets/emulated_demo.yaml`` (``steering/presets/rig_demo_rig.yaml``: 0.01 rad gear

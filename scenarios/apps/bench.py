@@ -30,7 +30,7 @@ What it measures (printed, and written as JSON with ``--json FILE``):
   rig step, encode, send) and the whole cycle; p50/p99/max on the wall clock and in thread CPU time
   (``time.thread_time_ns``: without the time other processes hold the core on a shared machine);
 - **sweep throughput**: an azimuth sweep of ``THROUGHPUT_RUNS`` ten-second ``foma_ff`` runs of the
-  flagship (the issue's 1 000; ``--smoke``: 4 one-second runs) through :func:`scenarios.apps.sweep.run_sweep`
+  flagship (1 000; ``--smoke``: 4 one-second runs) through :func:`scenarios.apps.sweep.run_sweep`
   with the local executor, runs per second including the workers' start-up and per-run builds.
 
 The paced 1 kHz figures (lateness, overruns) are those of ``foma hil`` itself (``hil/NOTES.md``). The
@@ -63,7 +63,7 @@ SMOKE_OVERRIDES = {"duration_s": 1.0, "firing.events.0.time_s": 0.5}
 SMOKE_RADAU_WINDOW_S = 0.1
 #: rounds of the per-variant timing (about 0.3 s each on the flagship)
 REPEATS = 15
-#: runs of the full-mode throughput sweep: the issue's figure (1 000 ten-second runs in 60 s)
+#: runs of the full-mode throughput sweep: the acceptance figure (1 000 ten-second runs in 60 s)
 THROUGHPUT_RUNS = 1000
 #: python-control window after the shot (s); --smoke: SMOKE_NLSYS_WINDOW_S from time zero
 NLSYS_AFTER_SHOT_S = 0.5
