@@ -41,7 +41,7 @@ BENCHES = {"emulated": (0.10, 0.10), "emulated-ideal": (0.01, 0.01)}
 
 @pytest.mark.parametrize("rig", sorted(BENCHES))
 def test_demo_hil_matches_sil_and_keeps_the_foma_improvement(tmp_path, rig):
-    """Acceptance of issue 6 on the emulated rig (lock-step, the whole 6 s demo)."""
+    """HIL acceptance on the emulated rig (lock-step, the whole 6 s demo)."""
     rms_bound, pp_bound = BENCHES[rig]
     out = tmp_path / "run"
     assert main(["hil", DEMO, "--bus", f"virtual:hil-accept-{rig}", "--rig", rig, "--lockstep", "--out", str(out),
