@@ -221,3 +221,21 @@ def test_the_cache_key_scan_finds_every_compiled_function():
             defining.add(name)
     assert defining, "no compiled function found: the check reads nothing"
     assert defining <= scanned, f"compiled code the cache key's scan misses: {sorted(defining - scanned)}"
+
+
+def test_the_cache_key_scan_reads_imports_as_the_ast_does(tmp_path):
+    """The scan's import reading (:func:`scenarios.core.jit._imported_modules`) on the forms ruff writes."""
+    from scenarios.core import jit
+
+    text = (
+        "from steering import (\n    actuator,  # the tick\n    plant as P,\n)\n"
+        "import vehicle.model as VM, firing.loadpath\n"
+        "from foma_control.runtime import (\n    wrap,\n)\n"
+        "def f():\n    from hil import codec\n"
+    )
+    path = tmp_path / "m.py"
+    path.write_text(text)
+    want = imports_of(path, MODULES)
+    assert want == {"steering.actuator", "steering.plant", "vehicle.model", "firing.loadpath", "foma_control.runtime",
+                    "hil.codec"}
+    assert jit._imported_modules(text, MODULES) == want

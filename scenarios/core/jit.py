@@ -35,7 +35,8 @@ _ROOT = Path(__file__).resolve().parents[2]
 _PACKAGES = ("steering", "vehicle", "firing", "foma_control", "hil", "scenarios")
 #: a module holds compiled code when it decorates a function with one of these (or calls them)
 _COMPILED = re.compile(r"^\s*@(?:\w+\.)?(?:njit|kernel|intrinsic)\b|\b(?:njit|kernel)\(\w", re.M)
-_IMPORT = re.compile(r"^\s*(?:from\s+([\w.]+)\s+import\s+([\w, ()]+)|import\s+([\w.]+))", re.M)
+#: ``from a.b import c, d`` (also parenthesised over several lines) or ``import a.b, c``
+_IMPORT = re.compile(r"^\s*(?:from\s+([\w.]+)\s+import\s+(\([^)]*\)|[\w ,]+)|import\s+([\w., ]+))", re.M)
 
 
 def _project_files() -> dict[str, Path]:
@@ -50,15 +51,24 @@ def _project_files() -> dict[str, Path]:
     return files
 
 
+def _bare(name: str) -> str:
+    """``a.b`` of ``a.b as c``."""
+    return re.split(r"\s+as\s+", name.strip())[0]
+
+
 def _imported_modules(text: str, files: dict[str, Path]) -> set[str]:
     found = set()
     for m in _IMPORT.finditer(text):
-        base = m.group(1) or m.group(3)
-        names = (m.group(2) or "").strip(" ()").split(",")
-        subs = [f"{base}.{n.split(' as ')[0].strip()}" for n in names if n.strip()]
-        # ``from pkg import mod`` depends on pkg.mod; on pkg itself only for names that are not modules
-        needs_base = not subs or any(s not in files for s in subs)
-        for name in [s for s in subs if s in files] + ([base] if needs_base else []):
+        if m.group(3) is not None:
+            names = [_bare(n) for n in m.group(3).split(",") if n.strip()]
+        else:
+            base = m.group(1)
+            listed = re.sub(r"#[^\n]*", "", m.group(2)).strip(" ()\n")
+            subs = [f"{base}.{_bare(n)}" for n in listed.split(",") if n.strip()]
+            # ``from pkg import mod`` depends on pkg.mod; on pkg itself only for names that are not modules
+            needs_base = not subs or any(s not in files for s in subs)
+            names = [s for s in subs if s in files] + ([base] if needs_base else [])
+        for name in names:
             parts = name.split(".")
             for i in range(len(parts), 0, -1):
                 candidate = ".".join(parts[:i])
