@@ -15,7 +15,7 @@ magnitude wins:
   dampers there (slope C/v_s), so this is the stiffest point of the friction model;
 - **loaded**: the same plus the tyres' aligning moment reflected to the road wheel as a stiffness,
   ``M = -C_al delta`` (``C_al`` from the linear vehicle at the scenario's speed,
-  :func:`aligning_stiffness`), the quasi-static limit of the relaxed moment (relaxation only lags it).
+  :func:`aligning_stiffness_of`), the quasi-static limit of the relaxed moment (relaxation only lags it).
 
 The safety factor leaves 25 % for the nonlinear terms (orifice flow, friction bands) that the
 linearisation at these two points does not see. Paper plant, 8x8 at 40 km/h: fastest mode
@@ -42,7 +42,8 @@ def rk4_amplification(z: np.ndarray) -> np.ndarray:
 
 
 def aligning_stiffness_of(vehicle_params, speed_m_s: float, aligning_moment: str) -> float:
-    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running (as in compose)."""
+    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running (``aligning_moment``: the scenario's
+    ``actuator.aligning_moment``, ``whole_steering`` or ``per_wheel``)."""
     import vehicle
 
     lin = vehicle.linearize(vehicle_params, speed_m_s)
