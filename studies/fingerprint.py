@@ -43,8 +43,8 @@ def scenario_cases(names=None):
             yield f"run/{name}/{v.name}", v.traces
 
 
-def hil_cases():
-    """(key, traces) of the HIL host's kept traces in lock-step on the virtual bus."""
+def hil_cases(rigs=None):
+    """(key, traces) of the HIL host's kept traces in lock-step on the virtual bus (cases on ``rigs``, or all)."""
     from hil.config import load_link_preset
     from hil.faults import parse_fault
     from scenarios.apps.hil import VariantOptions, run_variant
@@ -55,6 +55,8 @@ def hil_cases():
     res = load_resolved(HIL_SCENARIO)
     ticks = round(HIL_DURATION_S / res.base_step_s)
     for i, (rig, faults, rig_faults) in enumerate(HIL_CASES):
+        if rigs is not None and rig not in rigs:
+            continue
         for v in res.variants:
             if v.actuator != "sil":
                 continue

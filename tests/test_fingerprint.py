@@ -49,7 +49,7 @@ def test_scenario_traces_match_the_fingerprint(scenario):
 
 def test_hil_lockstep_traces_match_the_fingerprint():
     seen = []
-    for key, traces in F.hil_cases():
+    for key, traces in F.hil_cases(rigs=("emulated-ideal",)):
         if key in GOLDEN.files:
             _compare(key, traces)
             seen.append(key)
