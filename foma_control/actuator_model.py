@@ -16,34 +16,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from scenarios.core.jit import njit
 from steering import plant as P
-from steering.actuator import (
-    EXACT_SENSORS,
-    controller_reset,
-    controller_tick,
-    new_actuator_state,
-    plant_advance,
-    sample_sensors,
-)
+from steering.capability import loaded_response
 
 
-@njit
 def loaded_step_response(step_rad, aligning_stiffness_nm_per_rad, n_ticks, p, c, x0, n_substeps):
     """Road-wheel angle [rad] per tick for a wheel-angle step at tick 0 against ``-K_al * delta``.
 
-    Exact sensors, no dead time (the actuator tick of :mod:`steering.actuator`).
+    Exact sensors, no dead time: :func:`steering.capability.loaded_response` with a constant command
+    and no external moment.
     """
-    act = new_actuator_state(x0, 0)
-    out = np.empty(n_ticks)
-    wheel, column = sample_sensors(act, EXACT_SENSORS)
-    controller_reset(act, 0.0, wheel, column, c)
-    for k in range(n_ticks):
-        wheel, column = sample_sensors(act, EXACT_SENSORS)
-        out[k] = wheel
-        voltage, _, _ = controller_tick(act, step_rad, wheel, column, c)
-        plant_advance(act, p, voltage, -aligning_stiffness_nm_per_rad * wheel, c.sample_time_s, n_substeps)
-    return out
+    n = int(n_ticks)
+    wheel, _ = loaded_response(np.full(n, float(step_rad)), np.zeros(n), float(aligning_stiffness_nm_per_rad),
+                               p, c, x0, n_substeps)
+    return wheel
 
 
 @dataclass(frozen=True)

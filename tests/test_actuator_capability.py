@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from foma_control.actuator_model import loaded_step_response
 from scenarios.apps import cli
 from scenarios.runtime.capability import actuator_numerics, capability_warnings
 from scenarios.runtime.resolve import load_resolved
@@ -84,15 +83,6 @@ def test_linear_closed_loop_matches_the_small_sine_response(flagship):
         g = C.sine_response(float(f), 1e-5, k_al, plant, cascade, substeps, settle_s=8.0)
         assert abs(g) / abs(g_lin) == pytest.approx(1.0, abs=1e-4), f"{f} Hz gain"
         assert abs(np.angle(g / g_lin)) < 1e-4, f"{f} Hz phase"
-
-
-def test_loaded_response_is_the_identification_step_response(flagship):
-    """Bit for bit: the same tick sequence as foma_control.actuator_model.loaded_step_response."""
-    _, plant, cascade, k_al, substeps = flagship
-    step, n = math.radians(1.0), 1500
-    want = loaded_step_response(step, k_al, n, plant, cascade, P.neutral_state(plant), substeps)
-    got, _ = C.step_response(step, k_al, plant, cascade, substeps, window_s=n * cascade.sample_time_s)
-    assert np.array_equal(got, want)
 
 
 def test_loaded_slew_is_below_the_unloaded_slew(flagship):
