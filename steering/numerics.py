@@ -41,14 +41,19 @@ def rk4_amplification(z: np.ndarray) -> np.ndarray:
     return np.abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24)
 
 
+def aligning_output(aligning_moment: str) -> str:
+    """The vehicle output that loads the actuator, by the scenario's ``actuator.aligning_moment``:
+    ``aligning_moment_nm`` for ``whole_steering``, ``aligning_moment_per_wheel_nm`` for ``per_wheel``."""
+    return "aligning_moment_nm" if aligning_moment == "whole_steering" else "aligning_moment_per_wheel_nm"
+
+
 def aligning_stiffness_of(vehicle_params, speed_m_s: float, aligning_moment: str) -> float:
     """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running (``aligning_moment``: the scenario's
     ``actuator.aligning_moment``, ``whole_steering`` or ``per_wheel``)."""
     import vehicle
 
     lin = vehicle.linearize(vehicle_params, speed_m_s)
-    name = "aligning_moment_nm" if aligning_moment == "whole_steering" else "aligning_moment_per_wheel_nm"
-    return float(-lin.D[list(lin.output_labels).index(name), 0])
+    return float(-lin.D[list(lin.output_labels).index(aligning_output(aligning_moment)), 0])
 
 
 def plant_eigenvalues(plant_numeric, aligning_stiffness_nm_per_rad: float = 0.0) -> np.ndarray:

@@ -17,10 +17,11 @@ import control
 import numpy as np
 
 import vehicle
-from scenarios.runtime.compose import PATH_MARGIN_M, _predicted_heading, aligning_stiffness, loads_on_grid
+from scenarios.runtime.compose import PATH_MARGIN_M, aligning_stiffness, recoil_inputs
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.resolve import Resolved
 from steering import capability as SC
+from steering.numerics import aligning_output
 
 #: the shot's moment is followed this long after the last round [s] (the vehicle's response to a
 #: shot has settled by then, as the feedforward's horizon assumes)
@@ -54,12 +55,9 @@ def shot_aligning_moment(res: Resolved) -> np.ndarray:
     n = int(math.ceil((float(res.shot_times_s[-1]) - t0 + SHOT_WINDOW_S) / h)) + 1
     times = t0 + np.arange(n) * h
     path = build_path(res.scenario.manoeuvre, res.speed_m_s * res.duration_s + PATH_MARGIN_M)
-    heading = _predicted_heading(res, path, lin, times)
-    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
-    inputs = [np.zeros(n), grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
-    name = "aligning_moment_nm" if res.scenario.actuator.aligning_moment == "whole_steering" else \
-        "aligning_moment_per_wheel_nm"
-    resp = control.forced_response(lin, timepts=times - t0, inputs=np.vstack(inputs))
+    inputs = np.vstack([np.zeros(n), recoil_inputs(res, path, lin, times).T])
+    resp = control.forced_response(lin, timepts=times - t0, inputs=inputs)
+    name = aligning_output(res.scenario.actuator.aligning_moment)
     moment = np.asarray(resp.outputs)[list(lin.output_labels).index(name)]
     return np.ascontiguousarray(moment[:: res.cascade_ticks])
 

@@ -34,7 +34,7 @@ from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.runtime.resolve import Resolved, VariantDef
 from steering import plant as SP
-from steering.numerics import aligning_stiffness_of
+from steering.numerics import aligning_output, aligning_stiffness_of
 from vehicle import model as VM
 
 #: extra path beyond the distance the vehicle covers (m): preview distance plus margin
@@ -147,6 +147,16 @@ def _predicted_heading(res: Resolved, path, model: control.StateSpace, times: np
     return np.asarray(resp.outputs)[list(model.output_labels).index("heading_rad")]
 
 
+def recoil_inputs(res: Resolved, path, model: control.StateSpace, times: np.ndarray) -> np.ndarray:
+    """The recoil loads at the CG at ``times`` [s] as the disturbance inputs of a linear vehicle model:
+    columns F_y [N], M_z [N m] (and M_x [N m] with roll), with the heading the fire-control computer
+    expects (a stabilised turret's azimuth follows it)."""
+    heading = _predicted_heading(res, path, model, times)
+    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
+    cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if res.vehicle.roll.enabled else [])
+    return np.column_stack(cols)
+
+
 def _check(name: str, arr) -> None:
     a = np.asarray(arr, dtype=float)
     if not np.all(np.isfinite(a)):
@@ -208,19 +218,16 @@ def _feedforward(
     res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool, info: dict[str, Any]
 ) -> np.ndarray:
     """The fire-control feedforward profile, one value per FOMA tick (zeros without feedforward)."""
-    n, h, veh = res.n_ticks, res.base_step_s, res.vehicle
+    n, h = res.n_ticks, res.base_step_s
     n_f = n // res.foma_ticks + 1
     ff = np.zeros(n_f)
     times = np.arange(n + 1) * h
-    heading = _predicted_heading(res, path, full, times)
-    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
-    cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if veh.roll.enabled else [])
     plan = plan_feedforward(
         full,
         ctrl,
         h,
         res.foma_ticks,
-        np.column_stack(cols),
+        recoil_inputs(res, path, full, times),
         res.shot_times_s,
         params=res.foma.feedforward,
         angle_limit_rad=res.foma.limits.angle_rad,
@@ -311,11 +318,7 @@ def build_closed_loop(
         vehicle.with_options(veh, **{"tyre.road_friction_scale": float(m)}).numeric() for m in res.friction_scales
     )
     sp = res.plant.numeric()
-    aligning_index = (
-        VM.OUT_ALIGNING_MOMENT
-        if res.scenario.actuator.aligning_moment == "whole_steering"
-        else VM.OUT_ALIGNING_MOMENT_PER_WHEEL
-    )
+    aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
     dn, path = _driver(res)
     # reference model: nominal vehicle (with the features the vehicle has) + actuator model
