@@ -92,6 +92,10 @@ class SteeringParams(FrozenParams):
     orifice_transition_pressure_pa: float = Positive
     relief_pressure_pa: float = Positive
     relief_conductance_m3_s_per_pa: float = Positive
+    #: True: the piston's displacement flow enters the chamber continuity (pump-flow speed limit Q_s/A_p);
+    #: False: paper eq. 8, pressures driven by the valve flows alone (MODEL_NOTES D7)
+    piston_flow_in_chambers: bool
+    replenishing_conductance_m3_s_per_pa: float = Positive
     # extra friction at the Pitman arm link (Karnopp, eqs. 17-19): zero on the model, non-zero on the rig
     link_static_friction_n: float = NonNegative
     link_coulomb_friction_n: float = NonNegative

@@ -185,6 +185,35 @@ def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
 
 
 @kernel(inline="always")
+def _chamber_rates_with_piston_flow(x, p, q_left, q_right, dx):
+    """Chamber pressure rates [Pa/s] with the piston's displacement flow (MODEL_NOTES D7).
+
+    ``q_left``/``q_right`` [m^3/s]: the valve's net flows into the chambers. The piston travels
+    ``x_p = l_p G y_L`` (positive: the left chamber grows) and displaces ``A_p dx_p/dt``; the chamber
+    volumes are the dead volume plus the swept volume on each side of mid-stroke (each kept at least
+    the dead volume, so a piston driven past the stroke cannot make a volume vanish). Each chamber has
+    an anti-cavitation (replenishing) check valve from the return line, conductance ``g_r`` opening
+    over the orifice transition pressure: a chamber that the pump cannot fill draws oil from the
+    return instead of sinking far below it.
+    """
+    lever = p.piston_lever_m_per_rad * p.worm_rad_per_linkage_m
+    x_p = lever * x[X_LINKAGE_POS]
+    flow = p.piston_area_m2 * lever * x[X_LINKAGE_VEL]
+    half = 0.5 * p.cylinder_length_m
+    v0 = p.fluid_volume_m3
+    v_left = v0 + p.piston_area_m2 * max(0.0, half + x_p)
+    v_right = v0 + p.piston_area_m2 * max(0.0, half - x_p)
+    pt = p.orifice_transition_pressure_pa
+    po = p.return_pressure_pa
+    g_r = p.replenishing_conductance_m3_s_per_pa
+    fill_left = g_r * _softplus(po - x[X_LEFT_PRESSURE], pt)
+    fill_right = g_r * _softplus(po - x[X_RIGHT_PRESSURE], pt)
+    beta = p.bulk_modulus_pa
+    dx[X_LEFT_PRESSURE] = beta / v_left * (q_left - flow + fill_left)
+    dx[X_RIGHT_PRESSURE] = beta / v_right * (q_right + flow + fill_right)
+
+
+@kernel(inline="always")
 def derivatives_into(t, x, u, p, dx, y):
     """Write dx/dt of the plant into ``dx`` (N_STATES) and its outputs into ``y`` (at least N_OUTPUTS).
 
@@ -204,7 +233,7 @@ def derivatives_into(t, x, u, p, dx, y):
     torsion_torque = p.torsion_bar_stiffness_nm_per_rad * twist + p.torsion_bar_damping_nm_s_per_rad * twist_rate
     theta_sw = u[U_STEERING_WHEEL_ANGLE] if u[U_IMPOSED] > 0.5 else x[X_WHEEL_ANGLE_SW]
     column_spring = p.column_stiffness_nm_per_rad * (theta_sw - x[X_COLUMN_ANGLE])
-    # --- hydraulic assist (acts on the worm, downstream of the torsion bar; no piston flow, D7)
+    # --- hydraulic assist (acts on the worm, downstream of the torsion bar; piston flow optional, D7)
     ps = x[X_SUPPLY_PRESSURE]
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
@@ -230,11 +259,14 @@ def derivatives_into(t, x, u, p, dx, y):
     q_lr = orifice_flow(a_neg, pl - po, p)
     q_relief = p.relief_conductance_m3_s_per_pa * _softplus_of(relief_excess, z_relief, pt, e_relief, l_relief)
     v0 = p.fluid_volume_m3
-    chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
     beta = p.bulk_modulus_pa
     dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
-    dx[X_LEFT_PRESSURE] = beta / chamber_volume * (q_sl - q_lr)
-    dx[X_RIGHT_PRESSURE] = beta / chamber_volume * (q_sr - q_rr)
+    if p.piston_flow_in_chambers > 0.5:
+        _chamber_rates_with_piston_flow(x, p, q_sl - q_lr, q_sr - q_rr, dx)
+    else:
+        chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
+        dx[X_LEFT_PRESSURE] = beta / chamber_volume * (q_sl - q_lr)
+        dx[X_RIGHT_PRESSURE] = beta / chamber_volume * (q_sr - q_rr)
     assist_torque = p.piston_lever_m_per_rad * p.piston_area_m2 * (pl - pr)
     y[OUT_TORSION_BAR_TORQUE] = torsion_torque
     y[OUT_ASSIST_TORQUE] = assist_torque

@@ -60,6 +60,8 @@ valve_closing_twist_rad: {value: 2.0e-3, source: "assumed: twist at which a mete
 orifice_transition_pressure_pa: {value: 1.0e5, source: "assumed: laminar-turbulent transition of the regularised orifice law, 1 bar"}
 relief_pressure_pa: {value: 1.2e7, source: "assumed: 120 bar relief valve, typical of heavy-vehicle power steering pumps"}
 relief_conductance_m3_s_per_pa: {value: 2.0e-10, source: "assumed: the relief valve passes the whole pump flow at 10 bar above its setting"}
+piston_flow_in_chambers: {value: false, source: "paper eq. 8: the chamber pressures follow the valve flows alone, no piston displacement flow (MODEL_NOTES D7); so this preset has no pump-flow speed limit"}
+replenishing_conductance_m3_s_per_pa: {value: 1.0e-9, source: "assumed: anti-cavitation check valve from the return line into each chamber, passing 6 L/min at 1 bar of suction; used only with piston_flow_in_chambers"}
 
 link_static_friction_n: {value: 0.0, source: "model: no extra link friction on the paper's simulation model; the emulated rig sets it"}
 link_coulomb_friction_n: {value: 0.0, source: "model: as link_static_friction_n"}
