@@ -10,7 +10,8 @@ stiffness at the scenario speed (:func:`steering.numerics.aligning_stiffness_of`
 - loaded step responses (:data:`STEP_SIZES_RAD`): 10-90 % rise, overshoot, 2 % settling, 63 % time,
   share of ticks at the voltage rail;
 - slew rate: peak road-wheel rate of a large step (:data:`SLEW_STEP_RAD` or the angle limit if larger),
-  loaded and unloaded; the largest angle that step reaches in :data:`SLEW_WINDOW_S`;
+  loaded and unloaded; the largest angle that step reaches in :data:`SLEW_WINDOW_S`; the pump-flow
+  bound Q_s / (A_p r_p) (:func:`pump_flow_slew_bound`) and whether the plant models it;
 - small-signal frequency response: the fundamental of the response to sine commands of
   :data:`SINE_AMPLITUDE_RAD` (:func:`fundamental_with_drift`) and the linear closed loop
   (:func:`linear_closed_loop`: the plant's Jacobian at rest, voltage and spring moment held over the
@@ -341,6 +342,20 @@ def moment_deflection(moment_nm: np.ndarray, k_al: float, p, c, n_substeps: int,
     return float(np.max(np.abs(wheel))), wheel
 
 
+def piston_travel_per_wheel_rad(p) -> float:
+    """Piston travel per road-wheel radian, r_p = l_p G N_M [m/rad] (``p``: plant parameters or their numeric form)."""
+    return p.piston_lever_m_per_rad * p.worm_rad_per_linkage_m * p.linkage_ratio_m_per_rad
+
+
+def pump_flow_slew_bound(p) -> float:
+    """Road-wheel rate at which the piston's displacement flow equals the pump flow, Q_s / (A_p r_p) [rad/s].
+
+    With ``piston_flow_in_chambers`` the assist cannot move the piston faster (the closed form of the
+    pump-flow limit); without it the model has no such limit and this is only the figure it ignores.
+    """
+    return p.pump_flow_m3_s / (p.piston_area_m2 * piston_travel_per_wheel_rad(p))
+
+
 @dataclass(frozen=True)
 class Capability:
     """The actuator's figures (SI); :meth:`as_dict` is what ``actuator.json`` holds."""
@@ -356,6 +371,8 @@ class Capability:
     slew_rate_loaded_rad_s: float
     slew_rate_unloaded_rad_s: float
     slew_reached_loaded_rad: float
+    pump_flow_slew_bound_rad_s: float
+    pump_flow_limit_modelled: bool
     sine_amplitude_rad: float
     frequency_response: tuple[FrequencyPoint, ...]
     bandwidth_minus_3db_hz: float | None
@@ -411,6 +428,8 @@ def actuator_capability(p, c, k_al: float, n_substeps: int, angle_limit_rad: flo
         slew_rate_loaded_rad_s=rate_loaded,
         slew_rate_unloaded_rad_s=rate_free,
         slew_reached_loaded_rad=reached,
+        pump_flow_slew_bound_rad_s=pump_flow_slew_bound(p),
+        pump_flow_limit_modelled=bool(p.piston_flow_in_chambers > 0.5),
         sine_amplitude_rad=SINE_AMPLITUDE_RAD,
         frequency_response=tuple(points),
         bandwidth_minus_3db_hz=minus_3db_from_points(freqs, [pt.gain for pt in points]),

@@ -59,6 +59,8 @@ def format_capability(cap: dict[str, Any]) -> str:
         f"{math.degrees(cap['slew_rate_loaded_rad_s']):.2f} deg/s, unloaded "
         f"{math.degrees(cap['slew_rate_unloaded_rad_s']):.2f} deg/s; loaded reaches "
         f"{math.degrees(cap['slew_reached_loaded_rad']):.2f} deg in {cap['slew_window_s']:g} s",
+        f"pump-flow bound Q_s/(A_p r_p): {math.degrees(cap['pump_flow_slew_bound_rad_s']):.2f} deg/s"
+        + ("" if cap["pump_flow_limit_modelled"] else " (not modelled: this plant has no piston flow, paper eq. 8)"),
         f"-3 dB bandwidth ({math.degrees(cap['sine_amplitude_rad']):g} deg sine): {bw} (linear closed loop {bw_lin})",
         "  " + ", ".join(f"{pt['frequency_hz']:g} Hz {pt['gain']:.3f}/{math.degrees(pt['phase_rad']):.0f} deg"
                          for pt in cap["frequency_response"]),
