@@ -231,12 +231,14 @@ def cascade_matrices(c) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     return a, b, cc.reshape(1, n), d.reshape(1, 3)
 
 
-#: relative step of the plant's central differences. The valve's metering edges close over a
-#: softplus of scale 0.1 x valve_closing_twist (2e-4 rad on the paper plant) and a linkage step h
-#: twists the valve by h x 112 rad/m: steering.linear's default 1e-7 leaves 5e-4 relative
-#: truncation error on the pressure-to-twist entries, which moves the plant's slowest mode by a
-#: factor 2 (5 % open-loop wheel response at 2 Hz). 1e-9 leaves about 3e-7 truncation, and the
-#: round-off (1e-16 of the 1e9 Pa/s flow terms over 2h) stays below 1e-6 relative.
+#: relative step of the plant's central differences, refined once by Richardson extrapolation. The
+#: valve's metering edges close over a softplus of scale 0.1 x valve_closing_twist (2e-4 rad on the
+#: paper plant, 2.9e-5 rad on the sized ones) and a linkage step h twists the valve by h x 112 rad/m:
+#: the central difference's truncation error grows as (h / scale)^2 (steering.linear's default 1e-7
+#: moves the paper plant's slowest mode by a factor 2; 1e-9 leaves 5e-4 of the sized flagship's loaded
+#: gain at 0.5 Hz). Richardson's (4 J(h/2) - J(h)) / 3 cancels the h^2 term: at 1e-9 what is left of the
+#: truncation is below 1e-6 on both, and the round-off (1e-16 of the 1e9 Pa/s flow terms over h)
+#: stays below 1e-6 relative.
 JACOBIAN_REL_STEP = 1e-9
 
 
@@ -244,7 +246,9 @@ def plant_jacobian(p) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the plant at rest, inputs (voltage [V], aligning moment [N m]) (central differences)."""
     x0 = P.neutral_state(p)
     u0 = np.zeros(P.N_INPUTS)
-    a, b_v = jacobians(p, x0, u0, rel_step=JACOBIAN_REL_STEP)
+    a_h, b_v = jacobians(p, x0, u0, rel_step=JACOBIAN_REL_STEP)
+    a_half, _ = jacobians(p, x0, u0, rel_step=0.5 * JACOBIAN_REL_STEP)
+    a = (4.0 * a_half - a_h) / 3.0
     up, um = u0.copy(), u0.copy()
     up[P.U_ALIGNING_MOMENT] += 1.0
     um[P.U_ALIGNING_MOMENT] -= 1.0

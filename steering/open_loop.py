@@ -67,6 +67,23 @@ MANOEUVRES = (
 )
 
 
+#: samples at the end of a step steer averaged for its steady wheel angle (the last 0.5 s; the wheel
+#: mode has decayed 8 s after the step)
+STEADY_SAMPLES = 500
+
+
+def steering_ratio(steering_wheel_rad: np.ndarray, wheel_rad: np.ndarray, kind: str) -> float:
+    """Steering-wheel angle per road-wheel angle [-] of an open-loop manoeuvre.
+
+    A step: the held steering-wheel angle over the steady wheel angle (mean of the last
+    :data:`STEADY_SAMPLES`), not over the overshoot peak. Other manoeuvres: the least-squares gain
+    ``sum(sw^2) / sum(sw w)`` of the whole history.
+    """
+    if kind == "step":
+        return float(steering_wheel_rad[-1] / np.mean(wheel_rad[-STEADY_SAMPLES:]))
+    return float(np.dot(steering_wheel_rad, steering_wheel_rad) / np.dot(steering_wheel_rad, wheel_rad))
+
+
 def table2_metrics(reference: np.ndarray, other: np.ndarray) -> dict[str, float]:
     """Paper Table 2 method: max |other - reference| and |RMS(other) - RMS(reference)|, in % of reference."""
     peak = float(np.max(np.abs(reference)))
@@ -98,13 +115,16 @@ def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarr
         paper = PAPER_TABLE2[m.name]
         peak_sw = float(np.max(np.abs(sw)))
         peak_wheel = float(np.max(np.abs(wheel)))
+        ratio = steering_ratio(sw, wheel, m.kind)
         rows.append(
             {
                 "maneuver": m.name,
                 "peak_steering_wheel_deg": math.degrees(peak_sw),
                 "peak_wheel_angle_deg": math.degrees(peak_wheel),
                 "rms_wheel_angle_rad": math.sqrt(float(np.mean(wheel**2))),
-                "steering_ratio": peak_sw / peak_wheel,
+                "steady_wheel_angle_deg": math.degrees(float(np.mean(wheel[-STEADY_SAMPLES:]))) if m.kind == "step"
+                else None,
+                "steering_ratio": ratio,
                 "model_vs_rig_max_error_pct": compare["max_error_pct"],
                 "model_vs_rig_rms_difference_pct": compare["rms_difference_pct"],
                 "paper_max_error_pct": paper[0],

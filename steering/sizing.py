@@ -14,9 +14,10 @@ load, from three figures of the vehicle (:func:`demand`):
 The rule (:data:`RULE`, :func:`sized_values`; ``r_p = l_p G N_M`` is the piston travel per road-wheel
 radian, 0.123 m/rad with the paper's gear):
 
-1. **S1 linkage stiffness** ``K_SL = kappa K_al``: the steering holds the wheel ``kappa`` times stiffer
-   than the tyres' aligning stiffness, so an aligning moment deflects it by ``1/(kappa + 1)`` of what
-   the tyres alone would allow.
+1. **S1 linkage stiffness**: the design aligning moment ``M_d`` (a 105 mm class broadside, the
+   flagship's shot) deflects the wheel by at most ``delta_max`` statically, with the column held and
+   no help from the loop: ``K_SL + K_al + K_fw = M_d / delta_max``, so ``K_SL = M_d / delta_max - K_al - K_fw``
+   (never below ``min_stiffness_ratio`` K_al).
 2. **S2 piston area**: the relief pressure times ``holding_pressure_share`` holds the aligning moment
    of ``hold_angle`` of road-wheel angle: ``A_p = K_al hold_angle / (eta r_p share p_relief)``.
 3. **S3 pump flow**: the free piston speed ``Q_s / A_p`` is ``flow_margin`` times the design slew rate:
@@ -49,7 +50,9 @@ class SizingRule:
     """The rule's constants (SI); reasons in :data:`RULE_REASONS`."""
 
     design_speed_m_s: float
-    stiffness_ratio: float
+    design_moment_nm: float
+    deflection_limit_rad: float
+    min_stiffness_ratio: float
     hold_angle_rad: float
     holding_pressure_share: float
     relief_pressure_pa: float
@@ -60,7 +63,9 @@ class SizingRule:
 
 RULE = SizingRule(
     design_speed_m_s=40.0 / 3.6,
-    stiffness_ratio=5.0,
+    design_moment_nm=1430.0,
+    deflection_limit_rad=math.radians(0.25),
+    min_stiffness_ratio=3.0,
     hold_angle_rad=math.radians(10.0),
     holding_pressure_share=2.0 / 3.0,
     relief_pressure_pa=1.5e7,
@@ -71,9 +76,10 @@ RULE = SizingRule(
 
 RULE_REASONS = {
     "design_speed_m_s": "40 km/h, the speed of the bundled firing-on-the-move scenarios",
-    "stiffness_ratio": "a linkage 5x stiffer than the tyres' aligning stiffness; for the 8x8 that is 6.6e6 N/m "
-    "axially at the 0.2 m steering arm, below a 30 mm steel drag link's 1.5e8 N/m (bushings and gear mounting "
-    "in series)",
+    "design_moment_nm": "peak aligning moment of the flagship's 105 mm class broadside on the 8x8 with the road "
+    "wheel held (foma actuator broadside_105mm_8x8; a test holds the two within 1 %)",
+    "deflection_limit_rad": "0.25 deg, a quarter of the heading error the FOMA is to remove from a 105 mm broadside",
+    "min_stiffness_ratio": "the linkage at least 3x stiffer than the tyres' aligning stiffness (road-wheel mode)",
     "hold_angle_rad": "10 deg, the capability's slew step, 2.5x the FOMA's 4 deg authority",
     "holding_pressure_share": "2/3 of the relief pressure, leaving a third for friction and acceleration",
     "relief_pressure_pa": "150 bar, inside the 90-185 bar of commercial-vehicle steering pumps (Hella, brief "
@@ -119,14 +125,19 @@ def sized_values(d: Demand, rule: SizingRule = RULE) -> dict[str, tuple[float | 
     area = k_al * rule.hold_angle_rad / (paper.forward_efficiency * r_p * rule.holding_pressure_share
                                          * rule.relief_pressure_pa)
     flow = rule.flow_margin * area * r_p * rule.slew_rate_rad_s
+    k_fw = paper.wheel_stiffness_nm_per_rad * d.steered_wheels
+    linkage = max(rule.design_moment_nm / rule.deflection_limit_rad - k_al - k_fw, rule.min_stiffness_ratio * k_al)
     s_area = area / paper.piston_area_m2
     s_flow = flow / paper.pump_flow_m3_s
     fig = (f"{d.vehicle}: K_al = {k_al:.0f} N m/rad at {rule.design_speed_m_s * 3.6:.0f} km/h, "
            f"{d.steered_wheels:.3f} steered wheels, {d.steered_axles} steered axles")
     out: dict[str, tuple[float | bool, str]] = {
-        "linkage_stiffness_nm_per_rad": (rule.stiffness_ratio * k_al, f"sizing S1: {rule.stiffness_ratio:g} x K_al ({fig})"),
+        "linkage_stiffness_nm_per_rad": (linkage, f"sizing S1: {rule.design_moment_nm:g} N m deflects the wheel "
+                                                  f"{math.degrees(rule.deflection_limit_rad):g} deg against "
+                                                  f"K_SL + K_al + K_fw ({fig})"),
         "piston_area_m2": (area, f"sizing S2: holds K_al x {math.degrees(rule.hold_angle_rad):g} deg at "
-                                 f"{rule.holding_pressure_share:.3g} of the relief pressure, r_p = {r_p:.4f} m/rad ({fig})"),
+                                 f"{rule.holding_pressure_share:.3g} of the relief pressure, "
+                                 f"r_p = {r_p:.4f} m/rad ({fig})"),
         "relief_pressure_pa": (rule.relief_pressure_pa, f"sizing: {RULE_REASONS['relief_pressure_pa']}"),
         "pump_flow_m3_s": (flow, f"sizing S3: Q_s/A_p = {rule.flow_margin:g} x {math.degrees(rule.slew_rate_rad_s):g} "
                                  f"deg/s at the road wheel ({fig})"),

@@ -80,7 +80,9 @@ def build_validation(figure_dir: Path | None) -> dict:
         "convergence": convergence,
         "steering_ratio": {
             "static_column_to_wheel": sils.overall_steering_ratio,
-            "step_steer_90_deg_wheel_angle_deg": step90["peak_wheel_angle_deg"],
+            "step_steer_90_deg_wheel_angle_deg": step90["steady_wheel_angle_deg"],
+            "step_steer_90_deg_peak_wheel_angle_deg": step90["peak_wheel_angle_deg"],
+            "step_steer_90_ratio": step90["steering_ratio"],
             "paper": "90 deg at the steering wheel gives about 4 deg at the road wheel (Fig. 9)",
         },
         "ziegler_nichols": ziegler_nichols(sils).as_dict(),
@@ -138,7 +140,9 @@ def format_report(doc: dict) -> str:
     sr = doc["steering_ratio"]
     lines.append(
         f"Steering ratio: static {sr['static_column_to_wheel']:.2f}:1; 90 deg step steer gives "
-        f"{sr['step_steer_90_deg_wheel_angle_deg']:.2f} deg at the road wheel (paper: about 4 deg)"
+        f"{sr['step_steer_90_deg_wheel_angle_deg']:.3f} deg steady at the road wheel "
+        f"({sr['step_steer_90_ratio']:.1f}:1; "
+        f"overshoot peak {sr['step_steer_90_deg_peak_wheel_angle_deg']:.2f} deg; paper: about 4 deg)"
     )
     return "\n".join(lines)
 

@@ -15,11 +15,13 @@ from steering import capability as C
 from steering import plant as P
 
 FLAGSHIP = "broadside_105mm_8x8"
+#: the flagship on its sized steering and on the paper's (piston flow on / off, two valves, two cascades)
+FLAGSHIPS = (FLAGSHIP, "broadside_105mm_8x8_paper_steering")
 
 
-@pytest.fixture(scope="module")
-def flagship():
-    res = load_resolved(FLAGSHIP)
+@pytest.fixture(scope="module", params=FLAGSHIPS)
+def flagship(request):
+    res = load_resolved(request.param)
     plant, cascade, k_al, substeps = actuator_numerics(res)
     return res, plant, cascade, k_al, substeps
 

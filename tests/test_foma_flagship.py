@@ -63,12 +63,12 @@ def test_lqr_design_is_stable_and_identification_is_recorded(flagship):
     assert v.design["linear_closed_loop_spectral_radius"] < 1.0
     ident = v.design["actuator_model"]
     assert ident["method"] == "identified"
-    # the loaded SIL actuator: slower than unloaded (63 % at 83 ms), of the order of a few tenths
-    assert 0.1 < ident["time_constant_s"] < 0.5
+    # the loaded sized actuator: 1 deg step 63 % at 60 ms (foma actuator); the first-order fit is of that order
+    assert 0.03 < ident["time_constant_s"] < 0.2
 
 
-def test_shimmy_check_flags_the_paper_plant_under_the_8x8(flagship):
-    res = flagship.resolved
+def test_shimmy_check_flags_the_paper_plant_under_the_8x8():
+    res = load_resolved("broadside_105mm_8x8_paper_steering")
     assert shimmy_check(res)["stable"]  # with the scenario's steering damper
     from dataclasses import replace
 

@@ -65,7 +65,8 @@ def test_loaded_piston_speed_is_at_most_pump_flow_over_area_and_the_loss_is_the_
     a_open, a_shut = P.metering_area(-twist, pn), P.metering_area(twist, pn)
     ps, pl, pr = xs[P.X_SUPPLY_PRESSURE], xs[P.X_LEFT_PRESSURE], xs[P.X_RIGHT_PRESSURE]
     bypass = P.orifice_flow(a_shut, ps - pr, pn) + P.orifice_flow(a_shut, pl - pn.return_pressure_pa, pn)
-    relief = pn.relief_conductance_m3_s_per_pa * P._softplus(ps - pn.relief_pressure_pa, pn.orifice_transition_pressure_pa)
+    relief = pn.relief_conductance_m3_s_per_pa * P._softplus(ps - pn.relief_pressure_pa,
+                                                             pn.orifice_transition_pressure_pa)
     piston_flow = SIZED.piston_area_m2 * piston_speed(SIZED, xs)
     # the compressibility flows (V/beta dP/dt) of the slowly drifting pressures are below 0.5 % of Q_s
     assert piston_flow + bypass + relief == pytest.approx(SIZED.pump_flow_m3_s, rel=1e-2)

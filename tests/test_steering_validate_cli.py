@@ -69,6 +69,24 @@ def test_steering_ratio_is_that_of_a_heavy_vehicle(validation):
     assert 18.0 <= doc["steering_ratio"]["static_column_to_wheel"] <= 26.0
 
 
+def test_step_steer_ratio_is_the_steady_angle_of_springs_in_series(validation):
+    """Held 90 deg step: the wheel settles where the linkage spring K_SL and the self-centring K_fw balance.
+
+    Closed form: ratio = G N_M (K_SL + K_fw) / K_SL (the Cardan joint gives out = in at 90 deg). The
+    torsion bar and the column spring carry the 5.6 N m of the self-centring moment at the column with
+    a twist of 1e-4 of the 1.57 rad, hence 0.2 % tolerance; the overshoot peak is 7 % off.
+    """
+    from steering.parameters import load_plant_preset
+
+    _, doc, _ = validation
+    p = load_plant_preset("paper")[0]
+    expected = p.overall_steering_ratio * (p.linkage_stiffness_nm_per_rad + p.wheel_stiffness_nm_per_rad) \
+        / p.linkage_stiffness_nm_per_rad
+    sr = doc["steering_ratio"]
+    assert sr["step_steer_90_ratio"] == pytest.approx(expected, rel=2e-3)
+    assert 90.0 / sr["step_steer_90_deg_peak_wheel_angle_deg"] < 0.95 * expected
+
+
 def write_log(path, header, rows):
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)

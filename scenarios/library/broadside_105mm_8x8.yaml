@@ -24,14 +24,10 @@ firing:
     - {time_s: 2.0}
 actuator:
   kind: sil
-  plant_preset: paper
-  control_preset: sils
+  # the paper's steering sized for this vehicle's steered axles (steering/sizing.py) and its cascade
+  plant_preset: 8x8_boxer_like
+  control_preset: sized
   aligning_moment: whole_steering
-  # Steering damper at the road wheel. Without it the paper's wheel on K_SL = 15.5 kN m/rad shimmies
-  # under the 8x8's relaxed aligning stiffness (52.8 kN m/rad): linear mode 7.3 Hz growing at
-  # +6.4 1/s at 40 km/h, a +-22 deg limit cycle once the cascade saturates. 800 N m s/rad gives
-  # damping ratio 0.23 (see scenarios/NOTES.md).
-  plant_overrides: {wheel_damping_nm_s_per_rad: 800.0}
 driver:
   preset: default
 controllers:

@@ -17,11 +17,10 @@ firing:
   events: [{time_s: 3.0, rounds: 5}]
 actuator:
   kind: sil
-  plant_preset: paper
-  control_preset: sils
+  # the paper's steering sized for this vehicle's steered axles (steering/sizing.py) and its cascade
+  plant_preset: 4x4_generic
+  control_preset: sized
   aligning_moment: whole_steering
-  # steering damper against the road-wheel shimmy of the paper plant under a heavy tyre (scenarios/NOTES.md)
-  plant_overrides: {wheel_damping_nm_s_per_rad: 800.0}
 sensors: {yaw_rate_noise_deg_s: 0.01, heading_noise_deg: 0.01, lateral_velocity_noise_m_s: 0.005, position_noise_m: 0.01}
 base_step_s: 0.001
 seed: 1

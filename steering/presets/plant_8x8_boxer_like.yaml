@@ -34,7 +34,7 @@ linkage_damping_n_s_per_m: {value: 100.0, source: "assumed: ball-joint and bushi
 linkage_coulomb_friction_n: {value: 0.5, source: "paper Table 1 (C_SL)"}
 linkage_friction_smoothing_m_s: {value: 0.005, source: "assumed: tanh regularisation speed of the linkage Coulomb friction (as column_friction_smoothing_rad_s)"}
 linkage_ratio_m_per_rad: {value: 0.2, source: "paper Table 1 steering arm length l_s = 0.2 m, used as N_M (linkage travel per road-wheel radian, eq. 13)"}
-linkage_stiffness_nm_per_rad: {value: 263983.6159601002, source: "sizing S1: 5 x K_al (8x8_boxer_like: K_al = 52797 N m/rad at 40 km/h, 2.863 steered wheels, 2 steered axles)"}
+linkage_stiffness_nm_per_rad: {value: 269208.5198502382, source: "sizing S1: 1430 N m deflects the wheel 0.25 deg against K_SL + K_al + K_fw (8x8_boxer_like: K_al = 52797 N m/rad at 40 km/h, 2.863 steered wheels, 2 steered axles)"}
 wheel_inertia_kgm2: {value: 34.35969463543591, source: "sizing S5: paper value (one wheel) x 2.863 steered wheels"}
 wheel_damping_nm_s_per_rad: {value: 429.49618294294885, source: "sizing S5: paper value (one wheel) x 2.863 steered wheels"}
 wheel_coulomb_friction_nm: {value: 22.906463090290604, source: "sizing S5: paper value (one wheel) x 2.863 steered wheels"}
