@@ -13,6 +13,8 @@ from __future__ import annotations
 import copy
 import csv
 import functools
+import io
+import stat
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -41,40 +43,145 @@ def format_validation_error(err: ValidationError, prefix: str = "") -> str:
     return f"{where}: {message}"
 
 
+#: Largest YAML file read [bytes]: 256 KiB, 35 times the largest bundled file (plant_paper.yaml, 7.3 kB).
+#: Checked before the file is read, so a huge file is refused at once (pure-Python YAML parses about
+#: 1 MB/s: a 50 MB file would take a minute).
+MAX_YAML_BYTES = 256 * 1024
+#: Deepest nesting of YAML collections: the bundled files nest at most 5 levels (a sourced vehicle preset:
+#: axles, axle, value); 32 leaves room and stays far below Python's recursion limit.
+MAX_YAML_DEPTH = 32
+#: Expansion budget of YAML aliases: the nodes all aliases of a file add when each is expanded in place.
+#: A reused block (a geometry, a list of events) adds tens; an alias bomb ("billion laughs") adds 10^9.
+MAX_YAML_ALIAS_NODES = 10_000
+#: Largest CSV file read (measured rig logs, recoil tables) [bytes]: a 1 kHz log of 4 columns over the
+#: 600 s longest scenario is about 25 MB.
+MAX_CSV_BYTES = 64 * 1024 * 1024
+
+
+class _YamlLimit(yaml.MarkedYAMLError):
+    """A YAML file beyond one of the reader's limits (one line, with the line number)."""
+
+    def __init__(self, message: str, mark) -> None:
+        super().__init__(problem=message, problem_mark=mark)
+        self.message = message
+
+
+class _GuardedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses duplicate keys, deep nesting and aliases beyond the budget."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._expanded: dict[int, int] = {}  # id(node) -> nodes of its subtree with aliases expanded
+        self._alias_nodes = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            target = self.anchors.get(event.anchor)
+            if target is not None:
+                size = self._expanded.get(id(target))
+                if size is None:
+                    raise _YamlLimit(f"alias *{event.anchor} refers to a node that contains it "
+                                     f"(recursive aliases are not allowed)", event.start_mark)
+                self._alias_nodes += size
+                if self._alias_nodes > MAX_YAML_ALIAS_NODES:
+                    raise _YamlLimit(f"aliases expand to more than {MAX_YAML_ALIAS_NODES} nodes "
+                                     f"(alias *{event.anchor}; write the values out or use fewer aliases)",
+                                     event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > MAX_YAML_DEPTH:
+            raise _YamlLimit(f"nested more than {MAX_YAML_DEPTH} levels deep", self.peek_event().start_mark)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if isinstance(node, yaml.MappingNode):
+            seen: set[tuple[str, str]] = set()
+            for key, _ in node.value:
+                if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                    if (key.tag, key.value) in seen:
+                        raise _YamlLimit(f"duplicate key {key.value!r} (each key at most once in a mapping)",
+                                         key.start_mark)
+                    seen.add((key.tag, key.value))
+            size = 1 + sum(self._expanded.get(id(k), 1) + self._expanded.get(id(v), 1) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            size = 1 + sum(self._expanded.get(id(v), 1) for v in node.value)
+        else:
+            size = 1
+        self._expanded[id(node)] = size
+        return node
+
+
 @functools.lru_cache(maxsize=256)
 def _parse_yaml(text: str) -> Any:
     """YAML parsed once per distinct text (keyed by the file's content, so an edited file is reparsed;
     callers get a deep copy). A sweep worker reads the same presets for every run: parsing them was
     0.13-0.25 s of each run."""
-    return yaml.safe_load(text)
+    loader = _GuardedLoader(text)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
+
+
+def read_text_file(path: Path, limit_bytes: int, kind: str) -> str:
+    """A regular UTF-8 text file of at most ``limit_bytes``; every refusal is one :class:`ParameterError`
+    naming the file (the size is checked before anything is read)."""
+    path = Path(path)
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ParameterError(f"{path}: not a regular file (expected a {kind} file)")
+    if info.st_size > limit_bytes:
+        raise ParameterError(f"{path}: {info.st_size} bytes, larger than the {limit_bytes // 1024} KiB a {kind} "
+                             f"file may have")
+    try:
+        with path.open("rb") as handle:
+            raw = handle.read(limit_bytes + 1)
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    if len(raw) > limit_bytes:
+        raise ParameterError(f"{path}: larger than the {limit_bytes // 1024} KiB a {kind} file may have")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+                             f"expected a UTF-8 {kind} file") from None
 
 
 def read_yaml_mapping(path: Path) -> dict[str, Any]:
-    """Read a YAML file that must hold a mapping; errors name the file."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
+    """Read a YAML file that must hold a mapping; errors name the file (and the line where there is one).
+
+    Refused, one line each: a file over :data:`MAX_YAML_BYTES`, not UTF-8, nested deeper than
+    :data:`MAX_YAML_DEPTH`, aliases expanding to more than :data:`MAX_YAML_ALIAS_NODES` nodes, a key
+    given twice in one mapping, malformed YAML.
+    """
+    text = read_text_file(path, MAX_YAML_BYTES, "YAML")
     try:
         data = copy.deepcopy(_parse_yaml(text))
+    except _YamlLimit as exc:
+        raise ParameterError(f"{path}: line {exc.problem_mark.line + 1}: {exc.message}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ParameterError(f"{path}:{where} malformed YAML") from None
+        where = f" line {mark.line + 1}:" if mark is not None else ""
+        problem = getattr(exc, "problem", None)
+        raise ParameterError(f"{path}:{where} malformed YAML" + (f" ({problem})" if problem else "")) from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: expected a mapping at the top level")
     return data
 
 
 def read_csv_rows(path: Path) -> list[list[str]]:
-    """All rows of a UTF-8 CSV file; unreadable or malformed files raise :class:`ParameterError`."""
+    """All rows of a UTF-8 CSV file of at most :data:`MAX_CSV_BYTES`; problems raise :class:`ParameterError`."""
+    text = read_text_file(path, MAX_CSV_BYTES, "CSV")
     try:
-        with Path(path).open(newline="", encoding="utf-8") as handle:
-            return list(csv.reader(handle))
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read file ({exc.strerror})") from None
-    except (csv.Error, UnicodeDecodeError):
-        raise ParameterError(f"{path}: malformed CSV") from None
+        return list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise ParameterError(f"{path}: malformed CSV ({exc})") from None
 
 
 def split_sourced(data: dict[str, Any], context: str) -> tuple[dict[str, Any], dict[str, str]]:
