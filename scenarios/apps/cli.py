@@ -1,16 +1,23 @@
 """The ``foma`` command line.
 
 Every sub-command is a small function that takes the parsed arguments and returns
-an exit status. Input errors (:class:`~scenarios.core.parameters.ParameterError` and
-:class:`CommandError`) become one line on stderr and exit status 2, never a
-traceback. Heavy modules are imported inside the sub-commands so ``foma --help``
-stays fast.
+an exit status. :func:`main` is the one error boundary: every error becomes one line
+on stderr and a documented exit status, never a traceback (unless ``--debug``):
+
+- 0: done; 1: a run failed, or an internal error (one line with a hint; ``--debug``
+  shows the traceback); 2: bad input (:class:`~scenarios.core.parameters.ParameterError`,
+  :class:`CommandError`, a malformed command line); 3: a safe-state abort (``foma hil``);
+  130: interrupted; 128 + N after signal N's safe stop.
+
+Heavy modules are imported inside the sub-commands so ``foma --help`` stays fast.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import traceback
 from collections.abc import Callable, Sequence
 
 from scenarios.core.parameters import ParameterError
@@ -18,14 +25,61 @@ from scenarios.core.parameters import ParameterError
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_ABORTED = 3
+EXIT_INTERRUPTED = 130
+
+#: longest ``--duration`` [s] of ``foma hil`` and ``foma rig``: one day, far beyond any scenario
+#: (``duration_s`` at most 600 s) and any rig session; a larger number is a typo, not a plan
+MAX_DURATION_S = 86_400.0
 
 
 class CommandError(ValueError):
     """Bad command-line input; the message is printed as one line."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (usage is in ``--help``) and exit status 2."""
+
+    def error(self, message: str):
+        text = " ".join(message.split())
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {text} (usage: {self.prog} --help)\n")
+
+
+def _seconds(text: str) -> float:
+    """A finite duration in (0, :data:`MAX_DURATION_S`] seconds (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value <= MAX_DURATION_S):
+        raise argparse.ArgumentTypeError(f"expected seconds in (0, {MAX_DURATION_S:g}], got {text}")
+    return value
+
+
+def _milliseconds(text: str) -> float:
+    """A finite, non-negative time in milliseconds (argparse type; the range is checked by the command)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of milliseconds, got {text!r}") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"expected a finite, non-negative number of milliseconds, got {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    """A non-negative integer (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 or more, got {value}")
+    return value
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from steering.validation import run_validation_command
+    from scenarios.apps.validate import run_validation_command
 
     return run_validation_command(out_dir=args.out, measured_csv=args.measured, quiet=args.quiet)
 
@@ -121,7 +175,7 @@ def _add_sweep_bench_commands(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a scenario over a grid or a sample of parameters")
     sweep.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (or the name of a bundled one)")
     sweep.add_argument("--out", required=True, metavar="DIR", help="output folder (DIR/results.parquet, DIR/figures)")
-    sweep.add_argument("--workers", type=int, default=None, metavar="N",
+    sweep.add_argument("--workers", type=_count, default=None, metavar="N",
                        help="parallel runs (default: CPU count; 0: in this process)")
     sweep.add_argument("--executor", choices=("local", "dask"), default="local", help="default: %(default)s")
     sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -136,13 +190,13 @@ def _add_sweep_bench_commands(sub) -> None:
                            "section's variant: its default knobs are tuned)")
     tune.add_argument("--method", choices=("nelder-mead", "powell", "differential-evolution"), default=None,
                       help="scipy.optimize method (default: the tune section's, else nelder-mead)")
-    tune.add_argument("--maxiter", type=int, default=None, metavar="N",
+    tune.add_argument("--maxiter", type=_count, default=None, metavar="N",
                       help="optimiser iterations (default: the tune section's, else 30)")
-    tune.add_argument("--max-evaluations", type=int, default=None, metavar="N",
+    tune.add_argument("--max-evaluations", type=_count, default=None, metavar="N",
                       help="cost evaluations, each runs every case (default: the tune section's, else 40)")
-    tune.add_argument("--seed", type=int, default=None, metavar="N",
+    tune.add_argument("--seed", type=_count, default=None, metavar="N",
                       help="seed of differential-evolution (default: the tune section's, else 0)")
-    tune.add_argument("--workers", type=int, default=None, metavar="N",
+    tune.add_argument("--workers", type=_count, default=None, metavar="N",
                       help="parallel cases (default: min(CPUs, cases); 0: in this process)")
     tune.add_argument("--executor", choices=("local", "dask"), default="local",
                       help="where the cases run (default: %(default)s)")
@@ -152,7 +206,7 @@ def _add_sweep_bench_commands(sub) -> None:
     bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference")
     bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")
     bench.add_argument("--smoke", action="store_true", help="a 1 s case and a tiny sweep (CI)")
-    bench.add_argument("--workers", type=int, default=2, metavar="N",
+    bench.add_argument("--workers", type=_count, default=2, metavar="N",
                        help="workers of the sweep-throughput run (default: %(default)s)")
     bench.set_defaults(func=_cmd_bench)
 
@@ -177,7 +231,7 @@ def _add_rig_command(sub) -> None:
     rig = sub.add_parser("rig", help="run the emulated steering rig in real time on a CAN bus")
     rig.add_argument("--bus", required=True, metavar="SPEC",
                      help="INTERFACE[:CHANNEL][,key=value...], e.g. loopback:unix:/tmp/rig.sock,role=listen")
-    rig.add_argument("--duration", type=float, default=None, metavar="S",
+    rig.add_argument("--duration", type=_seconds, default=None, metavar="S",
                      help="seconds to run (default: until SIGINT/SIGTERM)")
     rig.add_argument("--preset", default="default",
                      help="link preset hil/presets/link_NAME.yaml (default: %(default)s)")
@@ -204,7 +258,7 @@ def _add_hil_command(sub) -> None:
                      help="start the emulated rig with its imperfections (default), the ideal bench (exact encoders, "
                           "no dead time), or use the rig on the bus")
     hil.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>_hil)")
-    hil.add_argument("--duration", type=float, default=None, metavar="S",
+    hil.add_argument("--duration", type=_seconds, default=None, metavar="S",
                      help="run only the first S seconds of each variant")
     hil.add_argument("--fault", action="append", default=[], metavar="SPEC",
                      help="inject a fault host->rig, KIND[@START[-END]][,key=value...] (repeatable)")
@@ -213,7 +267,7 @@ def _add_hil_command(sub) -> None:
     hil.add_argument("--fifo", type=int, default=None, metavar="PRIO",
                      help="try SCHED_FIFO at this priority (refusal reported)")
     hil.add_argument("--cpu", type=int, default=None, metavar="N", help="try to pin to CPU N (refusal reported)")
-    hil.add_argument("--spin-ms", type=float, default=0.2, metavar="MS",
+    hil.add_argument("--spin-ms", type=_milliseconds, default=0.2, metavar="MS",
                      help="spin this long before each deadline, sleep before that (default: %(default)s; the period "
                           "or more never sleeps: lowest lateness, one core busy; not with --fifo under the kernel's "
                           "RT throttling)")
@@ -226,7 +280,8 @@ def _add_hil_command(sub) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="foma", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="foma", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
 
     validate = sub.add_parser(
@@ -254,21 +309,37 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sweep_bench_commands(sub)
     _add_rig_command(sub)
     _add_hil_command(sub)
+    for command in sub.choices.values():  # --debug after the sub-command too
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help="show the traceback of an internal error")
     return parser
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` and run the sub-command; every error is one line on stderr and an exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
+    name = f"foma {args.command}"
     try:
         return func(args)
     except (ParameterError, CommandError) as exc:
-        print(f"foma {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"foma {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{name}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # noqa: BLE001 - the boundary: one line, not a traceback
+        if args.debug:
+            traceback.print_exc()
+        where = f" ({exc.filename})" if isinstance(exc, OSError) and exc.filename else ""
+        hint = "" if args.debug else "; rerun with --debug for the traceback"
+        print(f"{name}: internal error: {type(exc).__name__}{where}: {_one_line(exc)[:300]}{hint}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":
