@@ -11,6 +11,7 @@ the rounded times are what the run uses and what ``summary.json`` records.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ from foma_control.params import (
     with_overrides,
 )
 from scenarios.core.parameters import ParameterError
+from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.schema import (
     BUILTIN_VARIANTS,
     FixedTurret,
@@ -43,6 +45,20 @@ from steering.numerics import aligning_stiffness_of, plant_substep_bound
 #: relative tolerance for "is a whole multiple": far above float round-off of decimal periods
 #: (1e-16 relative), far below any meaningful mismatch (a 1 us offset on a 1 ms step is 1e-3)
 MULTIPLE_RTOL = 1e-9
+
+#: Memory one run may hold at once [bytes]: 4 GiB, a sixth of the 24 GB development machine and within
+#: a 8 GB laptop's. :func:`run_memory_bytes` estimates the run's arrays from its size before anything is
+#: allocated; a run above the bound is refused (a 1e-9 s base step asked for hundreds of GiB).
+MAX_RUN_BYTES = 4 * 1024**3
+#: bytes per trace row and variant that the run itself holds: the trace row (N_COLUMNS float64) twice
+#: (the traces, and the derived columns and metrics computed from them)
+ROW_BYTES_PER_VARIANT = 2 * 8 * N_COLUMNS
+#: bytes per trace row and variant of the Rerun recording and its inputs, measured: the flagship's peak
+#: resident memory grew by 690 MB from 10 s to 100 s (90 000 more rows of 5 variants), 1.53 kB a row and
+#: variant, of which the traces are 0.45 kB
+RECORDING_ROW_BYTES_PER_VARIANT = 1_100
+#: bytes per trace row of the sensor noise (5 float64 channels) and the feedforward plan
+NOISE_ROW_BYTES = 8 * 6
 
 #: the largest plant sub-step is derived per scenario from the plant's fastest mode
 #: (:func:`steering.numerics.plant_substep_bound`: 0.75 x 2.78 / max |lambda|, at rest and loaded)
@@ -72,6 +88,48 @@ def positive_multiple(field_name: str, value_s: float, unit_s: float, unit_name:
     if n < 1:
         raise ParameterError(f"{field_name}: {value_s:g} s is shorter than {unit_name} {unit_s:g} s")
     return n
+
+
+def run_memory_bytes(n_ticks: int, n_variants: int, recording: bool = False) -> int:
+    """Estimated peak memory of a run's arrays [bytes] (see :data:`MAX_RUN_BYTES`)."""
+    rows = n_ticks + 1
+    per_variant = ROW_BYTES_PER_VARIANT + (RECORDING_ROW_BYTES_PER_VARIANT if recording else 0)
+    return rows * (n_variants * per_variant + NOISE_ROW_BYTES)
+
+
+def check_run_memory(n_ticks: int, n_variants: int, recording: bool = False, *, what: str = "the run") -> None:
+    """:class:`ParameterError` when :func:`run_memory_bytes` exceeds :data:`MAX_RUN_BYTES` (before allocating)."""
+    need = run_memory_bytes(n_ticks, n_variants, recording)
+    if need > MAX_RUN_BYTES:
+        extra = " and the recording (--no-rrd leaves it out)" if recording else ""
+        raise ParameterError(
+            f"duration_s/base_step_s: {what} needs {n_ticks + 1} trace rows x {n_variants} variant(s){extra}, "
+            f"about {need / 1024**3:.3g} GiB, more than the {MAX_RUN_BYTES / 1024**3:g} GiB a run may use; "
+            f"expected a shorter duration_s, a longer base_step_s or fewer variants")
+
+
+@contextlib.contextmanager
+def naming_file(path: Path | str):
+    """Prefix every :class:`ParameterError` raised inside with ``path`` (unless it already names it)."""
+    try:
+        yield
+    except ParameterError as exc:
+        text = str(exc)
+        if text.startswith(str(path)):
+            raise
+        raise ParameterError(f"{path}: {text}") from None
+
+
+@contextlib.contextmanager
+def _section(name: str):
+    """Prefix every :class:`ParameterError` raised inside with the scenario section ``name``."""
+    try:
+        yield
+    except ParameterError as exc:
+        text = str(exc)
+        if text.startswith(name):
+            raise
+        raise ParameterError(f"{name}: {text}") from None
 
 
 @dataclass(frozen=True)
@@ -248,6 +306,10 @@ def _shot_times(sc: Scenario, gun, n_ticks: int) -> np.ndarray:
         k0 = whole_multiple(f"firing.events.{i}.time_s", ev.time_s, h, "base_step_s")
         rate = ev.rate_rounds_per_min or gun.rate_of_fire_rounds_per_min
         burst = firing.burst_times(k0 * h, ev.rounds, rate)
+        if not burst[-1] < sc.duration_s:  # before the ticks: a slow rate must not overflow them
+            raise ParameterError(
+                f"firing.events.{i}: the last round at {burst[-1]:g} s is not before the end ({sc.duration_s:g} s)"
+            )
         ticks = np.rint(burst / h).astype(np.int64)
         if ticks[-1] >= n_ticks:
             raise ParameterError(
@@ -287,32 +349,47 @@ def _check_substeps(sc: Scenario, plant, veh) -> None:
 
 
 def resolve(sc: Scenario, source_path: Path) -> Resolved:
-    """Load every preset the scenario names and convert it to SI; errors are :class:`ParameterError`."""
+    """Load every preset the scenario names and convert it to SI; errors are :class:`ParameterError`
+    naming the scenario file and the section."""
+    with naming_file(source_path):
+        return _resolve(sc, source_path)
+
+
+def _resolve(sc: Scenario, source_path: Path) -> Resolved:
     from steering.parameters import load_plant_preset
     from steering.tracking_config import load_control_preset
 
     h = sc.base_step_s
     n_ticks = positive_multiple("duration_s", sc.duration_s, h, "base_step_s")
-    base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
-    veh = vehicle.with_options(base, **dict(sc.vehicle.overrides)) if sc.vehicle.overrides else base
+    check_run_memory(n_ticks, len(sc.variants))
+    with _section("vehicle.preset"):
+        base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
+    veh = with_overrides(base, dict(sc.vehicle.overrides), "vehicle.overrides") if sc.vehicle.overrides else base
     if sc.road.friction_scale is not None:
-        veh = vehicle.with_options(veh, **{"tyre.road_friction_scale": sc.road.friction_scale})
+        veh = with_overrides(veh, {"tyre.road_friction_scale": sc.road.friction_scale}, "road.friction_scale")
     f_ticks, f_vals = _road(sc, veh, n_ticks)
-    gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
+    with _section("firing.gun"):
+        gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
     shot_times = _shot_times(sc, gun, n_ticks)
-    recoil = _recoil(sc, source_path, gun, shot_times)
-    turret, turret_si = _turret(sc)
+    with _section("firing.table_file" if sc.firing.recoil_model == "table" else "firing"):
+        recoil = _recoil(sc, source_path, gun, shot_times)
+    with _section("turret"):
+        turret, turret_si = _turret(sc)
 
-    plant, psources = load_plant_preset(sc.actuator.plant_preset)
+    with _section("actuator.plant_preset"):
+        plant, psources = load_plant_preset(sc.actuator.plant_preset)
     if sc.actuator.plant_overrides:
         plant = with_overrides(plant, dict(sc.actuator.plant_overrides), "actuator.plant_overrides")
-    cascade, csources = load_control_preset(sc.actuator.control_preset)
+    with _section("actuator.control_preset"):
+        cascade, csources = load_control_preset(sc.actuator.control_preset)
     if sc.actuator.control_overrides:
         cascade = with_overrides(cascade, dict(sc.actuator.control_overrides), "actuator.control_overrides")
-    driver, dsources = load_driver_preset(sc.driver.preset, source_path.parent)
+    with _section("driver.preset"):
+        driver, dsources = load_driver_preset(sc.driver.preset, source_path.parent)
     if sc.driver.overrides:
         driver = with_overrides(driver, dict(sc.driver.overrides), "driver.overrides")
-    foma, fsources = load_foma_preset(sc.controllers.preset, source_path.parent)
+    with _section("controllers.preset"):
+        foma, fsources = load_foma_preset(sc.controllers.preset, source_path.parent)
     if sc.controllers.overrides:
         foma = with_overrides(foma, dict(sc.controllers.overrides), "controllers.overrides")
     driver_ticks = positive_multiple("driver.period_s", driver.period_s, h, "base_step_s")
@@ -349,6 +426,6 @@ def resolve(sc: Scenario, source_path: Path) -> Resolved:
 
 
 def load_resolved(name_or_path: str | Path) -> Resolved:
-    """Load (bundled name or file path), validate and resolve a scenario."""
+    """Load (bundled name or file path), validate and resolve a scenario; errors name the file."""
     sc, path = load_scenario(name_or_path)
     return resolve(sc, path)

@@ -140,8 +140,10 @@ Turret = Annotated[FixedTurret | StabilisedTurret | ScheduledTurret, Field(discr
 class ShotEvent(Strict):
     time_s: float = Field(ge=0)
     rounds: int = Field(default=1, ge=1, le=1000)
+    # 1 round/min: slower than any gun's sustained fire (the hand-loaded 105 mm class fires 8 a minute,
+    # firing/guns/105mm_class.yaml); 10 000: above the fastest rotary cannons (about 6 000 a minute)
     rate_rounds_per_min: float | None = Field(
-        default=None, gt=0, le=10000, description="burst rate; default: the gun's rate of fire"
+        default=None, ge=1, le=10000, description="burst rate; default: the gun's rate of fire"
     )
 
 
