@@ -8,8 +8,11 @@ The CSV has a header row naming each column with its unit:
   cascade tracks the command on the model);
 - the measurement: ``wheel_angle_deg|rad``.
 
-Samples must be strictly increasing in time; the input is interpolated linearly onto
-the 1 ms controller grid, and the model's wheel angle is interpolated back onto the
+Blank lines are skipped; every other row holds one finite number per column. Refused, one
+line each naming the file (and the line): fewer than :data:`MIN_SAMPLES` samples, times that
+do not increase strictly, a span over :data:`MAX_SPAN_S`, angles beyond :data:`MAX_WHEEL_ANGLE_RAD`
+(road wheel, measured or commanded) or :data:`MAX_STEERING_WHEEL_ANGLE_RAD`. The input is
+interpolated linearly onto the 1 ms controller grid, and the model's wheel angle is interpolated back onto the
 measured instants. The metrics are those of paper Table 2 (:func:`table2_metrics`).
 """
 
@@ -29,6 +32,18 @@ TIME_UNITS = {"time_s": 1.0, "time_ms": 1e-3}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 INPUTS = ("steering_wheel_angle", "wheel_angle_cmd")
 MEASURED = "wheel_angle"
+#: fewest samples of a log: Table 2's maximum and RMS errors over fewer describe no manoeuvre (the
+#: paper's records are 10 s at 1 ms, 10 000 samples)
+MIN_SAMPLES = 10
+#: longest log [s]: the model runs on the 1 ms grid over the whole span, so the span sets the work and
+#: memory; the paper's tests last 10 s, the longest scenario 600 s (600 000 steps, well under a minute)
+MAX_SPAN_S = 600.0
+#: largest road-wheel angle [rad] (60 deg): beyond the 30-50 deg maximum Pitman-arm angle of steering
+#: linkages (DESIGN.md section 3, Chrono's HMMWV), so a larger value is a unit or scaling error
+MAX_WHEEL_ANGLE_RAD = math.radians(60.0)
+#: largest steering-wheel angle [rad] (1 200 deg): the paper's overall ratio of about 20:1 (DESIGN.md
+#: section 3) times the 60 deg road-wheel bound
+MAX_STEERING_WHEEL_ANGLE_RAD = math.radians(1200.0)
 
 
 def _angle_column(header: list[str], stem: str, path: Path) -> tuple[int, float] | None:
@@ -48,8 +63,8 @@ def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
     """Parse and check a rig log; returns time_s, input_rad, input_kind, wheel_angle_rad."""
     path = Path(path)
     rows = read_csv_rows(path)
-    if len(rows) < 3:
-        raise ParameterError(f"{path}: needs a header row and at least two samples")
+    if not rows or not any(cell.strip() for cell in rows[0]):
+        raise ParameterError(f"{path}: expected a header row naming the columns (time_s, an input, wheel_angle_*)")
     header = [name.strip() for name in rows[0]]
     time_cols = [(i, TIME_UNITS[n]) for i, n in enumerate(header) if n in TIME_UNITS]
     if len(time_cols) != 1:
@@ -63,15 +78,43 @@ def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
     measured = _angle_column(header, MEASURED, path)
     if measured is None:
         raise ParameterError(f"{path}: missing measured column wheel_angle_deg or wheel_angle_rad")
-    try:
-        data = np.array([[float(cell) for cell in row] for row in rows[1:] if row], dtype=float)
-    except ValueError:
-        raise ParameterError(f"{path}: every value must be a number") from None
-    if data.shape[1] != len(header) or not np.all(np.isfinite(data)):
-        raise ParameterError(f"{path}: every row needs {len(header)} finite numbers")
+    columns = ", ".join(header)
+    samples = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue  # a blank line
+        if len(row) != len(header):
+            raise ParameterError(f"{path}: line {line}: {len(row)} value(s), expected {len(header)} ({columns})")
+        try:
+            values = [float(cell) for cell in row]
+        except ValueError:
+            raise ParameterError(f"{path}: line {line}: expected a number in every column ({columns})") from None
+        if not all(map(math.isfinite, values)):
+            raise ParameterError(f"{path}: line {line}: expected finite numbers (no nan or inf)")
+        samples.append(values)
+    if len(samples) < MIN_SAMPLES:
+        raise ParameterError(f"{path}: {len(samples)} sample(s); expected at least {MIN_SAMPLES} rows of numbers "
+                             f"under the header")
+    data = np.array(samples, dtype=float)
     time_s = data[:, time_cols[0][0]] * time_cols[0][1]
-    if np.any(np.diff(time_s) <= 0.0):
-        raise ParameterError(f"{path}: time must increase strictly from row to row")
+    steps = np.diff(time_s)
+    if np.any(steps <= 0.0):
+        k = int(np.flatnonzero(steps <= 0.0)[0])
+        raise ParameterError(f"{path}: {header[time_cols[0][0]]}: time must increase strictly from row to row "
+                             f"(sample {k + 2} is at or before sample {k + 1})")
+    span = float(time_s[-1] - time_s[0])
+    if span > MAX_SPAN_S:
+        raise ParameterError(f"{path}: {header[time_cols[0][0]]}: the log spans {span:g} s; expected at most "
+                             f"{MAX_SPAN_S:g} s (the model runs over the whole span at 1 ms)")
+    limits = {"steering_wheel_angle": MAX_STEERING_WHEEL_ANGLE_RAD, "wheel_angle_cmd": MAX_WHEEL_ANGLE_RAD,
+              MEASURED: MAX_WHEEL_ANGLE_RAD}
+    for stem, col in ((present[0], inputs[present[0]]), (MEASURED, measured)):
+        index, scale = col
+        peak = float(np.max(np.abs(data[:, index]))) * scale
+        if peak > limits[stem]:
+            raise ParameterError(f"{path}: {header[index]}: peak {abs(peak / scale):g} is beyond "
+                                 f"{math.degrees(limits[stem]):g} deg; expected a {stem.replace('_', ' ')} "
+                                 f"in {header[index].rsplit('_', 1)[1]} (a unit or scaling error?)")
     in_index, in_scale = inputs[present[0]]
     return {
         "time_s": time_s - time_s[0],

@@ -1,16 +1,12 @@
-"""``foma validate``: reproduce the paper's experiments and compare with its numbers.
+"""The paper's experiments reproduced and compared with its numbers (``foma validate``).
 
-Writes ``DIR/validation.json`` and one PNG per experiment. Outputs are first written
-to a temporary sibling folder and moved into place only when everything succeeded,
-so a failed run leaves no half-written results.
+:func:`build_validation` computes the document and writes one PNG per experiment into a folder;
+:func:`format_report` prints it. The command (output folder, measured logs) is
+:mod:`scenarios.apps.validate`.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 from steering import figures
@@ -141,57 +137,3 @@ def format_report(doc: dict) -> str:
         f"{sr['step_steer_90_deg_wheel_angle_deg']:.2f} deg at the road wheel (paper: about 4 deg)"
     )
     return "\n".join(lines)
-
-
-def _atomic_output(out_dir: Path):
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-
-
-def _publish(tmp: Path, out_dir: Path) -> None:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for item in sorted(tmp.iterdir()):
-        os.replace(item, out_dir / item.name)
-    tmp.rmdir()
-
-
-def _json_default(value):
-    if hasattr(value, "item"):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
-def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool = False) -> int:
-    """Entry point of ``foma validate``; returns the exit status."""
-    out = Path(out_dir)
-    if measured_csv is not None:
-        from steering.measured import compare_with_measurement
-
-        result, traces = compare_with_measurement(Path(measured_csv))
-        tmp = _atomic_output(out)
-        try:
-            (tmp / "measured_comparison.json").write_text(json.dumps(result, indent=2, default=_json_default) + "\n")
-            figures.measured_figure(traces, tmp / "measured_comparison.png")
-            _publish(tmp, out)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        print(
-            f"measured {result['file']} ({result['input']}, {result['samples']} samples): max error "
-            f"{result['max_error_pct']:.2f} %, RMS measured {result['rms_measured_rad']:.5f} rad, model "
-            f"{result['rms_model_rad']:.5f} rad, RMS difference {result['rms_difference_pct']:.2f} % -> {out}"
-        )
-        return 0
-    tmp = _atomic_output(out)
-    try:
-        doc = build_validation(tmp)
-        (tmp / "validation.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
-        _publish(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    if not quiet:
-        print(format_report(doc))
-    n_figures = len(list(out.glob("*.png")))
-    unstable = [r for r in doc["tracking"] if not r["stable"]]
-    print(f"validation written to {out / 'validation.json'} with {n_figures} figures; unstable runs: {len(unstable)}")
-    return 0 if not unstable else 1

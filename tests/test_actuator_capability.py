@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from scenarios.apps import cli
+from scenarios.outputs.runfolder import OUTPUT_MARKER
 from scenarios.runtime.capability import actuator_numerics, capability_warnings
 from scenarios.runtime.resolve import load_resolved
 from steering import capability as C
@@ -105,7 +106,7 @@ def test_command_writes_json_and_figure(tmp_path, capsys):
     assert cli.main(["actuator", FLAGSHIP, "--out", str(out)]) == 0
     data = json.loads((out / "actuator.json").read_text())
     assert (out / "actuator.png").stat().st_size > 0
-    assert sorted(p.name for p in out.iterdir()) == ["actuator.json", "actuator.png"]
+    assert sorted(p.name for p in out.iterdir()) == [OUTPUT_MARKER, "actuator.json", "actuator.png"]
     for key in ("written_by", "scenario", "aligning_stiffness_nm_per_rad", "steps", "steps_unloaded",
                 "slew_rate_loaded_rad_s", "slew_rate_unloaded_rad_s", "frequency_response", "bandwidth_minus_3db_hz",
                 "bandwidth_minus_3db_linear_hz", "static_compliance_rad_per_nm", "shot_moment_peak_nm",

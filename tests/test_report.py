@@ -13,7 +13,7 @@ import pytest
 from scenarios.apps import cli
 from scenarios.outputs.recording import synthetic_run, write_recording
 from scenarios.outputs.report import build_figures, improvement_pct, metrics_table, write_report
-from scenarios.outputs.runfolder import load_run, make_run, save_run
+from scenarios.outputs.runfolder import OUTPUT_MARKER, load_run, make_run, save_run
 
 CHROMIUM = Path("/usr/bin/chromium")
 FIGURES = ("yaw_rate", "heading_deviation", "lateral_deviation", "wheel_angle", "motor_voltage", "paths")
@@ -74,7 +74,7 @@ def test_bad_folder_leaves_nothing(tmp_path: Path, capsys: pytest.CaptureFixture
     (tmp_path / "summary.json").write_text('{"variants": ')
     assert cli.main(["report", str(tmp_path)]) == 2
     assert "malformed JSON" in capsys.readouterr().err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "traces"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [OUTPUT_MARKER, "summary.json", "traces"]
 
 
 def test_report_rerun_replaces_previous(tmp_path: Path) -> None:
@@ -83,7 +83,8 @@ def test_report_rerun_replaces_previous(tmp_path: Path) -> None:
     (tmp_path / "figures" / "stale.png").write_bytes(b"x")
     write_report(tmp_path)
     assert sorted(p.stem for p in (tmp_path / "figures").iterdir()) == sorted(FIGURES)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["figures", "report.html", "summary.json", "traces"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [OUTPUT_MARKER, "figures", "report.html", "summary.json",
+                                                          "traces"]
 
 
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium not installed (apt-get install chromium)")

@@ -1,8 +1,8 @@
 """``foma actuator SCENARIO.yaml [--out DIR]``: the scenario's SIL actuator capability.
 
 Prints a table (degrees at this edge), writes ``DIR/actuator.json`` (SI, :class:`steering.capability.Capability`)
-and ``DIR/actuator.png`` into a folder written atomically. An existing DIR is replaced only when it
-carries this command's marker (``actuator.json`` with ``written_by``) or is empty.
+and ``DIR/actuator.png`` into a folder written atomically. An existing DIR is replaced only when foma
+wrote it (:func:`scenarios.outputs.files.check_output_location`) or it is empty.
 """
 
 from __future__ import annotations
@@ -12,29 +12,13 @@ import math
 from pathlib import Path
 from typing import Any
 
-from scenarios.core.parameters import ParameterError
-from scenarios.outputs.files import _clean
-from scenarios.outputs.runfolder import atomic_output
+from scenarios.outputs.files import _clean, atomic_output, check_output_location
 from scenarios.runtime.capability import scenario_capability
 from scenarios.runtime.resolve import load_resolved
 
 MARKER = "foma actuator"
 JSON_NAME = "actuator.json"
 FIGURE_NAME = "actuator.png"
-
-
-def _ours(folder: Path) -> bool:
-    """True when ``folder`` does not exist, is empty, or was written by this command."""
-    if not folder.exists():
-        return True
-    if not folder.is_dir():
-        return False
-    if not any(folder.iterdir()):
-        return True
-    try:
-        return json.loads((folder / JSON_NAME).read_text(encoding="utf-8")).get("written_by") == MARKER
-    except (OSError, ValueError, AttributeError):
-        return False
 
 
 def _ms(value: float | None) -> str:
@@ -104,8 +88,7 @@ def cmd_actuator(scenario: str, out: str | None) -> int:
     """``foma actuator``: compute, print, write ``actuator.json`` and ``actuator.png`` atomically."""
     res = load_resolved(scenario)
     target = (Path(out) if out else Path("out") / f"{res.scenario.name}_actuator").resolve()
-    if not _ours(target):
-        raise ParameterError(f"--out {target}: exists and was not written by foma actuator (not replaced)")
+    check_output_location(target)
     from scenarios.runtime.capability import actuator_numerics
     from steering.capability import step_response
 
@@ -117,7 +100,7 @@ def cmd_actuator(scenario: str, out: str | None) -> int:
     data = {"written_by": MARKER, "scenario": sc.name, "source_file": str(res.source_path),
             "vehicle": sc.vehicle.preset, "speed_m_s": res.speed_m_s, "plant_preset": sc.actuator.plant_preset,
             "control_preset": sc.actuator.control_preset, "aligning_moment": sc.actuator.aligning_moment, **cap}
-    with atomic_output(target, directory=True) as tmp:
+    with atomic_output(target, directory=True, written_by=MARKER) as tmp:
         with (tmp / JSON_NAME).open("w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2, allow_nan=False)
             fh.write("\n")

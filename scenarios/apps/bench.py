@@ -434,17 +434,30 @@ def format_bench(b: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _written_by_bench(path: Path) -> bool:
+    """True when ``path`` is a JSON file ``foma bench`` wrote (the only kind ``--json`` replaces)."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("written_by") == "foma bench"
+
+
 def cmd_bench(json_path: str | None = None, smoke: bool = False, workers: int = 2) -> int:
     if workers < 1:
         raise ParameterError("--workers: at least 1")
+    if json_path:
+        from scenarios.outputs.files import check_output_location
+
+        check_output_location(Path(json_path), directory=False, option="--json", owned=_written_by_bench)
     b = run_bench(smoke=smoke, workers=workers)
     print(format_bench(b))
     if json_path:
-        from scenarios.outputs.files import _clean
-        from scenarios.outputs.runfolder import atomic_output
+        from scenarios.outputs.files import _clean, atomic_output
 
         target = Path(json_path)
-        with atomic_output(target) as tmp:
-            tmp.write_text(json.dumps(_clean(b), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        with atomic_output(target, option="--json", owned=_written_by_bench) as tmp:
+            doc = {"written_by": "foma bench", **_clean(b)}
+            tmp.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         print(f"wrote {target}")
     return 0 if all(math.isfinite(v["wall_time_s"]) for v in b["variants"].values()) else 1

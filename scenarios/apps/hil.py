@@ -678,13 +678,13 @@ def run_hil(opts: HilOptions, *, live_recording=None, stream=sys.stdout) -> int:
     ``live_recording``: the recording stream of the live sinks instead of a viewer connection (tests);
     ``stream``: where the report is printed (errors and the exit reason go to stderr).
     """
-    from scenarios.outputs.files import write_outputs
+    from scenarios.outputs.files import check_output_location, write_outputs
 
     plan = prepare(opts)
+    out_dir = check_output_location(Path(opts.out) if opts.out else Path("out") / f"{plan.res.scenario.name}_hil")
     run = run_variants(opts, plan, live_recording)
     summary = summarise(opts, run)
-    out_dir = Path(opts.out) if opts.out else Path("out") / f"{plan.res.scenario.name}_hil"
-    target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes})
+    target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes}, written_by="foma hil")
     print_report(opts, run, summary, stream)
     write_extras(opts, run, summary, target, stream)
     return exit_status(run)

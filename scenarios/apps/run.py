@@ -15,11 +15,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from scenarios.outputs.files import write_outputs
+from scenarios.outputs.files import check_output_location, write_outputs
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import compute_metrics
-from scenarios.runtime.resolve import Resolved, load_resolved
+from scenarios.runtime.resolve import Resolved, check_run_memory, load_resolved, naming_file
 from scenarios.runtime.schema import list_library
 
 #: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one
@@ -55,7 +55,8 @@ def run_resolved(res: Resolved) -> RunResult:
     path = build_path(res.scenario.manoeuvre, length)
     results = []
     for variant in res.variants:
-        closed = build_closed_loop(res, variant, cache)
+        with naming_file(res.source_path):
+            closed = build_closed_loop(res, variant, cache)
         compile_loop(closed)  # outside the timing
         t0 = time.perf_counter()
         traces = simulate(closed)
@@ -207,6 +208,10 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     atomically, from the in-memory traces (so they hold the exact deviation columns).
     """
     res = load_resolved(scenario)
+    out_dir = Path(out) if out else Path("out") / res.scenario.name
+    check_output_location(out_dir)  # before the simulation: a bad --out costs nothing
+    with naming_file(res.source_path):
+        check_run_memory(res.n_ticks, len(res.variants), recording=rrd or view)
     run = run_resolved(res)
     shim = run.checks["shimmy"]
     if not shim["stable"]:
@@ -219,7 +224,6 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         run.checks["actuator_capability"] = capability
         for line in capability_warnings(capability):
             print(f"foma run: warning: {line}", file=sys.stderr)
-    out_dir = Path(out) if out else Path("out") / res.scenario.name
     target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
     sc = res.scenario
     print(f"{sc.name}: {sc.vehicle.preset}, {sc.speed_km_h:g} km/h, {sc.manoeuvre.kind}, "
@@ -259,8 +263,9 @@ def cmd_list() -> int:
 def cmd_check(scenario: str) -> int:
     res = load_resolved(scenario)
     cache: dict = {}
-    for variant in res.variants:
-        build_closed_loop(res, variant, cache)
+    with naming_file(res.source_path):
+        for variant in res.variants:
+            build_closed_loop(res, variant, cache)
     shim = shimmy_check(res)
     note = "" if shim["stable"] else f"; warning: {shim['message']}"
     print(f"{res.source_path}: ok ({len(res.variants)} variant(s), {len(res.shot_times_s)} round(s), "

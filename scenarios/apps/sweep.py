@@ -59,6 +59,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
+from scenarios.outputs.runfolder import is_foma_output, write_marker
 from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.runtime.schema import field_vocabulary
 
@@ -742,6 +743,13 @@ class SweepOutcome:
         return self.computed / self.wall_time_s if self.wall_time_s > 0 else float("nan")
 
 
+def _check_sweep_folder(out: Path) -> None:
+    """The sweep's folder: new, empty, or one foma wrote (a sweep resumes there); checked before any run."""
+    from scenarios.outputs.files import check_output_location
+
+    check_output_location(out)
+
+
 def _existing(path: Path, plan: Plan) -> list[dict[str, Any]]:
     if not path.exists():
         return []
@@ -834,6 +842,7 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
     if workers < 0:
         raise ParameterError("--workers: must be 0 (in this process) or more")
     out = Path(out_dir)
+    _check_sweep_folder(out)
     table_path = out / RESULTS_FILE
     schema = table_schema(plan)
     rows = _existing(table_path, plan)
@@ -845,6 +854,8 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
         if on_start is not None:
             on_start()
         out.mkdir(parents=True, exist_ok=True)
+        if not is_foma_output(out):
+            write_marker(out, "foma sweep")
         by_id = {r.run_id: r for r in plan.runs}
         digest = _source_digest()
         chunk = chunk_rows or max(8, 4 * max(workers, 1))
@@ -957,20 +968,27 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
 
 # ------------------------------------------------------------------------------ command
 
+def check_every_run(plan: Plan) -> None:
+    """Resolve every run of the plan (presets, overrides, timing, memory) before any starts: the first bad
+    one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs."""
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import parse_scenario
+
+    for spec in plan.runs:
+        try:
+            resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
+        except ParameterError as exc:
+            inputs = _describe(spec.inputs, spec.inputs.values())
+            raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
+
+
 def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, scheduler: str | None) -> int:
     plan = load_plan(sweep_file)
     if not plan.runs:
         raise ParameterError(f"{sweep_file}: the sweep has no runs")
-    # resolve the first run here, so preset and timing errors are one line before any worker starts
-    from scenarios.runtime.resolve import resolve
-    from scenarios.runtime.schema import parse_scenario
-
-    first = plan.runs[0]
-    try:
-        resolve(parse_scenario(first.scenario, str(plan.base_path)), plan.base_path)
-    except ParameterError as exc:
-        raise ParameterError(f"{plan.sweep_path}: run 0 ({_describe(first.inputs, first.inputs.values())}): "
-                             f"{exc}") from None
+    _check_sweep_folder(Path(out))
+    # every run resolved here, so preset, timing and memory errors are one line before anything is written
+    check_every_run(plan)
     where = executor_label(executor, scheduler)
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     line = (f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "

@@ -486,6 +486,10 @@ def dump_preset(doc: dict[str, Any]) -> str:
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=10_000)
 
 
+#: the tune report's ``written_by``: a preset (and report) is replaced only when its report carries it
+WRITTEN_BY = "foma tune"
+
+
 def report_path(out: Path) -> Path:
     return out.with_name(out.stem + ".tune.json")
 
@@ -566,16 +570,24 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
     }
 
 
+def _written_by_tune(path: Path) -> bool:
+    """True when ``path`` (a preset or its report) is one ``foma tune`` wrote: its report beside it says so."""
+    preset = path.with_name(path.name.removesuffix(".tune.json") + ".yaml") if path.name.endswith(".tune.json") \
+        else path
+    try:
+        report = json.loads(report_path(preset).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(report, dict) and report.get("written_by") == WRITTEN_BY
+
+
 def _check_writable(out_path: Path) -> None:
-    """Refuse, before any work, an ``--out`` that could not be written after the optimisation."""
+    """Refuse, before any work, an ``--out`` that could not be written after the optimisation, or that
+    would replace a file ``foma tune`` did not write."""
+    from scenarios.outputs.files import check_output_location
+
     for target in (out_path, report_path(out_path)):
-        if target.is_dir():
-            raise ParameterError(f"--out: {target} is a directory")
-    parent = out_path.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise ParameterError(f"--out: cannot create files under {parent}")
+        check_output_location(target, directory=False, owned=_written_by_tune)
 
 
 def _check_tune_args(out: str, workers: int | None, executor: str, scheduler: str | None) -> Path:
@@ -645,7 +657,9 @@ def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: s
     text = tuned_preset_text(problem, report, out_path, today)
     report["date"] = today
     report["preset_file"] = str(out_path)
-    with atomic_output(out_path) as tmp_preset, atomic_output(report_path(out_path)) as tmp_report:
+    report["written_by"] = WRITTEN_BY
+    with atomic_output(out_path, owned=_written_by_tune) as tmp_preset, \
+            atomic_output(report_path(out_path), owned=_written_by_tune) as tmp_report:
         tmp_preset.write_text(text, encoding="utf-8")
         tmp_report.write_text(json.dumps(report, indent=1), encoding="utf-8")
     _print_tuned(problem, report, out_path)

@@ -3,7 +3,9 @@
 Everything is written into a fresh temporary folder next to the target; only when every file is
 complete is the folder moved into place (:func:`scenarios.outputs.runfolder.atomic_output`, which also moves
 an existing folder aside first). On any error the temporary folder is removed, so no half-written
-output directory is ever left behind.
+output directory is ever left behind. An existing folder is replaced only when foma wrote it: every
+output folder carries the marker :data:`OUTPUT_MARKER` (:func:`check_output_location`, which the
+commands also call before they simulate, so a bad ``--out`` is refused before any work).
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.outputs.runfolder import atomic_output
+from scenarios.outputs.runfolder import OUTPUT_MARKER, atomic_output, check_output_location, is_foma_output
+
+__all__ = ["OUTPUT_MARKER", "atomic_output", "check_output_location", "is_foma_output", "write_outputs",
+           "write_trace_csv"]
 from scenarios.runtime.columns import TRACE_COLUMNS
 
 
@@ -43,10 +48,11 @@ def write_trace_csv(path: Path, traces: np.ndarray) -> None:
         np.savetxt(fh, data, delimiter=",", fmt="%.9g")
 
 
-def write_outputs(out_dir: Path | str, summary: dict[str, Any], traces: dict[str, np.ndarray]) -> Path:
+def write_outputs(out_dir: Path | str, summary: dict[str, Any], traces: dict[str, np.ndarray],
+                  written_by: str = "foma run") -> Path:
     """Write the summary and one CSV per variant to ``out_dir`` atomically; returns the folder."""
     target = Path(out_dir).resolve()
-    with atomic_output(target, directory=True) as tmp:
+    with atomic_output(target, directory=True, written_by=written_by) as tmp:
         (tmp / "traces").mkdir()
         for name, arr in traces.items():
             write_trace_csv(tmp / "traces" / f"{name}.csv", arr)

@@ -10,7 +10,8 @@ every problem is a :class:`~scenarios.core.parameters.ParameterError` naming the
 in-memory ``heading_dev_rad``/``lateral_dev_m`` columns are absent), and
 :func:`variant_colour` gives every variant the same colour in the viewer and in
 the report. :func:`atomic_output` writes a file or folder next to its final place
-and moves it there only when complete.
+and moves it there only when complete; an existing one is replaced only when foma wrote
+it (:func:`check_output_location`, the :data:`OUTPUT_MARKER` in every output folder).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -367,13 +368,75 @@ def gun_world_angle(summary: dict[str, Any], cols: Traces) -> np.ndarray:
     return heading.copy()
 
 
-# ---------------------------------------------------------------- atomic output
+# ---------------------------------------------------------------- atomic output and ownership
+
+#: the marker file foma writes into every output folder it creates; only a folder that carries it (or an
+#: empty one) is ever replaced, so a user's folder or file is never deleted (DESIGN.md section 9)
+OUTPUT_MARKER = ".foma-output.json"
+
+
+def write_marker(folder: Path, written_by: str) -> None:
+    """Mark ``folder`` as written by ``written_by`` (e.g. ``"foma run"``)."""
+    text = json.dumps({"written_by": written_by, "note": "written by foma, which may replace this folder"})
+    (Path(folder) / OUTPUT_MARKER).write_text(text + "\n", encoding="utf-8")
+
+
+def is_foma_output(folder: Path) -> bool:
+    """True when ``folder`` is a folder that carries :data:`OUTPUT_MARKER` (foma wrote it)."""
+    return Path(folder).is_dir() and (Path(folder) / OUTPUT_MARKER).is_file()
+
+
+def _replaceable_folder(folder: Path) -> bool:
+    """An existing folder foma may replace: marked, inside a marked folder (a run's ``figures``), or empty."""
+    return is_foma_output(folder) or is_foma_output(folder.parent) or not any(folder.iterdir())
+
+
+def check_output_location(final: Path, *, directory: bool = True, option: str = "--out",
+                          owned: Callable[[Path], bool] | None = None) -> Path:
+    """Refuse, before any work, an output location that could not be written or must not be replaced.
+
+    ``final`` must not sit under a file, its nearest existing folder must be writable (tried with a
+    probe folder, removed at once), and an existing ``final`` must be a folder foma wrote (or an empty
+    one) for a folder output, a file in a folder foma wrote (or one ``owned`` accepts) for a file
+    output. Returns ``final`` resolved; every refusal is one :class:`ParameterError` naming ``option``.
+    """
+    final = Path(final).absolute()
+    where = f"{option} {final}"
+    parent = final.parent
+    while not parent.exists() and not parent.is_symlink():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ParameterError(f"{where}: {parent} is a file, not a folder; expected a location in a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".foma-probe.", dir=parent))
+    except OSError as exc:
+        raise ParameterError(f"{where}: cannot write in {parent} ({exc.strerror}); expected a writable "
+                             f"location") from None
+    if final.is_dir():
+        if not directory:
+            raise ParameterError(f"{where}: is a folder; expected a file name")
+        if not _replaceable_folder(final):
+            raise ParameterError(f"{where}: exists and was not written by foma (no {OUTPUT_MARKER} in it); expected "
+                                 f"a new or empty folder (foma never replaces a folder it did not write)")
+    elif final.exists() or final.is_symlink():
+        if directory:
+            raise ParameterError(f"{where}: is a file; expected a new folder, or one foma wrote "
+                                 f"(a file is never replaced)")
+        if not (is_foma_output(final.parent) or (owned is not None and owned(final))):
+            raise ParameterError(f"{where}: exists and was not written by foma; expected a new file name "
+                                 f"(foma never replaces a file it did not write)")
+    return final
 
 
 @contextlib.contextmanager
-def atomic_output(final: Path, *, directory: bool = False) -> Iterator[Path]:
-    """Yield a temporary path next to ``final``; on success move it into place, else remove it."""
-    final = Path(final)
+def atomic_output(final: Path, *, directory: bool = False, written_by: str | None = None,
+                  option: str = "--out", owned: Callable[[Path], bool] | None = None) -> Iterator[Path]:
+    """Yield a temporary path next to ``final``; on success move it into place, else remove it.
+
+    The location is checked first (:func:`check_output_location`: an existing ``final`` is replaced
+    only when foma wrote it). A folder with ``written_by`` gets the :data:`OUTPUT_MARKER` naming it.
+    """
+    final = check_output_location(final, directory=directory, option=option, owned=owned)
     final.parent.mkdir(parents=True, exist_ok=True)
     if directory:
         tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent))
@@ -382,6 +445,8 @@ def atomic_output(final: Path, *, directory: bool = False) -> Iterator[Path]:
         os.close(fd)
         tmp = Path(name)
     try:
+        if directory and written_by is not None:
+            write_marker(tmp, written_by)
         yield tmp
     except BaseException:
         if tmp.is_dir():
@@ -409,6 +474,7 @@ def save_run(run: RunData, folder: str | os.PathLike[str]) -> Path:
     """Write ``summary.json`` and ``traces/<variant>.csv`` (the run-folder layout; used by tests)."""
     folder = Path(folder)
     (folder / "traces").mkdir(parents=True, exist_ok=True)
+    write_marker(folder, "save_run")
     (folder / "summary.json").write_text(json.dumps(run.summary, indent=1), encoding="utf-8")
     for variant, cols in run.traces.items():
         names = list(TRACE_COLUMNS)

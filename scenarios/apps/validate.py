@@ -1,0 +1,55 @@
+"""``foma validate [--measured LOG.csv] [--out DIR]``: the paper's experiments, or a user's rig log.
+
+Writes ``DIR/validation.json`` and one PNG per experiment (or ``DIR/measured_comparison.json`` and
+``.png``) into a folder written atomically (:func:`scenarios.outputs.files.atomic_output`): a failed
+run leaves no half-written results, and an existing DIR is replaced only when foma wrote it. The
+location is checked before anything is computed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from scenarios.outputs.files import atomic_output, check_output_location
+
+
+def _json_default(value):
+    if hasattr(value, "item"):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    path.write_text(json.dumps(doc, indent=2, default=_json_default) + "\n", encoding="utf-8")
+
+
+def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool = False) -> int:
+    """Entry point of ``foma validate``; returns the exit status (1 when a tracking run is unstable)."""
+    from steering import figures
+
+    out = check_output_location(Path(out_dir))
+    if measured_csv is not None:
+        from steering.measured import compare_with_measurement
+
+        result, traces = compare_with_measurement(Path(measured_csv))
+        with atomic_output(out, directory=True, written_by="foma validate --measured") as tmp:
+            _write_json(tmp / "measured_comparison.json", result)
+            figures.measured_figure(traces, tmp / "measured_comparison.png")
+        print(
+            f"measured {result['file']} ({result['input']}, {result['samples']} samples): max error "
+            f"{result['max_error_pct']:.2f} %, RMS measured {result['rms_measured_rad']:.5f} rad, model "
+            f"{result['rms_model_rad']:.5f} rad, RMS difference {result['rms_difference_pct']:.2f} % -> {out}"
+        )
+        return 0
+    from steering.validation import build_validation, format_report
+
+    with atomic_output(out, directory=True, written_by="foma validate") as tmp:
+        doc = build_validation(tmp)
+        _write_json(tmp / "validation.json", doc)
+    if not quiet:
+        print(format_report(doc))
+    n_figures = len(list(out.glob("*.png")))
+    unstable = [r for r in doc["tracking"] if not r["stable"]]
+    print(f"validation written to {out / 'validation.json'} with {n_figures} figures; unstable runs: {len(unstable)}")
+    return 0 if not unstable else 1
