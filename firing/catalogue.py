@@ -12,9 +12,24 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml
+from scenarios.core.parameters import FrozenParams, ParameterError, Range, check_ranges, load_sourced_yaml
 
 GUN_DIR = Path(__file__).resolve().parent / "guns"
+
+#: Plausibility ranges of a vehicle-mounted gun (a value outside is a unit or typing error), with sources.
+GUN_RANGES: dict[str, Range] = {
+    "calibre_m": (0.005, 0.2, "small arms (5.56 mm) to the 155 mm howitzers mounted on wheeled vehicles"),
+    "rate_of_fire_rounds_per_min": (1.0, 10_000.0, "hand-loaded 105 mm about 8 a minute, the Mk44 100-200 "
+                                    "(DESIGN.md section 5), rotary cannons about 6 000"),
+    "recoiling_mass_kg": (1.0, 5_000.0, "the M68's recoiling parts weigh 1 128 kg (DESIGN.md section 5)"),
+    "recoil_stroke_m": (0.005, 1.5, "the M68's stroke is 305 mm (DESIGN.md section 5); howitzers about 1 m"),
+    "projectile_mass_kg": (0.001, 60.0, "a 155 mm shell weighs about 45 kg"),
+    "charge_mass_kg": (0.0005, 30.0, "a 155 mm top charge weighs about 15 kg"),
+    "muzzle_velocity_m_s": (100.0, 2_000.0, "mortars from about 100 m/s to APFSDS at about 1 800 m/s"),
+    "propellant_gas_velocity_m_s": (100.0, 3_000.0, "about 1.3 times the muzzle velocity (firing/guns)"),
+    "pulse_duration_s": (1.0e-4, 0.5, "the 105 mm trunnion pull lasts about 40 ms (DESIGN.md section 5)"),
+    "pulse_rise_time_s": (0.0, 0.25, "at most half the longest pulse"),
+}
 
 
 class RecoilMechanismParams(FrozenParams):
@@ -59,6 +74,7 @@ class GunParams(FrozenParams):
 
     @model_validator(mode="after")
     def _check(self) -> GunParams:
+        check_ranges(self, GUN_RANGES)
         if self.pulse_shape == "trapezoid" and not 0.0 < self.pulse_rise_time_s <= 0.5 * self.pulse_duration_s:
             raise ValueError("pulse_rise_time_s: must be in (0, pulse_duration_s/2] for a trapezoid")
         if self.mechanism.brake_design_stroke_m > self.recoil_stroke_m:

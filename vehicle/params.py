@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
@@ -22,6 +23,8 @@ from pydantic import Field, model_validator
 from scenarios.core.parameters import (
     FrozenParams,
     ParameterError,
+    Range,
+    check_ranges,
     load_sourced_yaml,
     validate_model,
 )
@@ -40,6 +43,42 @@ GRAVITY_M_S2 = 9.80665
 STIFFNESS_CONSISTENCY_RTOL = 0.01
 
 MAX_AXLES = 5
+
+#: Plausibility ranges of a wheeled vehicle (a value outside is a unit or typing error), with their sources.
+VEHICLE_RANGES: dict[str, Range] = {
+    "mass_kg": (1_000.0, 100_000.0, "light 4x4s weigh about 2.4 t, the Boxer-like 8x8 36.8 t (DESIGN.md "
+                "section 4); the heaviest wheeled vehicles stay under 100 t"),
+    "yaw_inertia_kgm2": (500.0, 2.0e6, "the Boxer-like 8x8 has 2.16e5 kg m^2 (DESIGN.md section 4); the bounds "
+                         "follow from the mass range and a yaw radius of gyration of 0.7-4.5 m"),
+    "cg_height_m": (0.3, 3.0, "the Boxer-like 8x8's CG is about 1.5 m high (DESIGN.md section 4); a wheeled "
+                    "vehicle's CG lies between its axle height and its roof"),
+}
+#: yaw radius of gyration sqrt(I_z/m) [m]: a uniform hull of length L has L/sqrt(12), 1.2 m for a 4 m 4x4,
+#: 3.5 m for a 12 m vehicle; the Boxer-like 8x8 has 2.4 m (DESIGN.md section 4)
+YAW_GYRATION_RANGE_M: Range = (0.7, 4.5, "a uniform hull of 2.5-15 m length; the Boxer-like 8x8 has 2.4 m "
+                                         "(DESIGN.md section 4)")
+TYRE_RANGES: dict[str, Range] = {
+    "relaxation_length_m": (0.05, 3.0, "of the order of the tyre radius to twice it (DESIGN.md section 4): "
+                            "0.5-1 m for the 0.5 m heavy tyre"),
+    "nominal_load_scale": (0.2, 5.0, "PAC2002 LFZO scales the fit's 21.7 kN nominal load (DESIGN.md section 4) "
+                           "to wheel loads of about 4-110 kN"),
+}
+ROLL_RANGES: dict[str, Range] = {
+    "sprung_roll_inertia_kgm2": (100.0, 1.0e6, "the presets' 7.4e3-3.4e4 kg m^2 for 11-33 t sprung masses, "
+                                 "scaled over the vehicle mass range"),
+    "sprung_cg_height_m": (0.3, 3.0, "as the vehicle's CG height"),
+    "roll_centre_height_m": (0.0, 2.5, "at or above the ground, below the sprung CG (presets 0.5-0.6 m)"),
+}
+AXLE_RANGES: dict[str, Range] = {
+    "x_m": (-10.0, 10.0, "wheeled vehicles are at most about 12 m long (the Stryker is 6.95 m, DESIGN.md "
+            "section 4)"),
+    "cornering_stiffness_n_per_rad": (1.0e4, 5.0e6, "two heavy tyres give about 386 kN/rad at 21.7 kN "
+                                      "(DESIGN.md section 4), two car tyres about 100 kN/rad"),
+    "track_m": (1.0, 4.0, "the Boxer-like 8x8's track is 2.58 m (DESIGN.md section 4); road vehicles are at "
+                "most 2.55-3 m wide"),
+    "roll_stiffness_nm_per_rad": (0.0, 1.0e8, "the presets' 0.6-1.0 MN m/rad per axle, a hundred times more"),
+    "roll_damping_nms_per_rad": (0.0, 1.0e7, "the presets' 53-100 kN m s/rad per axle, a hundred times more"),
+}
 
 
 class MagicFormulaCoefficients(FrozenParams):
@@ -122,6 +161,11 @@ class TyreParams(FrozenParams):
     relaxation_length_m: float = Field(gt=0)
     relaxation_enabled: bool
 
+    @model_validator(mode="after")
+    def _plausible(self) -> TyreParams:
+        check_ranges(self, TYRE_RANGES)
+        return self
+
     @model_validator(mode="before")
     @classmethod
     def _resolve_set(cls, data: Any) -> Any:
@@ -148,6 +192,7 @@ class RollParams(FrozenParams):
 
     @model_validator(mode="after")
     def _check(self) -> RollParams:
+        check_ranges(self, ROLL_RANGES)
         if self.roll_centre_height_m >= self.sprung_cg_height_m:
             raise ValueError("roll_centre_height_m must be below sprung_cg_height_m")
         return self
@@ -162,6 +207,11 @@ class AxleParams(FrozenParams):
     track_m: float = Field(gt=0)
     roll_stiffness_nm_per_rad: float = Field(ge=0)
     roll_damping_nms_per_rad: float = Field(ge=0)
+
+    @model_validator(mode="after")
+    def _plausible(self) -> AxleParams:
+        check_ranges(self, AXLE_RANGES)
+        return self
 
 
 class VehicleParams(FrozenParams):
@@ -206,6 +256,12 @@ class VehicleParams(FrozenParams):
 
     @model_validator(mode="after")
     def _check(self) -> VehicleParams:
+        check_ranges(self, VEHICLE_RANGES)
+        gyration = math.sqrt(self.yaw_inertia_kgm2 / self.mass_kg)
+        low, high, why = YAW_GYRATION_RANGE_M
+        if not low <= gyration <= high:
+            raise ValueError(f"yaw_inertia_kgm2: radius of gyration sqrt(I_z/m) = {gyration:.3g} m is outside the "
+                             f"plausible range {low:g} to {high:g} m ({why})")
         n = len(self.axles)
         if not 2 <= n <= MAX_AXLES:
             raise ValueError(f"axles: 2 to {MAX_AXLES} axles supported, got {n}")

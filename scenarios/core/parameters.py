@@ -34,6 +34,22 @@ class FrozenParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, strict=False)
 
 
+#: a plausibility range: (lowest, highest, its source or reason)
+Range = tuple[float, float, str]
+
+
+def check_ranges(model: BaseModel, ranges: dict[str, Range]) -> None:
+    """``ValueError`` naming the first field of ``model`` outside its plausible range (for model validators).
+
+    The ranges are physical plausibility, wider than any preset: they catch a unit or a typing error (a
+    1e-9 kg m^2 inertia, a CG 100 m high) before it reaches the dynamics.
+    """
+    for name, (low, high, why) in ranges.items():
+        value = getattr(model, name)
+        if value is not None and not low <= value <= high:
+            raise ValueError(f"{name}: {value:g} is outside the plausible range {low:g} to {high:g} ({why})")
+
+
 def format_validation_error(err: ValidationError, prefix: str = "") -> str:
     """One line naming the first failing field path and the problem."""
     first = err.errors()[0]
