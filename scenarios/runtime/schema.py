@@ -293,10 +293,30 @@ def _field_hint(name: str) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+#: names pydantic puts into an error's location for the member of a union it tried (not field names)
+_UNION_MEMBERS = {"str", "VariantSpec"}
+
+
+def _variant_error(errors: list) -> dict | None:
+    """For a variant given as a mapping: the error of the mapping form (not the name form's "a valid string")."""
+    first = errors[0]
+    loc = first["loc"]
+    if len(loc) < 3 or loc[0] != "variants" or loc[2] not in _UNION_MEMBERS:
+        return None
+    if isinstance(first.get("input"), dict) or loc[2] == "VariantSpec":
+        for e in errors:
+            if tuple(e["loc"][:3]) == (loc[0], loc[1], "VariantSpec"):
+                return e
+    return {"type": "variant", "loc": loc[:2],
+            "msg": f"expected a built-in variant name ({', '.join(BUILTIN_VARIANTS)}) or a mapping "
+                   f"{{name, feedback, feedforward, actuator}}"}
+
+
 def format_scenario_error(err: ValidationError) -> str:
     """One line: the first failing field path, the problem, and a close match for unknown keys."""
-    first = err.errors()[0]
-    loc = [str(p) for p in first["loc"]]
+    errors = err.errors()
+    first = _variant_error(errors) or errors[0]
+    loc = [str(p) for p in first["loc"] if str(p) not in _UNION_MEMBERS]
     path = ".".join(loc) or "(top level)"
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
