@@ -111,29 +111,40 @@ def test_measured_round_trip_closed_loop_and_a_real_difference(tmp_path):
     assert doc["rms_difference_pct"] == pytest.approx(100 * (1 - 1 / 1.1), abs=0.05)
 
 
+def _rows(first, second, n=12):
+    """``n`` samples: the first row ``first``, the others ``second`` with the time counted up."""
+    return [first] + [(second[0] + i, *second[1:]) for i in range(n - 1)]
+
+
 @pytest.mark.parametrize(
     ("header", "rows", "message"),
     [
-        (["time_s", "wheel_angle_deg"], [(0, 1), (1, 2)], "needs exactly one input column"),
-        (["time_s", "steering_wheel_angle_deg"], [(0, 1), (1, 2)], "missing measured column"),
-        (["t", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (1, 2, 2)], "time column"),
-        (["time_s", "steering_wheel_angle_grad", "wheel_angle_deg"], [(0, 1, 1), (1, 2, 2)], "unit must be deg or rad"),
-        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (0, 2, 2)], "time must increase"),
-        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], [(0, 1, 1), (1, "x", 2)], "must be a number"),
+        (["time_s", "wheel_angle_deg"], _rows((0, 1), (1, 2)), "needs exactly one input column"),
+        (["time_s", "steering_wheel_angle_deg"], _rows((0, 1), (1, 2)), "missing measured column"),
+        (["t", "steering_wheel_angle_deg", "wheel_angle_deg"], _rows((0, 1, 1), (1, 2, 2)), "time column"),
+        (["time_s", "steering_wheel_angle_grad", "wheel_angle_deg"], _rows((0, 1, 1), (1, 2, 2)),
+         "unit must be deg or rad"),
+        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], _rows((0, 1, 1), (0, 2, 2)), "time must increase"),
+        (["time_s", "steering_wheel_angle_deg", "wheel_angle_deg"], _rows((0, 1, 1), (1, "x", 2)),
+         "expected a number"),
     ],
 )
-def test_bad_measured_logs_exit_2_with_one_line(tmp_path, header, rows, message):
+def test_bad_measured_logs_exit_2_with_one_line(tmp_path, capsys, header, rows, message):
+    from scenarios.apps.cli import main
+
     log = tmp_path / "bad.csv"
     write_log(log, header, rows)
     out = tmp_path / "never"
-    result = run_foma("validate", "--measured", str(log), "--out", str(out))
-    assert result.returncode == 2
-    assert result.stderr.count("\n") == 1 and message in result.stderr
-    assert "Traceback" not in result.stderr
+    assert main(["validate", "--measured", str(log), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and str(log) in err
+    assert "Traceback" not in err
     assert not out.exists()
 
 
-def test_missing_measured_file_exits_2(tmp_path):
-    result = run_foma("validate", "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o"))
-    assert result.returncode == 2 and "cannot read file" in result.stderr
+def test_missing_measured_file_exits_2(tmp_path, capsys):
+    from scenarios.apps.cli import main
+
+    assert main(["validate", "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o")]) == 2
+    assert "cannot read file" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
