@@ -362,3 +362,13 @@ def test_console_script_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "check", str(path)], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not UTF-8" in proc.stderr
+
+
+@pytest.mark.parametrize("command", ["tune", "bench"])
+def test_user_file_is_not_replaced_by_tune_or_bench(tmp_path, capsys, command):
+    target = tmp_path / "mine.yaml"
+    target.write_text("mine")
+    option = "--out" if command == "tune" else "--json"
+    argv = ["tune", "pid_tune", "--out", str(target)] if command == "tune" else ["bench", "--json", str(target)]
+    refused(capsys, argv, option, str(target), "not written by foma")
+    assert target.read_text() == "mine" and _tree(tmp_path) == ["mine.yaml"]

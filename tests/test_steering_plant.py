@@ -122,7 +122,9 @@ def test_energy_balance_without_dissipation_except_the_armature_resistance():
     # every damper and friction off, efficiencies 1, hydraulic piston negligible: the only
     # loss is R i^2, so E(t) + int R i^2 dt = E(0). Radau at rtol 1e-11 makes the balance
     # good to ~1e-9 of E(0); 1e-7 leaves room for the finite-difference free derivatives.
-    params = variant(
+    # A 1e-15 m^2 piston is outside the plausibility range (steering.parameters.STEERING_RANGES): this
+    # mathematical plant is built without validation.
+    params = SteeringParams.model_construct(**{**BASE.model_dump(), **dict(
         motor_damping_nm_s_per_rad=0.0,
         mesh_damping_nm_s_per_rad=0.0,
         steering_wheel_damping_nm_s_per_rad=0.0,
@@ -136,7 +138,7 @@ def test_energy_balance_without_dissipation_except_the_armature_resistance():
         forward_efficiency=1.0,
         backward_efficiency=1.0,
         piston_area_m2=1e-15,
-    )
+    )})
     p = params.numeric()
     u = np.zeros(P.N_INPUTS)
     x0 = P.neutral_state(p)

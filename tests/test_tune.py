@@ -183,7 +183,7 @@ def test_out_that_cannot_be_written_is_refused_before_tuning(tmp_path, capsys):
     (tmp_path / "taken.yaml").mkdir()
     line = _run_bad(capsys, ["tune", str(write_sweep(tmp_path, {"variant": "foma_pid"})), "--out",
                              str(tmp_path / "taken.yaml"), "--workers", "0"])
-    assert line.startswith("foma tune: error: --out:") and "is a directory" in line
+    assert line.startswith("foma tune: error: --out ") and "is a folder; expected a file name" in line
 
 
 def test_every_case_needs_the_same_controllers(tmp_path, capsys):

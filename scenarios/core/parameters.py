@@ -70,8 +70,8 @@ MAX_YAML_DEPTH = 32
 #: A reused block (a geometry, a list of events) adds tens; an alias bomb ("billion laughs") adds 10^9.
 MAX_YAML_ALIAS_NODES = 10_000
 #: Largest CSV file read (measured rig logs, recoil tables) [bytes]: a 1 kHz log of 4 columns over the
-#: 600 s longest scenario is about 25 MB.
-MAX_CSV_BYTES = 64 * 1024 * 1024
+#: 600 s longest scenario (and the measured-log span bound) is about 25 MB.
+MAX_CSV_BYTES = 32 * 1024 * 1024
 
 
 class _YamlLimit(yaml.MarkedYAMLError):
