@@ -140,8 +140,10 @@ Turret = Annotated[FixedTurret | StabilisedTurret | ScheduledTurret, Field(discr
 class ShotEvent(Strict):
     time_s: float = Field(ge=0)
     rounds: int = Field(default=1, ge=1, le=1000)
+    # 1 round/min: slower than any gun's sustained fire (the hand-loaded 105 mm class fires 8 a minute,
+    # firing/guns/105mm_class.yaml); 10 000: above the fastest rotary cannons (about 6 000 a minute)
     rate_rounds_per_min: float | None = Field(
-        default=None, gt=0, le=10000, description="burst rate; default: the gun's rate of fire"
+        default=None, ge=1, le=10000, description="burst rate; default: the gun's rate of fire"
     )
 
 
@@ -291,10 +293,30 @@ def _field_hint(name: str) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+#: names pydantic puts into an error's location for the member of a union it tried (not field names)
+_UNION_MEMBERS = {"str", "VariantSpec"}
+
+
+def _variant_error(errors: list) -> dict | None:
+    """For a variant given as a mapping: the error of the mapping form (not the name form's "a valid string")."""
+    first = errors[0]
+    loc = first["loc"]
+    if len(loc) < 3 or loc[0] != "variants" or loc[2] not in _UNION_MEMBERS:
+        return None
+    if isinstance(first.get("input"), dict) or loc[2] == "VariantSpec":
+        for e in errors:
+            if tuple(e["loc"][:3]) == (loc[0], loc[1], "VariantSpec"):
+                return e
+    return {"type": "variant", "loc": loc[:2],
+            "msg": f"expected a built-in variant name ({', '.join(BUILTIN_VARIANTS)}) or a mapping "
+                   f"{{name, feedback, feedforward, actuator}}"}
+
+
 def format_scenario_error(err: ValidationError) -> str:
     """One line: the first failing field path, the problem, and a close match for unknown keys."""
-    first = err.errors()[0]
-    loc = [str(p) for p in first["loc"]]
+    errors = err.errors()
+    first = _variant_error(errors) or errors[0]
+    loc = [str(p) for p in first["loc"] if str(p) not in _UNION_MEMBERS]
     path = ".".join(loc) or "(top level)"
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
