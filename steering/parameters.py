@@ -92,6 +92,8 @@ STEERING_RANGES: dict[str, Range] = {
     "orifice_transition_pressure_pa": (1.0, 1.0e7, "0.1 MPa assumed: laminar below, turbulent above"),
     "relief_pressure_pa": (1.0e5, 1.0e8, "12 MPa assumed; steering relief valves open at 8-15 MPa"),
     "relief_conductance_m3_s_per_pa": (1.0e-15, 1.0e-5, "2e-10 m^3/(s Pa) assumed"),
+    "replenishing_conductance_m3_s_per_pa": (1.0e-15, 1.0e-5, "1e-9 m^3/(s Pa) assumed (6 L/min at 1 bar of "
+                                             "suction)"),
     "link_static_friction_n": (0.0, 1.0e5, _FRICTION),
     "link_coulomb_friction_n": (0.0, 1.0e5, _FRICTION),
     "link_viscous_friction_n_s_per_m": (0.0, 1.0e6, "zero on the model, a rig's link up to 10^6 N s/m"),
