@@ -48,6 +48,10 @@ def _typo(d):
     d["actuator"]["aligning_momnet"] = d["actuator"].pop("aligning_moment")
 
 
+def _misspelt_required(d):
+    d["speed_kmh"] = d.pop("speed_km_h")
+
+
 def _wrong_type(d):
     d["speed_km_h"] = "fast"
 
@@ -82,6 +86,7 @@ def _bad_variant(d):
 
 CASES = [
     (_typo, ["actuator.aligning_momnet", "unknown key", "aligning_moment"]),
+    (_misspelt_required, ["speed_kmh", "unknown key", "did you mean 'speed_km_h'"]),
     (_wrong_type, ["speed_km_h", "number"]),
     (_out_of_range, ["turret.fixed.elevation_deg", "85"]),
     (_quoted_number, ["duration_s", "number"]),
@@ -167,3 +172,10 @@ def test_show_prints_resolved_si_values(capsys):
     assert shown["turret"]["azimuth_rad"] == pytest.approx(1.5707963267948966, rel=1e-15)
     assert shown["vehicle"]["mass_kg"] == 36800
     assert shown["shot_times_s"] == [2.0]
+
+
+def test_version_is_printed(capsys):
+    from importlib.metadata import version
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"foma {version('foma')}"

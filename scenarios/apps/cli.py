@@ -279,9 +279,20 @@ def _add_hil_command(sub) -> None:
     hil.set_defaults(func=_cmd_hil)
 
 
+def _version() -> str:
+    """The installed distribution's version (the source tree's when run without installing)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("foma")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="foma", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    parser.add_argument("--version", action="version", version=f"foma {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     validate = sub.add_parser(

@@ -312,10 +312,22 @@ def _variant_error(errors: list) -> dict | None:
                    f"{{name, feedback, feedforward, actuator}}"}
 
 
+def _misspelt_required(errors: list) -> dict | None:
+    """An unknown key beside a missing field of the same mapping that it nearly spells (``speed_kmh`` for
+    ``speed_km_h``): the typo is the error to report, not the field it left missing."""
+    missing = [e for e in errors if e["type"] == "missing"]
+    for extra in (e for e in errors if e["type"] == "extra_forbidden"):
+        for m in missing:
+            if tuple(m["loc"][:-1]) == tuple(extra["loc"][:-1]) and difflib.get_close_matches(
+                    str(extra["loc"][-1]), [str(m["loc"][-1])], n=1):
+                return extra
+    return None
+
+
 def format_scenario_error(err: ValidationError) -> str:
     """One line: the first failing field path, the problem, and a close match for unknown keys."""
     errors = err.errors()
-    first = _variant_error(errors) or errors[0]
+    first = _variant_error(errors) or _misspelt_required(errors) or errors[0]
     loc = [str(p) for p in first["loc"] if str(p) not in _UNION_MEMBERS]
     path = ".".join(loc) or "(top level)"
     msg = first["msg"]
