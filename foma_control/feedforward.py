@@ -41,13 +41,19 @@ from scenarios.core.jit import kernel, njit
 
 @dataclass(frozen=True)
 class FeedforwardPlan:
-    """The profile (rad, one value per FOMA tick over the whole run) and predicted peak errors."""
+    """The profile (rad, one value per FOMA tick over the whole run) and predicted peak errors.
+
+    ``closed_loop``: (phi, gam_f, out_e) of the design model closed with the feedback at the FOMA
+    period, from which :func:`withdrawal_profile` re-plans; ``horizon_ticks``: the plan's horizon.
+    """
 
     profile_rad: np.ndarray
     first_tick: int
     last_tick: int
     predicted_peak_without: dict[str, float]
     predicted_peak_with: dict[str, float]
+    closed_loop: tuple[np.ndarray, np.ndarray, np.ndarray]
+    horizon_ticks: int
 
 
 def _closed_loop(a, b, ce, ctrl):
@@ -131,12 +137,20 @@ def _closed_loop_errors(phi, gam_w, out_e, w, xi0, e):
             xi[r] = nxt[r]
 
 
-def _stacked_system(g, e0, scales, nv, params):
-    """The least-squares system ``mat @ f ~ vec`` (rows: scaled errors, effort, effort steps)."""
+def _stacked_system(g, e0, scales, nv, params, n_prefix):
+    """The least-squares system ``mat @ f ~ vec`` (rows: scaled errors, the misfire's errors of the first
+    ``n_prefix`` values, effort, effort steps)."""
     blocks, rhs = [], []
     for idx, scale in scales.items():
         blocks.append(toeplitz(g[:, idx], np.zeros(nv)) / scale)
         rhs.append(-e0[:, idx] / scale)
+    if params.misfire_weight > 0.0 and n_prefix > 0:
+        root = np.sqrt(params.misfire_weight)
+        for idx, scale in scales.items():
+            block = np.zeros((g.shape[0], nv))
+            block[:, :n_prefix] = toeplitz(g[:, idx], np.zeros(n_prefix)) * root / scale
+            blocks.append(block)
+            rhs.append(np.zeros(g.shape[0]))
     blocks.append(np.eye(nv) / params.correction_scale_rad)
     rhs.append(np.zeros(nv))
     blocks.append((np.eye(nv) - np.eye(nv, k=-1)) / params.correction_step_scale_rad)
@@ -176,7 +190,7 @@ def toeplitz_transpose_apply(g, v, nv):
     return out
 
 
-def _solve_normal_equations(g, e0, scales, nv, params):
+def _solve_normal_equations(g, e0, scales, nv, params, n_prefix):
     """The unbounded least-squares profile from the normal equations, by Cholesky.
 
     Same minimiser as ``lstsq`` on :func:`_stacked_system` (the effort rows make the matrix full
@@ -189,7 +203,7 @@ def _solve_normal_equations(g, e0, scales, nv, params):
     for idx, scale in scales.items():
         col = np.ascontiguousarray(g[:, idx])
         rhs -= toeplitz_transpose_apply(col, np.ascontiguousarray(e0[:, idx]), nv) / scale ** 2
-    return cho_solve(_gram_factor(g, scales, nv, params), rhs)
+    return cho_solve(_gram_factor(g, scales, nv, params, n_prefix), rhs)
 
 
 #: Cholesky factors of the last plans' normal-equation matrices, by a digest of what they depend on
@@ -197,12 +211,15 @@ _FACTORS: OrderedDict[str, tuple[np.ndarray, bool]] = OrderedDict()
 _FACTORS_KEPT = 4
 
 
-def _gram_factor(g, scales, nv, params) -> tuple[np.ndarray, bool]:
+def _gram_factor(g, scales, nv, params, n_prefix) -> tuple[np.ndarray, bool]:
     """Cholesky factor (``cho_factor``, lower) of the normal-equation matrix, reused when the
-    impulse response ``g``, the weights and the horizon are those of a recent plan."""
+    impulse response ``g``, the weights and the horizon are those of a recent plan.
+
+    The misfire term adds ``w_m`` times the errors' Gram matrix of the first ``n_prefix`` values: the
+    columns of a Toeplitz block are shifted copies, so that is the top-left block of the same Gram."""
     digest = hashlib.sha256(np.ascontiguousarray(g).tobytes())
     digest.update(repr((sorted(scales.items()), nv, params.correction_scale_rad,
-                        params.correction_step_scale_rad)).encode())
+                        params.correction_step_scale_rad, params.misfire_weight, n_prefix)).encode())
     key = digest.hexdigest()
     if key in _FACTORS:
         _FACTORS.move_to_end(key)
@@ -210,6 +227,8 @@ def _gram_factor(g, scales, nv, params) -> tuple[np.ndarray, bool]:
     gram = np.zeros((nv, nv))
     for idx, scale in scales.items():
         gram += toeplitz_gram(np.ascontiguousarray(g[:, idx]), nv) / scale ** 2
+    if params.misfire_weight > 0.0 and n_prefix > 0:
+        gram[:n_prefix, :n_prefix] += params.misfire_weight * gram[:n_prefix, :n_prefix]
     # effort (identity) and effort steps (first difference D: D.T D is tridiagonal)
     diag = np.full(nv, 1.0 / params.correction_scale_rad ** 2)
     s2 = 1.0 / params.correction_step_scale_rad ** 2
@@ -259,9 +278,12 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
 
     scales = {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
               E_LATERAL: params.lateral_scale_m}
-    x = _solve_normal_equations(g, e0[first:last_obj], scales, nv, params)
+    # the misfire: the values played before the plan is withdrawn at the announced tick
+    arm = int(np.ceil(shot_times_s.min() / period - 1e-9))
+    n_prefix = int(np.clip(arm - first, 0, nv))
+    x = _solve_normal_equations(g, e0[first:last_obj], scales, nv, params, n_prefix)
     if np.abs(x).max() > angle_limit_rad:  # the bound is active: bounded least squares on the full matrix
-        mat, vec = _stacked_system(g, e0[first:last_obj], scales, nv, params)
+        mat, vec = _stacked_system(g, e0[first:last_obj], scales, nv, params, n_prefix)
         x = lsq_linear(mat, vec, bounds=(-angle_limit_rad, angle_limit_rad), method="bvls", tol=1e-12).x
     f = np.zeros(n_f)
     f[first:last_var] = x
@@ -272,4 +294,62 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
                 "heading_rad": float(np.abs(e[:, E_HEADING]).max()),
                 "lateral_m": float(np.abs(e[:, E_LATERAL]).max())}
 
-    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with))
+    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with),
+                           (phi, np.ascontiguousarray(gam_f[:, 0]), out_e), n_h)
+
+
+def error_impulse_response(plan: FeedforwardPlan, n: int) -> np.ndarray:
+    """Errors (rows: FOMA ticks 0..n-1) of the plan's closed loop to a unit correction at tick 0."""
+    phi, gam_f, out_e = plan.closed_loop
+    g = np.zeros((n, N_ERRORS))
+    _closed_loop_errors(phi, np.zeros((phi.shape[0], N_ERRORS)), out_e, np.zeros((n - 1, N_ERRORS)), gam_f, g[1:])
+    return g
+
+
+def withdrawal_profile(plan: FeedforwardPlan, arm_tick: int, withdraw_tick: int, *, params: FeedforwardParams,
+                       angle_limit_rad: float) -> np.ndarray:
+    """The correction (rad, one value per FOMA tick) when the announced shot does not come.
+
+    Played until the withdrawal: the plan up to ``arm_tick`` (the announced shot's tick), then its
+    last value held until ``withdraw_tick`` (equal to ``arm_tick``: no hold). From there a new
+    profile over the plan's horizon undoes what that prefix did to the (shot-free) vehicle: the same
+    least squares as the plan (scaled yaw-rate, heading and lateral errors over two horizons, effort
+    and effort steps, the first step counted from the held value), bounded by the angle limit.
+    """
+    f = plan.profile_rad
+    n_f = f.size
+    first = plan.first_tick
+    arm = max(arm_tick, first + 1)
+    start = min(withdraw_tick, n_f)
+    prefix = np.zeros(n_f)
+    prefix[first:arm] = f[first:arm]
+    prefix[arm:start] = f[arm - 1]
+    n_c = min(plan.horizon_ticks, n_f - start)
+    out = prefix.copy()
+    if n_c <= 0:
+        return out
+    n_obj = min(2 * plan.horizon_ticks, n_f - start)
+    g = error_impulse_response(plan, start + n_obj - first + 1)
+    played = prefix[first:start]
+    scales = {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
+              E_LATERAL: params.lateral_scale_m}
+    blocks, rhs = [], []
+    for idx, scale in scales.items():
+        col = g[:, idx]
+        # errors at ticks start..start+n_obj-1 from the played prefix (a convolution) and the continuation
+        e_prefix = np.convolve(col, played)[start - first:start - first + n_obj]
+        blocks.append(toeplitz(col[:n_obj], np.zeros(n_c)) / scale)
+        rhs.append(-e_prefix / scale)
+    blocks.append(np.eye(n_c) / params.correction_scale_rad)
+    rhs.append(np.zeros(n_c))
+    blocks.append((np.eye(n_c) - np.eye(n_c, k=-1)) / params.correction_step_scale_rad)
+    step_rhs = np.zeros(n_c)
+    step_rhs[0] = prefix[start - 1] / params.correction_step_scale_rad
+    rhs.append(step_rhs)
+    mat, vec = np.vstack(blocks), np.concatenate(rhs)
+    x = np.linalg.lstsq(mat, vec, rcond=None)[0]
+    if np.abs(x).max() > angle_limit_rad:
+        x = lsq_linear(mat, vec, bounds=(-angle_limit_rad, angle_limit_rad), method="bvls", tol=1e-12).x
+    out[start:start + n_c] = x
+    out[start + n_c:] = 0.0
+    return out

@@ -92,7 +92,10 @@ class FeedforwardParams(FrozenParams):
     The profile minimises the predicted yaw-rate, heading and lateral deviations (each divided by its
     scale, Bryson-style) plus the correction and its step per controller period, over the window from
     ``lead_s`` before the first shot to ``horizon_s`` after the last, through the closed loop with the
-    variant's feedback, subject to the correction angle limit.
+    variant's feedback, subject to the correction angle limit. The plan is armed by the announcement
+    and confirmed by the first round's fired signal: without the signal at the announced time it is
+    withdrawn (:func:`foma_control.feedforward.withdrawal_profile`); a round that fires up to
+    ``confirm_window_s`` late recommits it, its shot part playing from the fired time.
     """
 
     feedback: Literal["pid", "lqr"]
@@ -103,6 +106,8 @@ class FeedforwardParams(FrozenParams):
     lateral_scale_m: float = Field(gt=0)
     correction_scale_rad: float = Field(gt=0)
     correction_step_scale_rad: float = Field(gt=0)
+    confirm_window_s: float = Field(ge=0, le=0.5)
+    misfire_weight: float = Field(ge=0, le=100)
 
 
 class FomaParams(FrozenParams):

@@ -42,8 +42,11 @@ class ReferenceNumeric(NamedTuple):
 class ControllerNumeric(NamedTuple):
     """Discrete linear controller (errors -> correction), feedforward profile and limits.
 
-    ``correction = c.x + d.e + ff[j]``, limited in rate then angle; the state ``x <- a x + b e``
-    is updated only when the limiter did not act (conditional integration: no wind-up).
+    ``correction = c.x + d.e + ff(j)``, limited in rate then angle; the state ``x <- a x + b e``
+    is updated only when the limiter did not act (conditional integration: no wind-up). ``ff(j)`` is
+    the plan played by :func:`feedforward_value`: armed for the shot announced at FOMA tick
+    ``arm_tick`` (-1: no plan), confirmed by the fired signal at ``fired_tick`` (-1: never), withdrawn
+    to ``withdrawal_rad`` while no signal has come, recommitted by a late round within ``confirm_ticks``.
     """
 
     a: np.ndarray
@@ -51,6 +54,10 @@ class ControllerNumeric(NamedTuple):
     c: np.ndarray
     d: np.ndarray
     feedforward_rad: np.ndarray
+    withdrawal_rad: np.ndarray
+    arm_tick: int
+    fired_tick: int
+    confirm_ticks: int
     angle_limit_rad: float
     rate_limit_rad_s: float
     period_s: float
@@ -112,11 +119,31 @@ def fill_errors(e, v_meas, r_meas, psi_meas, x_meas, y_meas, wheel_meas, v_ref, 
 
 
 @kernel
+def feedforward_value(cn, j):
+    """The feedforward of FOMA tick ``j`` [rad]: the plan aligned to the fired signal.
+
+    On time (fired at the announced tick, or no plan): the plan itself. Early: at the fired tick the
+    plan jumps to its announced-shot part. No fired signal at the announced tick: the withdrawal
+    profile, until a late round fires within the window (then the shot part plays from its fired
+    tick); a misfire, or a round after the window, keeps the withdrawal.
+    """
+    ff = cn.feedforward_rad
+    a = cn.arm_tick
+    f = cn.fired_tick
+    if a < 0 or f == a or j < min(a, f if f >= 0 else a):
+        return ff[j]
+    last = ff.shape[0] - 1
+    if 0 <= f <= a + cn.confirm_ticks and j >= f:
+        return ff[min(j - f + a, last)]
+    return cn.withdrawal_rad[j]
+
+
+@kernel
 def controller_step(xc, e, j, previous, cn, scratch):
     """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited."""
     n = xc.shape[0]
     ne = e.shape[0]
-    raw = cn.feedforward_rad[j]
+    raw = feedforward_value(cn, j)
     for i in range(n):
         raw += cn.c[i] * xc[i]
     for k in range(ne):

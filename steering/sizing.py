@@ -25,8 +25,8 @@ radian, 0.123 m/rad with the paper's gear):
    conductance scale with ``Q_s`` (the neutral pressure drop and the relief characteristic stay the
    paper's), the dead volumes with ``A_p``.
 4. **S4 valve**: the metering edges half close at ``valve_torque`` of torsion-bar torque
-   (``theta_c = valve_torque / K_tr``), a fraction of the motor's stall torque at the column, so the
-   motor can drive the valve to full pressure (the paper's assumed 70 N m is the stall torque itself).
+   (``theta_c = valve_torque / K_tr``), half the motor's stall torque at the column (the paper's
+   assumed 70 N m is the stall torque itself), and no sharper than the loop's sub-step resolves.
 5. **S5 wheel and linkage**: the wheel's inertia, damping, kingpin friction and self-centring
    stiffness scale with ``n_wheels``, the linkage mass with ``n_axles``.
 6. **S6 piston flow** on (``piston_flow_in_chambers``): the pump-flow limit is part of the model.
@@ -70,8 +70,8 @@ RULE = SizingRule(
     holding_pressure_share=2.0 / 3.0,
     relief_pressure_pa=1.5e7,
     slew_rate_rad_s=math.radians(25.0),
-    flow_margin=1.5,
-    valve_torque_nm=10.0,
+    flow_margin=2.0,
+    valve_torque_nm=35.0,
 )
 
 RULE_REASONS = {
@@ -85,10 +85,13 @@ RULE_REASONS = {
     "relief_pressure_pa": "150 bar, inside the 90-185 bar of commercial-vehicle steering pumps (Hella, brief "
     "product information 'hydraulic steering pump')",
     "slew_rate_rad_s": "25 deg/s at the road wheel, the loaded slew the FOMA's corrections need",
-    "flow_margin": "1.5: the valve passes part of the pump flow to the return until it is fully closed",
-    "valve_torque_nm": "10 N m of torsion-bar torque half closes a metering edge, 15 % of the paper motor's "
-    "68 N m stall torque at the column (the range of heavy-vehicle servo valves, whose full assist comes "
-    "at a driver's hand torque of a few N m to about 20 N m)",
+    "flow_margin": "2: the valve passes part of the pump flow to the return until it is fully closed; with the "
+    "35 N m valve the motor closes it to about a fifth of its area, and the loaded slew of the 8x8 is 0.6 of "
+    "the free piston speed (1.5 gave 22 deg/s)",
+    "valve_torque_nm": "35 N m of torsion-bar torque half closes a metering edge (1 mrad of twist on the paper's "
+    "K_tr), half the paper motor's 68 N m stall torque at the column. A sharper valve is not resolved by the "
+    "loop's 0.25 ms RK4 sub-step: at 10 N m (0.29 mrad) the flagship's wheel angle differs by 2.7e-3 rad "
+    "between 4 and 40 sub-steps, at 35 N m by 5e-11 rad",
 }
 
 

@@ -1,6 +1,6 @@
 """Design of the ``sized`` cascade (``steering/presets/control_sized.yaml``) for the vehicle-sized steerings.
 
-Run ``python -m studies.sized_cascade`` (about 4 minutes on 2 cores) to re-run the design from the
+Run ``python -m studies.sized_cascade`` (about 4 minutes on 2 cores, 200 evaluations) to re-run the design from the
 paper's cascade structure and print its figures; ``--check`` only prints the figures of the bundled
 preset (10 s).
 
@@ -31,7 +31,8 @@ from steering.sizing import SIZED_VEHICLES, demand, sized_params
 from steering.tracking_config import load_control_preset
 
 DERIVATIVE_FILTER_S = 0.005
-START = (4.6, 0.46, 0.057, 7.9, 1.8, 0.0028)  # inner p, i_per_s, d_s; outer p, i_per_s, d_s
+#: inner p, i_per_s, d_s; outer p, i_per_s, d_s: where the search starts (the previous design's optimum)
+START = (6.369, 0.5035, 0.08616, 14.12, 1.728, 0.007434)
 STEPS_DEG = (0.5, 1.0, 2.0, 4.0)
 NOISE_RAD = 3e-4
 WINDOW_S = 2.0

@@ -32,7 +32,9 @@ def test_pid_state_space_is_the_documented_law():
 
 def _controller(ff, angle=0.01, rate=1.0):
     return ControllerNumeric(a=np.eye(1), b=np.ones((1, D.N_ERRORS)), c=np.ones(1), d=np.zeros(D.N_ERRORS),
-                             feedforward_rad=np.asarray(ff, dtype=float), angle_limit_rad=angle,
+                             feedforward_rad=np.asarray(ff, dtype=float),
+                             withdrawal_rad=np.zeros(len(ff)), arm_tick=-1, fired_tick=-1, confirm_ticks=0,
+                             angle_limit_rad=angle,
                              rate_limit_rad_s=rate, period_s=0.005, wheel_error_used=1.0)
 
 

@@ -26,8 +26,8 @@ def test_toeplitz_helpers_match_the_dense_products():
     np.testing.assert_allclose(F.toeplitz_transpose_apply(g, v, 40), t.T @ v, rtol=0, atol=1e-12)
 
 
-def _lstsq(g, e0, scales, nv, params):
-    mat, vec = F._stacked_system(g, e0, scales, nv, params)
+def _lstsq(g, e0, scales, nv, params, n_prefix):
+    mat, vec = F._stacked_system(g, e0, scales, nv, params, n_prefix)
     return np.linalg.lstsq(mat, vec, rcond=None)[0]
 
 
@@ -84,16 +84,23 @@ def test_gram_factor_is_reused_only_for_the_same_system():
     g = rng.standard_normal((90, 5))
     scales = {1: 0.01, 2: 0.02}
     F._FACTORS.clear()
-    a = F._gram_factor(g, scales, 40, params)
-    assert F._gram_factor(g.copy(), dict(scales), 40, params) is a  # same content: reused
+    a = F._gram_factor(g, scales, 40, params, 0)
+    assert F._gram_factor(g.copy(), dict(scales), 40, params, 0) is a  # same content: reused
     other = g.copy()
     other[3, 1] += 1e-9
-    b = F._gram_factor(other, scales, 40, params)
+    b = F._gram_factor(other, scales, 40, params, 0)
     assert b is not a and len(F._FACTORS) == 2  # any change of the impulse response: a new factor
-    assert F._gram_factor(g, {1: 0.01, 2: 0.03}, 40, params) is not a  # other weights
-    t = sum(toeplitz(g[:, i], np.zeros(40)).T @ toeplitz(g[:, i], np.zeros(40)) / s ** 2 for i, s in scales.items())
-    t += np.eye(40) / params.correction_scale_rad ** 2
+    assert F._gram_factor(g, {1: 0.01, 2: 0.03}, 40, params, 0) is not a  # other weights
+    errors = sum(toeplitz(g[:, i], np.zeros(40)).T @ toeplitz(g[:, i], np.zeros(40)) / s ** 2
+                 for i, s in scales.items())
     d = np.eye(40) - np.eye(40, k=-1)
-    t += d.T @ d / params.correction_step_scale_rad ** 2
+    t = errors + np.eye(40) / params.correction_scale_rad ** 2 + d.T @ d / params.correction_step_scale_rad ** 2
     lower = np.tril(a[0])
+    np.testing.assert_allclose(lower @ lower.T, t, rtol=1e-12, atol=0)
+    # the misfire term: the errors of the first 10 values alone, weighted (dense products as the reference)
+    m = F._gram_factor(g, scales, 40, params, 10)
+    first10 = sum(toeplitz(g[:, i], np.zeros(10)).T @ toeplitz(g[:, i], np.zeros(10)) / s ** 2
+                  for i, s in scales.items())
+    t[:10, :10] += params.misfire_weight * first10
+    lower = np.tril(m[0])
     np.testing.assert_allclose(lower @ lower.T, t, rtol=1e-12, atol=0)

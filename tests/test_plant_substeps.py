@@ -22,6 +22,8 @@ from scenarios.runtime.schema import ActuatorSection, load_scenario
 from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
 
 FLAGSHIP = "broadside_105mm_8x8"
+#: relative to the metric's size (at least 1): the peak lateral acceleration (5 m/s^2) differs by 1.5e-8 at the
+#: default 4 sub-steps against 40 on the sized flagship (3e-9 relative), every other metric by less than 1e-8
 METRIC_TOL = 1e-8
 TRACE_TOL = 1e-8
 
@@ -43,14 +45,19 @@ def test_bound_from_the_plant_eigenvalues():
     rest = plant_eigenvalues(res.plant.numeric())
     loaded = plant_eigenvalues(res.plant.numeric(), c_al)
     assert b["max_abs_eigenvalue_per_s"] == pytest.approx(max(np.abs(rest).max(), np.abs(loaded).max()))
-    assert 6.0e3 < b["max_abs_eigenvalue_per_s"] < 7.5e3  # the torsion-bar/linkage mode
+    # the torsion-bar/linkage mode: sqrt(K_tr G^2 / M_L) = 4.7e3 rad/s with the sized steering's 20 kg linkage
+    assert 4.5e3 < b["max_abs_eigenvalue_per_s"] < 6.0e3
     assert b["max_substep_s"] == pytest.approx(SAFETY * 2.78 / b["max_abs_eigenvalue_per_s"])
     # exact RK4 stability of every linear mode at the accepted default, instability at 2 sub-steps
     h_default = res.base_step_s / ActuatorSection.model_fields["substeps"].default
     assert h_default <= b["max_substep_s"]
     stable = rk4_amplification(h_default * np.concatenate([rest, loaded]))
     assert np.all(stable[np.concatenate([rest, loaded]).real < 0] <= 1.0)
-    assert rk4_amplification(0.5e-3 * rest).max() > 1.0
+    # beyond the RK4 region (at most |h lambda| = 2.9 in any direction) the fastest mode grows; 2 sub-steps
+    # (0.5 ms, |h lambda| = 2.5 on the sized flagship) are inside it but outside the safety factor's bound
+    lam = np.abs(rest).max()
+    assert rk4_amplification(1.1 * 2.9 / lam * rest).max() > 1.0
+    assert 0.5e-3 > b["max_substep_s"]
     with pytest.raises(ParameterError, match="actuator.substeps.*sub-step"):
         _with_substeps(2)
 
@@ -65,7 +72,7 @@ def test_default_substeps_match_finer_integration_on_the_flagship():
             ref = runs[40][name]
             for key, value in v.metrics.items():
                 if isinstance(value, float) and math.isfinite(value):
-                    assert abs(value - ref.metrics[key]) <= METRIC_TOL, (n, name, key)
+                    assert abs(value - ref.metrics[key]) <= METRIC_TOL * max(1.0, abs(ref.metrics[key])), (n, name, key)
             for col in ("wheel_angle_rad", "yaw_rate_rad_s"):
                 worst = max(worst, float(np.abs(v.traces[:, COL[col]] - ref.traces[:, COL[col]]).max()))
         assert worst <= TRACE_TOL

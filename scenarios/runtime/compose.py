@@ -14,8 +14,8 @@ design model of the actuator is then the SIL plant's (the rig emulates the same 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, NamedTuple
 
 import control
 import numpy as np
@@ -25,7 +25,7 @@ from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
 from foma_control import design as D
 from foma_control.actuator_model import identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
-from foma_control.feedforward import _closed_loop, plan_feedforward
+from foma_control.feedforward import _closed_loop, plan_feedforward, withdrawal_profile
 from foma_control.runtime import ControllerNumeric, ReferenceNumeric
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
@@ -148,11 +148,11 @@ def _predicted_heading(res: Resolved, path, model: control.StateSpace, times: np
 
 
 def recoil_inputs(res: Resolved, path, model: control.StateSpace, times: np.ndarray) -> np.ndarray:
-    """The recoil loads at the CG at ``times`` [s] as the disturbance inputs of a linear vehicle model:
-    columns F_y [N], M_z [N m] (and M_x [N m] with roll), with the heading the fire-control computer
-    expects (a stabilised turret's azimuth follows it)."""
+    """The announced rounds' recoil loads at the CG at ``times`` [s] as the disturbance inputs of a linear
+    vehicle model: columns F_y [N], M_z [N m] (and M_x [N m] with roll), with the heading the fire-control
+    computer expects (a stabilised turret's azimuth follows it)."""
     heading = _predicted_heading(res, path, model, times)
-    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.recoil, res.turret)
+    grid = loads_on_grid(times, np.ascontiguousarray(heading), res.planned_recoil, res.turret)
     cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if res.vehicle.roll.enabled else [])
     return np.column_stack(cols)
 
@@ -214,10 +214,44 @@ def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, An
     raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
 
 
+class FireControl(NamedTuple):
+    """The feedforward as the loop plays it (:func:`foma_control.runtime.feedforward_value`)."""
+
+    profile_rad: np.ndarray      # the plan, one value per FOMA tick
+    withdrawal_rad: np.ndarray   # what is played instead when the announced shot does not come
+    arm_tick: int                # FOMA tick of the announced first round (-1: no plan)
+    fired_tick: int              # first FOMA tick at or after the first round's fired time (-1: misfire)
+    confirm_ticks: int           # FOMA ticks the plan waits for the fired signal
+
+
+def _foma_tick_at_or_after(res: Resolved, time_s: float) -> int:
+    return int(math.ceil(time_s / res.foma.period_s - 1e-9))
+
+
+def _fire_control(res: Resolved, plan, n_f: int) -> FireControl:
+    """Arm at the announced first round, confirm by its fired signal, withdraw without one (first event)."""
+    ff = np.zeros(n_f)
+    ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
+    arm = _foma_tick_at_or_after(res, float(res.shot_times_s[0]))
+    first = res.scenario.firing.events[0]
+    fired = -1 if first.misfire else _foma_tick_at_or_after(res, float(res.shot_times_s[0]) + first.fire_offset_s)
+    confirm = int(round(res.foma.feedforward.confirm_window_s / res.foma.period_s))
+    if fired == arm:
+        withdrawal = np.zeros(n_f)
+    else:
+        withdrawal = withdrawal_profile(replace(plan, profile_rad=ff), arm, arm,
+                                        params=res.foma.feedforward, angle_limit_rad=res.foma.limits.angle_rad)
+    return FireControl(ff, withdrawal, arm, fired, confirm)
+
+
+def _no_fire_control(n_f: int) -> FireControl:
+    return FireControl(np.zeros(n_f), np.zeros(n_f), -1, -1, 0)
+
+
 def _feedforward(
     res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool, info: dict[str, Any]
-) -> np.ndarray:
-    """The fire-control feedforward profile, one value per FOMA tick (zeros without feedforward)."""
+) -> FireControl:
+    """The fire-control feedforward, one value per FOMA tick, with its arming and withdrawal."""
     n, h = res.n_ticks, res.base_step_s
     n_f = n // res.foma_ticks + 1
     ff = np.zeros(n_f)
@@ -233,7 +267,8 @@ def _feedforward(
         angle_limit_rad=res.foma.limits.angle_rad,
         wheel_error_used=wheel_used,
     )
-    ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
+    fc = _fire_control(res, plan, n_f)
+    ff = fc.profile_rad
     info["feedforward_plan"] = {
         "first_tick": plan.first_tick,
         "last_tick": plan.last_tick,
@@ -241,8 +276,12 @@ def _feedforward(
         "peak_profile_rad": float(np.abs(ff).max()),
         "predicted_peaks_feedback_only": plan.predicted_peak_without,
         "predicted_peaks_with_feedforward": plan.predicted_peak_with,
+        "armed_tick": fc.arm_tick,
+        "fired_tick": fc.fired_tick,
+        "confirm_window_ticks": fc.confirm_ticks,
+        "withdrawn": fc.fired_tick < 0 or fc.fired_tick > fc.arm_tick + fc.confirm_ticks,
     }
-    return ff
+    return fc
 
 
 def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel_used: bool) -> float:
@@ -255,7 +294,7 @@ def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel
     return float(np.abs(np.linalg.eigvals(phi)).max())
 
 
-def _controller_numeric(res: Resolved, ctrl, ff: np.ndarray, wheel_used: bool) -> ControllerNumeric:
+def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool) -> ControllerNumeric:
     """The feedback controller, feedforward profile and limits in compiled form (checked against the errors)."""
     foma = res.foma
     a_c = np.ascontiguousarray(np.atleast_2d(ctrl.A)) if ctrl.nstates else np.zeros((0, 0))
@@ -269,7 +308,11 @@ def _controller_numeric(res: Resolved, ctrl, ff: np.ndarray, wheel_used: bool) -
         b=b_c,
         c=c_c,
         d=d_c,
-        feedforward_rad=ff,
+        feedforward_rad=fc.profile_rad,
+        withdrawal_rad=fc.withdrawal_rad,
+        arm_tick=fc.arm_tick,
+        fired_tick=fc.fired_tick,
+        confirm_ticks=fc.confirm_ticks,
         angle_limit_rad=foma.limits.angle_rad,
         rate_limit_rad_s=foma.limits.rate_rad_s,
         period_s=foma.period_s,
@@ -295,6 +338,7 @@ def _check_wiring(loop: L.LoopArgs) -> None:
         ("reference model", loop.reference.a),
         ("controller", loop.controller.d),
         ("feedforward profile", loop.controller.feedforward_rad),
+        ("feedforward withdrawal", loop.controller.withdrawal_rad),
         ("sensor noise", loop.noise),
         ("steering plant", loop.plant_state0),
     ):
@@ -333,9 +377,9 @@ def build_closed_loop(
     ctrl = _feedback(res, variant, tau, info)
     wheel_used = variant.actuator == "sil"
     if variant.feedforward:
-        ff = _feedforward(res, path, full, ctrl, wheel_used, info)
+        fc = _feedforward(res, path, full, ctrl, wheel_used, info)
     else:
-        ff = np.zeros(res.n_ticks // res.foma_ticks + 1)
+        fc = _no_fire_control(res.n_ticks // res.foma_ticks + 1)
     info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
     try:
         loop = L.LoopArgs(
@@ -357,7 +401,7 @@ def build_closed_loop(
             turret=res.turret,
             driver=dn,
             reference=rn,
-            controller=_controller_numeric(res, ctrl, ff, wheel_used),
+            controller=_controller_numeric(res, ctrl, fc, wheel_used),
             noise=_sensor_noise(res),
         )
         _check_wiring(loop)

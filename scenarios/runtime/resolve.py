@@ -161,8 +161,10 @@ class Resolved:
     friction_ticks: np.ndarray
     friction_scales: np.ndarray
     gun: firing.GunParams
-    recoil: firing.RecoilNumeric
-    shot_times_s: np.ndarray
+    recoil: firing.RecoilNumeric             # the rounds that leave (fired_times_s)
+    planned_recoil: firing.RecoilNumeric     # the rounds fire control announced (shot_times_s): the plan's loads
+    shot_times_s: np.ndarray                 # announced round times [s]
+    fired_times_s: np.ndarray                # times the rounds leave [s] (time_s + fire_offset_s; none if misfired)
     turret: firing.TurretNumeric
     turret_si: dict[str, Any]
     manoeuvre_si: dict[str, Any]
@@ -219,6 +221,7 @@ class Resolved:
                 "table_points": int(self.recoil.table_time_s.size),
             },
             "shot_times_s": [float(t) for t in self.shot_times_s],
+            "fired_times_s": [float(t) for t in self.fired_times_s],
             "turret": self.turret_si,
             "actuator": {
                 "kind": sc.actuator.kind,
@@ -298,12 +301,21 @@ def _road(sc: Scenario, veh, n_ticks: int) -> tuple[list[int], list[float]]:
     return f_ticks, f_vals
 
 
-def _shot_times(sc: Scenario, gun, n_ticks: int) -> np.ndarray:
-    """Every round's time [s], on base ticks, sorted; refused when two share a tick or one is past the end."""
+def _shot_times(sc: Scenario, gun, n_ticks: int, fired: bool = False) -> np.ndarray:
+    """Every round's time [s], on base ticks, sorted; refused when two share a tick or one is past the end.
+
+    The announced times (``time_s``), or with ``fired`` the times the rounds actually leave
+    (``time_s + fire_offset_s``; none for a misfire)."""
     h = sc.base_step_s
     times = []
     for i, ev in enumerate(sc.firing.events):
+        if fired and ev.misfire:
+            continue
         k0 = whole_multiple(f"firing.events.{i}.time_s", ev.time_s, h, "base_step_s")
+        if fired:
+            k0 += whole_multiple(f"firing.events.{i}.fire_offset_s", ev.fire_offset_s, h, "base_step_s")
+            if k0 < 0:
+                raise ParameterError(f"firing.events.{i}: fired before the start (time_s + fire_offset_s < 0)")
         rate = ev.rate_rounds_per_min or gun.rate_of_fire_rounds_per_min
         burst = firing.burst_times(k0 * h, ev.rounds, rate)
         if not burst[-1] < sc.duration_s:  # before the ticks: a slow rate must not overflow them
@@ -371,8 +383,15 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
     with _section("firing.gun"):
         gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
     shot_times = _shot_times(sc, gun, n_ticks)
+    fired_times = _shot_times(sc, gun, n_ticks, fired=True)
     with _section("firing.table_file" if sc.firing.recoil_model == "table" else "firing"):
-        recoil = _recoil(sc, source_path, gun, shot_times)
+        planned_recoil = _recoil(sc, source_path, gun, shot_times)
+        if np.array_equal(fired_times, shot_times):
+            recoil = planned_recoil
+        elif fired_times.size:
+            recoil = _recoil(sc, source_path, gun, fired_times)
+        else:  # a misfire: the recoil model with no rounds
+            recoil = planned_recoil._replace(shot_times_s=np.zeros(0))
     with _section("turret"):
         turret, turret_si = _turret(sc)
 
@@ -417,7 +436,8 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
     return Resolved(
         scenario=sc, source_path=source_path, vehicle=veh, sources=sources, speed_m_s=km_h(sc.speed_km_h),
         friction_ticks=np.array(f_ticks, dtype=np.int64), friction_scales=np.array(f_vals, dtype=np.float64),
-        gun=gun, recoil=recoil, shot_times_s=shot_times, turret=turret, turret_si=turret_si, manoeuvre_si=man,
+        gun=gun, recoil=recoil, planned_recoil=planned_recoil, shot_times_s=shot_times, fired_times_s=fired_times,
+        turret=turret, turret_si=turret_si, manoeuvre_si=man,
         plant=plant, cascade=cascade, driver=driver, foma=foma, sensor_noise_si=noise,
         variants=_variants(sc, foma), base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
         foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,

@@ -145,6 +145,13 @@ class ShotEvent(Strict):
     rate_rounds_per_min: float | None = Field(
         default=None, ge=1, le=10000, description="burst rate; default: the gun's rate of fire"
     )
+    # 0.5 s: a hang-fire beyond that is no longer the announced shot (the fire-control plan withdraws
+    # after its confirmation window, foma_control/MODEL_NOTES.md)
+    fire_offset_s: float = Field(
+        default=0.0, ge=-0.5, le=0.5,
+        description="the rounds leave this long after time_s, the time fire control announced (negative: early)",
+    )
+    misfire: bool = Field(default=False, description="announced but not fired: no round leaves")
 
 
 class FiringSection(Strict):
@@ -159,6 +166,10 @@ class FiringSection(Strict):
     def _table(self) -> FiringSection:
         if (self.recoil_model == "table") != (self.table_file is not None):
             raise ValueError("table_file: required with recoil_model 'table' and only then")
+        for i, ev in enumerate(self.events[1:], start=1):
+            if ev.fire_offset_s != 0.0 or ev.misfire:
+                raise ValueError(f"events.{i}: fire_offset_s and misfire are supported on the first event only "
+                                 "(the fire-control plan is confirmed by its first round)")
         return self
 
 

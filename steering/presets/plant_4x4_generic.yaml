@@ -41,7 +41,7 @@ wheel_coulomb_friction_nm: {value: 16.0, source: "sizing S5: paper value (one wh
 wheel_friction_smoothing_rad_s: {value: 0.02, source: "assumed: tanh regularisation speed of the kingpin Coulomb friction (as column_friction_smoothing_rad_s)"}
 wheel_stiffness_nm_per_rad: {value: 4000.0, source: "sizing S5: paper value (one wheel) x 2.000 steered wheels"}
 return_pressure_pa: {value: 0.0, source: "paper Table 1 (P_o, gauge)"}
-pump_flow_m3_s: {value: 0.0002846013146886423, source: "sizing S3: Q_s/A_p = 1.5 x 25 deg/s at the road wheel (4x4_generic: K_al = 24541 N m/rad at 40 km/h, 2.000 steered wheels, 1 steered axles)"}
+pump_flow_m3_s: {value: 0.00037946841958485644, source: "sizing S3: Q_s/A_p = 2 x 25 deg/s at the road wheel (4x4_generic: K_al = 24541 N m/rad at 40 km/h, 2.000 steered wheels, 1 steered axles)"}
 piston_area_m2: {value: 0.003519865575457692, source: "sizing S2: holds K_al x 10 deg at 0.667 of the relief pressure, r_p = 0.1235 m/rad (4x4_generic: K_al = 24541 N m/rad at 40 km/h, 2.000 steered wheels, 1 steered axles)"}
 cylinder_length_m: {value: 0.15, source: "paper Table 1 (L)"}
 piston_lever_m_per_rad: {value: 0.0055, source: "assumed: eq. 8 needs a lever; the cylinder length L = 0.15 m spans +-13.5 rad of worm rotation (road wheel +-0.6 rad at 22.5:1), so L/2/13.5 = 5.5 mm/rad (a 35 mm ball-nut lead)"}
@@ -49,14 +49,14 @@ orifice_discharge_coefficient: {value: 0.6, source: "paper Table 1 (C_do)"}
 fluid_density_kg_m3: {value: 825.0, source: "paper Table 1 (rho)"}
 fluid_volume_m3: {value: 5.7725795437506146e-05, source: "sizing S3: paper value x A_p ratio 0.7040"}
 bulk_modulus_pa: {value: 750000000.0, source: "paper Table 1 (beta_f)"}
-orifice_area_max_m2: {value: 3.557516433608029e-06, source: "sizing S3: paper value x Q_s ratio 1.4230"}
-orifice_area_leak_m2: {value: 3.5575164336080287e-07, source: "sizing S3: paper value x Q_s ratio 1.4230"}
-valve_closing_twist_rad: {value: 0.00028571428571428574, source: "sizing S4: 10 N m of torsion-bar torque on the paper's K_tr half closes an edge"}
+orifice_area_max_m2: {value: 4.7433552448107054e-06, source: "sizing S3: paper value x Q_s ratio 1.8973"}
+orifice_area_leak_m2: {value: 4.743355244810705e-07, source: "sizing S3: paper value x Q_s ratio 1.8973"}
+valve_closing_twist_rad: {value: 0.001, source: "sizing S4: 35 N m of torsion-bar torque on the paper's K_tr half closes an edge"}
 orifice_transition_pressure_pa: {value: 100000.0, source: "assumed: laminar-turbulent transition of the regularised orifice law, 1 bar"}
 relief_pressure_pa: {value: 15000000.0, source: "sizing: 150 bar, inside the 90-185 bar of commercial-vehicle steering pumps (Hella, brief product information 'hydraulic steering pump')"}
-relief_conductance_m3_s_per_pa: {value: 2.8460131468864234e-10, source: "sizing S3: paper value x Q_s ratio 1.4230"}
+relief_conductance_m3_s_per_pa: {value: 3.7946841958485643e-10, source: "sizing S3: paper value x Q_s ratio 1.8973"}
 piston_flow_in_chambers: {value: true, source: "sizing S6: the piston's displacement flow is modelled (pump-flow limit)"}
-replenishing_conductance_m3_s_per_pa: {value: 1.4230065734432117e-09, source: "sizing S3: paper value x Q_s ratio 1.4230"}
+replenishing_conductance_m3_s_per_pa: {value: 1.8973420979242823e-09, source: "sizing S3: paper value x Q_s ratio 1.8973"}
 link_static_friction_n: {value: 0.0, source: "model: no extra link friction on the paper's simulation model; the emulated rig sets it"}
 link_coulomb_friction_n: {value: 0.0, source: "model: as link_static_friction_n"}
 link_viscous_friction_n_s_per_m: {value: 0.0, source: "model: as link_static_friction_n"}

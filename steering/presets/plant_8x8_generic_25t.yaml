@@ -41,7 +41,7 @@ wheel_coulomb_friction_nm: {value: 22.429603169283887, source: "sizing S5: paper
 wheel_friction_smoothing_rad_s: {value: 0.02, source: "assumed: tanh regularisation speed of the kingpin Coulomb friction (as column_friction_smoothing_rad_s)"}
 wheel_stiffness_nm_per_rad: {value: 5607.400792320972, source: "sizing S5: paper value (one wheel) x 2.804 steered wheels"}
 return_pressure_pa: {value: 0.0, source: "paper Table 1 (P_o, gauge)"}
-pump_flow_m3_s: {value: 0.0004112910385660488, source: "sizing S3: Q_s/A_p = 1.5 x 25 deg/s at the road wheel (8x8_generic_25t: K_al = 35465 N m/rad at 40 km/h, 2.804 steered wheels, 2 steered axles)"}
+pump_flow_m3_s: {value: 0.0005483880514213985, source: "sizing S3: Q_s/A_p = 2 x 25 deg/s at the road wheel (8x8_generic_25t: K_al = 35465 N m/rad at 40 km/h, 2.804 steered wheels, 2 steered axles)"}
 piston_area_m2: {value: 0.005086726917360409, source: "sizing S2: holds K_al x 10 deg at 0.667 of the relief pressure, r_p = 0.1235 m/rad (8x8_generic_25t: K_al = 35465 N m/rad at 40 km/h, 2.804 steered wheels, 2 steered axles)"}
 cylinder_length_m: {value: 0.15, source: "paper Table 1 (L)"}
 piston_lever_m_per_rad: {value: 0.0055, source: "assumed: eq. 8 needs a lever; the cylinder length L = 0.15 m spans +-13.5 rad of worm rotation (road wheel +-0.6 rad at 22.5:1), so L/2/13.5 = 5.5 mm/rad (a 35 mm ball-nut lead)"}
@@ -49,14 +49,14 @@ orifice_discharge_coefficient: {value: 0.6, source: "paper Table 1 (C_do)"}
 fluid_density_kg_m3: {value: 825.0, source: "paper Table 1 (rho)"}
 fluid_volume_m3: {value: 8.342232144471071e-05, source: "sizing S3: paper value x A_p ratio 1.0173"}
 bulk_modulus_pa: {value: 750000000.0, source: "paper Table 1 (beta_f)"}
-orifice_area_max_m2: {value: 5.14113798207561e-06, source: "sizing S3: paper value x Q_s ratio 2.0565"}
-orifice_area_leak_m2: {value: 5.141137982075609e-07, source: "sizing S3: paper value x Q_s ratio 2.0565"}
-valve_closing_twist_rad: {value: 0.00028571428571428574, source: "sizing S4: 10 N m of torsion-bar torque on the paper's K_tr half closes an edge"}
+orifice_area_max_m2: {value: 6.854850642767482e-06, source: "sizing S3: paper value x Q_s ratio 2.7419"}
+orifice_area_leak_m2: {value: 6.854850642767481e-07, source: "sizing S3: paper value x Q_s ratio 2.7419"}
+valve_closing_twist_rad: {value: 0.001, source: "sizing S4: 35 N m of torsion-bar torque on the paper's K_tr half closes an edge"}
 orifice_transition_pressure_pa: {value: 100000.0, source: "assumed: laminar-turbulent transition of the regularised orifice law, 1 bar"}
 relief_pressure_pa: {value: 15000000.0, source: "sizing: 150 bar, inside the 90-185 bar of commercial-vehicle steering pumps (Hella, brief product information 'hydraulic steering pump')"}
-relief_conductance_m3_s_per_pa: {value: 4.112910385660488e-10, source: "sizing S3: paper value x Q_s ratio 2.0565"}
+relief_conductance_m3_s_per_pa: {value: 5.483880514213985e-10, source: "sizing S3: paper value x Q_s ratio 2.7419"}
 piston_flow_in_chambers: {value: true, source: "sizing S6: the piston's displacement flow is modelled (pump-flow limit)"}
-replenishing_conductance_m3_s_per_pa: {value: 2.056455192830244e-09, source: "sizing S3: paper value x Q_s ratio 2.0565"}
+replenishing_conductance_m3_s_per_pa: {value: 2.741940257106993e-09, source: "sizing S3: paper value x Q_s ratio 2.7419"}
 link_static_friction_n: {value: 0.0, source: "model: no extra link friction on the paper's simulation model; the emulated rig sets it"}
 link_coulomb_friction_n: {value: 0.0, source: "model: as link_static_friction_n"}
 link_viscous_friction_n_s_per_m: {value: 0.0, source: "model: as link_static_friction_n"}
