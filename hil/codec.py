@@ -16,9 +16,10 @@ Counter-delta checking (repeated, lost, wrong sequence) is the receiver's job, s
 :mod:`hil.receiver`. Simplification against the specification: no ``Offset`` (the CRC
 is always byte 0) and no length field (all frames are 8 bytes, DLC checked instead).
 
-Non-finite commands: the command angle has an SNA ("signal not available") raw value,
-``-2**31``; NaN is encoded as SNA and SNA is decoded as NaN. Feedback values outside a
-signal's range saturate at its ends (a sensor cannot report more than its field allows).
+Non-finite values: the command angle has an SNA ("signal not available") raw value,
+``-2**31``, and so has the feedback's measured wheel angle, ``-2**13`` (a failed encoder); NaN is
+encoded as SNA and SNA is decoded as NaN. Feedback values outside a signal's range saturate at its
+ends (a sensor cannot report more than its field allows); the other measurements cannot be NaN.
 
 Two implementations of one interface:
 
@@ -207,7 +208,8 @@ class CantoolsCodec:
                 "E2E_CRC": 0,
                 "E2E_Counter": _counter(counter),
                 "CmdCounterEcho": _counter(command_counter_echo),
-                "WheelAngle": _clamp_to_signal(m, "WheelAngle", wheel_angle_rad),
+                "WheelAngle": "SNA" if math.isnan(wheel_angle_rad) else _clamp_to_signal(m, "WheelAngle",
+                                                                                         wheel_angle_rad),
                 "ColumnAngle": _clamp_to_signal(m, "ColumnAngle", column_angle_rad),
                 "MotorCurrent": _clamp_to_signal(m, "MotorCurrent", motor_current_a),
                 "MotorVoltage": _clamp_to_signal(m, "MotorVoltage", motor_voltage_v),
@@ -221,10 +223,11 @@ class CantoolsCodec:
     def decode_feedback(self, data: bytes | bytearray) -> Feedback:
         self._check_length(FEEDBACK_ID, data)
         v = self._fb.decode(bytes(data), decode_choices=False)
+        sna = round(float(v["WheelAngle"]) / self._fb.get_signal_by_name("WheelAngle").scale) == -(2**13)
         return Feedback(
             counter=int(v["E2E_Counter"]),
             command_counter_echo=int(v["CmdCounterEcho"]),
-            wheel_angle_rad=float(v["WheelAngle"]),
+            wheel_angle_rad=math.nan if sna else float(v["WheelAngle"]),
             column_angle_rad=float(v["ColumnAngle"]),
             motor_current_a=float(v["MotorCurrent"]),
             motor_voltage_v=float(v["MotorVoltage"]),
@@ -294,6 +297,8 @@ INTEGER_SIGNALS = frozenset({"E2E_CRC", "E2E_Counter", "Mode", "CmdCounterEcho",
                              "Overruns"})
 #: raw value of WheelAngleCmd that means "signal not available" (NaN)
 SNA_RAW = -(2**31)
+#: raw value of the feedback's WheelAngle that means "signal not available" (NaN)
+FEEDBACK_SNA_RAW = -(2**13)
 
 
 def _crc8_table() -> np.ndarray:
@@ -418,10 +423,13 @@ def decode_command_word(word, layout):
 @kernel
 def encode_feedback_word(counter, command_counter_echo, wheel_angle_rad, column_angle_rad, motor_current_a,
                          motor_voltage_v, state, faults, layout):
-    """Feedback payload (uint64, CRC set); the four measurements saturate at their fields."""
+    """Feedback payload (uint64, CRC set); the four measurements saturate at their fields, a NaN wheel angle is SNA."""
+    if math.isnan(wheel_angle_rad):
+        wheel = _raw_bits(FEEDBACK_SNA_RAW, layout, 3)
+    else:
+        wheel = _bits(_clamp(wheel_angle_rad, layout, 3), layout, 3)
     word = (_bits(counter % COUNTER_MODULO, layout, 1) | _bits(command_counter_echo % COUNTER_MODULO, layout, 2)
-            | _bits(_clamp(wheel_angle_rad, layout, 3), layout, 3)
-            | _bits(_clamp(column_angle_rad, layout, 4), layout, 4)
+            | wheel | _bits(_clamp(column_angle_rad, layout, 4), layout, 4)
             | _bits(_clamp(motor_current_a, layout, 5), layout, 5)
             | _bits(_clamp(motor_voltage_v, layout, 6), layout, 6)
             | _bits(state, layout, 7) | _bits(faults & 0x0F, layout, 8))
@@ -430,8 +438,10 @@ def encode_feedback_word(counter, command_counter_echo, wheel_angle_rad, column_
 
 @kernel
 def decode_feedback_word(word, layout):
-    """The fields of :class:`Feedback` (in its order) of a feedback payload."""
-    return (_raw(word, layout, 1), _raw(word, layout, 2), _physical(word, layout, 3), _physical(word, layout, 4),
+    """The fields of :class:`Feedback` (in its order) of a feedback payload (the wheel angle NaN for SNA)."""
+    raw_wheel = _raw(word, layout, 3)
+    wheel = math.nan if raw_wheel == FEEDBACK_SNA_RAW else raw_wheel * layout[3, LAY_SCALE] + layout[3, LAY_OFFSET]
+    return (_raw(word, layout, 1), _raw(word, layout, 2), wheel, _physical(word, layout, 4),
             _physical(word, layout, 5), _physical(word, layout, 6), _raw(word, layout, 7), _raw(word, layout, 8),
             _crc_matches(word, _ROW_FEEDBACK))
 

@@ -23,7 +23,17 @@ class ReceiverConfig(FrozenParams):
     fault_after_bad_frames: int = Field(ge=1, le=1000)
     clear_after_good_frames: int = Field(ge=1, le=1000)
     valid_after_good_frames_at_start: int = Field(ge=1, le=1000)
-    timeout_cycles: int = Field(ge=1, le=100000)
+    timeout_cycles: int = Field(ge=2, le=100000)
+
+    @model_validator(mode="after")
+    def _debounce_acts_before_the_timeout(self) -> ReceiverConfig:
+        if self.fault_after_bad_frames >= self.timeout_cycles:
+            raise ValueError(
+                f"fault_after_bad_frames {self.fault_after_bad_frames} must be below timeout_cycles "
+                f"{self.timeout_cycles} (one frame a cycle: N bad frames are N cycles without a good one, so a "
+                "debounce at or above the timeout would never act)"
+            )
+        return self
 
 
 class RigLimits(FrozenParams):
@@ -34,15 +44,25 @@ class RigLimits(FrozenParams):
     range_clear_after_good_frames: int = Field(ge=1, le=1000)
 
 
+class FeedbackPlausibility(FrozenParams):
+    """What the host accepts as a measured road-wheel angle (beyond it: the safe state)."""
+
+    wheel_angle_limit_rad: float = Field(gt=0.0, le=0.8191)
+    wheel_rate_limit_rad_per_s: float = Field(gt=0.0)
+
+
 class LinkConfig(FrozenParams):
     """Everything both ends of the rig link need to agree on, plus each end's receiver."""
 
     cycle_time_s: float = Field(gt=0.0, le=0.1)
     heartbeat_period_cycles: int = Field(ge=1, le=10000)
     rx_budget_frames_per_cycle: int = Field(ge=2, le=10000)
+    rx_read_limit_frames_per_cycle: int = Field(ge=2, le=100000)
+    max_frame_age_s: float = Field(gt=0.0, le=10.0)
     rig_receiver: ReceiverConfig
     host_receiver: ReceiverConfig
     limits: RigLimits
+    feedback_plausibility: FeedbackPlausibility
     rig_mode: Literal["hils_fc", "hils_nofc", "sils"]
 
     @model_validator(mode="after")
@@ -55,6 +75,11 @@ class LinkConfig(FrozenParams):
                 f"cycle_time_s {self.cycle_time_s} differs from the rig cascade's sample time {dt}"
                 " (the rig ticks its inner loop once per link cycle)"
             )
+        if self.rx_read_limit_frames_per_cycle < self.rx_budget_frames_per_cycle:
+            raise ValueError("rx_read_limit_frames_per_cycle must be at least rx_budget_frames_per_cycle")
+        if self.feedback_plausibility.wheel_angle_limit_rad < self.limits.wheel_angle_limit_rad:
+            raise ValueError("feedback_plausibility.wheel_angle_limit_rad must be at least the commanded lock "
+                             "limits.wheel_angle_limit_rad")
         return self
 
 

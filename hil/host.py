@@ -5,6 +5,14 @@ too) and checks feedback frames with its own :class:`~hil.receiver.E2EReceiver`.
 round-trip latency comes from the echoed command counter: the send time of each of the
 16 counter values is kept, so latencies of 16 cycles or more alias (reported as is).
 
+Plausibility (after the E2E check, before a feedback frame is kept): the measured road-wheel angle
+must be finite, within ``feedback_plausibility.wheel_angle_limit_rad`` and, against the last kept
+frame, must not have moved faster than ``feedback_plausibility.wheel_rate_limit_rad_per_s`` over the
+frames between them (counter delta times the cycle; not checked on the first frame after a
+re-synchronisation). A frame that fails is counted (``rejected["implausible"]``), not kept, and the
+first failure is latched (:attr:`HostLink.implausible`): the host's safety check takes it as the
+reason for its safe state.
+
 The work per frame and per command is compiled (:func:`link_receive`, :func:`link_command`)
 over the link's preallocated arrays (:class:`LinkArrays`), so that the host's compiled cycle
 (:mod:`hil.hostloop`) runs the same code; :class:`HostLink` is its Python face. Received frames
@@ -24,6 +32,7 @@ from hil.config import LinkConfig
 from hil.fastcall import bind_trailing
 from hil.receiver import (
     _BAD_CRC,
+    _DUPLICATE,
     _INITIAL,
     _REPEATED,
     _WRONG_SEQUENCE,
@@ -45,22 +54,35 @@ HL_HAS_FEEDBACK = 4  # 1 once a valid feedback frame was kept
 HL_FEEDBACK = 5  # the kept feedback frame's fields, K.Feedback order without crc_ok (8 values)
 HL_HAS_STATUS = 13  # 1 while a status frame with a good CRC is kept
 HL_STATUS = 14  # the kept status frame's fields, K.Status order without crc_ok (5 values)
-HL_REJECTED = 19  # rejected frames: repeated, wrong_sequence, bad_crc (verdict order), then foreign
-N_HL = HL_REJECTED + 4
+HL_REJECTED = 19  # rejected frames: duplicate, repeated, wrong_sequence, bad_crc (verdict order), foreign, implausible
+HL_IMPLAUSIBLE = 25  # first implausible feedback (IMPLAUSIBLE_*), 0: none
+HL_IMPLAUSIBLE_VALUE = 26  # its measured angle [rad] (IMPLAUSIBLE_JUMP: the jump [rad])
+N_HL = HL_IMPLAUSIBLE_VALUE + 1
+
+# implausible feedback (HL_IMPLAUSIBLE)
+IMPLAUSIBLE_NONE = 0
+IMPLAUSIBLE_NONFINITE = 1
+IMPLAUSIBLE_ANGLE = 2
+IMPLAUSIBLE_JUMP = 3
 
 # the feedback fields within hl (K.Feedback order)
 (FB_COUNTER, FB_ECHO, FB_WHEEL, FB_COLUMN, FB_CURRENT, FB_VOLTAGE, FB_STATE,
  FB_FAULTS) = range(HL_FEEDBACK, HL_FEEDBACK + 8)
 ST_COUNTER, ST_STATE, ST_FAULTS, ST_RX_REJECTED, ST_OVERRUNS = range(HL_STATUS, HL_STATUS + 5)
-_REJ_FOREIGN = HL_REJECTED + 3
+_REJ_FOREIGN = HL_REJECTED + 4
+_REJ_IMPLAUSIBLE = HL_REJECTED + 5
 #: the key and index in hl of each rejected count, in the order of the run's summary
-REJECTED_KEYS = (("bad_crc", HL_REJECTED + _BAD_CRC - _REPEATED), ("repeated", HL_REJECTED),
-                 ("wrong_sequence", HL_REJECTED + _WRONG_SEQUENCE - _REPEATED), ("foreign", _REJ_FOREIGN))
+REJECTED_KEYS = (("bad_crc", HL_REJECTED + _BAD_CRC - _DUPLICATE),
+                 ("repeated", HL_REJECTED + _REPEATED - _DUPLICATE),
+                 ("wrong_sequence", HL_REJECTED + _WRONG_SEQUENCE - _DUPLICATE), ("foreign", _REJ_FOREIGN),
+                 ("duplicate", HL_REJECTED), ("implausible", _REJ_IMPLAUSIBLE))
 
 # link parameter array ``hlp``
 HLP_STEP = 0  # rate limit times the cycle [rad per cycle]
 HLP_ANGLE_LIMIT = 1  # [rad]
-N_HLP = 2
+HLP_FB_ANGLE_LIMIT = 2  # plausible measured angle [rad]
+HLP_FB_STEP = 3  # plausible measured rate times the cycle [rad per frame]
+N_HLP = 4
 
 
 class FrameStage(NamedTuple):
@@ -117,22 +139,51 @@ def _py_max(a, b):
 
 
 @kernel
+def plausible(wheel, counter, verdict, hl, hlp):
+    """Whether measured angle ``wheel`` [rad] of a good feedback frame is plausible (module docstring).
+
+    The first failure is latched in ``hl`` (HL_IMPLAUSIBLE, HL_IMPLAUSIBLE_VALUE)."""
+    code = IMPLAUSIBLE_NONE
+    value = wheel
+    if not math.isfinite(wheel):
+        code = IMPLAUSIBLE_NONFINITE
+    elif abs(wheel) > hlp[HLP_FB_ANGLE_LIMIT]:
+        code = IMPLAUSIBLE_ANGLE
+    elif hl[HL_HAS_FEEDBACK] > 0.5 and verdict != _INITIAL:
+        frames = (counter - int(hl[FB_COUNTER])) % K.COUNTER_MODULO
+        value = wheel - hl[FB_WHEEL]
+        if abs(value) > hlp[HLP_FB_STEP] * max(1, frames):
+            code = IMPLAUSIBLE_JUMP
+    if code == IMPLAUSIBLE_NONE:
+        return True
+    if hl[HL_IMPLAUSIBLE] == IMPLAUSIBLE_NONE:
+        hl[HL_IMPLAUSIBLE] = code
+        hl[HL_IMPLAUSIBLE_VALUE] = value
+    return False
+
+
+@kernel
 def link_receive(t, n, link):
     """Staged frames 0..n-1 at time ``t`` [s]: E2E check, keep the newest good feedback and status, latency.
 
     The receiver's timeout check (:func:`hil.receiver.receiver_update`) is the caller's, once per cycle.
     """
     ids, lens, words = link.stage
-    hl, sent_at, latency_s = link.hl, link.sent_at, link.latency_s
+    hl, hlp, sent_at, latency_s = link.hl, link.hlp, link.sent_at, link.latency_s
     rx, rxp = link.receiver
     fb_layout, st_layout = link.layouts.feedback, link.layouts.status
     for i in range(n):
         if ids[i] == K.FEEDBACK_ID and lens[i] == K.FRAME_LENGTH:
+            word = words[i]
             (counter, echo, wheel, column, current, voltage, state, faults,
-             crc_ok) = K.decode_feedback_word(words[i], fb_layout)
-            verdict = receiver_on_frame(t, counter, crc_ok, rx, rxp)
+             crc_ok) = K.decode_feedback_word(word, fb_layout)
+            verdict = receiver_on_frame(t, counter, crc_ok, float(word & np.uint64(0xFFFFFFFF)),
+                                        float(word >> np.uint64(32)), rx, rxp)
             if verdict > _INITIAL:
-                hl[HL_REJECTED + verdict - _REPEATED] += 1.0
+                hl[HL_REJECTED + verdict - _DUPLICATE] += 1.0
+                continue
+            if not plausible(wheel, counter, verdict, hl, hlp):
+                hl[_REJ_IMPLAUSIBLE] += 1.0
                 continue
             hl[HL_HAS_FEEDBACK] = 1.0
             hl[FB_COUNTER] = counter
@@ -160,7 +211,7 @@ def link_receive(t, n, link):
                 hl[ST_RX_REJECTED] = rejected
                 hl[ST_OVERRUNS] = overruns
             else:
-                hl[HL_REJECTED + _BAD_CRC - _REPEATED] += 1.0
+                hl[HL_REJECTED + _BAD_CRC - _DUPLICATE] += 1.0
         else:
             hl[_REJ_FOREIGN] += 1.0
 
@@ -202,6 +253,8 @@ class HostLink:
         self.hlp = np.zeros(N_HLP)
         self.hlp[HLP_STEP] = cfg.limits.wheel_rate_limit_rad_per_s * cfg.cycle_time_s
         self.hlp[HLP_ANGLE_LIMIT] = cfg.limits.wheel_angle_limit_rad
+        self.hlp[HLP_FB_ANGLE_LIMIT] = cfg.feedback_plausibility.wheel_angle_limit_rad
+        self.hlp[HLP_FB_STEP] = cfg.feedback_plausibility.wheel_rate_limit_rad_per_s * cfg.cycle_time_s
         self.sent_at = np.full(K.COUNTER_MODULO, np.nan)
         self.latency_s = np.full(max_samples, np.nan)
         self.stage = FrameStage.empty(cfg.rx_budget_frames_per_cycle)
@@ -245,6 +298,12 @@ class HostLink:
     @property
     def rejected(self) -> dict[str, int]:
         return {key: int(self.hl[i]) for key, i in REJECTED_KEYS}
+
+    @property
+    def implausible(self) -> tuple[int, float] | None:
+        """The first implausible feedback: (IMPLAUSIBLE_* code, its angle or jump [rad]); None if none."""
+        code = int(self.hl[HL_IMPLAUSIBLE])
+        return None if code == IMPLAUSIBLE_NONE else (code, float(self.hl[HL_IMPLAUSIBLE_VALUE]))
 
     @property
     def link_state(self) -> LinkState:

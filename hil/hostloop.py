@@ -13,13 +13,17 @@
 The rig acts on command k in its tick k, so the measured angle the host uses in cycle k is the
 rig's sample of tick k-1: one cycle of transport latency on top of the rig's own dead time.
 
-Safety (fail safe, lose nothing). The host is *armed* once a valid feedback frame reports the rig
-active without faults (a rig that is not armed within ``startup_cycles`` aborts the run; heartbeats
-received before arming are discarded: a rig started before the host reports its command timeout
-there until the host's first commands arrive). Armed, any
-of: the feedback link leaving VALID (timeout: no valid frame for ``timeout_cycles``; E2E fault after
-``fault_after_bad_frames`` bad frames), a fault bit or the fault state in a valid feedback or status
-frame, or a non-finite command puts the host into the **safe state** at that cycle: the rig is
+Safety (fail safe, lose nothing). Implausible feedback (:mod:`hil.host`: a measured angle that is
+not finite, beyond ``feedback_plausibility.wheel_angle_limit_rad`` or that moved faster than
+``wheel_rate_limit_rad_per_s``) puts the host into the safe state at once, armed or not. The host
+is *armed* once a valid feedback frame reports the rig active without faults (a rig that is not
+armed within ``startup_cycles`` aborts the run; heartbeats received before arming are discarded: a
+rig started before the host reports its command timeout there until the host's first commands
+arrive). Armed, any of: the feedback link leaving VALID (timeout: no valid frame for
+``timeout_cycles``; E2E fault after ``fault_after_bad_frames`` bad frames, a cycle before the
+timeout, its reason with the CRC and sequence counts), a fault bit or the fault state in a valid
+feedback or status frame, or a non-finite command puts the host into the **safe state** at that
+cycle: the rig is
 commanded to *disabled* from then on, the FOMA correction is ramped linearly to zero over
 ``ramp_s``, the vehicle is steered by the driver's mechanical steering (the previous cycle's
 command, no rig in the path), and the run ends when the ramp is done, marked aborted with the
@@ -49,6 +53,12 @@ from hil.host import (
     FB_WHEEL,
     HL_HAS_FEEDBACK,
     HL_HAS_STATUS,
+    HL_IMPLAUSIBLE,
+    HL_IMPLAUSIBLE_VALUE,
+    IMPLAUSIBLE_ANGLE,
+    IMPLAUSIBLE_JUMP,
+    IMPLAUSIBLE_NONE,
+    IMPLAUSIBLE_NONFINITE,
     ST_FAULTS,
     ST_STATE,
     HostLink,
@@ -56,7 +66,7 @@ from hil.host import (
     link_command,
     link_receive,
 )
-from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_STATE, LinkState, receiver_update
+from hil.receiver import _FAULT, _TIMEOUT, _VALID, RX_BAD_COUNT, RX_BAD_CRC, RX_STATE, LinkState, receiver_update
 from scenarios.core.jit import kernel
 from scenarios.runtime import loop as L
 from scenarios.runtime.columns import N_COLUMNS
@@ -73,8 +83,10 @@ HC_DONE = 2
 HC_STOP = 3  # 1: a stop was requested (signal)
 HC_LAST_TICK = 4  # last cycle run, -1: none
 HC_REASON = 5  # reason code (REASON_*) of the safe state
-HC_REASON_DETAIL = 6  # the link state (REASON_NOT_ACTIVE) or the fault bits (REASON_RIG_FAULT, REASON_STATUS_FAULT)
-N_HC = 7
+HC_REASON_DETAIL = 6  # the link state (REASON_NOT_ACTIVE), the fault bits (REASON_RIG_FAULT, REASON_STATUS_FAULT),
+#   the CRC errors among the bad frames (REASON_FEEDBACK_FAULT) or the IMPLAUSIBLE_* code (REASON_IMPLAUSIBLE_FEEDBACK)
+HC_REASON_VALUE = 7  # the bad frames (REASON_FEEDBACK_FAULT), the angle or jump [rad] (REASON_IMPLAUSIBLE_FEEDBACK)
+N_HC = 8
 
 # host parameter array ``hcp``
 HCP_RAMP_TICKS = 0
@@ -111,6 +123,7 @@ REASON_STATUS_FAULT = 5  # fault bits or fault state in the status heartbeat
 REASON_NONFINITE_COMMAND = 6
 REASON_STOP = 7  # stop requested (signal)
 REASON_EXTERNAL = 8  # HilHost.enter_safe_state
+REASON_IMPLAUSIBLE_FEEDBACK = 9  # measured wheel angle not finite, beyond the plausible angle, or too fast
 
 
 def _fault_names(bits: int) -> str:
@@ -123,9 +136,14 @@ def _fault_names(bits: int) -> str:
 def safety_check(k, command_rad, hc, hcp, hl, rx):
     """Reason code (``REASON_*``) for the safe state in cycle ``k``, given the last command [rad]; REASON_NONE if none.
 
-    Not yet armed: arms on a valid feedback frame that reports the rig active without faults (and
-    discards the status kept so far), or fails after the start-up cycles. Writes the detail into hc.
+    Implausible feedback is a reason armed or not. Not yet armed: arms on a valid feedback frame that
+    reports the rig active without faults (and discards the status kept so far), or fails after the
+    start-up cycles. Writes the detail into hc.
     """
+    if hl[HL_IMPLAUSIBLE] != IMPLAUSIBLE_NONE:
+        hc[HC_REASON_DETAIL] = hl[HL_IMPLAUSIBLE]
+        hc[HC_REASON_VALUE] = hl[HL_IMPLAUSIBLE_VALUE]
+        return REASON_IMPLAUSIBLE_FEEDBACK
     if hc[HC_ARMED] < 0.5:
         if (rx[RX_STATE] == _VALID and hl[HL_HAS_FEEDBACK] > 0.5 and hl[FB_STATE] == K.STATE_ACTIVE
                 and hl[FB_FAULTS] == 0.0):
@@ -139,6 +157,8 @@ def safety_check(k, command_rad, hc, hcp, hl, rx):
     if state == _TIMEOUT:
         return REASON_FEEDBACK_TIMEOUT
     if state == _FAULT:
+        hc[HC_REASON_DETAIL] = rx[RX_BAD_CRC]
+        hc[HC_REASON_VALUE] = rx[RX_BAD_COUNT]
         return REASON_FEEDBACK_FAULT
     if hl[FB_FAULTS] != 0.0 or hl[FB_STATE] == K.STATE_FAULT:
         hc[HC_REASON_DETAIL] = hl[FB_FAULTS]
@@ -256,17 +276,30 @@ class HilHost:
     @property
     def abort_reason(self) -> str | None:
         if self._abort_reason is None and self.hc[HC_REASON] != REASON_NONE:
-            self._abort_reason = self._reason_text(int(self.hc[HC_REASON]), int(self.hc[HC_REASON_DETAIL]))
+            self._abort_reason = self._reason_text(int(self.hc[HC_REASON]), int(self.hc[HC_REASON_DETAIL]),
+                                                   float(self.hc[HC_REASON_VALUE]))
         return self._abort_reason
 
-    def _reason_text(self, code: int, detail: int) -> str:
+    def _reason_text(self, code: int, detail: int, value: float) -> str:
         rc = self.cfg.host_receiver
         if code == REASON_NOT_ACTIVE:
             return f"rig not active within {self.startup_cycles} cycles (link {LinkState(detail).name})"
         if code == REASON_FEEDBACK_TIMEOUT:
             return f"feedback timeout: no valid feedback frame for {rc.timeout_cycles} cycles"
         if code == REASON_FEEDBACK_FAULT:
-            return f"feedback E2E fault: {rc.fault_after_bad_frames} bad frames in a row"
+            return (f"feedback E2E fault: {int(value)} bad frames ({detail} CRC, {int(value) - detail} sequence; "
+                    f"the fault is at {rc.fault_after_bad_frames})")
+        if code == REASON_IMPLAUSIBLE_FEEDBACK:
+            fp = self.cfg.feedback_plausibility
+            if detail == IMPLAUSIBLE_NONFINITE:
+                return "implausible feedback: measured wheel angle not available (non-finite)"
+            if detail == IMPLAUSIBLE_ANGLE:
+                return (f"implausible feedback: measured wheel angle {value:.4f} rad beyond "
+                        f"{fp.wheel_angle_limit_rad:g} rad")
+            if detail == IMPLAUSIBLE_JUMP:
+                return (f"implausible feedback: measured wheel angle jumped {value:.4f} rad, faster than "
+                        f"{fp.wheel_rate_limit_rad_per_s:g} rad/s")
+            raise ValueError(f"unknown implausibility code {detail}")
         if code == REASON_RIG_FAULT:
             return f"rig fault: {_fault_names(detail)}"
         if code == REASON_STATUS_FAULT:

@@ -72,8 +72,13 @@ class RigEmulator:
         self.overrun_fault = False
         self.tx_counter = 0
         self.status_counter = 0
-        self.rejected = {"bad_crc": 0, "repeated": 0, "wrong_sequence": 0, "range": 0, "foreign": 0, "length": 0}
+        self.rejected = {"bad_crc": 0, "repeated": 0, "wrong_sequence": 0, "duplicate": 0, "range": 0, "foreign": 0,
+                         "length": 0}
         self.energised = False
+        #: times the motor was de-energised while it ran, by cause (the first that applied, in this order)
+        self.deenergised = {"timeout": 0, "e2e": 0, "range": 0, "disabled": 0}
+        #: the oldest the last good command was [s] at a tick that energised the motor
+        self.max_command_age_energised_s = 0.0
         self.faults = 0
         self.overruns = 0
         self.trace = np.full((trace_ticks, N_RIG_TRACE), np.nan) if trace_ticks else None
@@ -87,7 +92,7 @@ class RigEmulator:
             self.rejected["length"] += 1
             return
         cmd = self.codec.decode_command(data)
-        verdict = self.receiver.on_frame(t, cmd.counter, cmd.crc_ok)
+        verdict = self.receiver.on_frame(t, cmd.counter, cmd.crc_ok, data)
         if verdict not in GOOD_VERDICTS:
             self.rejected[COUNT_KEY[verdict]] += 1
             return
@@ -134,6 +139,12 @@ class RigEmulator:
         energise = link == LinkState.VALID and not self.range_fault and self.command_mode == K.MODE_POSITION
         self._step(int(k), float(self.command_rad), bool(energise))
         st = self.state
+        if energise:
+            self.max_command_age_energised_s = max(self.max_command_age_energised_s, t - self.receiver.t_last_good)
+        elif self.energised:
+            cause = ("timeout" if link == LinkState.TIMEOUT else "e2e" if link == LinkState.FAULT
+                     else "range" if self.range_fault else "disabled")
+            self.deenergised[cause] += 1
         self.energised = energise
         self.faults = faults
         if self.trace is not None and k < self.trace.shape[0]:

@@ -181,6 +181,15 @@ def test_the_compiled_codec_refuses_layouts_it_does_not_support():
             K.message_layout(Message(0x1, "M", 8, [sig]))
 
 
-def test_a_nan_measurement_cannot_be_encoded():
+def test_a_nan_wheel_angle_travels_as_sna_and_other_nan_measurements_cannot_be_encoded():
+    """A failed wheel encoder is reported as SNA (decoded NaN, byte-identical in both codecs); the
+    field's most negative raw value is SNA, so a measurement saturates at -0.8191 rad."""
+    for codec in (K.RigCodec(), K.CantoolsCodec()):
+        data = codec.encode_feedback(3, 0, math.nan, 0.0, 0.0, 0.0, K.STATE_ACTIVE, 0)
+        assert data == K.CantoolsCodec().encode_feedback(3, 0, math.nan, 0.0, 0.0, 0.0, K.STATE_ACTIVE, 0)
+        fb = codec.decode_feedback(data)
+        assert math.isnan(fb.wheel_angle_rad) and fb.crc_ok and fb.counter == 3
+        low = codec.decode_feedback(codec.encode_feedback(0, 0, -5.0, 0.0, 0.0, 0.0, K.STATE_ACTIVE, 0))
+        assert low.wheel_angle_rad == pytest.approx(-0.8191)
     with pytest.raises(ValueError):
-        K.RigCodec().encode_feedback(0, 0, math.nan, 0.0, 0.0, 0.0, K.STATE_ACTIVE, 0)
+        K.RigCodec().encode_feedback(0, 0, 0.0, math.nan, 0.0, 0.0, K.STATE_ACTIVE, 0)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import can
+import numpy as np
 import pytest
 
 from hil import codec as K
@@ -158,5 +159,62 @@ def test_remote_and_short_frames_count_as_foreign(closed):
               can.Message(arbitration_id=K.FEEDBACK_ID, data=bytes(7), is_extended_id=False),
               can.Message(arbitration_id=K.STATUS_ID, data=bytes(9 * [0])[:8], is_extended_id=False)]
     host.cycle(0, frames)
-    assert host.link.rejected == {"bad_crc": 1, "repeated": 0, "wrong_sequence": 0, "foreign": 2}
+    assert host.link.rejected == {"bad_crc": 1, "repeated": 0, "wrong_sequence": 0, "foreign": 2, "duplicate": 0,
+                                  "implausible": 0}
     assert host.link.feedback is None and host.link.status is None
+
+
+FP = CFG.feedback_plausibility
+
+
+@pytest.mark.parametrize("armed_at, bad_wheel, words", [
+    (True, 0.81, "0.8100 rad beyond 0.75 rad"),  # beyond the lock (0.7) and its margin
+    (False, 0.81, "0.8100 rad beyond"),  # armed or not
+    (True, -0.76, "-0.7600 rad beyond"),
+    (True, math.nan, "not available"),  # SNA: a failed encoder
+    (True, 0.01 + 1.5 * FP.wheel_rate_limit_rad_per_s * DT, "jumped 0.0300 rad"),  # faster than 20 rad/s
+])
+def test_implausible_feedback_enters_the_safe_state_in_that_cycle_and_is_counted(closed, armed_at, bad_wheel, words):
+    host = HilHost(closed, CFG)
+    k_bad = 40 if armed_at else 0
+
+    def frames(k):
+        if k == k_bad:
+            return [feedback(k, wheel=bad_wheel)]
+        return [feedback(k, state=K.STATE_ACTIVE if armed_at else K.STATE_DISABLED)]
+
+    sent = _run(host, frames, 300)
+    assert host.armed == armed_at and host.safe_since == k_bad
+    assert host.abort_reason.startswith("implausible feedback") and words in host.abort_reason, host.abort_reason
+    assert host.link.rejected["implausible"] == 1 and host.link.feedback.wheel_angle_rad == pytest.approx(0.01)
+    assert all(c.mode == K.MODE_DISABLED for c in sent[k_bad:])
+
+
+def test_a_jump_over_lost_frames_is_judged_per_frame_lost_and_a_large_plausible_angle_passes(closed):
+    host = HilHost(closed, CFG)
+    step = 0.9 * FP.wheel_rate_limit_rad_per_s * DT  # just plausible per frame
+    # frame 20 comes after 2 lost frames with a jump of 3 steps; then the wheel sits at 0.74 rad (within 0.75)
+    wheel = {k: 0.01 for k in range(20)} | {20: 0.01 + 3 * step}
+    _run(host, lambda k: [] if k in (18, 19) else [feedback(k, wheel=wheel.get(k, 0.01 + 3 * step))], 30)
+    assert host.safe_since is None and host.link.rejected["implausible"] == 0
+    far = HilHost(closed, CFG)
+    path = np.minimum(0.74, 0.01 + step * np.arange(200))
+    _run(far, lambda k: [feedback(k, wheel=float(path[k]))], 120)
+    assert far.safe_since is None and far.link.feedback.wheel_angle_rad == pytest.approx(0.74, abs=1e-4)
+
+
+def test_an_e2e_fault_is_reported_with_its_crc_and_sequence_counts(closed):
+    host = HilHost(closed, CFG)
+    rc = CFG.host_receiver
+
+    def frames(k):
+        if 30 <= k < 30 + rc.fault_after_bad_frames:
+            bad = bytearray(feedback(k).data)
+            bad[0] ^= 0xFF
+            return [can.Message(arbitration_id=K.FEEDBACK_ID, data=bytes(bad), is_extended_id=False)]
+        return [feedback(k)]
+
+    _run(host, frames, 300)
+    assert host.safe_since == 30 + rc.fault_after_bad_frames - 1  # the N-th bad frame, before the timeout
+    n = rc.fault_after_bad_frames
+    assert host.abort_reason == f"feedback E2E fault: {n} bad frames ({n} CRC, 0 sequence; the fault is at {n})"
