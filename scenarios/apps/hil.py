@@ -486,8 +486,8 @@ def prepare(opts: HilOptions) -> HilPlan:
         raise ParameterError(f"duration: must be a positive number of seconds, got {opts.duration_s}")
     if not (math.isfinite(opts.spin_s) and 0.0 <= opts.spin_s <= 1.0):
         raise ParameterError(f"spin: must be between 0 and 1000 ms, got {opts.spin_s * 1e3:g} ms")
-    specs = tuple(parse_fault(f) for f in opts.faults)
-    rig_specs = tuple(parse_fault(f) for f in opts.rig_faults)
+    specs = tuple(parse_fault(f, "fault") for f in opts.faults)
+    rig_specs = tuple(parse_fault(f, "rig-fault") for f in opts.rig_faults)
     if rig_specs and opts.rig not in EMULATED_RIGS:
         raise ParameterError("rig-fault: acts on the emulated rig's frames, needs --rig emulated "
                              "(or use foma rig --fault)")
