@@ -29,6 +29,7 @@ def run_lockstep(
     n_ticks: int,
     *,
     faults: FaultInjector | None = None,
+    rig_faults: FaultInjector | None = None,
     rig: RigEmulator | None = None,
     host: HostLink | None = None,
     raw_commands: bool = False,
@@ -36,7 +37,7 @@ def run_lockstep(
     """Run ``n_ticks`` cycles; returns the rig (with its trace) and the host link.
 
     ``raw_commands`` sends ``command_rad[k]`` unlimited (bypassing the host-side limits),
-    to exercise the rig's own limits.
+    to exercise the rig's own limits. ``faults`` act on the host's frames, ``rig_faults`` on the rig's.
     """
     rig = rig if rig is not None else RigEmulator(cfg, trace_ticks=n_ticks)
     host = host if host is not None else HostLink(cfg, max_samples=n_ticks)
@@ -53,7 +54,8 @@ def run_lockstep(
         for mid, data in frames:
             host_port.send(mid, data, t)
         rig_port.sync(host_port.tx_frames)
-        for mid, data in rig.tick(k, rig_port.poll(cfg.rx_budget_frames_per_cycle)):
+        rig_out = rig.tick(k, rig_port.poll(cfg.rx_budget_frames_per_cycle))
+        for mid, data in rig_out if rig_faults is None else rig_faults.process(t, rig_out):
             rig_port.send(mid, data, t)
         host_port.sync(rig_port.tx_frames)
         host.receive(t, host_port.poll(cfg.rx_budget_frames_per_cycle))

@@ -14,6 +14,13 @@ Which rig:
 ``faults`` (``--fault``, same SPEC as ``foma hil --fault``) act on the frames the rig sends
 (feedback and status), through :class:`hil.faults.FaultInjector` seeded by ``seed``.
 
+Fail safe on its own: the rig ticks whatever the host does. Its sends never wait (a frame the
+transport cannot take is dropped, ``tx_dropped``), a poll reads at most the link's read limit and
+discards frames older than ``max_frame_age_s`` (``rx_stale``), so a host that stops (SIGSTOP, a crash,
+a full socket buffer) costs the rig its commands and nothing else: its receiver times out after
+``rig_receiver.timeout_cycles`` and the motor is de-energised. SIGINT/SIGTERM end the run at the next
+tick (the motor de-energised, its last frames sent without waiting).
+
 :func:`run_rig` takes a :class:`RigOptions`: checks and rig (:func:`prepare_rig`), the paced run with
 its safe stop (:func:`run_paced_rig`), the summary (:func:`rig_summary`), printed as text or JSON.
 """
@@ -93,6 +100,11 @@ def prepare_rig(opts: RigOptions) -> RigPlan:
     return RigPlan(cfg, specs, lambda: emulated_rig(res, cfg, bench), f"scenario {res.scenario.name} ({bench})")
 
 
+def rig_port(bus, cfg: LinkConfig) -> Port:
+    """The rig's port in real time: the link's read limit, frames older than ``max_frame_age_s`` stale."""
+    return Port(bus, read_limit=cfg.rx_read_limit_frames_per_cycle, max_age_s=cfg.max_frame_age_s)
+
+
 def _paced_step(cfg: LinkConfig, rig, port: Port, inj: FaultInjector | None) -> Callable[[int], None]:
     """Tick ``k`` of the rig on the clock since the first tick (see :meth:`RigEmulator.tick`), faults, send."""
     dt = cfg.cycle_time_s
@@ -147,8 +159,12 @@ def rig_summary(report: TimingReport, rig, port: Port, inj: FaultInjector | None
             "stopped_by": signal.Signals(signum).name if signum else "duration",
             "frames_rx": port.rx_frames,
             "frames_tx": port.tx_frames,
+            "tx_dropped": port.tx_dropped,
             "rx_overflow": port.overflow,
+            "rx_stale": port.stale,
             "rejected": rig.rejected,
+            "deenergised": dict(rig.deenergised),
+            "max_command_age_energised_s": rig.max_command_age_energised_s,
             "rig": label,
             "faults_injected": dict(inj.counts) if inj is not None else {},
             "link_state": rig.link_state.name,
@@ -168,8 +184,11 @@ def format_rig_summary(summary: dict) -> str:
         f"  lateness p50 {summary['lateness_p50_s'] * us:.1f} us  p99 {summary['lateness_p99_s'] * us:.1f} us  "
         f"max {summary['lateness_max_s'] * us:.1f} us; overruns {summary['overruns']}\n"
         f"  compute  p50 {summary['compute_p50_s'] * us:.1f} us  p99 {summary['compute_p99_s'] * us:.1f} us\n"
-        f"  frames rx {summary['frames_rx']} tx {summary['frames_tx']} overflow {summary['rx_overflow']}; "
-        f"rejected {summary['rejected']}; link {summary['link_state']}"
+        f"  frames rx {summary['frames_rx']} tx {summary['frames_tx']} (dropped {summary['tx_dropped']}) overflow "
+        f"{summary['rx_overflow']} stale {summary['rx_stale']}; rejected {summary['rejected']}; link "
+        f"{summary['link_state']}\n"
+        f"  de-energised {summary['deenergised']}; oldest command while energised "
+        f"{summary['max_command_age_energised_s'] * 1e3:.2f} ms"
     )
 
 
@@ -180,7 +199,7 @@ def run_rig(opts: RigOptions, stream=sys.stdout) -> int:
     rig.tick(0, [])  # compile and warm up before the first deadline; state re-made below
     rig = plan.make_rig()
     inj = FaultInjector(plan.faults, seed=opts.seed, cycle_time_s=plan.cfg.cycle_time_s) if plan.faults else None
-    port = Port(open_bus(opts.bus))
+    port = rig_port(open_bus(opts.bus), plan.cfg)
     stop = {"signal": None}
     report = run_paced_rig(opts, plan.cfg, rig, port, inj, stop)
     summary = rig_summary(report, rig, port, inj, plan.label, stop["signal"])

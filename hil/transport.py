@@ -16,6 +16,12 @@ multicast groups on the host's network interface.
 Errors: a malformed SPEC or an unavailable interface raises
 :class:`scenarios.core.parameters.ParameterError`; I/O on an open bus raises python-can's
 ``CanOperationError``.
+
+Bounded in time: :class:`Port`, the view both ends use once per cycle, never waits: a frame the
+transport cannot take at once is dropped and counted (``tx_dropped``, a CAN controller whose
+transmit mailboxes are full), a poll reads at most ``read_limit`` frames, and frames older than
+``max_age_s`` (their transport time stamp against the transport's clock) are discarded as stale.
+Only the lock-step driver's :meth:`Port.sync` waits, for at most its timeout.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ import socket
 import struct
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -37,6 +44,11 @@ from can.bus import BusABC
 from can.interfaces.virtual import VirtualBus
 
 from scenarios.core.parameters import ParameterError
+
+
+class LinkUnavailable(ParameterError):
+    """The link's peer cannot be reached (a loopback connect refused or timed out)."""
+
 
 REFUSED_INTERFACES = {"udp_multicast": "sends to multicast groups on the host network; refused"}
 LOOPBACK_HOSTS = {"127.0.0.1", "localhost", "::1"}
@@ -189,14 +201,14 @@ _RECORD = struct.Struct("<IBBxxd64s")  # id, flags, dlc, pad, timestamp, data
 _F_EXTENDED, _F_FD, _F_REMOTE, _F_ERROR = 1, 2, 4, 8
 
 
-def _pack(msg: can.Message) -> bytes:
+def _pack(msg: can.Message, timestamp: float) -> bytes:
     flags = (
         (_F_EXTENDED if msg.is_extended_id else 0)
         | (_F_FD if msg.is_fd else 0)
         | (_F_REMOTE if msg.is_remote_frame else 0)
         | (_F_ERROR if msg.is_error_frame else 0)
     )
-    return _RECORD.pack(msg.arbitration_id, flags, msg.dlc, msg.timestamp, bytes(msg.data))
+    return _RECORD.pack(msg.arbitration_id, flags, msg.dlc, timestamp, bytes(msg.data))
 
 
 def _unpack(record: bytes, channel: str) -> can.Message:
@@ -240,6 +252,15 @@ class LoopbackBus(BusABC):
     on one side are received, in order and unmodified, on the other. Frames sent while no
     peer is connected are discarded and counted in :attr:`dropped_unconnected`.
 
+    Time stamps: a received frame's ``timestamp`` is the moment it entered the link, the sender's
+    ``time.monotonic()`` at :meth:`send` (CLOCK_MONOTONIC, one clock for every process of the
+    machine: both ends are on it); :attr:`timestamp_clock` is that clock, against which a receiver
+    tells a frame's age. The sender's ``msg.timestamp`` is not carried.
+
+    Never blocking: :meth:`send` waits at most ``timeout`` (None or 0: not at all) for room in the
+    socket buffer, else raises ``CanOperationError`` (the frame is dropped); a record the socket took
+    only in part is completed before the next frame. A receive reads at most 64 records per call.
+
     What it does not model: arbitration and priorities (frames arrive in send order; a
     high-priority flood never starves other frames by itself), bit timing and bus load
     (``bitrate`` is recorded, not enforced; there is no transmission delay beyond the
@@ -266,6 +287,7 @@ class LoopbackBus(BusABC):
         self._server: socket.socket | None = None
         self._sock: socket.socket | None = None
         self._buffer = bytearray()
+        self._tx_tail = b""  # the rest of a record the socket took only in part
         self._rx: deque[can.Message] = deque()
         self.dropped_unconnected = 0
         try:
@@ -274,7 +296,8 @@ class LoopbackBus(BusABC):
             else:
                 self._connect(float(connect_timeout_s))
         except OSError as exc:
-            raise ParameterError(f"bus: loopback {channel} ({role}): {exc.strerror or exc}") from None
+            error = LinkUnavailable if role == "connect" else ParameterError
+            raise error(f"bus: loopback {channel} ({role}): {exc.strerror or exc}") from None
         super().__init__(channel=channel, can_filters=can_filters, **kwargs)
 
     @property
@@ -308,6 +331,7 @@ class LoopbackBus(BusABC):
         sock.setblocking(False)
         self._sock = sock
         self._buffer.clear()
+        self._tx_tail = b""
 
     def _accept(self, timeout: float | None) -> bool:
         if self._sock is not None:
@@ -330,26 +354,50 @@ class LoopbackBus(BusABC):
             self._sock.close()
         self._sock = None
         self._buffer.clear()
+        self._tx_tail = b""
+
+    timestamp_clock = staticmethod(time.monotonic)
+
+    def _put(self, data: bytes, deadline: float) -> int:
+        """Send what the socket takes of ``data`` by ``deadline`` (monotonic; one wait at most); bytes taken."""
+        try:
+            return self._sock.send(data)
+        except BlockingIOError:
+            pass
+        wait = deadline - time.monotonic()
+        if wait <= 0.0:
+            return 0
+        _, writable, _ = select.select([], [self._sock], [], wait)
+        if not writable:
+            return 0
+        try:
+            return self._sock.send(data)
+        except BlockingIOError:
+            return 0
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Send ``msg``, waiting at most ``timeout`` [s] (None or 0: no wait); CanOperationError if it cannot go."""
         if not self._accept(0.0):
             self.dropped_unconnected += 1
             return
-        record = _pack(msg)
-        view = memoryview(record)
-        while view:
-            try:
-                sent = self._sock.send(view)
-            except BlockingIOError:
-                _, writable, _ = select.select([], [self._sock], [], timeout)
-                if not writable:
-                    raise can.CanOperationError("loopback: send buffer full") from None
-                continue
-            except (BrokenPipeError, ConnectionResetError):
-                self._drop_peer()
-                self.dropped_unconnected += 1
-                return
-            view = view[sent:]
+        deadline = time.monotonic() + (timeout or 0.0)
+        try:
+            if self._tx_tail:
+                self._tx_tail = self._tx_tail[self._put(self._tx_tail, deadline):]
+                if self._tx_tail:
+                    raise can.CanOperationError("loopback: send buffer full (frame dropped)")
+            record = _pack(msg, time.monotonic())
+            sent = self._put(record, deadline)
+        except (BrokenPipeError, ConnectionResetError):
+            self._drop_peer()
+            self.dropped_unconnected += 1
+            return
+        if sent == 0:
+            raise can.CanOperationError("loopback: send buffer full (frame dropped)")
+        self._tx_tail = record[sent:]
+
+    #: bytes read per receive call at most (64 records)
+    _READ_BYTES = 64 * _RECORD.size
 
     def _fill(self, timeout: float | None) -> None:
         if not self._accept(timeout):
@@ -357,19 +405,17 @@ class LoopbackBus(BusABC):
         ready, _, _ = select.select([self._sock], [], [], timeout)
         if not ready:
             return
-        while True:
-            try:
-                chunk = self._sock.recv(65536)
-            except BlockingIOError:
-                break
-            except ConnectionResetError:
-                chunk = b""
-            if not chunk:
-                self._drop_peer()
-                break
+        try:
+            chunk = self._sock.recv(self._READ_BYTES)
+        except BlockingIOError:
+            chunk = None
+        except ConnectionResetError:
+            chunk = b""
+        if chunk == b"":
+            self._drop_peer()
+            return
+        if chunk:
             self._buffer += chunk
-            if len(chunk) < 65536:
-                break
         size = _RECORD.size
         n = len(self._buffer) // size
         for i in range(n):
@@ -402,30 +448,48 @@ class LoopbackBus(BusABC):
 
 
 class Port:
-    """A bus seen once per cycle: send frames, poll what arrived (bounded per cycle).
+    """A bus seen once per cycle: send frames, poll what arrived (bounded per cycle); nothing here waits.
 
-    :meth:`poll` reads everything waiting and keeps the first ``budget`` frames, counting
-    the rest as ``overflow`` (a CAN controller's receive FIFO overrunning between two
-    services). :meth:`sync` blocks until a given number of frames have arrived: used only
-    by the lock-step simulated-time driver, so that a socket transport delivers
+    :meth:`send` hands a frame to the transport without waiting; one it cannot take now is dropped
+    and counted in ``tx_dropped`` (not in ``tx_frames``). :meth:`poll` reads at most ``read_limit``
+    frames (default 4 x the budget), discards those older than ``max_age_s`` (``stale``; None: no age
+    check, as in lock-step, where time stamps are not clock times), keeps the first ``budget`` of the
+    rest and counts the others as ``overflow`` (a CAN controller's receive FIFO overrunning between two
+    services); frames beyond the read limit stay in the transport for the next poll. A frame's age is
+    ``clock() - msg.timestamp``, ``clock`` the transport's (:attr:`LoopbackBus.timestamp_clock`;
+    ``time.time`` for the others, python-can's convention: the virtual bus stamps at send, socketcan
+    with the kernel's receive time). :meth:`sync` blocks until a given number of frames have arrived:
+    used only by the lock-step simulated-time driver, so that a socket transport delivers
     deterministically.
     """
 
-    def __init__(self, bus: BusABC) -> None:
+    def __init__(self, bus: BusABC, *, read_limit: int | None = None, max_age_s: float | None = None,
+                 clock: Callable[[], float] | None = None) -> None:
         self.bus = bus
+        self.read_limit = read_limit
+        self.max_age_s = max_age_s
+        self.clock = clock if clock is not None else getattr(bus, "timestamp_clock", time.time)
         self.tx_frames = 0
+        self.tx_dropped = 0
         self.rx_frames = 0
         self.overflow = 0
+        self.stale = 0
         self._pending: deque[can.Message] = deque()
         self._send_frame = getattr(bus, "send_frame", None)  # FastVirtualBus: no sender's message to build
 
-    def send(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> None:
-        if self._send_frame is not None:
-            self._send_frame(arbitration_id, data, timestamp)
-        else:
-            self.bus.send(can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False,
-                                      timestamp=timestamp))
+    def send(self, arbitration_id: int, data: bytes, timestamp: float = 0.0) -> bool:
+        """Hand one frame to the transport without waiting; False if it was dropped (transport full or closed)."""
+        try:
+            if self._send_frame is not None:
+                self._send_frame(arbitration_id, data, timestamp)
+            else:
+                self.bus.send(can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False,
+                                          timestamp=timestamp), timeout=0.0)
+        except can.CanOperationError:
+            self.tx_dropped += 1
+            return False
         self.tx_frames += 1
+        return True
 
     def _drain(self, timeout: float) -> bool:
         msg = self.bus.recv(timeout=timeout)
@@ -436,7 +500,7 @@ class Port:
         return True
 
     def sync(self, expected_rx_total: int, timeout_s: float = 2.0) -> None:
-        """Block until ``expected_rx_total`` frames have been received in all (lock-step only)."""
+        """Block until ``expected_rx_total`` frames have been received in all (lock-step only; each wait bounded)."""
         while self.rx_frames < expected_rx_total:
             if not self._drain(timeout_s):
                 raise can.CanOperationError(
@@ -444,13 +508,22 @@ class Port:
                 )
 
     def poll(self, budget: int) -> list[can.Message]:
-        """Frames received since the last poll, at most ``budget``; the excess is lost."""
-        while self._drain(0.0):
-            pass
+        """Frames received since the last poll: at most ``budget``, none stale; see the class docstring."""
+        limit = self.read_limit if self.read_limit is not None else 4 * budget
         pending = self._pending
-        out = [pending.popleft() for _ in range(min(budget, len(pending)))]
-        self.overflow += len(pending)
-        pending.clear()
+        while len(pending) < limit and self._drain(0.0):
+            pass
+        max_age = self.max_age_s
+        now = self.clock() if max_age is not None else 0.0
+        out = []
+        for _ in range(min(limit, len(pending))):
+            msg = pending.popleft()
+            if max_age is not None and now - msg.timestamp > max_age:
+                self.stale += 1
+            elif len(out) < budget:
+                out.append(msg)
+            else:
+                self.overflow += 1
         return out
 
     def close(self) -> None:

@@ -13,8 +13,6 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from scenarios.core.parameters import ParameterError
-
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -262,13 +260,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
     try:
+        from scenarios.core.parameters import ParameterError  # here, not at the top: a SIGINT while it loads is caught
+
         return func(args)
-    except (ParameterError, CommandError) as exc:
-        print(f"foma {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"foma {args.command}: interrupted", file=sys.stderr)
         return 130
+    except (ParameterError, CommandError) as exc:
+        print(f"foma {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

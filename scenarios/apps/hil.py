@@ -64,7 +64,7 @@ from hil.realtime import (
     restore_scheduling,
     run_paced,
 )
-from hil.transport import BusSpec, Port, open_bus, parse_bus_spec
+from hil.transport import BusSpec, LinkUnavailable, Port, open_bus, parse_bus_spec
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.columns import COL, TRACE_COLUMNS
 
@@ -258,21 +258,23 @@ def warmed_rig(make: Callable[[], Any]):
     return make()
 
 
-def _open_ports(spec: BusSpec, in_process: bool) -> tuple[Port, Port | None]:
-    """(host port, rig port) on bus ``spec``; the rig's only with a rig in this process (loopback: it listens)."""
+def _open_ports(spec: BusSpec, in_process: bool, **port) -> tuple[Port, Port | None]:
+    """(host port, rig port) on bus ``spec``; the rig's only with a rig in this process (loopback: it listens).
+
+    ``port``: the :class:`~hil.transport.Port` settings of both (read limit, frame age)."""
     if not in_process:
-        return Port(open_bus(spec)), None
+        return Port(open_bus(spec), **port), None
     if spec.interface == "loopback":
         listen = open_bus(spec, role="listen")
         channel = spec.channel
         if channel.startswith("tcp:"):
             channel = f"tcp:127.0.0.1:{listen.address[1]}"
-        rig_port = Port(listen)
+        rig_port = Port(listen, **port)
         host_bus = open_bus(f"loopback:{channel}", role="connect")
     else:
-        rig_port = Port(open_bus(spec))
+        rig_port = Port(open_bus(spec), **port)
         host_bus = open_bus(spec)
-    return Port(host_bus), rig_port
+    return Port(host_bus, **port), rig_port
 
 
 def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, rig=None, *, sink=None,
@@ -281,7 +283,11 @@ def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
 
     ``rig``: the rig to run in this process, fresh and its step compiled (:func:`warmed_rig`); default: the
     ``opts.rig`` bench of ``res`` (:func:`hil.emulated.emulated_rig`), none for ``"none"``. ``sink``: the
-    variant's live recording sink; ``stop``: a dict whose ``"signal"`` names a requested stop.
+    variant's live recording sink; ``stop``: a dict whose ``"signal"`` names a requested stop (its
+    ``"interruptible"`` is cleared before the ports open: from then on a signal is a safe stop of the run).
+
+    Ports: every poll reads at most ``cfg.rx_read_limit_frames_per_cycle`` frames; in real time (not
+    lock-step, whose time stamps are not clock times) frames older than ``cfg.max_frame_age_s`` are stale.
     """
     spec = parse_bus_spec(opts.bus)
     in_process = rig is not None or opts.rig in EMULATED_RIGS
@@ -292,7 +298,11 @@ def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
     n_cycles = host.n_ticks + 1 if opts.duration_ticks is None else min(host.n_ticks + 1, opts.duration_ticks + 1)
     if in_process and rig is None:
         rig = warmed_rig(lambda: emulated_rig(res, cfg, opts.rig))
-    host_port, rig_port = _open_ports(spec, in_process)
+    if stop is not None:
+        stop["interruptible"] = False
+    port = {"read_limit": cfg.rx_read_limit_frames_per_cycle,
+            "max_age_s": None if opts.lockstep else cfg.max_frame_age_s}
+    host_port, rig_port = _open_ports(spec, in_process, **port)
     dt = cfg.cycle_time_s
     inj = FaultInjector(opts.faults, seed=opts.seed, cycle_time_s=dt) if opts.faults else None
     rig_inj = FaultInjector(opts.rig_faults, seed=opts.seed + 1, cycle_time_s=dt) if opts.rig_faults else None
@@ -347,8 +357,10 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
         "loop_period_s": setup.cycle_s,
         "cycles": host.last_tick + 1,
         "frames_sent": port.tx_frames,
+        "frames_dropped": port.tx_dropped,
         "frames_received": port.rx_frames,
         "rx_overflow": port.overflow,
+        "rx_stale": port.stale,
         "rejected": dict(host.link.rejected),
         "round_trip_latency": _percentiles(host.link.latencies()),
     }
@@ -363,7 +375,10 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
     if setup.rig is not None:
         rig, rig_port = setup.rig, setup.rig_port
         block["rig"] = {"rejected": dict(rig.rejected), "link_state": rig.link_state.name,
-                        "frames_received": rig_port.rx_frames, "rx_overflow": rig_port.overflow}
+                        "frames_received": rig_port.rx_frames, "rx_overflow": rig_port.overflow,
+                        "rx_stale": rig_port.stale, "frames_dropped": rig_port.tx_dropped,
+                        "deenergised": dict(rig.deenergised),
+                        "max_command_age_energised_s": rig.max_command_age_energised_s}
     return block
 
 
@@ -524,18 +539,44 @@ def _recording(opts: HilOptions, live_recording):
     return rec
 
 
+class StopRequested(BaseException):
+    """SIGINT/SIGTERM outside a variant's cycles (build, compile, SIL run): ends the variant loop at once.
+
+    A BaseException, so that no ``except Exception`` on the way swallows it."""
+
+
 def _each_variant(plan: HilPlan, link: VariantOptions, rec, stop: dict) -> tuple[list[VariantOutcome], str | None]:
-    """:func:`compare_variant` of each variant in turn, up to the first that aborts; returns (outcomes, abort)."""
+    """:func:`compare_variant` of each variant in turn, up to the first that aborts; returns (outcomes, abort).
+
+    A stop request ends the loop: before a variant starts, or at once while one is being built (the
+    signal handler raises :class:`StopRequested` while ``stop["interruptible"]``; :func:`build_setup`
+    clears it before the ports open, after which the request is the host's safe stop). A link that
+    cannot be opened after a completed variant (the rig lost between variants) aborts the run there,
+    the completed variants kept.
+    """
     res = plan.res
     cache: dict = {}
-    outcomes = []
+    outcomes: list[VariantOutcome] = []
     for v in plan.variants:
-        sink = None
-        if rec is not None:
-            from scenarios.outputs.recording import LiveSink
+        stop["interruptible"] = True
+        try:
+            if stop.get("signal"):
+                break
+            sink = None
+            if rec is not None:
+                from scenarios.outputs.recording import LiveSink
 
-            sink = LiveSink(rec, v.name, base_step_s=res.base_step_s, variant_order=[x.name for x in plan.variants])
-        outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop)
+                sink = LiveSink(rec, v.name, base_step_s=res.base_step_s,
+                                variant_order=[x.name for x in plan.variants])
+            outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop)
+        except StopRequested:
+            break
+        except LinkUnavailable as exc:
+            if not outcomes:
+                raise  # no rig there at all: the bus SPEC is the problem (exit 2, nothing written)
+            return outcomes, f"{v.name}: rig lost before the variant started ({exc})"
+        finally:
+            stop["interruptible"] = False
         outcomes.append(outcome)
         if outcome.info["aborted"]:
             return outcomes, f"{v.name}: {outcome.info['abort_reason']}"
@@ -548,10 +589,13 @@ def run_variants(opts: HilOptions, plan: HilPlan, live_recording=None) -> HilRun
     Signal handlers and scheduling are restored afterwards, errors included. ``live_recording``: see
     :func:`run_hil`.
     """
-    stop: dict = {"signal": None}
+    stop: dict = {"signal": None, "interruptible": False}
 
     def on_signal(signum, _frame):
         stop["signal"] = signal.Signals(signum).name
+        if stop["interruptible"]:
+            stop["interruptible"] = False
+            raise StopRequested(stop["signal"])
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     rec = _recording(opts, live_recording)
