@@ -681,6 +681,9 @@ def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream)
     bench = summary["hil"]["bench"]
     if bench is not None:
         print(_bench_line(bench), file=stream)
+    if not run.outcomes:
+        print("no variant ran (stopped before the first)", file=stream)
+        return
     print(format_table(_hil_result(run)), file=stream)
     print("\nHIL vs SIL (same scenario and controller):", file=stream)
     for name, info in summary["hil"]["variants"].items():
@@ -690,15 +693,16 @@ def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream)
 
 
 def write_extras(opts: HilOptions, run: HilRun, summary: dict[str, Any], target: Path, stream) -> None:
-    """After summary and traces in ``target``: the recording (``rrd`` or ``live``) and the report, each announced."""
-    if opts.rrd or opts.live:
+    """After summary and traces in ``target``: the recording (``rrd`` or ``live``) and the report, each announced
+    (neither when no variant ran)."""
+    if (opts.rrd or opts.live) and run.outcomes:
         from scenarios.outputs.recording import write_recording
         from scenarios.runtime.columns import ALL_COLUMNS
 
         traces = {o.hil.name: dict(zip(ALL_COLUMNS, o.hil.traces.T, strict=True)) for o in run.outcomes}
         write_recording(traces=traces, summary=summary, out=target / "run.rrd")
         print(f"wrote {target}/run.rrd", file=stream)
-    if opts.report:
+    if opts.report and run.outcomes:
         from scenarios.outputs.report import write_report
 
         print(f"wrote {write_report(target)}", file=stream)
@@ -721,14 +725,30 @@ def run_hil(opts: HilOptions, *, live_recording=None, stream=sys.stdout) -> int:
 
     ``live_recording``: the recording stream of the live sinks instead of a viewer connection (tests);
     ``stream``: where the report is printed (errors and the exit reason go to stderr).
+
+    From the first variant until the files are written, SIGINT/SIGTERM never kill the program: during
+    the variants they are :func:`run_variants`' safe stop; after them (writing) they are noted, the files
+    completed, and the exit status is 128 + the signal.
     """
     from scenarios.outputs.files import write_outputs
 
     plan = prepare(opts)
-    run = run_variants(opts, plan, live_recording)
-    summary = summarise(opts, run)
-    out_dir = Path(opts.out) if opts.out else Path("out") / f"{plan.res.scenario.name}_hil"
-    target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes})
-    print_report(opts, run, summary, stream)
-    write_extras(opts, run, summary, target, stream)
+    late: dict = {"signal": None}
+
+    def note(signum, _frame):
+        late["signal"] = signal.Signals(signum).name
+
+    previous = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        run = run_variants(opts, plan, live_recording)
+        summary = summarise(opts, run)
+        out_dir = Path(opts.out) if opts.out else Path("out") / f"{plan.res.scenario.name}_hil"
+        target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes})
+        print_report(opts, run, summary, stream)
+        write_extras(opts, run, summary, target, stream)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if late["signal"] and not run.stopped_by:
+        run = replace(run, stopped_by=late["signal"])
     return exit_status(run)
