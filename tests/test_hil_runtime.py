@@ -119,7 +119,7 @@ def test_foma_rig_with_a_scenario_and_foma_hil_run_as_two_processes(tmp_path):
 
     Real time on a shared 2-core machine: the host must reach the rig (arm on its active
     feedback) and write its outputs; the run may still end in the safe state if the machine
-    stalls one side for longer than the 5-cycle timeout (exit 3, reported, not a failure here).
+    stalls one side for longer than its timeout (rig 5, host 6 cycles) (exit 3, reported, not a failure here).
     """
     path = tmp_path / "rig.sock"
     out = tmp_path / "hil"
