@@ -224,7 +224,10 @@ def test_sigstop_of_foma_hil_de_energises_the_rig_within_its_timeout_and_the_res
     t_last = max(rig.t_last_good[k_stop:k_cont])
     k_last = rig.t_last_good.index(t_last)
     k_off = next(k for k in range(k_last, k_cont) if not rig.energised[k])
-    assert 1 <= k_off - k_last <= RX.timeout_cycles  # rig ticks: at most its timeout (fewer if it ran late)
+    # off at the rig's first tick (T - 0.5) cycles or more after the last command (clock time): T rig ticks
+    # later, T + 1 if the tick that took the command ran late, fewer if the rig ran late afterwards
+    limit = t_last + (RX.timeout_cycles - 0.5) * DT
+    assert rig.times[k_off - 1] < limit <= rig.times[k_off] + 1e-9 and 1 <= k_off - k_last <= RX.timeout_cycles + 1
     assert not any(rig.energised[k_off:])  # never again: the resumed host sent no command it took as fresh
     assert rig.rig.max_command_age_energised_s <= (RX.timeout_cycles - 0.5) * DT + 1e-9
     assert rig.rig.deenergised["timeout"] >= 1
@@ -267,12 +270,11 @@ def test_sigterm_ends_foma_hil_whose_rig_stopped_reading(tmp_path):
             _, host_err = host.communicate(timeout=60)
     finally:
         rig.close()
-    summary = out / "summary.json"
-    # ended by the SIGTERM (not killed by it): files written, 128 + SIGTERM
-    assert host.returncode == 128 + signal.SIGTERM or (not sigterm and host.returncode == 3), host_err
-    s = json.loads(summary.read_text())
+    s = json.loads((out / "summary.json").read_text())
     if s["hil"]["abort_reason"] != "driver_only: signal SIGTERM":
+        # then the SIGTERM (if sent) came while it wrote its files or exited
         pytest.skip(f"the host aborted on its own before the SIGTERM (missed deadlines): {s['hil']['abort_reason']}")
+    assert host.returncode == 128 + signal.SIGTERM, host_err  # ended by the SIGTERM, not killed by it
     assert s["hil"]["stopped_by"] == "SIGTERM"
     t = s["timing"]["driver_only"]
     assert t["frames_dropped"] > 0  # it went on cycling with its send buffer full
