@@ -57,7 +57,7 @@ def test_bound_from_the_plant_eigenvalues():
     # (0.5 ms, |h lambda| = 2.5 on the sized flagship) are inside it but outside the safety factor's bound
     lam = np.abs(rest).max()
     assert rk4_amplification(1.1 * 2.9 / lam * rest).max() > 1.0
-    assert 0.5e-3 > b["max_substep_s"]
+    assert b["max_substep_s"] < 0.5e-3
     with pytest.raises(ParameterError, match="actuator.substeps.*sub-step"):
         _with_substeps(2)
 

@@ -20,8 +20,6 @@ import sys
 import traceback
 from collections.abc import Callable, Sequence
 
-from scenarios.core.parameters import ParameterError
-
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -340,13 +338,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     func: Callable[[argparse.Namespace], int] = args.func
     name = f"foma {args.command}"
     try:
+        from scenarios.core.parameters import ParameterError  # here, not at the top: a SIGINT while it loads is caught
+
         return func(args)
+    except KeyboardInterrupt:  # first: a SIGINT during the import above leaves ParameterError unbound
+        print(f"{name}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except (ParameterError, CommandError) as exc:
         print(f"{name}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"{name}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, not a traceback
         if args.debug:
             traceback.print_exc()

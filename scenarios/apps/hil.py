@@ -64,7 +64,7 @@ from hil.realtime import (
     restore_scheduling,
     run_paced,
 )
-from hil.transport import BusSpec, Port, open_bus, parse_bus_spec
+from hil.transport import BusSpec, LinkUnavailable, Port, open_bus, parse_bus_spec
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.columns import COL, TRACE_COLUMNS
 
@@ -258,21 +258,23 @@ def warmed_rig(make: Callable[[], Any]):
     return make()
 
 
-def _open_ports(spec: BusSpec, in_process: bool) -> tuple[Port, Port | None]:
-    """(host port, rig port) on bus ``spec``; the rig's only with a rig in this process (loopback: it listens)."""
+def _open_ports(spec: BusSpec, in_process: bool, **port) -> tuple[Port, Port | None]:
+    """(host port, rig port) on bus ``spec``; the rig's only with a rig in this process (loopback: it listens).
+
+    ``port``: the :class:`~hil.transport.Port` settings of both (read limit, frame age)."""
     if not in_process:
-        return Port(open_bus(spec)), None
+        return Port(open_bus(spec), **port), None
     if spec.interface == "loopback":
         listen = open_bus(spec, role="listen")
         channel = spec.channel
         if channel.startswith("tcp:"):
             channel = f"tcp:127.0.0.1:{listen.address[1]}"
-        rig_port = Port(listen)
+        rig_port = Port(listen, **port)
         host_bus = open_bus(f"loopback:{channel}", role="connect")
     else:
-        rig_port = Port(open_bus(spec))
+        rig_port = Port(open_bus(spec), **port)
         host_bus = open_bus(spec)
-    return Port(host_bus), rig_port
+    return Port(host_bus, **port), rig_port
 
 
 def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, rig=None, *, sink=None,
@@ -281,7 +283,11 @@ def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
 
     ``rig``: the rig to run in this process, fresh and its step compiled (:func:`warmed_rig`); default: the
     ``opts.rig`` bench of ``res`` (:func:`hil.emulated.emulated_rig`), none for ``"none"``. ``sink``: the
-    variant's live recording sink; ``stop``: a dict whose ``"signal"`` names a requested stop.
+    variant's live recording sink; ``stop``: a dict whose ``"signal"`` names a requested stop (its
+    ``"interruptible"`` is cleared before the ports open: from then on a signal is a safe stop of the run).
+
+    Ports: every poll reads at most ``cfg.rx_read_limit_frames_per_cycle`` frames; in real time (not
+    lock-step, whose time stamps are not clock times) frames older than ``cfg.max_frame_age_s`` are stale.
     """
     spec = parse_bus_spec(opts.bus)
     in_process = rig is not None or opts.rig in EMULATED_RIGS
@@ -292,7 +298,11 @@ def build_setup(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
     n_cycles = host.n_ticks + 1 if opts.duration_ticks is None else min(host.n_ticks + 1, opts.duration_ticks + 1)
     if in_process and rig is None:
         rig = warmed_rig(lambda: emulated_rig(res, cfg, opts.rig))
-    host_port, rig_port = _open_ports(spec, in_process)
+    if stop is not None:
+        stop["interruptible"] = False
+    port = {"read_limit": cfg.rx_read_limit_frames_per_cycle,
+            "max_age_s": None if opts.lockstep else cfg.max_frame_age_s}
+    host_port, rig_port = _open_ports(spec, in_process, **port)
     dt = cfg.cycle_time_s
     inj = FaultInjector(opts.faults, seed=opts.seed, cycle_time_s=dt) if opts.faults else None
     rig_inj = FaultInjector(opts.rig_faults, seed=opts.seed + 1, cycle_time_s=dt) if opts.rig_faults else None
@@ -347,8 +357,10 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
         "loop_period_s": setup.cycle_s,
         "cycles": host.last_tick + 1,
         "frames_sent": port.tx_frames,
+        "frames_dropped": port.tx_dropped,
         "frames_received": port.rx_frames,
         "rx_overflow": port.overflow,
+        "rx_stale": port.stale,
         "rejected": dict(host.link.rejected),
         "round_trip_latency": _percentiles(host.link.latencies()),
     }
@@ -363,7 +375,10 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
     if setup.rig is not None:
         rig, rig_port = setup.rig, setup.rig_port
         block["rig"] = {"rejected": dict(rig.rejected), "link_state": rig.link_state.name,
-                        "frames_received": rig_port.rx_frames, "rx_overflow": rig_port.overflow}
+                        "frames_received": rig_port.rx_frames, "rx_overflow": rig_port.overflow,
+                        "rx_stale": rig_port.stale, "frames_dropped": rig_port.tx_dropped,
+                        "deenergised": dict(rig.deenergised),
+                        "max_command_age_energised_s": rig.max_command_age_energised_s}
     return block
 
 
@@ -486,8 +501,8 @@ def prepare(opts: HilOptions) -> HilPlan:
         raise ParameterError(f"duration: must be a positive number of seconds, got {opts.duration_s}")
     if not (math.isfinite(opts.spin_s) and 0.0 <= opts.spin_s <= 1.0):
         raise ParameterError(f"spin: must be between 0 and 1000 ms, got {opts.spin_s * 1e3:g} ms")
-    specs = tuple(parse_fault(f) for f in opts.faults)
-    rig_specs = tuple(parse_fault(f) for f in opts.rig_faults)
+    specs = tuple(parse_fault(f, "fault") for f in opts.faults)
+    rig_specs = tuple(parse_fault(f, "rig-fault") for f in opts.rig_faults)
     if rig_specs and opts.rig not in EMULATED_RIGS:
         raise ParameterError("rig-fault: acts on the emulated rig's frames, needs --rig emulated "
                              "(or use foma rig --fault)")
@@ -524,18 +539,44 @@ def _recording(opts: HilOptions, live_recording):
     return rec
 
 
+class StopRequested(BaseException):
+    """SIGINT/SIGTERM outside a variant's cycles (build, compile, SIL run): ends the variant loop at once.
+
+    A BaseException, so that no ``except Exception`` on the way swallows it."""
+
+
 def _each_variant(plan: HilPlan, link: VariantOptions, rec, stop: dict) -> tuple[list[VariantOutcome], str | None]:
-    """:func:`compare_variant` of each variant in turn, up to the first that aborts; returns (outcomes, abort)."""
+    """:func:`compare_variant` of each variant in turn, up to the first that aborts; returns (outcomes, abort).
+
+    A stop request ends the loop: before a variant starts, or at once while one is being built (the
+    signal handler raises :class:`StopRequested` while ``stop["interruptible"]``; :func:`build_setup`
+    clears it before the ports open, after which the request is the host's safe stop). A link that
+    cannot be opened after a completed variant (the rig lost between variants) aborts the run there,
+    the completed variants kept.
+    """
     res = plan.res
     cache: dict = {}
-    outcomes = []
+    outcomes: list[VariantOutcome] = []
     for v in plan.variants:
-        sink = None
-        if rec is not None:
-            from scenarios.outputs.recording import LiveSink
+        stop["interruptible"] = True
+        try:
+            if stop.get("signal"):
+                break
+            sink = None
+            if rec is not None:
+                from scenarios.outputs.recording import LiveSink
 
-            sink = LiveSink(rec, v.name, base_step_s=res.base_step_s, variant_order=[x.name for x in plan.variants])
-        outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop)
+                sink = LiveSink(rec, v.name, base_step_s=res.base_step_s,
+                                variant_order=[x.name for x in plan.variants])
+            outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop)
+        except StopRequested:
+            break
+        except LinkUnavailable as exc:
+            if not outcomes:
+                raise  # no rig there at all: the bus SPEC is the problem (exit 2, nothing written)
+            return outcomes, f"{v.name}: rig lost before the variant started ({exc})"
+        finally:
+            stop["interruptible"] = False
         outcomes.append(outcome)
         if outcome.info["aborted"]:
             return outcomes, f"{v.name}: {outcome.info['abort_reason']}"
@@ -548,10 +589,13 @@ def run_variants(opts: HilOptions, plan: HilPlan, live_recording=None) -> HilRun
     Signal handlers and scheduling are restored afterwards, errors included. ``live_recording``: see
     :func:`run_hil`.
     """
-    stop: dict = {"signal": None}
+    stop: dict = {"signal": None, "interruptible": False}
 
     def on_signal(signum, _frame):
         stop["signal"] = signal.Signals(signum).name
+        if stop["interruptible"]:
+            stop["interruptible"] = False
+            raise StopRequested(stop["signal"])
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     rec = _recording(opts, live_recording)
@@ -637,6 +681,9 @@ def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream)
     bench = summary["hil"]["bench"]
     if bench is not None:
         print(_bench_line(bench), file=stream)
+    if not run.outcomes:
+        print("no variant ran (stopped before the first)", file=stream)
+        return
     print(format_table(_hil_result(run)), file=stream)
     print("\nHIL vs SIL (same scenario and controller):", file=stream)
     for name, info in summary["hil"]["variants"].items():
@@ -646,15 +693,16 @@ def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream)
 
 
 def write_extras(opts: HilOptions, run: HilRun, summary: dict[str, Any], target: Path, stream) -> None:
-    """After summary and traces in ``target``: the recording (``rrd`` or ``live``) and the report, each announced."""
-    if opts.rrd or opts.live:
+    """After summary and traces in ``target``: the recording (``rrd`` or ``live``) and the report, each announced
+    (neither when no variant ran)."""
+    if (opts.rrd or opts.live) and run.outcomes:
         from scenarios.outputs.recording import write_recording
         from scenarios.runtime.columns import ALL_COLUMNS
 
         traces = {o.hil.name: dict(zip(ALL_COLUMNS, o.hil.traces.T, strict=True)) for o in run.outcomes}
         write_recording(traces=traces, summary=summary, out=target / "run.rrd")
         print(f"wrote {target}/run.rrd", file=stream)
-    if opts.report:
+    if opts.report and run.outcomes:
         from scenarios.outputs.report import write_report
 
         print(f"wrote {write_report(target)}", file=stream)
@@ -677,14 +725,31 @@ def run_hil(opts: HilOptions, *, live_recording=None, stream=sys.stdout) -> int:
 
     ``live_recording``: the recording stream of the live sinks instead of a viewer connection (tests);
     ``stream``: where the report is printed (errors and the exit reason go to stderr).
+
+    From the first variant until the files are written, SIGINT/SIGTERM never kill the program: during
+    the variants they are :func:`run_variants`' safe stop; after them (writing) they are noted, the files
+    completed, and the exit status is 128 + the signal.
     """
     from scenarios.outputs.files import check_output_location, write_outputs
 
     plan = prepare(opts)
     out_dir = check_output_location(Path(opts.out) if opts.out else Path("out") / f"{plan.res.scenario.name}_hil")
-    run = run_variants(opts, plan, live_recording)
-    summary = summarise(opts, run)
-    target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes}, written_by="foma hil")
-    print_report(opts, run, summary, stream)
-    write_extras(opts, run, summary, target, stream)
+    late: dict = {"signal": None}
+
+    def note(signum, _frame):
+        late["signal"] = signal.Signals(signum).name
+
+    previous = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        run = run_variants(opts, plan, live_recording)
+        summary = summarise(opts, run)
+        target = write_outputs(out_dir, summary, {o.hil.name: o.hil.traces for o in run.outcomes},
+                               written_by="foma hil")
+        print_report(opts, run, summary, stream)
+        write_extras(opts, run, summary, target, stream)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if late["signal"] and not run.stopped_by:
+        run = replace(run, stopped_by=late["signal"])
     return exit_status(run)
