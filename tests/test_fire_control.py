@@ -54,13 +54,12 @@ def test_playback_without_a_fired_signal_withdraws_at_the_announced_tick():
 
 
 def test_offsets_and_misfires_on_later_events_are_refused():
-    sc, path = load_scenario("burst_30mm_8x8")
-    if len(sc.firing.events) < 2:
-        pytest.skip("needs a scenario with two events")
-    events = list(sc.firing.events)
-    events[1] = events[1].model_copy(update={"misfire": True})
-    with pytest.raises(Exception, match="first event only"):
-        type(sc.firing).model_validate({**sc.firing.model_dump(), "events": [e.model_dump() for e in events]})
+    sc, _ = load_scenario(FLAGSHIP)
+    first = sc.firing.events[0].model_dump()
+    for later in ({"misfire": True}, {"fire_offset_s": 0.05}):
+        data = {**sc.firing.model_dump(), "events": [first, {**first, "time_s": 5.0, **later}]}
+        with pytest.raises(ValueError, match="first event only"):
+            type(sc.firing).model_validate(data)
 
 
 def test_a_fire_offset_off_the_base_step_is_refused():
