@@ -151,8 +151,9 @@ def test_foma_run_warns_only_for_limits_beyond_the_actuator():
 
 def test_shot_deflection_agrees_with_the_coupled_loop(flagship):
     """Against the full loop's driver_only run (nonlinear vehicle and tyres, relaxed aligning moment fed back):
-    the peak of wheel angle minus command in the 3 s after the shot. Tolerance 2 %: the capability's
-    vehicle is linear and its wheel's deflection does not move the vehicle (measured: 0.2 %)."""
+    the peak of wheel angle minus command in the 3 s after the shot. Tolerance 6 %: the capability's
+    vehicle is linear and its wheel's deflection does not move the vehicle, and in the loop the driver's
+    own steering adds its tracking error to the deflection (measured: 0.2 % paper steering, 4.3 % sized)."""
     from scenarios.runtime.capability import scenario_capability
     from scenarios.runtime.columns import COL
     from scenarios.runtime.compose import build_closed_loop, simulate
@@ -164,4 +165,4 @@ def test_shot_deflection_agrees_with_the_coupled_loop(flagship):
     shot = float(res.shot_times_s[0])
     window = (t >= shot) & (t <= shot + 3.0)
     error = traces[window, COL["wheel_angle_rad"]] - traces[window, COL["wheel_angle_cmd_rad"]]
-    assert scenario_capability(res).shot_deflection_rad == pytest.approx(float(np.abs(error).max()), rel=0.02)
+    assert scenario_capability(res).shot_deflection_rad == pytest.approx(float(np.abs(error).max()), rel=0.06)

@@ -89,10 +89,11 @@ def flagship_run():
 
 
 def test_sized_sil_loop_does_not_chatter(flagship_run):
-    """Motor voltage of every SIL variant outside the second after the shot: RMS <= 2 V, <= 1 % at the rail.
+    """Motor voltage of every SIL variant in straight driving: RMS <= 2 V, <= 1 % of ticks at the rail.
 
-    The scenario's seeded sensor noise reaches the actuator through the driver's and the FOMA's commands
-    (200 Hz). Measured: RMS 0.15-1.5 V, no tick at the rail.
+    Straight driving: outside the second after the shot, and for a feedforward variant also outside its
+    planned manoeuvre before the shot (from the plan's start). The scenario's seeded sensor noise reaches
+    the actuator through the driver's and the FOMA's commands (200 Hz).
     """
     res = flagship_run.resolved
     shot = float(res.shot_times_s[0])
@@ -104,6 +105,7 @@ def test_sized_sil_loop_does_not_chatter(flagship_run):
             continue
         t = v.traces[:, COL["time_s"]]
         volts = v.traces[:, COL["motor_voltage_v"]]
-        outside = ~((t >= shot) & (t < shot + 1.0))
+        start = v.design.get("feedforward_plan", {}).get("start_s", shot)
+        outside = ~((t >= min(start, shot)) & (t < shot + 1.0))
         assert np.sqrt(np.mean(volts[outside] ** 2)) <= 2.0, v.name
         assert np.mean(np.abs(volts[outside]) >= (1.0 - 1e-9) * limit) <= 0.01, v.name
