@@ -76,12 +76,22 @@ def _metrics(tr: np.ndarray) -> dict:
 def test_case_cost_is_the_stated_formula_on_a_known_trace():
     tuned = _metrics(_trace(heading_peak=0.01, lateral_peak=0.2, correction_peak=0.035))
     base = _metrics(_trace(heading_peak=0.02, lateral_peak=0.5, correction_peak=0.0))
-    w = TuneCost(heading=2.0, lateral=0.5, correction=0.3, correction_rate=0.1)
+    w = TuneCost(heading=2.0, lateral=0.5, yaw_rate=0.0, road_path=0.0, correction=0.3, correction_rate=0.1)
     j, terms = case_cost(tuned, base, angle_limit_rad=0.07, rate_limit_rad_s=0.35, weights=w)
     # by hand: 2 * 0.01/0.02 + 0.5 * 0.2/0.5 + 0.3 * 0.035/0.07 + 0.1 * (0.035 rad/s)/0.35
-    assert terms == pytest.approx({"heading": 1.0, "lateral": 0.2, "correction": 0.15, "correction_rate": 0.01},
-                                  rel=1e-9)
+    assert terms == pytest.approx({"heading": 1.0, "lateral": 0.2, "yaw_rate": 0.0, "road_path": 0.0,
+                                   "correction": 0.15, "correction_rate": 0.01}, rel=1e-9)
     assert j == pytest.approx(1.36, rel=1e-9)
+    # the yaw-rate and road-path terms: the tuned variant's metric over driver_only's, times the weight
+    tuned_r = {**tuned, "peak_yaw_rate_dev_rad_s": 0.03, "peak_path_error_m": 0.1}
+    base_r = {**base, "peak_yaw_rate_dev_rad_s": 0.04, "peak_path_error_m": 0.4}
+    w2 = TuneCost(heading=2.0, lateral=0.5, yaw_rate=2.0, road_path=4.0, correction=0.3, correction_rate=0.1)
+    j2, terms2 = case_cost(tuned_r, base_r, 0.07, 0.35, w2)
+    assert terms2["yaw_rate"] == pytest.approx(2.0 * 0.75, rel=1e-12)
+    assert terms2["road_path"] == pytest.approx(4.0 * 0.25, rel=1e-12)
+    assert j2 == pytest.approx(1.36 + 1.5 + 1.0, rel=1e-9)
+    # a weighted term without its metric (no road path) fails the case
+    assert case_cost({**tuned_r, "peak_path_error_m": None}, base_r, 0.07, 0.35, w2)[0] == FAILED_CASE_COST
     assert case_cost({**tuned, "peak_heading_dev_rad": float("nan")}, base, 0.07, 0.35, w)[0] == FAILED_CASE_COST
     assert case_cost({**tuned, "peak_lateral_dev_m": None}, base, 0.07, 0.35, w)[0] == FAILED_CASE_COST
 

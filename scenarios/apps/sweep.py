@@ -160,13 +160,15 @@ class TuneCost(_Strict):
 
     heading: float = Field(default=1.0, ge=0, le=1000)
     lateral: float = Field(default=1.0, ge=0, le=1000)
+    yaw_rate: float = Field(default=1.0, ge=0, le=1000)
+    road_path: float = Field(default=1.0, ge=0, le=1000)
     correction: float = Field(default=0.2, ge=0, le=1000)
     correction_rate: float = Field(default=0.0, ge=0, le=1000)
 
     @model_validator(mode="after")
     def _weights(self) -> TuneCost:
-        if self.heading == 0 and self.lateral == 0:
-            raise ValueError("heading and lateral weights are both 0: nothing to reject")
+        if self.heading == 0 and self.lateral == 0 and self.yaw_rate == 0 and self.road_path == 0:
+            raise ValueError("heading, lateral, yaw_rate and road_path weights are all 0: nothing to reject")
         return self
 
 

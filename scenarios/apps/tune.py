@@ -22,13 +22,16 @@ section's parameters (they are the knobs of its variant) for the other variant's
 
 **Cost** (dimensionless, lower is better), the mean over the N cases c::
 
-    J = (1/N) sum_c  w_psi psi_c/psi0_c + w_y y_c/y0_c + w_d d_c/d_lim + w_r r_c/r_lim
+    J = (1/N) sum_c  w_psi psi_c/psi0_c + w_y y_c/y0_c + w_yr q_c/q0_c + w_p p_c/p0_c
+                     + w_d d_c/d_lim + w_r r_c/r_lim
 
-``psi`` peak heading deviation (rad) and ``y`` peak lateral deviation (m) of the tuned variant over
-the metrics window (:mod:`scenarios.runtime.metrics`), each divided by the same metric of ``driver_only`` in
-the same case (1 = as bad as no FOMA); ``d`` peak correction (rad) and ``r`` peak correction rate
-(rad/s), divided by the preset's correction limits (0..1): the penalty on correction effort.
-Weights ``tune.cost``: heading 1, lateral 1, correction 0.2 (a correction that uses the whole
+``psi`` peak heading deviation (rad), ``y`` peak lateral deviation (m), ``q`` peak yaw-rate deviation
+(rad/s) and ``p`` peak road-path error (m) of the tuned variant over the metrics window
+(:mod:`scenarios.runtime.metrics`), each divided by the same metric of ``driver_only`` in the same case
+(1 = as bad as no FOMA); ``d`` peak correction (rad) and ``r`` peak correction rate (rad/s), divided by
+the preset's correction limits (0..1): the penalty on correction effort. Weights ``tune.cost``:
+heading 1, lateral 1, yaw_rate 1 and road_path 1 (a design that trades the first yaw-rate peak or the
+distance from the road for heading is seen), correction 0.2 (a correction that uses the whole
 authority costs as much as a fifth of the uncontrolled heading deviation), correction_rate 0 (after
 a shot the correction usually runs into its rate limit, so the peak rate says little; the term is
 there for cases where it does not). A case whose run fails (the numerics of an unstable loop) costs
@@ -119,30 +122,34 @@ DEFAULT_SPAN = 4.0
 NOT_KNOBS = {"feedforward.lead_s": "announced by fire control, and it starts the metrics window",
              "feedforward.feedback": "a choice of design, not a number"}
 BASELINE = "driver_only"
-COST_FORMULA = ("J = mean over cases of  w_heading*psi/psi0 + w_lateral*y/y0 + w_correction*d/d_lim + "
-                "w_correction_rate*r/r_lim;  psi, y: peak heading (rad) and lateral (m) deviation of the tuned "
-                "variant, psi0, y0: the same of driver_only in the case; d, r: peak correction (rad) and "
-                "correction rate (rad/s), d_lim, r_lim: the preset's limits.angle_rad, limits.rate_rad_s")
+COST_FORMULA = ("J = mean over cases of  w_heading*psi/psi0 + w_lateral*y/y0 + w_yaw_rate*q/q0 + "
+                "w_road_path*p/p0 + w_correction*d/d_lim + w_correction_rate*r/r_lim;  psi, y, q, p: peak "
+                "heading (rad), lateral (m) and yaw-rate (rad/s) deviation and peak road-path error (m) of the "
+                "tuned variant, psi0, y0, q0, p0: the same of driver_only in the case; d, r: peak correction "
+                "(rad) and correction rate (rad/s), d_lim, r_lim: the preset's limits.angle_rad, "
+                "limits.rate_rad_s")
+#: (metric of scenarios.runtime.metrics, TuneCost weight) of the terms normalised by driver_only
+RELATIVE_TERMS = (("peak_heading_dev_rad", "heading"), ("peak_lateral_dev_m", "lateral"),
+                  ("peak_yaw_rate_dev_rad_s", "yaw_rate"), ("peak_path_error_m", "road_path"))
 
 
 # ----------------------------------------------------------------------------------- cost
 
 def case_cost(metrics: dict[str, Any], baseline: dict[str, Any], angle_limit_rad: float, rate_limit_rad_s: float,
               weights: TuneCost) -> tuple[float, dict[str, float]]:
-    """J_c of one case (see the module docstring) and its four weighted terms.
+    """J_c of one case (see the module docstring) and its six weighted terms.
 
     ``metrics``/``baseline``: metrics of the tuned variant / of driver_only (:mod:`scenarios.runtime.metrics`);
-    a missing or non-finite metric of the tuned variant gives :data:`FAILED_CASE_COST`.
+    a missing or non-finite metric of the tuned variant (of a term with a weight) gives :data:`FAILED_CASE_COST`.
     """
-    keys = ("peak_heading_dev_rad", "peak_lateral_dev_m", "peak_correction_rad", "peak_correction_rate_rad_s")
-    vals = [metrics.get(k) for k in keys]
+    used = [key for key, name in RELATIVE_TERMS if getattr(weights, name)]
+    vals = [metrics.get(k) for k in used + ["peak_correction_rad", "peak_correction_rate_rad_s"]]
     if any(v is None or not math.isfinite(v) for v in vals):
         return FAILED_CASE_COST, {}
-    psi, y, d, r = vals
-    terms = {"heading": weights.heading * psi / baseline["peak_heading_dev_rad"] if weights.heading else 0.0,
-             "lateral": weights.lateral * y / baseline["peak_lateral_dev_m"] if weights.lateral else 0.0,
-             "correction": weights.correction * d / angle_limit_rad,
-             "correction_rate": weights.correction_rate * r / rate_limit_rad_s}
+    terms = {name: (getattr(weights, name) * metrics[key] / baseline[key] if getattr(weights, name) else 0.0)
+             for key, name in RELATIVE_TERMS}
+    terms["correction"] = weights.correction * metrics["peak_correction_rad"] / angle_limit_rad
+    terms["correction_rate"] = weights.correction_rate * metrics["peak_correction_rate_rad_s"] / rate_limit_rad_s
     return float(sum(terms.values())), terms
 
 
@@ -444,10 +451,10 @@ def baseline_metrics(problem: TuneProblem, runner: CaseRunner) -> list[dict[str,
         where = f"{problem.plan.sweep_path}: run {r.index} ({_inputs(r.inputs)})"
         if "error" in m:
             raise ParameterError(f"{where}: driver_only: {m['error']}")
-        for key, weight in (("peak_heading_dev_rad", w.heading), ("peak_lateral_dev_m", w.lateral)):
-            if weight and not m[key] > 0:
-                raise ParameterError(f"{where}: driver_only {key} is {m[key]:g}: nothing to normalise by "
-                                     f"(no shot inside the metrics window?)")
+        for key, name in RELATIVE_TERMS:
+            if getattr(w, name) and not (m.get(key) is not None and m[key] > 0):
+                raise ParameterError(f"{where}: driver_only {key} is {m.get(key)}: nothing to normalise by "
+                                     f"(no shot inside the metrics window, or no road path?); set tune.cost.{name}: 0")
     return base
 
 

@@ -26,7 +26,7 @@ tune:
     - {path: pid.heading_gain, low: 0.3, high: 4.8}
     - {path: pid.lateral_gain_rad_per_m, low: 0.005, high: 0.08}
     - {path: pid.lateral_integral_gain_rad_per_m_s, low: 0.00125, high: 0.02}
-  cost: {heading: 1.0, lateral: 1.0, correction: 0.2, correction_rate: 0.0}
+  cost: {heading: 1.0, lateral: 1.0, yaw_rate: 1.0, road_path: 1.0, correction: 0.2, correction_rate: 0.0}
   method: nelder-mead
   maxiter: 30
   max_evaluations: 40
