@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 
 from steering import figures
@@ -31,44 +33,71 @@ def _fmt(value, digits: int = 3) -> str:
     return f"{value:.{digits}f}"
 
 
-def run_tracking_validation(figure_dir: Path | None) -> list[dict]:
+#: a context manager around each named step of the validation (a progress bar's), or none
+Step = Callable[[str], AbstractContextManager[None]]
+
+
+def _no_step(name: str) -> AbstractContextManager[None]:
+    return nullcontext()
+
+
+def step_count() -> int:
+    """Steps that :func:`build_validation` reports: one per tracking case, open loop, convergence, tuning."""
+    return len(PAPER_CASES) + 3
+
+
+def run_tracking_validation(figure_dir: Path | None, step: Step = _no_step) -> list[dict]:
     """Every paper case in every mode; one figure per case when ``figure_dir`` is given."""
     rows = []
     setups = {mode: mode_setup(mode) for mode in MODES}
     for case in PAPER_CASES:
-        runs = {mode: run_case(setups[mode], case) for mode in MODES}
-        for mode, traces in runs.items():
-            row = {"mode": mode, "signal": case.kind, "freq_hz": case.freq_hz, "amplitude_deg": case.amplitude_deg}
-            row.update(case_metrics(case, traces))
-            if case.kind == "step" and mode == "hils_fc":
-                t10, t90, overshoot, dead = PAPER_STEPS[case.amplitude_deg]
-                row["paper"] = {
-                    "rise_time_10_90_s": round(t90 - t10, 3),
-                    "overshoot_pct": overshoot,
-                    "dead_time_s_max": dead,
-                }
-            rows.append(row)
-        if figure_dir is not None:
-            title = f"Wheel angle, {case.kind} input" + (
-                f" at {case.freq_hz:g} Hz" if case.freq_hz else f" of {case.amplitude_deg:g} deg"
-            )
-            figures.tracking_figure(title, runs, figure_dir / f"tracking_{_case_label(case)}.png")
+        with step(f"tracking {_case_label(case)}"):
+            rows.extend(_tracking_case(case, setups, figure_dir))
     return rows
 
 
-def build_validation(figure_dir: Path | None) -> dict:
-    """The whole validation document (and figures into ``figure_dir`` when given)."""
-    tracking = run_tracking_validation(figure_dir)
-    open_loop, open_traces = run_open_loop_validation()
+def _tracking_case(case, setups: dict, figure_dir: Path | None) -> list[dict]:
+    rows = []
+    runs = {mode: run_case(setups[mode], case) for mode in MODES}
+    for mode, traces in runs.items():
+        row = {"mode": mode, "signal": case.kind, "freq_hz": case.freq_hz, "amplitude_deg": case.amplitude_deg}
+        row.update(case_metrics(case, traces))
+        if case.kind == "step" and mode == "hils_fc":
+            t10, t90, overshoot, dead = PAPER_STEPS[case.amplitude_deg]
+            row["paper"] = {
+                "rise_time_10_90_s": round(t90 - t10, 3),
+                "overshoot_pct": overshoot,
+                "dead_time_s_max": dead,
+            }
+        rows.append(row)
     if figure_dir is not None:
-        for name, traces in open_traces.items():
-            figures.open_loop_figure(
-                f"Wheel angle, {name.replace('_', ' ')}", traces, figure_dir / f"open_loop_{name}.png"
-            )
-    convergence = convergence_study()
-    if figure_dir is not None:
-        figures.convergence_figure(convergence, figure_dir / "convergence.png")
+        title = f"Wheel angle, {case.kind} input" + (
+            f" at {case.freq_hz:g} Hz" if case.freq_hz else f" of {case.amplitude_deg:g} deg"
+        )
+        figures.tracking_figure(title, runs, figure_dir / f"tracking_{_case_label(case)}.png")
+    return rows
+
+
+def build_validation(figure_dir: Path | None, step: Step = _no_step) -> dict:
+    """The whole validation document (and figures into ``figure_dir`` when given).
+
+    ``step`` is entered around each of the :func:`step_count` steps, with its name (progress).
+    """
+    tracking = run_tracking_validation(figure_dir, step)
+    with step("open loop"):
+        open_loop, open_traces = run_open_loop_validation()
+        if figure_dir is not None:
+            for name, traces in open_traces.items():
+                figures.open_loop_figure(
+                    f"Wheel angle, {name.replace('_', ' ')}", traces, figure_dir / f"open_loop_{name}.png"
+                )
+    with step("convergence study"):
+        convergence = convergence_study()
+        if figure_dir is not None:
+            figures.convergence_figure(convergence, figure_dir / "convergence.png")
     sils = mode_setup("sils").plant
+    with step("Ziegler-Nichols tuning"):
+        zn = ziegler_nichols(sils).as_dict()
     step90 = next(r for r in open_loop if r["maneuver"] == "step_steer_90")
     return {
         "tracking": tracking,
@@ -81,7 +110,7 @@ def build_validation(figure_dir: Path | None) -> dict:
             "step_steer_90_ratio": step90["steering_ratio"],
             "paper": "90 deg at the steering wheel gives about 4 deg at the road wheel (Fig. 9)",
         },
-        "ziegler_nichols": ziegler_nichols(sils).as_dict(),
+        "ziegler_nichols": zn,
     }
 
 

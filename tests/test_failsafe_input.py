@@ -183,7 +183,7 @@ def test_recording_memory_is_counted_for_run(tmp_path, capsys, monkeypatch):
     from scenarios.runtime import resolve as resolve_module
 
     monkeypatch.setattr(resolve_module, "MAX_RUN_BYTES", 60 * 1024**2)  # the flagship: 30 MB, 96 MB recorded
-    monkeypatch.setattr(run_module, "run_resolved", lambda res: pytest.fail("simulated"))
+    monkeypatch.setattr(run_module, "run_resolved", lambda *a, **k: pytest.fail("simulated"))
     refused(capsys, ["run", str(FLAGSHIP), "--out", str(tmp_path / "o")], str(FLAGSHIP), "--no-rrd")
     assert _tree(tmp_path) == []
 
@@ -195,7 +195,7 @@ def no_simulation(monkeypatch):
     """The output location is checked before the simulation: a run that starts fails the test."""
     from scenarios.apps import run as run_module
 
-    monkeypatch.setattr(run_module, "run_resolved", lambda res: pytest.fail("simulated before the --out check"))
+    monkeypatch.setattr(run_module, "run_resolved", lambda *a, **k: pytest.fail("simulated before the --out check"))
 
 
 def _user_folder(tmp_path: Path) -> Path:

@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from scenarios.apps.progress import Steps
 from scenarios.outputs.files import _clean, atomic_output, check_output_location
 from scenarios.runtime.capability import scenario_capability
 from scenarios.runtime.resolve import load_resolved
@@ -94,19 +95,24 @@ def cmd_actuator(scenario: str, out: str | None) -> int:
     from scenarios.runtime.capability import actuator_numerics
     from steering.capability import step_response
 
-    capability = scenario_capability(res)
-    cap = _clean(capability.as_dict())
-    plant, cascade, k_al, substeps = actuator_numerics(res)
-    steps = {s.step_rad: step_response(s.step_rad, k_al, plant, cascade, substeps)[0] for s in capability.steps}
     sc = res.scenario
-    data = {"written_by": MARKER, "scenario": sc.name, "source_file": str(res.source_path),
-            "vehicle": sc.vehicle.preset, "speed_m_s": res.speed_m_s, "plant_preset": sc.actuator.plant_preset,
-            "control_preset": sc.actuator.control_preset, "aligning_moment": sc.actuator.aligning_moment, **cap}
-    with atomic_output(target, directory=True, written_by=MARKER) as tmp:
-        with (tmp / JSON_NAME).open("w", encoding="utf-8") as fh:
-            json.dump(data, fh, indent=2, allow_nan=False)
-            fh.write("\n")
-        _figure(cap, steps, tmp / FIGURE_NAME, f"{sc.name}: SIL actuator, loaded")
+    with Steps(3, f"foma actuator {sc.name}", unit="stage") as progress:
+        with progress.step("capability (steps, slew, frequency response, compliance, shot)"):
+            capability = scenario_capability(res)
+        cap = _clean(capability.as_dict())
+        plant, cascade, k_al, substeps = actuator_numerics(res)
+        with progress.step("step responses for the figure"):
+            steps = {s.step_rad: step_response(s.step_rad, k_al, plant, cascade, substeps)[0]
+                     for s in capability.steps}
+        data = {"written_by": MARKER, "scenario": sc.name, "source_file": str(res.source_path),
+                "vehicle": sc.vehicle.preset, "speed_m_s": res.speed_m_s, "plant_preset": sc.actuator.plant_preset,
+                "control_preset": sc.actuator.control_preset, "aligning_moment": sc.actuator.aligning_moment, **cap}
+        with progress.step("actuator.json and figure"), \
+                atomic_output(target, directory=True, written_by=MARKER) as tmp:
+            with (tmp / JSON_NAME).open("w", encoding="utf-8") as fh:
+                json.dump(data, fh, indent=2, allow_nan=False)
+                fh.write("\n")
+            _figure(cap, steps, tmp / FIGURE_NAME, f"{sc.name}: SIL actuator, loaded")
     print(f"{sc.name}: {sc.vehicle.preset} at {sc.speed_km_h:g} km/h, plant {sc.actuator.plant_preset}, cascade "
           f"{sc.actuator.control_preset}, aligning stiffness {capability.aligning_stiffness_nm_per_rad:.0f} N m/rad")
     print(format_capability(cap))

@@ -362,13 +362,22 @@ def run_bench(smoke: bool = False, workers: int = 2, cold_compile: bool | None =
 
     ``cold_compile`` (default: not ``smoke``) adds the cold compilation in a subprocess.
     """
+    from scenarios.apps.progress import Steps
+
     res, path, data = _scenario(smoke)
-    timed = time_variants(res, smoke)
-    compile_info = _compile_info(timed.first_call_s, cold_compile if cold_compile is not None else not smoke)
-    radau = _radau_variants(res, timed, smoke)
-    nlsys = _python_control(res, timed, smoke)
-    hil = hil_per_tick(SMOKE_HIL_CYCLES if smoke else HIL_CYCLES)
-    throughput = _throughput(data, path, smoke, workers)
+    with Steps(6, "foma bench", unit="stage") as progress:
+        with progress.step(f"variants ({len(res.variants)}, build, compile, best of the repeats)"):
+            timed = time_variants(res, smoke)
+        with progress.step("compile cost"):
+            compile_info = _compile_info(timed.first_call_s, cold_compile if cold_compile is not None else not smoke)
+        with progress.step("Radau reference"):
+            radau = _radau_variants(res, timed, smoke)
+        with progress.step("python-control input_output_response"):
+            nlsys = _python_control(res, timed, smoke)
+        with progress.step("HIL per-tick compute"):
+            hil = hil_per_tick(SMOKE_HIL_CYCLES if smoke else HIL_CYCLES)
+        with progress.step("sweep throughput"):
+            throughput = _throughput(data, path, smoke, workers)
     return {
         "foma_bench_version": 1,
         "smoke": smoke,

@@ -127,6 +127,11 @@ def _cmd_actuator(args: argparse.Namespace) -> int:
     return cmd_actuator(args.scenario, args.out)
 
 
+def _add_quiet(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress on stderr (progress is shown only when stderr is a terminal)")
+
+
 def _add_scenario_commands(sub) -> None:
     run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
     run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
@@ -134,11 +139,14 @@ def _add_scenario_commands(sub) -> None:
     run.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording DIR/run.rrd")
     run.add_argument("--view", action="store_true", help="open the recording in the Rerun viewer afterwards")
     run.add_argument("--report", action="store_true", help="also write DIR/report.html and DIR/figures/*.png")
+    _add_quiet(run)
     run.set_defaults(func=_cmd_run)
-    lst = sub.add_parser("list", help="list the bundled scenarios")
+    lst = sub.add_parser("list", help="list the bundled scenarios and sweeps with their files")
     lst.set_defaults(func=_cmd_list)
-    check = sub.add_parser("check", help="validate a scenario and build its closed loops (no run)")
-    check.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
+    check = sub.add_parser("check", help="validate a scenario and build its closed loops, or every run of a sweep "
+                                         "(no run)")
+    check.add_argument("scenario", metavar="FILE", help="scenario or sweep file (or the name of a bundled one)")
+    _add_quiet(check)
     check.set_defaults(func=_cmd_check)
     show = sub.add_parser("show", help="print a scenario with every preset resolved (SI units)")
     show.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
@@ -148,6 +156,7 @@ def _add_scenario_commands(sub) -> None:
     act.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
     act.add_argument("--out", default=None, metavar="DIR",
                      help="output folder for actuator.json and actuator.png (default: out/<scenario name>_actuator)")
+    _add_quiet(act)
     act.set_defaults(func=_cmd_actuator)
 
 
@@ -174,12 +183,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _add_sweep_bench_commands(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a scenario over a grid or a sample of parameters")
     sweep.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (or the name of a bundled one)")
-    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder (DIR/results.parquet, DIR/figures)")
+    sweep.add_argument("--out", default=None, metavar="DIR",
+                       help="output folder (DIR/results.parquet, DIR/figures; default: out/<sweep name>)")
     sweep.add_argument("--workers", type=_count, default=None, metavar="N",
                        help="parallel runs (default: CPU count; 0: in this process)")
     sweep.add_argument("--executor", choices=("local", "dask"), default="local", help="default: %(default)s")
     sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)")
+    _add_quiet(sweep)
     sweep.set_defaults(func=_cmd_sweep)
     tune = sub.add_parser("tune", help="tune a FOMA controller's gains over a sweep's cases, write a preset")
     tune.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (its runs are the cases; optional tune section)")
@@ -202,12 +213,14 @@ def _add_sweep_bench_commands(sub) -> None:
                       help="where the cases run (default: %(default)s)")
     tune.add_argument("--scheduler", default=None, metavar="ADDRESS",
                       help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster of --workers processes)")
+    _add_quiet(tune)
     tune.set_defaults(func=_cmd_tune)
     bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference")
     bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")
     bench.add_argument("--smoke", action="store_true", help="a 1 s case and a tiny sweep (CI)")
     bench.add_argument("--workers", type=_count, default=2, metavar="N",
                        help="workers of the sweep-throughput run (default: %(default)s)")
+    _add_quiet(bench)
     bench.set_defaults(func=_cmd_bench)
 
 
@@ -306,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.csv",
         help="compare the model with a measured rig log instead (time, command and wheel-angle columns)",
     )
-    validate.add_argument("--quiet", action="store_true", help="print only the summary line")
+    validate.add_argument("--quiet", action="store_true", help="print only the summary line, no progress")
     validate.set_defaults(func=_cmd_validate)
 
     report = sub.add_parser("report", help="write DIR/report.html and DIR/figures/*.png from a run folder")
@@ -339,6 +352,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     func: Callable[[argparse.Namespace], int] = args.func
     name = f"foma {args.command}"
+    from scenarios.apps.progress import set_quiet
+
+    set_quiet(getattr(args, "quiet", False))
     try:
         return func(args)
     except (ParameterError, CommandError) as exc:

@@ -5,6 +5,7 @@ Also the ``foma run | list | check | show`` sub-commands (wired in :mod:`scenari
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import time
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from scenarios.apps.progress import Steps
 from scenarios.outputs.files import check_output_location, write_outputs
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
@@ -48,21 +50,25 @@ class RunResult:
         return {v.name: v for v in self.variants}
 
 
-def run_resolved(res: Resolved) -> RunResult:
-    """Build and run every variant (the actuator identification is shared between variants)."""
+def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
+    """Build and run every variant (the actuator identification is shared between variants).
+
+    ``progress``: a bar with one step per variant (``foma run``; a sweep's runs pass none).
+    """
     cache: dict = {}
     length = res.speed_m_s * res.duration_s + PATH_MARGIN_M
     path = build_path(res.scenario.manoeuvre, length)
     results = []
     for variant in res.variants:
-        with naming_file(res.source_path):
-            closed = build_closed_loop(res, variant, cache)
-        compile_loop(closed)  # outside the timing
-        t0 = time.perf_counter()
-        traces = simulate(closed)
-        wall = time.perf_counter() - t0
-        m = compute_metrics(traces, float(res.shot_times_s[0]), res.foma.feedforward.lead_s, res.base_step_s,
-                            res.foma_ticks, res.settling_band_rad_s, path)
+        with progress.step(variant.name) if progress is not None else contextlib.nullcontext():
+            with naming_file(res.source_path):
+                closed = build_closed_loop(res, variant, cache)
+            compile_loop(closed)  # outside the timing
+            t0 = time.perf_counter()
+            traces = simulate(closed)
+            wall = time.perf_counter() - t0
+            m = compute_metrics(traces, float(res.shot_times_s[0]), res.foma.feedforward.lead_s, res.base_step_s,
+                                res.foma_ticks, res.settling_band_rad_s, path)
         results.append(VariantResult(variant.name, m, closed.design, traces, wall))
     out = RunResult(res, results)
     out.checks = limit_checks(out)
@@ -212,7 +218,8 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     check_output_location(out_dir)  # before the simulation: a bad --out costs nothing
     with naming_file(res.source_path):
         check_run_memory(res.n_ticks, len(res.variants), recording=rrd or view)
-    run = run_resolved(res)
+    with Steps(len(res.variants), f"foma run {res.scenario.name}", unit="variant") as progress:
+        run = run_resolved(res, progress)
     shim = run.checks["shimmy"]
     if not shim["stable"]:
         print(f"foma run: warning: {shim['message']}", file=sys.stderr)
@@ -254,18 +261,76 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     return 0
 
 
+def _shown_path(path: Path) -> str:
+    """``path`` relative to the working directory when it lies under it, else absolute."""
+    path = path.resolve()
+    try:
+        return str(path.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _shorten(text: str, width: int = 100) -> str:
+    return text if len(text) <= width else text[:width].rsplit(" ", 1)[0] + " ..."
+
+
+def _list_section(title: str, entries: list[tuple[str, Path, str]]) -> list[str]:
+    if not entries:
+        return [title, "  (none)"]
+    width = max(len(name) for name, _, _ in entries) + 2
+    lines = [title]
+    for name, path, desc in entries:
+        lines.append(f"  {name:<{width}}{_shown_path(path)}")
+        if desc:
+            lines.append(f"  {'':<{width}}{_shorten(desc)}")
+    return lines
+
+
 def cmd_list() -> int:
-    for name, desc in list_library():
-        print(f"{name:<34} {desc}")
+    """``foma list``: the bundled scenarios and sweeps, each with its file and first description line."""
+    from scenarios.apps.sweep import list_sweeps
+    from scenarios.runtime.schema import LIBRARY_DIR
+
+    scenarios = [(name, LIBRARY_DIR / f"{name}.yaml", desc) for name, desc in list_library()]
+    lines = _list_section("scenarios (foma run | check | show | actuator | hil NAME or FILE):", scenarios)
+    lines += ["", *_list_section("sweeps (foma sweep | tune | check NAME or FILE):", list_sweeps())]
+    print("\n".join(lines))
     return 0
 
 
+def is_sweep_file(name_or_path: str) -> bool:
+    """True for a sweep: a bundled sweep's name (not also a scenario's), or a YAML file with a ``base`` key."""
+    from scenarios.apps.sweep import SWEEP_LIBRARY_DIR
+    from scenarios.core.parameters import ParameterError, read_yaml_mapping
+    from scenarios.runtime.schema import scenario_path
+
+    path = Path(name_or_path)
+    if not path.is_file():
+        try:
+            scenario_path(name_or_path)
+            return False
+        except ParameterError:
+            return path.suffix == "" and path.parent == Path(".") and (SWEEP_LIBRARY_DIR / f"{path}.yaml").is_file()
+    try:
+        data = read_yaml_mapping(path)
+    except ParameterError:
+        return False  # the scenario loader says what is wrong with it
+    return "base" in data and "parameters" in data
+
+
 def cmd_check(scenario: str) -> int:
+    """``foma check``: a scenario resolved with every variant's closed loop built, or every run of a sweep."""
+    if is_sweep_file(scenario):
+        from scenarios.apps.sweep import cmd_check_sweep
+
+        return cmd_check_sweep(scenario)
     res = load_resolved(scenario)
     cache: dict = {}
-    with naming_file(res.source_path):
+    with naming_file(res.source_path), \
+            Steps(len(res.variants), f"foma check {res.scenario.name}", unit="variant") as progress:
         for variant in res.variants:
-            build_closed_loop(res, variant, cache)
+            with progress.step(variant.name):
+                build_closed_loop(res, variant, cache)
     shim = shimmy_check(res)
     note = "" if shim["stable"] else f"; warning: {shim['message']}"
     print(f"{res.source_path}: ok ({len(res.variants)} variant(s), {len(res.shot_times_s)} round(s), "

@@ -58,6 +58,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from scenarios.apps.progress import Steps
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
 from scenarios.outputs.runfolder import is_foma_output, write_marker
 from scenarios.runtime.metrics import METRIC_NAMES
@@ -687,43 +688,19 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 # ------------------------------------------------------------------------------ progress
 
-class Progress:
-    """A plain-text progress bar on stderr (redrawn in place on a terminal, else a line per 10 %)."""
+class Progress(Steps):
+    """The sweep's bar on stderr (:class:`scenarios.apps.progress.Steps`): runs done of the total, those of
+    an earlier, resumed sweep counted from the start, failures in the bar's note."""
 
-    def __init__(self, total: int, done: int, stream=None, width: int = 30) -> None:
-        self.total, self.start_done, self.done, self.failed = total, done, done, 0
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.width = width
-        self.t0 = time.perf_counter()
-        self._last_decile = -1
-
-    def line(self) -> str:
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(round(frac * self.width))
-        elapsed = time.perf_counter() - self.t0
-        new = self.done - self.start_done
-        rate = new / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
-        fail = f", {self.failed} failed" if self.failed else ""
-        eta_s = f"{eta:.0f} s" if math.isfinite(eta) else "?"
-        return (f"[{bar:<{self.width}}] {self.done}/{self.total} runs{fail}  {rate:.2f} runs/s  "
-                f"elapsed {elapsed:.0f} s  eta {eta_s}")
+    def __init__(self, total: int, done: int, stream=None) -> None:
+        super().__init__(total, "foma sweep", unit="run", initial=done, stream=stream)
+        self.failed = 0
 
     def update(self, failed: bool = False) -> None:
-        self.done += 1
         self.failed += int(failed)
-        if self.tty:
-            print("\r" + self.line(), end="", file=self.stream, flush=True)
-        else:
-            decile = int(10 * self.done / self.total) if self.total else 10
-            if decile != self._last_decile:
-                self._last_decile = decile
-                print(self.line(), file=self.stream, flush=True)
-
-    def close(self) -> None:
-        if self.tty:
-            print(file=self.stream, flush=True)
+        if failed and self.enabled:
+            self.bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+        self.advance()
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -968,24 +945,67 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
 
 # ------------------------------------------------------------------------------ command
 
-def check_every_run(plan: Plan) -> None:
+def check_every_run(plan: Plan, build: bool = False, progress: Steps | None = None) -> None:
     """Resolve every run of the plan (presets, overrides, timing, memory) before any starts: the first bad
-    one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs."""
-    from scenarios.runtime.resolve import resolve
+    one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs.
+
+    ``build``: also build every variant's closed loop of every run (``foma check``); ``progress``: one step
+    per run.
+    """
+    from scenarios.runtime.compose import build_closed_loop
+    from scenarios.runtime.resolve import naming_file, resolve
     from scenarios.runtime.schema import parse_scenario
 
     for spec in plan.runs:
-        try:
-            resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
-        except ParameterError as exc:
-            inputs = _describe(spec.inputs, spec.inputs.values())
-            raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
+        inputs = _describe(spec.inputs, spec.inputs.values())
+        with progress.step(f"run {spec.index} ({inputs})") if progress is not None else contextlib.nullcontext():
+            try:
+                res = resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
+                if build:
+                    cache: dict = {}
+                    with naming_file(plan.base_path):
+                        for variant in res.variants:
+                            build_closed_loop(res, variant, cache)
+            except ParameterError as exc:
+                raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
 
 
-def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, scheduler: str | None) -> int:
+def cmd_check_sweep(sweep_file: str) -> int:
+    """``foma check SWEEP``: every run of the sweep validated, resolved and its closed loops built."""
     plan = load_plan(sweep_file)
     if not plan.runs:
         raise ParameterError(f"{sweep_file}: the sweep has no runs")
+    with Steps(len(plan.runs), f"foma check {plan.sweep.name}", unit="run") as progress:
+        check_every_run(plan, build=True, progress=progress)
+    tune = "" if plan.sweep.tune is None else ", a tune section"
+    print(f"{plan.sweep_path}: ok ({len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} "
+          f"variant(s), {plan.sweep.sampling.method} sampling{tune})")
+    return 0
+
+
+def list_sweeps() -> list[tuple[str, Path, str]]:
+    """(name, file, first line of the description) of every bundled sweep."""
+    out = []
+    for p in sorted(SWEEP_LIBRARY_DIR.glob("*.yaml")):
+        try:
+            sweep, _ = load_sweep(p)
+            desc = sweep.description.strip().splitlines()[0] if sweep.description.strip() else ""
+        except ParameterError as exc:
+            desc = f"INVALID: {exc}"
+        out.append((p.stem, p, desc))
+    return out
+
+
+def default_out(plan: Plan) -> Path:
+    """``foma sweep``'s folder without ``--out``: ``out/<sweep name>``."""
+    return Path("out") / plan.sweep.name
+
+
+def cmd_sweep(sweep_file: str, out: str | None, workers: int | None, executor: str, scheduler: str | None) -> int:
+    plan = load_plan(sweep_file)
+    if not plan.runs:
+        raise ParameterError(f"{sweep_file}: the sweep has no runs")
+    out = str(default_out(plan)) if out is None else out
     _check_sweep_folder(Path(out))
     # every run resolved here, so preset, timing and memory errors are one line before anything is written
     check_every_run(plan)

@@ -81,6 +81,7 @@ import yaml
 from pydantic import ValidationError
 
 from foma_control.params import PRESET_FILE_SUFFIXES, FomaParams, with_overrides
+from scenarios.apps.progress import Steps
 from scenarios.apps.sweep import (
     Plan,
     TuneCost,
@@ -523,8 +524,9 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
 
     ``runner`` (entered) runs the cases; the report is the same for every executor but for ``wall_time_s``.
     """
-    progress = progress if progress is not None else sys.stderr
     s = problem.section
+    bar = Steps(s.max_evaluations, f"foma tune {problem.variant}", unit="evaluation",
+                stream=progress if progress is not None else None)
     paths = [k.path for k in problem.knobs]
     per_eval: dict[tuple[float, ...], list[dict[str, Any]]] = {}
     limits = problem.foma.limits
@@ -544,11 +546,12 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
             raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
         per_eval[values] = cases
         j = float(np.mean([c["cost"] for c in cases]))
-        print(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  " + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()),
-              file=progress, flush=True)
+        bar.advance(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  "
+                    + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()))
         return j
 
-    opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
+    with bar:
+        opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
     start = tuple(k.initial for k in problem.knobs)
     return {
         "sweep_file": str(problem.plan.sweep_path), "sweep": problem.plan.sweep.name,

@@ -42,10 +42,12 @@ def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool =
             f"{result['rms_model_rad']:.5f} rad, RMS difference {result['rms_difference_pct']:.2f} % -> {out}"
         )
         return 0
-    from steering.validation import build_validation, format_report
+    from scenarios.apps.progress import Steps
+    from steering.validation import build_validation, format_report, step_count
 
-    with atomic_output(out, directory=True, written_by="foma validate") as tmp:
-        doc = build_validation(tmp)
+    with atomic_output(out, directory=True, written_by="foma validate") as tmp, \
+            Steps(step_count(), "foma validate", unit="experiment") as progress:
+        doc = build_validation(tmp, progress.step)
         _write_json(tmp / "validation.json", doc)
     if not quiet:
         print(format_report(doc))

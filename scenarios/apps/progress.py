@@ -1,0 +1,104 @@
+"""Progress of the long commands on stderr, drawn by tqdm.
+
+A :class:`Steps` is a bar over named steps (variants, experiments, stages, evaluations or runs): on
+a terminal it redraws in place, and each finished step leaves one line above it with its elapsed
+time (``  foma_pid  1.3 s``). Progress is shown only when the stream is a terminal and the command
+was not given ``--quiet`` (:func:`set_quiet`, called by :func:`scenarios.apps.cli.main`), so a
+pipe, a log file or CI sees only the command's own output, and stdout's tables stay clean.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import TextIO
+
+from tqdm import tqdm
+
+_QUIET = False
+#: bar size on a terminal that does not tell its size (tqdm would draw nothing there)
+DEFAULT_COLUMNS, DEFAULT_ROWS = 80, 24
+
+
+def set_quiet(quiet: bool) -> None:
+    """Silence every progress bar of this process (``--quiet``)."""
+    global _QUIET
+    _QUIET = bool(quiet)
+
+
+def is_quiet() -> bool:
+    return _QUIET
+
+
+def shown(stream: TextIO | None = None) -> bool:
+    """True when progress goes to ``stream`` (default stderr): a terminal, and not ``--quiet``."""
+    s = sys.stderr if stream is None else stream
+    isatty = getattr(s, "isatty", None)
+    try:
+        return not _QUIET and bool(isatty and isatty())
+    except (OSError, ValueError):  # a closed or detached stream
+        return False
+
+
+def _columns(stream: TextIO) -> int:
+    """The terminal's width, 0 when it does not say (a new pseudo-terminal)."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        return 0
+
+
+def format_seconds(seconds: float) -> str:
+    return f"{seconds:.1f} s" if seconds < 60 else f"{int(seconds // 60)} min {seconds % 60:04.1f} s"
+
+
+class Steps:
+    """A progress bar over ``total`` steps on ``stream`` (default stderr); silent unless :func:`shown`.
+
+    ``initial`` steps count as done already (a resumed sweep); ``unit`` names a step in the rate.
+    Use it as a context manager, and :meth:`step` around each step (or :meth:`advance` after one).
+    """
+
+    def __init__(self, total: int | None, desc: str, unit: str = "step", initial: int = 0,
+                 stream: TextIO | None = None) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = shown(self.stream)
+        width = _columns(self.stream) if self.enabled else 0
+        self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream,
+                        disable=not self.enabled, leave=True, dynamic_ncols=width > 0,
+                        ncols=None if width > 0 else DEFAULT_COLUMNS, nrows=None if width > 0 else DEFAULT_ROWS,
+                        mininterval=0.2)
+
+    def __enter__(self) -> Steps:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def write(self, line: str) -> None:
+        """One line above the bar (nothing when progress is not shown)."""
+        if self.enabled:
+            self.bar.write(line, file=self.stream)
+
+    @contextmanager
+    def step(self, name: str) -> Iterator[None]:
+        """Around one step: the bar names it while it runs, then a line with its elapsed time."""
+        if self.enabled:
+            self.bar.set_postfix_str(name, refresh=True)
+        t0 = time.perf_counter()
+        yield
+        if self.enabled:
+            self.bar.set_postfix_str("", refresh=False)
+        self.advance(f"  {name}  {format_seconds(time.perf_counter() - t0)}")
+
+    def advance(self, line: str | None = None, n: int = 1) -> None:
+        """``n`` steps done, with an optional line above the bar."""
+        if line is not None:
+            self.write(line)
+        self.bar.update(n)
+
+    def close(self) -> None:
+        self.bar.close()
