@@ -132,6 +132,22 @@ def _add_quiet(parser: argparse.ArgumentParser) -> None:
                         help="no progress on stderr (progress is shown only when stderr is a terminal)")
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from scenarios.apps.reference import json_text, schema_markdown
+
+    print(schema_markdown() if args.markdown else json_text("sweep" if args.sweep else "scenario"), end="")
+    return EXIT_OK
+
+
+def _add_schema_command(sub) -> None:
+    schema = sub.add_parser("schema", help="print the JSON Schema of a scenario file (or of a sweep file), or the "
+                                           "Markdown reference of both")
+    schema.add_argument("--sweep", action="store_true", help="the sweep file's schema instead of the scenario's")
+    schema.add_argument("--markdown", action="store_true",
+                        help="the reference of both as Markdown tables (docs/scenario-schema.md)")
+    schema.set_defaults(func=_cmd_schema)
+
+
 def _add_scenario_commands(sub) -> None:
     run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
     run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
@@ -312,7 +328,7 @@ def build_parser() -> argparse.ArgumentParser:
         "validate",
         help="reproduce the paper's steering experiments and compare with its figures",
     )
-    validate.add_argument("--out", default="out/validation", help="output folder (default: %(default)s)")
+    validate.add_argument("--out", default="out/validation", metavar="DIR", help="output folder (default: %(default)s)")
     validate.add_argument(
         "--measured",
         default=None,
@@ -322,14 +338,16 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("--quiet", action="store_true", help="print only the summary line, no progress")
     validate.set_defaults(func=_cmd_validate)
 
-    report = sub.add_parser("report", help="write DIR/report.html and DIR/figures/*.png from a run folder")
-    report.add_argument("dir", metavar="DIR", help="run folder written by 'foma run'")
+    report = sub.add_parser("report", help="write DIR/report.html (and DIR/figures/*.png) of a run or sweep folder")
+    report.add_argument("dir", metavar="DIR", help="run folder of 'foma run' or 'foma hil' (summary.json, traces/), "
+                                                   "or sweep folder of 'foma sweep' (results.parquet)")
     report.set_defaults(func=_cmd_report)
 
     view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
     view.add_argument("path", metavar="DIR_OR_FILE")
     view.set_defaults(func=_cmd_view)
     _add_scenario_commands(sub)
+    _add_schema_command(sub)
     _add_sweep_bench_commands(sub)
     _add_rig_command(sub)
     _add_hil_command(sub)

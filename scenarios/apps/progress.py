@@ -16,8 +16,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TextIO
 
-from tqdm import tqdm
-
 _QUIET = False
 #: bar size on a terminal that does not tell its size (tqdm would draw nothing there)
 DEFAULT_COLUMNS, DEFAULT_ROWS = 80, 24
@@ -66,11 +64,14 @@ class Steps:
                  stream: TextIO | None = None) -> None:
         self.stream = sys.stderr if stream is None else stream
         self.enabled = shown(self.stream)
-        width = _columns(self.stream) if self.enabled else 0
-        self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream,
-                        disable=not self.enabled, leave=True, dynamic_ncols=width > 0,
-                        ncols=None if width > 0 else DEFAULT_COLUMNS, nrows=None if width > 0 else DEFAULT_ROWS,
-                        mininterval=0.2)
+        self.bar = None
+        if self.enabled:  # tqdm is imported only to draw
+            from tqdm import tqdm
+
+            width = _columns(self.stream)
+            self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream, leave=True,
+                            dynamic_ncols=width > 0, ncols=None if width > 0 else DEFAULT_COLUMNS,
+                            nrows=None if width > 0 else DEFAULT_ROWS, mininterval=0.2)
 
     def __enter__(self) -> Steps:
         return self
@@ -78,27 +79,33 @@ class Steps:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def note(self, text: str) -> None:
+        """A short note after the bar (the running step's name, a failure count)."""
+        if self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=True)
+
     def write(self, line: str) -> None:
         """One line above the bar (nothing when progress is not shown)."""
-        if self.enabled:
+        if self.bar is not None:
             self.bar.write(line, file=self.stream)
 
     @contextmanager
     def step(self, name: str) -> Iterator[None]:
         """Around one step: the bar names it while it runs, then a line with its elapsed time."""
-        if self.enabled:
-            self.bar.set_postfix_str(name, refresh=True)
+        self.note(name)
         t0 = time.perf_counter()
         yield
-        if self.enabled:
+        if self.bar is not None:
             self.bar.set_postfix_str("", refresh=False)
         self.advance(f"  {name}  {format_seconds(time.perf_counter() - t0)}")
 
     def advance(self, line: str | None = None, n: int = 1) -> None:
         """``n`` steps done, with an optional line above the bar."""
-        if line is not None:
-            self.write(line)
-        self.bar.update(n)
+        if self.bar is not None:
+            if line is not None:
+                self.write(line)
+            self.bar.update(n)
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()

@@ -84,21 +84,27 @@ class _Strict(BaseModel):
 
 
 class Linspace(_Strict):
-    start: float
-    stop: float
-    num: int = Field(ge=1, le=1_000_000)
+    """Evenly spaced values, both ends included (``numpy.linspace``)."""
+
+    start: float = Field(description="first value")
+    stop: float = Field(description="last value")
+    num: int = Field(ge=1, le=1_000_000, description="number of values")
 
     def values(self) -> list[float]:
         return [float(v) for v in np.linspace(self.start, self.stop, self.num)]
 
 
 class SweepParameter(_Strict):
-    path: str = Field(pattern=r"^[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*$")
-    values: list[Scalar] | None = Field(default=None, min_length=1)
-    linspace: Linspace | None = None
-    low: float | None = None
-    high: float | None = None
-    integer: bool = False
+    """One varied parameter: a dotted path into the scenario and exactly one of values, linspace or low/high."""
+
+    path: str = Field(pattern=r"^[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*$",
+                      description="dotted path into the scenario as written, e.g. turret.azimuth_deg, "
+                                  "firing.events.0.time_s (an integer segment indexes a list)")
+    values: list[Scalar] | None = Field(default=None, min_length=1, description="the values (grid or sampled)")
+    linspace: Linspace | None = Field(default=None, description="evenly spaced values")
+    low: float | None = Field(default=None, description="lower end of a continuous range (lhs, random)")
+    high: float | None = Field(default=None, description="upper end of a continuous range (lhs, random)")
+    integer: bool = Field(default=False, description="round a continuous range to whole numbers")
 
     @model_validator(mode="after")
     def _one_kind(self) -> SweepParameter:
@@ -123,9 +129,12 @@ class SweepParameter(_Strict):
 
 
 class Sampling(_Strict):
-    method: Literal["grid", "lhs", "random"] = "grid"
-    samples: int | None = Field(default=None, ge=1, le=1_000_000)
-    seed: int | None = Field(default=None, ge=0, le=2**63 - 1)
+    """How the runs are drawn from the parameters."""
+
+    method: Literal["grid", "lhs", "random"] = Field(
+        default="grid", description="grid: every combination; lhs: Latin hypercube; random: uniform points")
+    samples: int | None = Field(default=None, ge=1, le=1_000_000, description="runs of lhs and random sampling")
+    seed: int | None = Field(default=None, ge=0, le=2**63 - 1, description="seed of lhs and random sampling")
 
     @model_validator(mode="after")
     def _needs(self) -> Sampling:
@@ -140,8 +149,8 @@ class TuneParameter(_Strict):
     """One controller parameter tuned by ``foma tune``: a dotted path into the FOMA preset and its bounds."""
 
     path: str = Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$", description="e.g. pid.heading_gain")
-    low: float
-    high: float
+    low: float = Field(description="lower bound")
+    high: float = Field(description="upper bound")
     initial: float | None = Field(default=None, description="default: the value of the cases' controller preset")
     scale: Literal["log", "linear"] | None = Field(default=None, description="default: log when low > 0")
 
@@ -159,10 +168,11 @@ class TuneParameter(_Strict):
 class TuneCost(_Strict):
     """Weights of the ``foma tune`` cost (see :mod:`scenarios.apps.tune`); dimensionless, >= 0."""
 
-    heading: float = Field(default=1.0, ge=0, le=1000)
-    lateral: float = Field(default=1.0, ge=0, le=1000)
-    correction: float = Field(default=0.2, ge=0, le=1000)
-    correction_rate: float = Field(default=0.0, ge=0, le=1000)
+    heading: float = Field(default=1.0, ge=0, le=1000, description="w_psi, on peak heading deviation / driver_only's")
+    lateral: float = Field(default=1.0, ge=0, le=1000, description="w_y, on lateral deviation / driver_only's")
+    correction: float = Field(default=0.2, ge=0, le=1000, description="w_d, on peak correction / angle limit")
+    correction_rate: float = Field(default=0.0, ge=0, le=1000,
+                                   description="w_r, on peak correction rate / rate limit")
 
     @model_validator(mode="after")
     def _weights(self) -> TuneCost:
@@ -177,11 +187,12 @@ class TuneSection(_Strict):
     variant: str | None = Field(default=None, description="the variant whose controller is tuned, e.g. foma_pid")
     parameters: list[TuneParameter] | None = Field(default=None, min_length=1,
                                                    description="default: the variant design's knobs, x/4 to 4x")
-    cost: TuneCost = Field(default_factory=TuneCost)
-    method: Literal["nelder-mead", "powell", "differential-evolution"] = "nelder-mead"
-    maxiter: int = Field(default=30, ge=1, le=100_000)
+    cost: TuneCost = Field(default_factory=TuneCost, description="weights of the cost")
+    method: Literal["nelder-mead", "powell", "differential-evolution"] = Field(
+        default="nelder-mead", description="scipy.optimize method")
+    maxiter: int = Field(default=30, ge=1, le=100_000, description="optimiser iterations")
     max_evaluations: int = Field(default=40, ge=1, le=1_000_000, description="cost evaluations (each: every case)")
-    seed: int = Field(default=0, ge=0, le=2**32 - 1)
+    seed: int = Field(default=0, ge=0, le=2**32 - 1, description="seed of differential-evolution")
 
     @field_validator("parameters")
     @classmethod
@@ -196,13 +207,14 @@ class TuneSection(_Strict):
 class Sweep(_Strict):
     """A sweep file, as written in YAML."""
 
-    schema_version: int
-    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$")
-    description: str = ""
+    schema_version: int = Field(description=f"sweep file format; this foma reads {SWEEP_SCHEMA_VERSION}",
+                                json_schema_extra={"const": SWEEP_SCHEMA_VERSION})
+    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$", description="sweep name (default output folder out/NAME)")
+    description: str = Field(default="", description="free text; foma list shows its first line")
     base: str = Field(description="scenario file, relative to the sweep file, or a bundled scenario's name")
     overrides: dict[str, Any] = Field(default_factory=dict, description="dotted path -> value, every run")
-    parameters: list[SweepParameter] = Field(min_length=1)
-    sampling: Sampling = Field(default_factory=Sampling)
+    parameters: list[SweepParameter] = Field(min_length=1, description="the varied parameters")
+    sampling: Sampling = Field(default_factory=Sampling, description="how the runs are drawn")
     max_runs: int = Field(default=100_000, ge=1, le=10_000_000, description="refuse plans larger than this")
     tune: TuneSection | None = Field(default=None, description="read by foma tune only")
 
@@ -698,8 +710,8 @@ class Progress(Steps):
 
     def update(self, failed: bool = False) -> None:
         self.failed += int(failed)
-        if failed and self.enabled:
-            self.bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+        if failed:
+            self.note(f"{self.failed} failed")
         self.advance()
 
 

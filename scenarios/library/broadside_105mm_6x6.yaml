@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 schema_version: 1
 name: broadside_105mm_6x6
 description: >

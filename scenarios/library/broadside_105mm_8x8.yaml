@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 # Flagship: one 105 mm class round fired broadside from the Boxer-like 8x8 at 40 km/h, straight road.
 schema_version: 1
 name: broadside_105mm_8x8

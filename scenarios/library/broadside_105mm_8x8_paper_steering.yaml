@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 # The flagship with the paper's rig steering instead of the steering sized for the 8x8 (steering/sizing.py):
 # the difference between the two files is the actuator section.
 schema_version: 1

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 schema_version: 1
 name: double_lane_change_105mm_8x8
 description: >

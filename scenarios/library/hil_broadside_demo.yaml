@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 # HIL demonstration: the flagship shot over the rig link (foma hil; foma run gives its SIL twin).
 schema_version: 1
 name: hil_broadside_demo

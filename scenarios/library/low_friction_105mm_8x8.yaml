@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 schema_version: 1
 name: low_friction_105mm_8x8
 description: >

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schema/scenario.schema.json
 schema_version: 1
 name: stabilised_turn_105mm_8x8
 description: >

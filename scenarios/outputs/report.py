@@ -248,9 +248,81 @@ def render_html(run: RunData, pngs: dict[str, bytes], title: str) -> str:
             f"<h2>Metrics</h2>{_table_html(run)}<h2>Traces and paths</h2>{figures}</body></html>")  # fmt: skip
 
 
+#: what ``foma report`` reads, said in one line when a folder is neither
+ACCEPTS = ("a run folder (summary.json and traces/, from foma run or foma hil) or a sweep folder "
+           "(results.parquet, from foma sweep)")
+SWEEP_RESULTS = "results.parquet"
+#: per-variant columns of the sweep report's table: (metric, header, scale, digits)
+_SWEEP_COLUMNS = (("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
+                  ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3),
+                  ("lateral_dev_at_end_m", "lat end m", 1.0, 3))
+_SWEEP_META = ("run_id", "run_index", "error", "wall_time_s", "source_digest")
+
+
+def _sweep_html(folder: Path) -> str:
+    """The sweep report: one row per run (its inputs, the headline metrics of every variant) and the
+    sweep's figures (``figures/*.png``, written by ``foma sweep``)."""
+    import pyarrow.parquet as pq
+
+    try:
+        rows = pq.read_table(folder / SWEEP_RESULTS).to_pylist()
+    except Exception as exc:  # noqa: BLE001 - a damaged or foreign table: one line
+        raise ParameterError(f"{folder / SWEEP_RESULTS}: cannot read the sweep's results ({type(exc).__name__})") \
+            from None
+    columns = list(rows[0]) if rows else []
+    metric_cols = {c for c in columns if "." in c and c.rsplit(".", 1)[1] in METRIC_NAMES}
+    inputs = [c for c in columns if c not in _SWEEP_META and c not in metric_cols]
+    variants = list(dict.fromkeys(c.rsplit(".", 1)[0] for c in columns if c in metric_cols))
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in ["run", *inputs])
+    head += "".join(f"<th>{html.escape(v)}<br>{h}</th>" for v in variants for _, h, _, _ in _SWEEP_COLUMNS)
+    body = []
+    for r in sorted(rows, key=lambda r: r.get("run_index", 0)):
+        cells = [f"<td>{r.get('run_index')}</td>", *(f"<td>{html.escape(str(r.get(c)))}</td>" for c in inputs)]
+        for v in variants:
+            for m, _, scale, digits in _SWEEP_COLUMNS:
+                value = r.get(f"{v}.{m}")
+                cells.append(f"<td>{'n/a' if value is None else f'{value * scale:.{digits}f}'}</td>")
+        if r.get("error"):
+            cells.append(f'<td class="worse">{html.escape(str(r["error"]))}</td>')
+        body.append(f"<tr>{''.join(cells)}</tr>")
+    failed = sum(1 for r in rows if r.get("error"))
+    figures = "".join(
+        f'<figure id="fig-{p.stem}"><img alt="{p.stem}" src="data:image/png;base64,'
+        f'{base64.b64encode(p.read_bytes()).decode()}"><figcaption>{p.name}</figcaption></figure>'
+        for p in sorted((folder / FIGURES_DIR).glob("*.png")))
+    title = f"FOMA sweep report: {folder.resolve().name}"
+    note = f"{len(rows)} run(s), {failed} failed. Metrics: peaks over the run, SI converted to degrees."
+    return (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
+            f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1><p class=\"note\">{note}</p>"
+            f'<h2>Runs</h2><table id="runs"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+            f"<h2>Figures</h2>{figures or '<p>No figures (foma sweep draws them over numeric parameters).</p>'}"
+            "</body></html>")  # fmt: skip
+
+
+def write_sweep_report(folder: str | os.PathLike[str]) -> Path:
+    """Write ``DIR/report.html`` of a sweep folder (its ``results.parquet`` and ``figures``); returns the path."""
+    folder = Path(folder)
+    text = _sweep_html(folder)
+    with atomic_output(folder / REPORT_NAME) as tmp_html:
+        tmp_html.write_text(text, encoding="utf-8")
+    return folder / REPORT_NAME
+
+
 def write_report(folder: str | os.PathLike[str] | RunData) -> Path:
-    """Write ``DIR/report.html`` and ``DIR/figures/*.png``; returns the HTML path."""
-    run = folder if isinstance(folder, RunData) else load_run(folder)
+    """Write ``DIR/report.html`` and ``DIR/figures/*.png`` of a run folder, or ``DIR/report.html`` of a sweep
+    folder (:func:`write_sweep_report`); returns the HTML path."""
+    if isinstance(folder, RunData):
+        run = folder
+    else:
+        path = Path(folder)
+        if (path / SWEEP_RESULTS).is_file() and not (path / "summary.json").exists():
+            return write_sweep_report(path)
+        try:
+            run = load_run(path)
+        except ParameterError as exc:
+            if (path / "summary.json").is_file():
+                raise  # a run folder with a problem: the problem alone
+            raise ParameterError(f"{exc}; foma report reads {ACCEPTS}") from None
     if run.folder is None:
         raise ParameterError("write_report: the run has no folder to write into")
     pngs = {name: _png(fig) for name, fig in build_figures(run).items()}

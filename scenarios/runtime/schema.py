@@ -38,20 +38,28 @@ class Strict(BaseModel):
 
 
 class VehicleSection(Strict):
-    preset: str
-    overrides: dict[str, float | int | bool | str] = Field(default_factory=dict)
+    """The vehicle: a preset of ``vehicle/presets`` and values replaced by name."""
+
+    preset: str = Field(description="vehicle preset name (vehicle/presets/NAME.yaml), e.g. 8x8_boxer_like")
+    overrides: dict[str, float | int | bool | str] = Field(
+        default_factory=dict, description="preset values replaced by name (each within its plausibility range)"
+    )
 
 
 class FrictionChange(Strict):
-    time_s: float = Field(ge=0)
-    friction_scale: float = Field(gt=0, le=2.0)
+    """A step of the road's friction at a time."""
+
+    time_s: float = Field(ge=0, description="when the friction changes [s]")
+    friction_scale: float = Field(gt=0, le=2.0, description="tyre friction relative to the preset's dry road")
 
 
 class RoadSection(Strict):
+    """The road's friction over time."""
+
     friction_scale: float | None = Field(
         default=None, gt=0, le=2.0, description="from t = 0; default: the vehicle preset's value"
     )
-    changes: list[FrictionChange] = Field(default_factory=list)
+    changes: list[FrictionChange] = Field(default_factory=list, description="friction steps, time_s increasing")
 
     @model_validator(mode="after")
     def _increasing(self) -> RoadSection:
@@ -62,35 +70,45 @@ class RoadSection(Strict):
 
 
 class Straight(Strict):
-    kind: Literal["straight"]
+    """Manoeuvre: drive straight along the X axis."""
+
+    kind: Literal["straight"] = Field(description="manoeuvre kind")
 
 
 class LaneChange(Strict):
-    kind: Literal["lane_change"]
-    start_m: float = Field(ge=0)
-    length_m: float = Field(gt=0)
-    offset_m: float = Field(ge=-20, le=20)
+    """Manoeuvre: one lane change (a smooth lateral offset of the path)."""
+
+    kind: Literal["lane_change"] = Field(description="manoeuvre kind")
+    start_m: float = Field(ge=0, description="distance along the path where the change starts [m]")
+    length_m: float = Field(gt=0, description="length of the change [m]")
+    offset_m: float = Field(ge=-20, le=20, description="lateral offset, positive left [m]")
 
 
 class DoubleLaneChange(Strict):
-    kind: Literal["double_lane_change"]
-    start_m: float = Field(ge=0)
-    change_length_m: float = Field(gt=0)
-    hold_length_m: float = Field(ge=0)
-    offset_m: float = Field(ge=-20, le=20)
+    """Manoeuvre: out to an offset, hold, and back."""
+
+    kind: Literal["double_lane_change"] = Field(description="manoeuvre kind")
+    start_m: float = Field(ge=0, description="distance along the path where the first change starts [m]")
+    change_length_m: float = Field(gt=0, description="length of each change [m]")
+    hold_length_m: float = Field(ge=0, description="length held at the offset [m]")
+    offset_m: float = Field(ge=-20, le=20, description="lateral offset, positive left [m]")
 
 
 class ConstantRadius(Strict):
-    kind: Literal["constant_radius"]
-    entry_length_m: float = Field(ge=0)
-    radius_m: float = Field(ge=10, le=10000)
-    direction: Literal["left", "right"]
+    """Manoeuvre: a straight entry, then a circle."""
+
+    kind: Literal["constant_radius"] = Field(description="manoeuvre kind")
+    entry_length_m: float = Field(ge=0, description="straight before the turn [m]")
+    radius_m: float = Field(ge=10, le=10000, description="turn radius [m]")
+    direction: Literal["left", "right"] = Field(description="turn direction")
 
 
 class SteerStep(Strict):
-    kind: Literal["steer_step"]
-    time_s: float = Field(ge=0)
-    wheel_angle_deg: float = Field(ge=-30, le=30)
+    """Manoeuvre: open loop, a step of the road-wheel angle (no path to follow)."""
+
+    kind: Literal["steer_step"] = Field(description="manoeuvre kind")
+    time_s: float = Field(ge=0, description="time of the step [s]")
+    wheel_angle_deg: float = Field(ge=-30, le=30, description="road-wheel angle after the step, positive left [deg]")
 
 
 Manoeuvre = Annotated[
@@ -99,47 +117,59 @@ Manoeuvre = Annotated[
 
 
 class TurretGeometrySection(Strict):
-    ring_centre_x_m: float = Field(ge=-10, le=10)
-    ring_centre_y_m: float = Field(ge=-5, le=5)
-    ring_centre_z_m: float = Field(ge=-5, le=5)
-    trunnion_forward_m: float = Field(ge=-5, le=5)
-    trunnion_height_m: float = Field(ge=-5, le=5)
+    """Where the recoil acts: the turret ring centre in the body frame and the trunnion on the turret."""
+
+    ring_centre_x_m: float = Field(ge=-10, le=10, description="ring centre ahead of the centre of mass [m]")
+    ring_centre_y_m: float = Field(ge=-5, le=5, description="ring centre to the left of the centre of mass [m]")
+    ring_centre_z_m: float = Field(ge=-5, le=5, description="ring centre above the centre of mass [m]")
+    trunnion_forward_m: float = Field(ge=-5, le=5, description="trunnion ahead of the ring centre along the gun [m]")
+    trunnion_height_m: float = Field(ge=-5, le=5, description="trunnion above the ring centre [m]")
 
 
 class FixedTurret(Strict):
-    mode: Literal["fixed"]
-    geometry: TurretGeometrySection
-    azimuth_deg: float = Field(ge=-360, le=360)
-    elevation_deg: float = Field(default=0.0, ge=-20, le=85)
+    """Turret: held at one azimuth relative to the hull."""
+
+    mode: Literal["fixed"] = Field(description="turret mode")
+    geometry: TurretGeometrySection = Field(description="turret ring and trunnion")
+    azimuth_deg: float = Field(ge=-360, le=360, description="gun azimuth from the hull's nose, positive left [deg]")
+    elevation_deg: float = Field(default=0.0, ge=-20, le=85, description="gun elevation [deg]")
 
 
 class StabilisedTurret(Strict):
-    mode: Literal["stabilised"]
-    geometry: TurretGeometrySection
-    bearing_deg: float = Field(ge=-360, le=360, description="world bearing from the X axis, positive left")
-    elevation_deg: float = Field(default=0.0, ge=-20, le=85)
+    """Turret: stabilised on a world bearing while the hull turns under it."""
+
+    mode: Literal["stabilised"] = Field(description="turret mode")
+    geometry: TurretGeometrySection = Field(description="turret ring and trunnion")
+    bearing_deg: float = Field(ge=-360, le=360, description="world bearing from the X axis, positive left [deg]")
+    elevation_deg: float = Field(default=0.0, ge=-20, le=85, description="gun elevation [deg]")
 
 
 class TurretCommand(Strict):
-    time_s: float = Field(ge=0)
-    azimuth_deg: float = Field(ge=-360, le=360)
-    elevation_deg: float = Field(ge=-20, le=85)
+    """One point of a turret schedule: the commanded angles from a time on."""
+
+    time_s: float = Field(ge=0, description="time of the command [s]")
+    azimuth_deg: float = Field(ge=-360, le=360, description="commanded azimuth from the nose, positive left [deg]")
+    elevation_deg: float = Field(ge=-20, le=85, description="commanded elevation [deg]")
 
 
 class ScheduledTurret(Strict):
-    mode: Literal["scheduled"]
-    geometry: TurretGeometrySection
-    schedule: list[TurretCommand] = Field(min_length=1)
-    azimuth_rate_deg_s: float = Field(gt=0, le=360)
-    elevation_rate_deg_s: float = Field(gt=0, le=360)
+    """Turret: slews through a schedule of commands at bounded rates."""
+
+    mode: Literal["scheduled"] = Field(description="turret mode")
+    geometry: TurretGeometrySection = Field(description="turret ring and trunnion")
+    schedule: list[TurretCommand] = Field(min_length=1, description="commands, in time order")
+    azimuth_rate_deg_s: float = Field(gt=0, le=360, description="largest azimuth slew rate [deg/s]")
+    elevation_rate_deg_s: float = Field(gt=0, le=360, description="largest elevation rate [deg/s]")
 
 
 Turret = Annotated[FixedTurret | StabilisedTurret | ScheduledTurret, Field(discriminator="mode")]
 
 
 class ShotEvent(Strict):
-    time_s: float = Field(ge=0)
-    rounds: int = Field(default=1, ge=1, le=1000)
+    """One shot or burst."""
+
+    time_s: float = Field(ge=0, description="time of the first round [s]")
+    rounds: int = Field(default=1, ge=1, le=1000, description="rounds in the burst")
     # 1 round/min: slower than any gun's sustained fire (the hand-loaded 105 mm class fires 8 a minute,
     # firing/guns/105mm_class.yaml); 10 000: above the fastest rotary cannons (about 6 000 a minute)
     rate_rounds_per_min: float | None = Field(
@@ -148,12 +178,16 @@ class ShotEvent(Strict):
 
 
 class FiringSection(Strict):
-    gun: str
-    recoil_model: Literal["pulse", "mechanism", "table"]
+    """The gun, its recoil model and the shots."""
+
+    gun: str = Field(description="gun of firing/guns/NAME.yaml, e.g. 105mm_class")
+    recoil_model: Literal["pulse", "mechanism", "table"] = Field(
+        description="recoil force: a pulse, the recoil mechanism, or a measured table (table_file)"
+    )
     table_file: str | None = Field(
         default=None, description="CSV (time_s|time_ms, force_n|force_kn), relative to the scenario"
     )
-    events: list[ShotEvent] = Field(min_length=1)
+    events: list[ShotEvent] = Field(min_length=1, description="shots and bursts")
 
     @model_validator(mode="after")
     def _table(self) -> FiringSection:
@@ -163,10 +197,15 @@ class FiringSection(Strict):
 
 
 class ActuatorSection(Strict):
-    kind: Literal["sil", "ideal"]
-    plant_preset: str = "paper"
-    control_preset: str = "sils"
-    aligning_moment: Literal["whole_steering", "per_wheel"] = "whole_steering"
+    """The FOMA actuator: the simulated steering (plant and cascade) or an ideal one."""
+
+    kind: Literal["sil", "ideal"] = Field(description="sil: the steering plant with its cascade; ideal: exact")
+    plant_preset: str = Field(default="paper", description="steering plant preset (steering/presets/plant_NAME.yaml)")
+    control_preset: str = Field(default="sils", description="cascade preset (steering/presets/control_NAME.yaml)")
+    aligning_moment: Literal["whole_steering", "per_wheel"] = Field(
+        default="whole_steering",
+        description="the aligning moment that loads the steering: all steered wheels' or one wheel's",
+    )
     substeps: int = Field(
         default=4, ge=2, le=1000,
         description="RK4 sub-steps of the steering plant per base step (even; checked against steering.numerics)",
@@ -187,55 +226,69 @@ class ActuatorSection(Strict):
 
 
 class PresetSection(Strict):
+    """A driver or controller preset and values replaced by name."""
+
     preset: str = Field(
         default="default",
         description="a bundled preset's name, or a preset file (a name ending in "
         ".yaml/.yml) relative to the scenario file",
     )
-    overrides: dict[str, float | int | bool | str] = Field(default_factory=dict)
+    overrides: dict[str, float | int | bool | str] = Field(
+        default_factory=dict, description="preset values replaced by (dotted) name"
+    )
 
 
 class SensorSection(Strict):
     """White measurement noise (standard deviations) on what the driver and the FOMA read."""
 
-    yaw_rate_noise_deg_s: float = Field(default=0.0, ge=0, le=10)
-    heading_noise_deg: float = Field(default=0.0, ge=0, le=10)
-    lateral_velocity_noise_m_s: float = Field(default=0.0, ge=0, le=5)
-    position_noise_m: float = Field(default=0.0, ge=0, le=10)
+    yaw_rate_noise_deg_s: float = Field(default=0.0, ge=0, le=10, description="yaw-rate noise [deg/s]")
+    heading_noise_deg: float = Field(default=0.0, ge=0, le=10, description="heading noise [deg]")
+    lateral_velocity_noise_m_s: float = Field(default=0.0, ge=0, le=5, description="lateral velocity noise [m/s]")
+    position_noise_m: float = Field(default=0.0, ge=0, le=10, description="position noise [m]")
 
 
 class MetricsSection(Strict):
-    yaw_rate_settling_band_deg_s: float = Field(default=0.1, gt=0, le=10)
+    """Settings of the metrics."""
+
+    yaw_rate_settling_band_deg_s: float = Field(
+        default=0.1, gt=0, le=10, description="band of the yaw-rate settling time after the shot [deg/s]"
+    )
 
 
 class VariantSpec(Strict):
-    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$")
-    feedback: Literal["none", "pid", "lqr"]
-    feedforward: bool = False
-    actuator: Literal["sil", "ideal"] | None = None
+    """A variant of one's own: feedback design, feedforward, actuator."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$", description="variant name (table rows, trace files)")
+    feedback: Literal["none", "pid", "lqr"] = Field(description="outer yaw-rejection feedback")
+    feedforward: bool = Field(default=False, description="add the fire-control feedforward")
+    actuator: Literal["sil", "ideal"] | None = Field(default=None, description="default: the scenario's")
 
 
 class Scenario(Strict):
     """One firing scenario, as written in YAML."""
 
-    schema_version: int
-    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$")
-    description: str = ""
-    vehicle: VehicleSection
-    speed_km_h: float = Field(gt=0, le=120)
-    road: RoadSection = Field(default_factory=RoadSection)
-    manoeuvre: Manoeuvre
-    turret: Turret
-    firing: FiringSection
-    actuator: ActuatorSection
-    driver: PresetSection = Field(default_factory=PresetSection)
-    controllers: PresetSection = Field(default_factory=PresetSection)
-    sensors: SensorSection = Field(default_factory=SensorSection)
-    metrics: MetricsSection = Field(default_factory=MetricsSection)
-    variants: list[str | VariantSpec] = Field(default_factory=lambda: list(DEFAULT_VARIANTS))
-    duration_s: float = Field(gt=0, le=600)
-    base_step_s: float = Field(default=1e-3, gt=0, le=0.01)
-    seed: int = Field(ge=0, le=2**63 - 1)
+    schema_version: int = Field(description=f"scenario file format; this foma reads {SCHEMA_VERSION}",
+                                json_schema_extra={"const": SCHEMA_VERSION})
+    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$", description="scenario name (default output folder out/NAME)")
+    description: str = Field(default="", description="free text; foma list shows its first line")
+    vehicle: VehicleSection = Field(description="vehicle preset and overrides")
+    speed_km_h: float = Field(gt=0, le=120, description="constant forward speed [km/h]")
+    road: RoadSection = Field(default_factory=RoadSection, description="road friction over time")
+    manoeuvre: Manoeuvre = Field(description="the path the driver follows, by kind")
+    turret: Turret = Field(description="turret geometry and pointing, by mode")
+    firing: FiringSection = Field(description="gun, recoil model and shots")
+    actuator: ActuatorSection = Field(description="the FOMA actuator")
+    driver: PresetSection = Field(default_factory=PresetSection, description="driver model preset")
+    controllers: PresetSection = Field(default_factory=PresetSection, description="FOMA controllers preset")
+    sensors: SensorSection = Field(default_factory=SensorSection, description="measurement noise")
+    metrics: MetricsSection = Field(default_factory=MetricsSection, description="metric settings")
+    variants: list[str | VariantSpec] = Field(
+        default_factory=lambda: list(DEFAULT_VARIANTS),
+        description=f"built-in names ({', '.join(BUILTIN_VARIANTS)}) or variants of one's own",
+    )
+    duration_s: float = Field(gt=0, le=600, description="simulated time [s]")
+    base_step_s: float = Field(default=1e-3, gt=0, le=0.01, description="loop period [s]")
+    seed: int = Field(ge=0, le=2**63 - 1, description="seed of the sensor noise")
 
     @field_validator("schema_version")
     @classmethod

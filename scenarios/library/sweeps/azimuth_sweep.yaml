@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/sweep.schema.json
 # Turret azimuth sweep of the flagship: where the FOMA helps, and how much, around the hull.
 # foma sweep scenarios/library/sweeps/azimuth_sweep.yaml --out out/azimuth_sweep --workers 2
 schema_version: 1

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/sweep.schema.json
 # Tune the flagship's FOMA PID over four cases: broadside and quartering shots at 30 and 50 km/h.
 # foma tune scenarios/library/sweeps/pid_tune.yaml --out out/tuned_pid.yaml --workers 2
 # A scenario names the result by file, relative to the scenario file: controllers: {preset: out/tuned_pid.yaml}
