@@ -9,8 +9,10 @@ pipe, a log file or CI sees only the command's own output, and stdout's tables s
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -19,6 +21,8 @@ from typing import TextIO
 _QUIET = False
 #: bar size on a terminal that does not tell its size (tqdm would draw nothing there)
 DEFAULT_COLUMNS, DEFAULT_ROWS = 80, 24
+#: seconds between redraws while a step runs (the elapsed time goes on)
+REFRESH_S = 1.0
 
 
 def set_quiet(quiet: bool) -> None:
@@ -72,6 +76,15 @@ class Steps:
             self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream, leave=True,
                             dynamic_ncols=width > 0, ncols=None if width > 0 else DEFAULT_COLUMNS,
                             nrows=None if width > 0 else DEFAULT_ROWS, mininterval=0.2)
+            # tqdm redraws on updates only: a long step would freeze the elapsed time
+            self._stop = threading.Event()
+            self._ticker = threading.Thread(target=self._tick, name="foma-progress", daemon=True)
+            self._ticker.start()
+
+    def _tick(self) -> None:
+        while not self._stop.wait(REFRESH_S):
+            with contextlib.suppress(Exception):  # a redraw must never break the command
+                self.bar.refresh()
 
     def __enter__(self) -> Steps:
         return self
@@ -108,4 +121,6 @@ class Steps:
 
     def close(self) -> None:
         if self.bar is not None:
+            self._stop.set()
+            self._ticker.join()
             self.bar.close()

@@ -523,6 +523,8 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
     """Run the tuning; returns the report (JSON-able) with ``tuned`` values and per-case results.
 
     ``runner`` (entered) runs the cases; the report is the same for every executor but for ``wall_time_s``.
+    ``progress``: the stream of the progress bar, one line per evaluation (default stderr; drawn only on a
+    terminal).
     """
     s = problem.section
     bar = Steps(s.max_evaluations, f"foma tune {problem.variant}", unit="evaluation",
@@ -531,26 +533,28 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
     per_eval: dict[tuple[float, ...], list[dict[str, Any]]] = {}
     limits = problem.foma.limits
     t0 = time.perf_counter()
-    base = baseline_metrics(problem, runner)
-
-    def cost(values: tuple[float, ...]) -> float:
-        cand = dict(zip(paths, values, strict=False))
-        scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
-        cases = []
-        for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base, strict=False):
-            j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
-            cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
-                          **({"error": m["error"]} if "error" in m else {})})
-        errors = [c["error"] for c in cases if "error" in c]
-        if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
-            raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
-        per_eval[values] = cases
-        j = float(np.mean([c["cost"] for c in cases]))
-        bar.advance(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  "
-                    + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()))
-        return j
-
     with bar:
+        bar.note("baseline: the cases with driver_only")
+        base = baseline_metrics(problem, runner)
+        bar.note("")
+
+        def cost(values: tuple[float, ...]) -> float:
+            cand = dict(zip(paths, values, strict=False))
+            scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
+            cases = []
+            for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base, strict=False):
+                j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
+                cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
+                              **({"error": m["error"]} if "error" in m else {})})
+            errors = [c["error"] for c in cases if "error" in c]
+            if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
+                raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
+            per_eval[values] = cases
+            j = float(np.mean([c["cost"] for c in cases]))
+            bar.advance(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  "
+                        + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()))
+            return j
+
         opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
     start = tuple(k.initial for k in problem.knobs)
     return {
