@@ -90,7 +90,7 @@ def test_report_of_another_folder_says_what_it_reads(tmp_path, capsys):
 def test_out_defaults_are_under_out():
     for name, parser in _subcommands().items():
         out = next((a for a in parser._actions if "--out" in a.option_strings), None)
-        if out is None or name == "tune":  # tune writes a preset file, which must be named
+        if out is None:
             continue
         assert out.default is None or str(out.default).startswith("out/"), name
         assert not out.required, name
@@ -113,3 +113,10 @@ def test_readme_lists_every_command_and_option():
             for option in action.option_strings:
                 assert option in ("-h", "--help", "--debug") or option in row, (name, option)
 
+
+
+def test_tune_names_its_default_preset_after_the_sweep_and_variant():
+    from scenarios.apps.tune import default_out, load_problem
+
+    problem = load_problem("pid_tune", None, None, None, None, None)
+    assert default_out(problem) == Path("out") / "pid_tune_foma_pid.yaml"

@@ -210,8 +210,8 @@ def _add_sweep_bench_commands(sub) -> None:
     sweep.set_defaults(func=_cmd_sweep)
     tune = sub.add_parser("tune", help="tune a FOMA controller's gains over a sweep's cases, write a preset")
     tune.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (its runs are the cases; optional tune section)")
-    tune.add_argument("--out", required=True, metavar="PRESET.yaml",
-                      help="tuned preset (and PRESET.tune.json beside it)")
+    tune.add_argument("--out", default=None, metavar="PRESET.yaml",
+                      help="tuned preset (and PRESET.tune.json beside it; default: out/<sweep name>_<variant>.yaml)")
     tune.add_argument("--variant", default=None,
                       help="variant whose controller is tuned, e.g. foma_pid, foma_lqr, foma_ff (not the tune "
                            "section's variant: its default knobs are tuned)")

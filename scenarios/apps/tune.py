@@ -646,7 +646,12 @@ def _print_tuned(problem: TuneProblem, report: dict[str, Any], out_path: Path) -
     print(f"wrote {out_path} and {report_path(out_path)}")
 
 
-def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: str | None = None,
+def default_out(problem: TuneProblem) -> Path:
+    """``foma tune``'s preset without ``--out``: ``out/<sweep name>_<variant>.yaml``."""
+    return Path("out") / f"{problem.plan.sweep.name}_{problem.variant}.yaml"
+
+
+def cmd_tune(sweep_file: str, out: str | None, *, variant: str | None = None, method: str | None = None,
              maxiter: int | None = None, max_evaluations: int | None = None, seed: int | None = None,
              workers: int | None = None, executor: str = "local", scheduler: str | None = None) -> int:
     """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json.
@@ -657,8 +662,12 @@ def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: s
     """
     from scenarios.outputs.runfolder import atomic_output
 
-    out_path = _check_tune_args(out, workers, executor, scheduler)
-    problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+    if out is None:  # the default names the sweep and the variant, so it needs the sweep first
+        problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+        out_path = _check_tune_args(str(default_out(problem)), workers, executor, scheduler)
+    else:
+        out_path = _check_tune_args(out, workers, executor, scheduler)
+        problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
     report = _run_tune(problem, workers, executor, scheduler)
     today = datetime.date.today().isoformat()
     text = tuned_preset_text(problem, report, out_path, today)
