@@ -85,6 +85,10 @@ def test_report_of_another_folder_says_what_it_reads(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "foma report reads a run folder" in err and "results.parquet" in err
+    (tmp_path / "results.parquet").write_bytes(b"mine")  # a user's table, not a sweep foma wrote
+    assert main(["report", str(tmp_path)]) == 2
+    assert "not a folder foma sweep wrote" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.parquet"]
 
 
 def test_out_defaults_are_under_out():

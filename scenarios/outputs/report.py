@@ -26,9 +26,11 @@ from matplotlib.figure import Figure
 from scenarios.core.parameters import ParameterError
 from scenarios.outputs.runfolder import (
     BASELINE,
+    OUTPUT_MARKER,
     RunData,
     atomic_output,
     derived_signals,
+    is_foma_output,
     load_run,
     shot_indices,
     variant_colour_mpl,
@@ -302,6 +304,9 @@ def _sweep_html(folder: Path) -> str:
 def write_sweep_report(folder: str | os.PathLike[str]) -> Path:
     """Write ``DIR/report.html`` of a sweep folder (its ``results.parquet`` and ``figures``); returns the path."""
     folder = Path(folder)
+    if not is_foma_output(folder):  # a results.parquet of one's own: its folder is not foma's to write into
+        raise ParameterError(f"{folder}: not a folder foma sweep wrote (no {OUTPUT_MARKER}); foma report reads "
+                             f"{ACCEPTS}")
     text = _sweep_html(folder)
     with atomic_output(folder / REPORT_NAME) as tmp_html:
         tmp_html.write_text(text, encoding="utf-8")
