@@ -961,8 +961,8 @@ def check_every_run(plan: Plan, build: bool = False, progress: Steps | None = No
     """Resolve every run of the plan (presets, overrides, timing, memory) before any starts: the first bad
     one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs.
 
-    ``build``: also build every variant's closed loop of every run (``foma check``); ``progress``: one step
-    per run.
+    ``build``: also build every variant's closed loop of every run (``foma check``); ``progress``: a bar
+    over the runs, the current one named (no line per run: a sweep may have thousands).
     """
     from scenarios.runtime.compose import build_closed_loop
     from scenarios.runtime.resolve import naming_file, resolve
@@ -970,16 +970,21 @@ def check_every_run(plan: Plan, build: bool = False, progress: Steps | None = No
 
     for spec in plan.runs:
         inputs = _describe(spec.inputs, spec.inputs.values())
-        with progress.step(f"run {spec.index} ({inputs})") if progress is not None else contextlib.nullcontext():
-            try:
-                res = resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
-                if build:
-                    cache: dict = {}
-                    with naming_file(plan.base_path):
-                        for variant in res.variants:
-                            build_closed_loop(res, variant, cache)
-            except ParameterError as exc:
-                raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
+        if progress is not None:
+            progress.note(f"run {spec.index} ({inputs})")
+        try:
+            res = resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
+            if build:
+                cache: dict = {}
+                with naming_file(plan.base_path):
+                    for variant in res.variants:
+                        build_closed_loop(res, variant, cache)
+        except ParameterError as exc:
+            raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
+        if progress is not None:
+            progress.advance()
+    if progress is not None:
+        progress.note("")
 
 
 def cmd_check_sweep(sweep_file: str) -> int:
@@ -1020,7 +1025,8 @@ def cmd_sweep(sweep_file: str, out: str | None, workers: int | None, executor: s
     out = str(default_out(plan)) if out is None else out
     _check_sweep_folder(Path(out))
     # every run resolved here, so preset, timing and memory errors are one line before anything is written
-    check_every_run(plan)
+    with Steps(len(plan.runs), "foma sweep: resolving", unit="run") as progress:
+        check_every_run(plan, progress=progress)
     where = executor_label(executor, scheduler)
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     line = (f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "

@@ -50,7 +50,7 @@ class FrictionChange(Strict):
     """A step of the road's friction at a time."""
 
     time_s: float = Field(ge=0, description="when the friction changes [s]")
-    friction_scale: float = Field(gt=0, le=2.0, description="tyre friction relative to the preset's dry road")
+    friction_scale: float = Field(gt=0, le=2.0, description="road.friction_scale from then on")
 
 
 class RoadSection(Strict):
@@ -241,10 +241,11 @@ class PresetSection(Strict):
 class SensorSection(Strict):
     """White measurement noise (standard deviations) on what the driver and the FOMA read."""
 
-    yaw_rate_noise_deg_s: float = Field(default=0.0, ge=0, le=10, description="yaw-rate noise [deg/s]")
-    heading_noise_deg: float = Field(default=0.0, ge=0, le=10, description="heading noise [deg]")
-    lateral_velocity_noise_m_s: float = Field(default=0.0, ge=0, le=5, description="lateral velocity noise [m/s]")
-    position_noise_m: float = Field(default=0.0, ge=0, le=10, description="position noise [m]")
+    yaw_rate_noise_deg_s: float = Field(default=0.0, ge=0, le=10, description="yaw-rate noise, std [deg/s]")
+    heading_noise_deg: float = Field(default=0.0, ge=0, le=10, description="heading noise, std [deg]")
+    lateral_velocity_noise_m_s: float = Field(default=0.0, ge=0, le=5,
+                                              description="lateral velocity noise, std [m/s]")
+    position_noise_m: float = Field(default=0.0, ge=0, le=10, description="position noise, std [m]")
 
 
 class MetricsSection(Strict):
