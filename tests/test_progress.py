@@ -140,3 +140,23 @@ def test_every_long_command_takes_quiet(command):
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     options = {s for action in sub.choices[command]._actions for s in action.option_strings}
     assert "--quiet" in options
+
+
+def test_run_gives_a_line_per_variant(tmp_path):
+    from scenarios.apps.run import run_resolved
+    from scenarios.runtime.resolve import load_resolved
+
+    data = yaml.safe_load(FLAGSHIP.read_text(encoding="utf-8"))
+    data.update(duration_s=0.5, variants=["driver_only", "foma_pid"])
+    data["firing"]["events"][0]["time_s"] = 0.2
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    res = load_resolved(str(path))
+    tty = FakeTerminal()
+    with P.Steps(len(res.variants), "foma run short", unit="variant", stream=tty) as steps:
+        run = run_resolved(res, steps)
+    lines = [x.strip() for x in tty.getvalue().replace("\r", "\n").splitlines()]
+    assert [v.name for v in run.variants] == ["driver_only", "foma_pid"]
+    for name in ("driver_only", "foma_pid"):
+        assert any(x.startswith(f"{name}  ") and x.endswith(" s") for x in lines), lines
+    assert any("2/2" in x for x in lines)

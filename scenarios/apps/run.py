@@ -50,6 +50,11 @@ class RunResult:
         return {v.name: v for v in self.variants}
 
 
+def _note(progress: Steps | None, text: str) -> None:
+    if progress is not None:
+        progress.note(text)
+
+
 def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
     """Build and run every variant (the actuator identification is shared between variants).
 
@@ -61,9 +66,12 @@ def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
     results = []
     for variant in res.variants:
         with progress.step(variant.name) if progress is not None else contextlib.nullcontext():
+            _note(progress, f"{variant.name}: building")
             with naming_file(res.source_path):
                 closed = build_closed_loop(res, variant, cache)
+            _note(progress, f"{variant.name}: compiling (or loading the compiled loop)")
             compile_loop(closed)  # outside the timing
+            _note(progress, f"{variant.name}: simulating {res.duration_s:g} s")
             t0 = time.perf_counter()
             traces = simulate(closed)
             wall = time.perf_counter() - t0
@@ -299,7 +307,8 @@ def cmd_list() -> int:
 
 
 def is_sweep_file(name_or_path: str) -> bool:
-    """True for a sweep: a bundled sweep's name (not also a scenario's), or a YAML file with a ``base`` key."""
+    """True for a sweep: a bundled sweep's name (not also a scenario's), or a YAML file with the ``base`` and
+    ``parameters`` keys of a sweep."""
     from scenarios.apps.sweep import SWEEP_LIBRARY_DIR
     from scenarios.core.parameters import ParameterError, read_yaml_mapping
     from scenarios.runtime.schema import scenario_path
