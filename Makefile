@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean reference
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q -n 2
+
+# the generated references: JSON Schemas, docs/scenario-schema.md, the README's options table
+reference: $(STAMP)
+	$(PY) -m scenarios.apps.reference --write
 
 clean:
 	rm -rf $(VENV) out .pytest_cache $(HOME)/.cache/foma/numba
