@@ -125,6 +125,27 @@ def _cmd_actuator(args: argparse.Namespace) -> int:
     return cmd_actuator(args.scenario, args.out)
 
 
+def _add_quiet(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress on stderr (progress is shown only when stderr is a terminal)")
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from scenarios.apps.reference import json_text, schema_markdown
+
+    print(schema_markdown() if args.markdown else json_text("sweep" if args.sweep else "scenario"), end="")
+    return EXIT_OK
+
+
+def _add_schema_command(sub) -> None:
+    schema = sub.add_parser("schema", help="print the JSON Schema of a scenario file (or of a sweep file), or the "
+                                           "Markdown reference of both")
+    schema.add_argument("--sweep", action="store_true", help="the sweep file's schema instead of the scenario's")
+    schema.add_argument("--markdown", action="store_true",
+                        help="the reference of both as Markdown tables (docs/scenario-schema.md)")
+    schema.set_defaults(func=_cmd_schema)
+
+
 def _add_scenario_commands(sub) -> None:
     run = sub.add_parser("run", help="run every variant of a firing scenario and compare them")
     run.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
@@ -132,11 +153,14 @@ def _add_scenario_commands(sub) -> None:
     run.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording DIR/run.rrd")
     run.add_argument("--view", action="store_true", help="open the recording in the Rerun viewer afterwards")
     run.add_argument("--report", action="store_true", help="also write DIR/report.html and DIR/figures/*.png")
+    _add_quiet(run)
     run.set_defaults(func=_cmd_run)
-    lst = sub.add_parser("list", help="list the bundled scenarios")
+    lst = sub.add_parser("list", help="list the bundled scenarios and sweeps with their files")
     lst.set_defaults(func=_cmd_list)
-    check = sub.add_parser("check", help="validate a scenario and build its closed loops (no run)")
-    check.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
+    check = sub.add_parser("check", help="validate a scenario and build its closed loops, or every run of a sweep "
+                                         "(no run)")
+    check.add_argument("scenario", metavar="FILE", help="scenario or sweep file (or the name of a bundled one)")
+    _add_quiet(check)
     check.set_defaults(func=_cmd_check)
     show = sub.add_parser("show", help="print a scenario with every preset resolved (SI units)")
     show.add_argument("scenario", metavar="FILE", help="scenario file (or the name of a bundled one)")
@@ -146,6 +170,7 @@ def _add_scenario_commands(sub) -> None:
     act.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file (or the name of a bundled one)")
     act.add_argument("--out", default=None, metavar="DIR",
                      help="output folder for actuator.json and actuator.png (default: out/<scenario name>_actuator)")
+    _add_quiet(act)
     act.set_defaults(func=_cmd_actuator)
 
 
@@ -172,17 +197,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _add_sweep_bench_commands(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a scenario over a grid or a sample of parameters")
     sweep.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (or the name of a bundled one)")
-    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder (DIR/results.parquet, DIR/figures)")
+    sweep.add_argument("--out", default=None, metavar="DIR",
+                       help="output folder (DIR/results.parquet, DIR/figures; default: out/<sweep name>)")
     sweep.add_argument("--workers", type=_count, default=None, metavar="N",
                        help="parallel runs (default: CPU count; 0: in this process)")
     sweep.add_argument("--executor", choices=("local", "dask"), default="local", help="default: %(default)s")
     sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)")
+    _add_quiet(sweep)
     sweep.set_defaults(func=_cmd_sweep)
     tune = sub.add_parser("tune", help="tune a FOMA controller's gains over a sweep's cases, write a preset")
     tune.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file (its runs are the cases; optional tune section)")
-    tune.add_argument("--out", required=True, metavar="PRESET.yaml",
-                      help="tuned preset (and PRESET.tune.json beside it)")
+    tune.add_argument("--out", default=None, metavar="PRESET.yaml",
+                      help="tuned preset (and PRESET.tune.json beside it; default: out/<sweep name>_<variant>.yaml)")
     tune.add_argument("--variant", default=None,
                       help="variant whose controller is tuned, e.g. foma_pid, foma_lqr, foma_ff (not the tune "
                            "section's variant: its default knobs are tuned)")
@@ -200,12 +227,14 @@ def _add_sweep_bench_commands(sub) -> None:
                       help="where the cases run (default: %(default)s)")
     tune.add_argument("--scheduler", default=None, metavar="ADDRESS",
                       help="Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster of --workers processes)")
+    _add_quiet(tune)
     tune.set_defaults(func=_cmd_tune)
     bench = sub.add_parser("bench", help="speed and accuracy of the flagship against a Radau reference")
     bench.add_argument("--json", default=None, metavar="FILE", help="also write the figures as JSON")
     bench.add_argument("--smoke", action="store_true", help="a 1 s case and a tiny sweep (CI)")
     bench.add_argument("--workers", type=_count, default=2, metavar="N",
                        help="workers of the sweep-throughput run (default: %(default)s)")
+    _add_quiet(bench)
     bench.set_defaults(func=_cmd_bench)
 
 
@@ -297,24 +326,26 @@ def build_parser() -> argparse.ArgumentParser:
         "validate",
         help="reproduce the paper's steering experiments and compare with its figures",
     )
-    validate.add_argument("--out", default="out/validation", help="output folder (default: %(default)s)")
+    validate.add_argument("--out", default="out/validation", metavar="DIR", help="output folder (default: %(default)s)")
     validate.add_argument(
         "--measured",
         default=None,
         metavar="FILE.csv",
         help="compare the model with a measured rig log instead (time, command and wheel-angle columns)",
     )
-    validate.add_argument("--quiet", action="store_true", help="print only the summary line")
+    validate.add_argument("--quiet", action="store_true", help="print only the summary line, no progress")
     validate.set_defaults(func=_cmd_validate)
 
-    report = sub.add_parser("report", help="write DIR/report.html and DIR/figures/*.png from a run folder")
-    report.add_argument("dir", metavar="DIR", help="run folder written by 'foma run'")
+    report = sub.add_parser("report", help="write DIR/report.html (and DIR/figures/*.png) of a run or sweep folder")
+    report.add_argument("dir", metavar="DIR", help="run folder of 'foma run' or 'foma hil' (summary.json, traces/), "
+                                                   "or sweep folder of 'foma sweep' (results.parquet)")
     report.set_defaults(func=_cmd_report)
 
     view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
     view.add_argument("path", metavar="DIR_OR_FILE")
     view.set_defaults(func=_cmd_view)
     _add_scenario_commands(sub)
+    _add_schema_command(sub)
     _add_sweep_bench_commands(sub)
     _add_rig_command(sub)
     _add_hil_command(sub)
@@ -337,6 +368,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     func: Callable[[argparse.Namespace], int] = args.func
     name = f"foma {args.command}"
+    from scenarios.apps.progress import set_quiet
+
+    set_quiet(getattr(args, "quiet", False))
     try:
         from scenarios.core.parameters import ParameterError  # here, not at the top: a SIGINT while it loads is caught
 

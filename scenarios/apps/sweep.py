@@ -58,6 +58,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from scenarios.apps.progress import Steps
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
 from scenarios.outputs.runfolder import is_foma_output, write_marker
 from scenarios.runtime.metrics import METRIC_NAMES
@@ -83,21 +84,27 @@ class _Strict(BaseModel):
 
 
 class Linspace(_Strict):
-    start: float
-    stop: float
-    num: int = Field(ge=1, le=1_000_000)
+    """Evenly spaced values, both ends included (``numpy.linspace``)."""
+
+    start: float = Field(description="first value")
+    stop: float = Field(description="last value")
+    num: int = Field(ge=1, le=1_000_000, description="number of values")
 
     def values(self) -> list[float]:
         return [float(v) for v in np.linspace(self.start, self.stop, self.num)]
 
 
 class SweepParameter(_Strict):
-    path: str = Field(pattern=r"^[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*$")
-    values: list[Scalar] | None = Field(default=None, min_length=1)
-    linspace: Linspace | None = None
-    low: float | None = None
-    high: float | None = None
-    integer: bool = False
+    """One varied parameter: a dotted path into the scenario and exactly one of values, linspace or low/high."""
+
+    path: str = Field(pattern=r"^[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*$",
+                      description="dotted path into the scenario as written, e.g. turret.azimuth_deg, "
+                                  "firing.events.0.time_s (an integer segment indexes a list)")
+    values: list[Scalar] | None = Field(default=None, min_length=1, description="the values (grid or sampled)")
+    linspace: Linspace | None = Field(default=None, description="evenly spaced values")
+    low: float | None = Field(default=None, description="lower end of a continuous range (lhs, random)")
+    high: float | None = Field(default=None, description="upper end of a continuous range (lhs, random)")
+    integer: bool = Field(default=False, description="round a continuous range to whole numbers")
 
     @model_validator(mode="after")
     def _one_kind(self) -> SweepParameter:
@@ -122,9 +129,12 @@ class SweepParameter(_Strict):
 
 
 class Sampling(_Strict):
-    method: Literal["grid", "lhs", "random"] = "grid"
-    samples: int | None = Field(default=None, ge=1, le=1_000_000)
-    seed: int | None = Field(default=None, ge=0, le=2**63 - 1)
+    """How the runs are drawn from the parameters."""
+
+    method: Literal["grid", "lhs", "random"] = Field(
+        default="grid", description="grid: every combination; lhs: Latin hypercube; random: uniform points")
+    samples: int | None = Field(default=None, ge=1, le=1_000_000, description="runs of lhs and random sampling")
+    seed: int | None = Field(default=None, ge=0, le=2**63 - 1, description="seed of lhs and random sampling")
 
     @model_validator(mode="after")
     def _needs(self) -> Sampling:
@@ -139,8 +149,8 @@ class TuneParameter(_Strict):
     """One controller parameter tuned by ``foma tune``: a dotted path into the FOMA preset and its bounds."""
 
     path: str = Field(pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$", description="e.g. pid.heading_gain")
-    low: float
-    high: float
+    low: float = Field(description="lower bound")
+    high: float = Field(description="upper bound")
     initial: float | None = Field(default=None, description="default: the value of the cases' controller preset")
     scale: Literal["log", "linear"] | None = Field(default=None, description="default: log when low > 0")
 
@@ -158,12 +168,14 @@ class TuneParameter(_Strict):
 class TuneCost(_Strict):
     """Weights of the ``foma tune`` cost (see :mod:`scenarios.apps.tune`); dimensionless, >= 0."""
 
-    heading: float = Field(default=1.0, ge=0, le=1000)
-    lateral: float = Field(default=1.0, ge=0, le=1000)
-    yaw_rate: float = Field(default=1.0, ge=0, le=1000)
-    road_path: float = Field(default=1.0, ge=0, le=1000)
-    correction: float = Field(default=0.2, ge=0, le=1000)
-    correction_rate: float = Field(default=0.0, ge=0, le=1000)
+    heading: float = Field(default=1.0, ge=0, le=1000, description="w_psi, on peak heading deviation / driver_only's")
+    lateral: float = Field(default=1.0, ge=0, le=1000, description="w_y, on lateral deviation / driver_only's")
+    yaw_rate: float = Field(default=1.0, ge=0, le=1000,
+                            description="w_yr, on peak yaw-rate deviation / driver_only's")
+    road_path: float = Field(default=1.0, ge=0, le=1000, description="w_p, on peak road-path error / driver_only's")
+    correction: float = Field(default=0.2, ge=0, le=1000, description="w_d, on peak correction / angle limit")
+    correction_rate: float = Field(default=0.0, ge=0, le=1000,
+                                   description="w_r, on peak correction rate / rate limit")
 
     @model_validator(mode="after")
     def _weights(self) -> TuneCost:
@@ -178,11 +190,12 @@ class TuneSection(_Strict):
     variant: str | None = Field(default=None, description="the variant whose controller is tuned, e.g. foma_pid")
     parameters: list[TuneParameter] | None = Field(default=None, min_length=1,
                                                    description="default: the variant design's knobs, x/4 to 4x")
-    cost: TuneCost = Field(default_factory=TuneCost)
-    method: Literal["nelder-mead", "powell", "differential-evolution"] = "nelder-mead"
-    maxiter: int = Field(default=30, ge=1, le=100_000)
+    cost: TuneCost = Field(default_factory=TuneCost, description="weights of the cost")
+    method: Literal["nelder-mead", "powell", "differential-evolution"] = Field(
+        default="nelder-mead", description="scipy.optimize method")
+    maxiter: int = Field(default=30, ge=1, le=100_000, description="optimiser iterations")
     max_evaluations: int = Field(default=40, ge=1, le=1_000_000, description="cost evaluations (each: every case)")
-    seed: int = Field(default=0, ge=0, le=2**32 - 1)
+    seed: int = Field(default=0, ge=0, le=2**32 - 1, description="seed of differential-evolution")
 
     @field_validator("parameters")
     @classmethod
@@ -197,13 +210,14 @@ class TuneSection(_Strict):
 class Sweep(_Strict):
     """A sweep file, as written in YAML."""
 
-    schema_version: int
-    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$")
-    description: str = ""
+    schema_version: int = Field(description=f"sweep file format; this foma reads {SWEEP_SCHEMA_VERSION}",
+                                json_schema_extra={"const": SWEEP_SCHEMA_VERSION})
+    name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$", description="sweep name (default output folder out/NAME)")
+    description: str = Field(default="", description="free text; foma list shows its first line")
     base: str = Field(description="scenario file, relative to the sweep file, or a bundled scenario's name")
     overrides: dict[str, Any] = Field(default_factory=dict, description="dotted path -> value, every run")
-    parameters: list[SweepParameter] = Field(min_length=1)
-    sampling: Sampling = Field(default_factory=Sampling)
+    parameters: list[SweepParameter] = Field(min_length=1, description="the varied parameters")
+    sampling: Sampling = Field(default_factory=Sampling, description="how the runs are drawn")
     max_runs: int = Field(default=100_000, ge=1, le=10_000_000, description="refuse plans larger than this")
     tune: TuneSection | None = Field(default=None, description="read by foma tune only")
 
@@ -689,43 +703,19 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 # ------------------------------------------------------------------------------ progress
 
-class Progress:
-    """A plain-text progress bar on stderr (redrawn in place on a terminal, else a line per 10 %)."""
+class Progress(Steps):
+    """The sweep's bar on stderr (:class:`scenarios.apps.progress.Steps`): runs done of the total, those of
+    an earlier, resumed sweep counted from the start, failures in the bar's note."""
 
-    def __init__(self, total: int, done: int, stream=None, width: int = 30) -> None:
-        self.total, self.start_done, self.done, self.failed = total, done, done, 0
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.width = width
-        self.t0 = time.perf_counter()
-        self._last_decile = -1
-
-    def line(self) -> str:
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(round(frac * self.width))
-        elapsed = time.perf_counter() - self.t0
-        new = self.done - self.start_done
-        rate = new / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
-        fail = f", {self.failed} failed" if self.failed else ""
-        eta_s = f"{eta:.0f} s" if math.isfinite(eta) else "?"
-        return (f"[{bar:<{self.width}}] {self.done}/{self.total} runs{fail}  {rate:.2f} runs/s  "
-                f"elapsed {elapsed:.0f} s  eta {eta_s}")
+    def __init__(self, total: int, done: int, stream=None) -> None:
+        super().__init__(total, "foma sweep", unit="run", initial=done, stream=stream)
+        self.failed = 0
 
     def update(self, failed: bool = False) -> None:
-        self.done += 1
         self.failed += int(failed)
-        if self.tty:
-            print("\r" + self.line(), end="", file=self.stream, flush=True)
-        else:
-            decile = int(10 * self.done / self.total) if self.total else 10
-            if decile != self._last_decile:
-                self._last_decile = decile
-                print(self.line(), file=self.stream, flush=True)
-
-    def close(self) -> None:
-        if self.tty:
-            print(file=self.stream, flush=True)
+        if failed:
+            self.note(f"{self.failed} failed")
+        self.advance()
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -970,27 +960,76 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
 
 # ------------------------------------------------------------------------------ command
 
-def check_every_run(plan: Plan) -> None:
+def check_every_run(plan: Plan, build: bool = False, progress: Steps | None = None) -> None:
     """Resolve every run of the plan (presets, overrides, timing, memory) before any starts: the first bad
-    one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs."""
-    from scenarios.runtime.resolve import resolve
+    one is a one-line :class:`ParameterError` naming the sweep file, the run and its inputs.
+
+    ``build``: also build every variant's closed loop of every run (``foma check``); ``progress``: a bar
+    over the runs, the current one named (no line per run: a sweep may have thousands).
+    """
+    from scenarios.runtime.compose import build_closed_loop
+    from scenarios.runtime.resolve import naming_file, resolve
     from scenarios.runtime.schema import parse_scenario
 
     for spec in plan.runs:
+        inputs = _describe(spec.inputs, spec.inputs.values())
+        if progress is not None:
+            progress.note(f"run {spec.index} ({inputs})")
         try:
-            resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
+            res = resolve(parse_scenario(spec.scenario, str(plan.base_path)), plan.base_path)
+            if build:
+                cache: dict = {}
+                with naming_file(plan.base_path):
+                    for variant in res.variants:
+                        build_closed_loop(res, variant, cache)
         except ParameterError as exc:
-            inputs = _describe(spec.inputs, spec.inputs.values())
             raise ParameterError(f"{plan.sweep_path}: run {spec.index} ({inputs}): {exc}") from None
+        if progress is not None:
+            progress.advance()
+    if progress is not None:
+        progress.note("")
 
 
-def cmd_sweep(sweep_file: str, out: str, workers: int | None, executor: str, scheduler: str | None) -> int:
+def cmd_check_sweep(sweep_file: str) -> int:
+    """``foma check SWEEP``: every run of the sweep validated, resolved and its closed loops built."""
     plan = load_plan(sweep_file)
     if not plan.runs:
         raise ParameterError(f"{sweep_file}: the sweep has no runs")
+    with Steps(len(plan.runs), f"foma check {plan.sweep.name}", unit="run") as progress:
+        check_every_run(plan, build=True, progress=progress)
+    tune = "" if plan.sweep.tune is None else ", a tune section"
+    print(f"{plan.sweep_path}: ok ({len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} "
+          f"variant(s), {plan.sweep.sampling.method} sampling{tune})")
+    return 0
+
+
+def list_sweeps() -> list[tuple[str, Path, str]]:
+    """(name, file, first line of the description) of every bundled sweep."""
+    out = []
+    for p in sorted(SWEEP_LIBRARY_DIR.glob("*.yaml")):
+        try:
+            sweep, _ = load_sweep(p)
+            desc = sweep.description.strip().splitlines()[0] if sweep.description.strip() else ""
+        except ParameterError as exc:
+            desc = f"INVALID: {exc}"
+        out.append((p.stem, p, desc))
+    return out
+
+
+def default_out(plan: Plan) -> Path:
+    """``foma sweep``'s folder without ``--out``: ``out/<sweep name>``."""
+    return Path("out") / plan.sweep.name
+
+
+def cmd_sweep(sweep_file: str, out: str | None, workers: int | None, executor: str, scheduler: str | None) -> int:
+    plan = load_plan(sweep_file)
+    if not plan.runs:
+        raise ParameterError(f"{sweep_file}: the sweep has no runs")
+    out = str(default_out(plan)) if out is None else out
     _check_sweep_folder(Path(out))
     # every run resolved here, so preset, timing and memory errors are one line before anything is written
-    check_every_run(plan)
+    with Steps(len(plan.runs), "foma sweep: resolving", unit="run") as progress:
+        check_every_run(plan, progress=progress)
     where = executor_label(executor, scheduler)
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     line = (f"{plan.sweep.name}: {len(plan.runs)} run(s) of {plan.base_path.name} x {len(plan.variants)} variant(s), "

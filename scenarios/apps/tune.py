@@ -84,6 +84,7 @@ import yaml
 from pydantic import ValidationError
 
 from foma_control.params import PRESET_FILE_SUFFIXES, FomaParams, with_overrides
+from scenarios.apps.progress import Steps
 from scenarios.apps.sweep import (
     Plan,
     TuneCost,
@@ -529,33 +530,39 @@ def tune(problem: TuneProblem, runner: CaseRunner, progress=None) -> dict[str, A
     """Run the tuning; returns the report (JSON-able) with ``tuned`` values and per-case results.
 
     ``runner`` (entered) runs the cases; the report is the same for every executor but for ``wall_time_s``.
+    ``progress``: the stream of the progress bar, one line per evaluation (default stderr; drawn only on a
+    terminal).
     """
-    progress = progress if progress is not None else sys.stderr
     s = problem.section
+    bar = Steps(s.max_evaluations, f"foma tune {problem.variant}", unit="evaluation",
+                stream=progress if progress is not None else None)
     paths = [k.path for k in problem.knobs]
     per_eval: dict[tuple[float, ...], list[dict[str, Any]]] = {}
     limits = problem.foma.limits
     t0 = time.perf_counter()
-    base = baseline_metrics(problem, runner)
+    with bar:
+        bar.note("baseline: the cases with driver_only")
+        base = baseline_metrics(problem, runner)
+        bar.note("")
 
-    def cost(values: tuple[float, ...]) -> float:
-        cand = dict(zip(paths, values, strict=False))
-        scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
-        cases = []
-        for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base, strict=False):
-            j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
-            cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
-                          **({"error": m["error"]} if "error" in m else {})})
-        errors = [c["error"] for c in cases if "error" in c]
-        if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
-            raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
-        per_eval[values] = cases
-        j = float(np.mean([c["cost"] for c in cases]))
-        print(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  " + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()),
-              file=progress, flush=True)
-        return j
+        def cost(values: tuple[float, ...]) -> float:
+            cand = dict(zip(paths, values, strict=False))
+            scen = [case_scenario(r.scenario, problem.variant_item, cand) for r in problem.plan.runs]
+            cases = []
+            for m, b in zip(runner.run(scen, _variant_name(problem.variant_item)), base, strict=False):
+                j, terms = case_cost(m, b, limits.angle_rad, limits.rate_rad_s, s.cost)
+                cases.append({"cost": j, "terms": terms, "metrics": {k: v for k, v in m.items() if k != "error"},
+                              **({"error": m["error"]} if "error" in m else {})})
+            errors = [c["error"] for c in cases if "error" in c]
+            if not per_eval and errors:  # the start: its cases must run, or the sweep is broken
+                raise ParameterError(f"{problem.plan.sweep_path}: the initial values fail: {errors[0]}")
+            per_eval[values] = cases
+            j = float(np.mean([c["cost"] for c in cases]))
+            bar.advance(f"  evaluation {len(per_eval):>3}: J = {j:.5f}  "
+                        + ", ".join(f"{p}={v:.6g}" for p, v in cand.items()))
+            return j
 
-    opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
+        opt = optimise(cost, problem.knobs, s.method, s.maxiter, s.max_evaluations, s.seed)
     start = tuple(k.initial for k in problem.knobs)
     return {
         "sweep_file": str(problem.plan.sweep_path), "sweep": problem.plan.sweep.name,
@@ -646,7 +653,12 @@ def _print_tuned(problem: TuneProblem, report: dict[str, Any], out_path: Path) -
     print(f"wrote {out_path} and {report_path(out_path)}")
 
 
-def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: str | None = None,
+def default_out(problem: TuneProblem) -> Path:
+    """``foma tune``'s preset without ``--out``: ``out/<sweep name>_<variant>.yaml``."""
+    return Path("out") / f"{problem.plan.sweep.name}_{problem.variant}.yaml"
+
+
+def cmd_tune(sweep_file: str, out: str | None, *, variant: str | None = None, method: str | None = None,
              maxiter: int | None = None, max_evaluations: int | None = None, seed: int | None = None,
              workers: int | None = None, executor: str = "local", scheduler: str | None = None) -> int:
     """``foma tune``: tune, print the per-case table, write PRESET.yaml and PRESET.tune.json.
@@ -657,8 +669,12 @@ def cmd_tune(sweep_file: str, out: str, *, variant: str | None = None, method: s
     """
     from scenarios.outputs.runfolder import atomic_output
 
-    out_path = _check_tune_args(out, workers, executor, scheduler)
-    problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+    if out is None:  # the default names the sweep and the variant, so it needs the sweep first
+        problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
+        out_path = _check_tune_args(str(default_out(problem)), workers, executor, scheduler)
+    else:
+        out_path = _check_tune_args(out, workers, executor, scheduler)
+        problem = load_problem(sweep_file, variant, method, maxiter, max_evaluations, seed)
     report = _run_tune(problem, workers, executor, scheduler)
     today = datetime.date.today().isoformat()
     text = tuned_preset_text(problem, report, out_path, today)
