@@ -37,7 +37,7 @@ def test_html_embeds_every_figure_and_the_table(reported: Path) -> None:
     table = text[text.index('<table id="metrics">') : text.index("</table>")]
     for v in ("driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"):
         assert f">{v}<" in table
-    assert "peak heading dev. [rad]" in table and "lateral dev. at end [m]" in table
+    assert "peak heading dev. [deg]" in table and "lateral dev. at end [m]" in table and "[rad" not in table
     assert table.count(" %)") == 4 * 3  # four variants x three metrics of the synthetic summary
 
 
@@ -51,6 +51,7 @@ def test_pngs_non_empty_with_labelled_axes(reported: Path) -> None:
         (ax,) = fig.axes
         assert re.search(r"\[.+\]", ax.get_xlabel()), name
         assert re.search(r"\[.+\]", ax.get_ylabel()), name
+        assert "rad" not in ax.get_ylabel(), name  # angles in degrees
         assert len(ax.get_lines()) >= 5, name
 
 

@@ -40,15 +40,18 @@ from scenarios.runtime.metrics import METRIC_NAMES
 REPORT_NAME = "report.html"
 FIGURES_DIR = "figures"
 
+#: angles are shown in degrees (the files keep SI with the unit in the name)
+DEG = 180.0 / math.pi
+
 _METRIC_LABELS = {
-    "peak_yaw_rate_dev_rad_s": "peak yaw-rate dev. [rad/s]",
-    "peak_heading_dev_rad": "peak heading dev. [rad]",
+    "peak_yaw_rate_dev_rad_s": "peak yaw-rate dev. [deg/s]",
+    "peak_heading_dev_rad": "peak heading dev. [deg]",
     "peak_lateral_dev_m": "peak lateral dev. [m]",
     "lateral_dev_at_end_m": "lateral dev. at end [m]",
-    "peak_sideslip_rad": "peak sideslip [rad]",
+    "peak_sideslip_rad": "peak sideslip [deg]",
     "peak_lateral_accel_m_s2": "peak lateral accel. [m/s²]",
-    "peak_correction_rad": "peak correction [rad]",
-    "peak_correction_rate_rad_s": "peak correction rate [rad/s]",
+    "peak_correction_rad": "peak correction [deg]",
+    "peak_correction_rate_rad_s": "peak correction rate [deg/s]",
     "yaw_rate_settling_time_s": "yaw-rate settling time [s]",
     "peak_path_error_m": "peak path error [m]",
     "path_error_at_end_m": "path error at end [m]",
@@ -141,15 +144,18 @@ def _trace_figure(run: RunData, title: str, ylabel: str, series: Series) -> Figu
 def build_figures(run: RunData) -> dict[str, Figure]:
     """The report's figures by file stem, every axis labelled with its unit."""
     figs = {
-        "yaw_rate": _trace_figure(run, "Yaw rate (solid: actual, dashed: reference)", "yaw rate [rad/s]", [
-            (lambda c: c["yaw_rate_rad_s"], "", "-", 1.6), (lambda c: c["yaw_rate_ref_rad_s"], "ref.", "--", 0.9)]),
+        "yaw_rate": _trace_figure(run, "Yaw rate (solid: actual, dashed: reference)", "yaw rate [deg/s]", [
+            (lambda c: DEG * c["yaw_rate_rad_s"], "", "-", 1.6),
+            (lambda c: DEG * c["yaw_rate_ref_rad_s"], "ref.", "--", 0.9)]),
         "heading_deviation": _trace_figure(run, "Heading deviation from the intended heading",
-                                           "heading deviation [rad]", [(lambda c: c["heading_dev_rad"], "", "-", 1.6)]),
+                                           "heading deviation [deg]",
+                                           [(lambda c: DEG * c["heading_dev_rad"], "", "-", 1.6)]),
         "lateral_deviation": _trace_figure(run, "Lateral deviation from the intended path (left positive)",
                                            "lateral deviation [m]", [(lambda c: c["lateral_dev_m"], "", "-", 1.6)]),
         "wheel_angle": _trace_figure(run, "Road-wheel angle (dashed: command, solid: actual)",
-                                     "road-wheel angle [rad]", [
-            (lambda c: c["wheel_angle_cmd_rad"], "cmd.", "--", 0.9), (lambda c: c["wheel_angle_rad"], "", "-", 1.6)]),
+                                     "road-wheel angle [deg]", [
+            (lambda c: DEG * c["wheel_angle_cmd_rad"], "cmd.", "--", 0.9),
+            (lambda c: DEG * c["wheel_angle_rad"], "", "-", 1.6)]),
         "motor_voltage": _trace_figure(run, "Steering motor voltage", "motor voltage [V]",
                                        [(lambda c: c["motor_voltage_v"], "", "-", 1.2)]),
     }  # fmt: skip
@@ -186,6 +192,11 @@ def _fmt(x: float) -> str:
     return f"{x:.4g}"
 
 
+def _display_scale(metric: str) -> float:
+    """Factor from the metric's SI value to its displayed unit: degrees for angles (``_rad``, ``_rad_s``)."""
+    return DEG if metric.endswith(("_rad", "_rad_s")) else 1.0
+
+
 def _table_html(run: RunData) -> str:
     names, metrics, computed = metrics_table(run)
     base = metrics.get(BASELINE)
@@ -195,7 +206,7 @@ def _table_html(run: RunData) -> str:
         cells = []
         for m in names:
             value = metrics[v].get(m, float("nan"))
-            text = _fmt(value)
+            text = _fmt(value * _display_scale(m))
             if base is not None and v != BASELINE and m in base:
                 pct = improvement_pct(value, base[m])
                 if pct is not None:
