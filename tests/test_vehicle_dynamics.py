@@ -302,3 +302,46 @@ def test_derivatives_alone_equal_those_of_the_full_evaluation(tyre):
         ]
         np.testing.assert_array_equal(scratch[axles], y[axles])
         assert y[model.OUT_ALIGNING_MOMENT] != 0.0  # the full evaluation did compute the moments
+
+
+def test_load_transfer_is_the_fixed_point_at_0p4_g():
+    # Boxer-like 8x8, MF tyres, roll on, at a quasi-steady 0.4 g left turn (yaw rate a_y/u, the static
+    # roll angle of a_y, the steer that makes sum F_y = m a_y). Each axle's load transfer must solve
+    # dF = dF_elastic + h_rc F_y(dF) / t; scipy's brentq solves it independently (xtol 1e-9 N). The model
+    # stops at a residual of LOAD_TRANSFER_TOL_N (1 N) and the map contracts by < 0.1, so its transfer is
+    # within 1.1 N of the root: bound 2 N. Two plain passes would be 140-500 N off here.
+    from scipy.optimize import brentq
+
+    from vehicle.tyre import mf_force
+
+    params = vehicle.with_options(vehicle.load_preset(BOXER), **{"tyre.relaxation_enabled": False})
+    p = params.numeric()
+    speed, ay = 12.0, 0.4 * GRAVITY_M_S2
+    x = model.initial_state(speed)
+    x[model.YAW_RATE] = ay / speed
+    h, ms = p.sprung_cg_above_roll_axis_m, p.sprung_mass_kg
+    x[model.ROLL_ANGLE] = ms * h * ay / (p.axle_roll_stiffness_nm_per_rad.sum() - ms * GRAVITY_M_S2 * h)
+    inp = np.zeros(model.N_INPUTS)
+    n = len(params.axles)
+
+    def force_excess(delta):
+        inp[model.ROAD_WHEEL_ANGLE] = delta
+        y = model.outputs(0.0, x, inp, p)
+        return y[model.OUT_AXLE_FORCE_0 : model.OUT_AXLE_FORCE_0 + n].sum() - p.mass_kg * ay
+
+    inp[model.ROAD_WHEEL_ANGLE] = brentq(force_excess, 0.0, 0.3, xtol=1e-12)
+    y = model.outputs(0.0, x, inp, p)
+    c, mu = p.mf_coefficients, p.road_friction_scale
+    for i, axle in enumerate(params.axles):
+        alpha = y[model.OUT_AXLE_SLIP_0 + i]
+        half = 0.5 * p.axle_static_load_n[i]
+        elastic = axle.roll_stiffness_nm_per_rad * x[model.ROLL_ANGLE] / axle.track_m
+
+        def residual(dfz, alpha=alpha, half=half, elastic=elastic, track=axle.track_m):
+            fy = mf_force(alpha, half - dfz, c, mu) - mf_force(-alpha, half + dfz, c, mu)
+            return dfz - elastic - p.roll_centre_height_m * fy / track
+
+        root = brentq(residual, elastic - half, elastic + half, xtol=1e-9)
+        assert y[model.OUT_AXLE_TRANSFER_0 + i] == pytest.approx(root, abs=2.0), i
+        # the roll-centre term is a sizeable part of the transfer: the check is not vacuous
+        assert abs(root - elastic) > 1000.0

@@ -15,11 +15,15 @@ with ``h`` the sprung-mass CG height above the (horizontal) roll axis and
 Left/right loads of axle i: ``F_z,i/2 -/+ dF_i`` with
 ``dF_i = (K_phi,i*phi + C_phi,i*phi' + h_rc*F_yi)/t_i`` (positive roll = right side down, the
 right tyre gains ``dF_i``). The roll-centre term depends on ``F_yi`` which depends on the loads:
-for the Magic Formula tyre this fixed point is approximated by ``LOAD_TRANSFER_PASSES`` = 2
-evaluations: the first with the elastic transfer only, the second with the roll-centre term of the
-first force. The axle force depends on the transfer only through the load sensitivity (second
-order in the transfer for a mirrored pair), so the residual is of order 1e-4 of the roll-centre
-term's effect. Without the roll DOF there is no lateral load transfer. The aligning moment is
+for the Magic Formula tyre the fixed point ``dF = g(dF) = dF_elastic + h_rc F_y(dF) / t`` is solved
+per axle by iteration: the first evaluation with the elastic transfer only, the second at ``g`` of the
+first, then secant steps on ``g(dF) - dF`` until the residual ``|g(dF) - dF|`` is at most
+``LOAD_TRANSFER_TOL_N`` = 1 N (or ``LOAD_TRANSFER_MAX_PASSES`` evaluations). The map contracts by
+about 0.05-0.07 at 0.4 g (the force depends on the transfer through the load sensitivity only), so two
+plain passes would leave 3-6 % of the roll-centre term; the secant reaches the tolerance in 3-4
+evaluations (``python -m studies.load_transfer_cost`` prints the residuals and the cost).
+The forces and the aligning moments are those of the last evaluation, at the loads of its transfer.
+Without the roll DOF there is no lateral load transfer. The aligning moment is
 evaluated only for steered axles (``k_i != 0``), at the final loads.
 
 The state vector always has ``N_STATES`` entries (roll and relaxation slots for 5 axles); slots of
@@ -107,7 +111,12 @@ OUTPUT_NAMES = (
     f"axle{i + 1}_lateral_force_n" for i in range(MAX_AXLES)
 ) + tuple(f"axle{i + 1}_load_transfer_n" for i in range(MAX_AXLES))
 
-LOAD_TRANSFER_PASSES = 2
+#: residual of the load-transfer fixed point [N] at which the iteration stops: 2e-4 of the roll-centre
+#: term at 0.4 g on the 8x8 (5-9 kN), 1e-5 of a wheel's static load; with the map's contraction
+#: below 0.1 the transfer is then within 1.1 N of the fixed point (the secant usually lands at 1e-7)
+LOAD_TRANSFER_TOL_N = 1.0
+#: evaluations of the tyre forces at most per axle pair (the secant converges in about 4)
+LOAD_TRANSFER_MAX_PASSES = 8
 
 
 @njit
@@ -157,8 +166,8 @@ def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
     """Magic Formula forces of axles ``i`` and ``i + 1`` (when it exists), four tyres per evaluation.
 
     Reads each axle's slip angle and elastic load transfer from ``y``'s per-axle slots, writes its
-    lateral force and final load transfer there (``LOAD_TRANSFER_PASSES`` when ``passes`` > 1, see
-    the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
+    lateral force and final load transfer there (iterated to ``LOAD_TRANSFER_TOL_N`` when ``passes``
+    > 1, see the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
     Inlined at numba's IR level: a call passes the arrays of ``p`` field by field (15 % of the
     evaluation, measured).
     """
@@ -178,11 +187,10 @@ def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
     fy_j = 0.0
     fl_i = fr_i = fl_j = fr_j = 0.0
     fzl_i = fzr_i = fzl_j = fzr_j = 0.0
+    # fixed point of the transfer (module docstring): T_k -> g(T_k) = elastic + h_rc F_y(T_k) / t
+    prev_t_i = prev_t_j = 0.0
+    prev_r_i = prev_r_j = 0.0
     for k in range(passes):
-        if k > 0:
-            transfer_i = elastic_i + h_rc * fy_i / p.axle_track_m[i]
-            if pair:
-                transfer_j = elastic_j + h_rc * fy_j / p.axle_track_m[j]
         fzl_i = max(half_i - transfer_i, 0.0)
         fzr_i = max(half_i + transfer_i, 0.0)
         fzl_j = max(half_j - transfer_j, 0.0)
@@ -191,6 +199,26 @@ def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
         fl_i, fr_i, fl_j, fr_j = mf_force4((alpha_i, -alpha_i, alpha_j, -alpha_j), (fzl_i, fzr_i, fzl_j, fzr_j), c, mu)
         fy_i = fl_i - fr_i
         fy_j = fl_j - fr_j
+        if k + 1 == passes:
+            break
+        r_i = elastic_i + h_rc * fy_i / p.axle_track_m[i] - transfer_i
+        r_j = elastic_j + h_rc * fy_j / p.axle_track_m[j] - transfer_j if pair else 0.0
+        if abs(r_i) <= LOAD_TRANSFER_TOL_N and abs(r_j) <= LOAD_TRANSFER_TOL_N:
+            break
+        step_i = r_i
+        step_j = r_j
+        if k > 0:
+            # secant on r(T) = g(T) - T; a plain step where the secant is undefined
+            if r_i != prev_r_i:
+                step_i = -r_i * (transfer_i - prev_t_i) / (r_i - prev_r_i)
+            if r_j != prev_r_j:
+                step_j = -r_j * (transfer_j - prev_t_j) / (r_j - prev_r_j)
+        prev_t_i = transfer_i
+        prev_t_j = transfer_j
+        prev_r_i = r_i
+        prev_r_j = r_j
+        transfer_i += step_i
+        transfer_j += step_j
     y[OUT_AXLE_FORCE_0 + i] = fy_i
     y[OUT_AXLE_TRANSFER_0 + i] = transfer_i
     aligning = 0.0
@@ -244,7 +272,7 @@ def _evaluate(x, u, p, dx, y, with_outputs):
         y[OUT_AXLE_TRANSFER_0 + i] = elastic
     aligning = 0.0
     if p.tyre_model > 0.5:
-        passes = LOAD_TRANSFER_PASSES if roll_on else 1
+        passes = LOAD_TRANSFER_MAX_PASSES if roll_on else 1
         for i in range(0, n, 2):
             aligning += _mf_axle_pair(i, p, p.road_friction_scale, passes, with_outputs, y)
     else:
