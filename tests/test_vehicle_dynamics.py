@@ -308,8 +308,8 @@ def test_load_transfer_is_the_fixed_point_at_0p4_g():
     # Boxer-like 8x8, MF tyres, roll on, at a quasi-steady 0.4 g left turn (yaw rate a_y/u, the static
     # roll angle of a_y, the steer that makes sum F_y = m a_y). Each axle's load transfer must solve
     # dF = dF_elastic + h_rc F_y(dF) / t; scipy's brentq solves it independently (xtol 1e-9 N). The model
-    # stops at a residual of LOAD_TRANSFER_TOL_N (1 N) and the map contracts by < 0.1, so its transfer is
-    # within 1.1 N of the root: bound 2 N. Two plain passes would be 140-500 N off here.
+    # stops at a residual of LOAD_TRANSFER_TOL_N (10 N) and the map contracts by < 0.1, so its transfer
+    # is within 11 N of the root: bound 12 N. Two plain passes would be 140-500 N off here.
     from scipy.optimize import brentq
 
     from vehicle.tyre import mf_force
@@ -342,6 +342,6 @@ def test_load_transfer_is_the_fixed_point_at_0p4_g():
             return dfz - elastic - p.roll_centre_height_m * fy / track
 
         root = brentq(residual, elastic - half, elastic + half, xtol=1e-9)
-        assert y[model.OUT_AXLE_TRANSFER_0 + i] == pytest.approx(root, abs=2.0), i
+        assert y[model.OUT_AXLE_TRANSFER_0 + i] == pytest.approx(root, abs=12.0), i
         # the roll-centre term is a sizeable part of the transfer: the check is not vacuous
         assert abs(root - elastic) > 1000.0

@@ -18,10 +18,10 @@ right tyre gains ``dF_i``). The roll-centre term depends on ``F_yi`` which depen
 for the Magic Formula tyre the fixed point ``dF = g(dF) = dF_elastic + h_rc F_y(dF) / t`` is solved
 per axle by iteration: the first evaluation with the elastic transfer only, the second at ``g`` of the
 first, then secant steps on ``g(dF) - dF`` until the residual ``|g(dF) - dF|`` is at most
-``LOAD_TRANSFER_TOL_N`` = 1 N (or ``LOAD_TRANSFER_MAX_PASSES`` evaluations). The map contracts by
+``LOAD_TRANSFER_TOL_N`` = 10 N (or ``LOAD_TRANSFER_MAX_PASSES`` evaluations). The map contracts by
 about 0.05-0.07 at 0.4 g (the force depends on the transfer through the load sensitivity only), so two
-plain passes would leave 3-6 % of the roll-centre term; the secant reaches the tolerance in 3-4
-evaluations (``python -m studies.load_transfer_cost`` prints the residuals and the cost).
+plain passes would leave 3-6 % of the roll-centre term (-0.27 % yaw rate, +2.4 % understeer at
+0.42 g); the secant reaches the tolerance in 3 evaluations (residual at most 6e-4 of the term) (``python -m studies.load_transfer_cost`` prints the residuals and the cost).
 The forces and the aligning moments are those of the last evaluation, at the loads of its transfer.
 Without the roll DOF there is no lateral load transfer. The aligning moment is
 evaluated only for steered axles (``k_i != 0``), at the final loads.
@@ -111,11 +111,13 @@ OUTPUT_NAMES = (
     f"axle{i + 1}_lateral_force_n" for i in range(MAX_AXLES)
 ) + tuple(f"axle{i + 1}_load_transfer_n" for i in range(MAX_AXLES))
 
-#: residual of the load-transfer fixed point [N] at which the iteration stops: 2e-4 of the roll-centre
-#: term at 0.4 g on the 8x8 (5-9 kN), 1e-5 of a wheel's static load; with the map's contraction
-#: below 0.1 the transfer is then within 1.1 N of the fixed point (the secant usually lands at 1e-7)
-LOAD_TRANSFER_TOL_N = 1.0
-#: evaluations of the tyre forces at most per axle pair (the secant converges in about 4)
+#: residual of the load-transfer fixed point [N] at which the iteration stops: 1e-3 of the smallest
+#: roll-centre term at 0.4 g on the 8x8 (5-9 kN), 5e-4 of a wheel's static load (20 kN); with the
+#: map's contraction below 0.1 the transfer is then within 11 N of the fixed point. At 0.4 g three
+#: evaluations reach it (residuals 0.5-5.4 N, 1e-4 to 6e-4 of the roll-centre term); a tighter
+#: tolerance costs a fourth evaluation (+35 % of the derivative) for no figure the model reports
+LOAD_TRANSFER_TOL_N = 10.0
+#: evaluations of the tyre forces at most per axle pair (the secant needs 3 at 0.4 g)
 LOAD_TRANSFER_MAX_PASSES = 8
 
 
