@@ -21,7 +21,8 @@ first, then secant steps on ``g(dF) - dF`` until the residual ``|g(dF) - dF|`` i
 ``LOAD_TRANSFER_TOL_N`` = 10 N (or ``LOAD_TRANSFER_MAX_PASSES`` evaluations). The map contracts by
 about 0.05-0.07 at 0.4 g (the force depends on the transfer through the load sensitivity only), so two
 plain passes would leave 3-6 % of the roll-centre term (-0.27 % yaw rate, +2.4 % understeer at
-0.42 g); the secant reaches the tolerance in 3 evaluations (residual at most 6e-4 of the term) (``python -m studies.load_transfer_cost`` prints the residuals and the cost).
+0.42 g); the secant reaches the tolerance in 3 evaluations (residual at most 6e-4 of the term;
+``python -m studies.load_transfer_cost`` prints the residuals and the cost).
 The forces and the aligning moments are those of the last evaluation, at the loads of its transfer.
 Without the roll DOF there is no lateral load transfer. The aligning moment is
 evaluated only for steered axles (``k_i != 0``), at the final loads.
