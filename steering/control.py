@@ -16,7 +16,11 @@ The derivative acts on the error, filtered with time constant T_f, as in Simulin
 T_f = 0.01 s).
 Friction compensation (eqs. 17-19) adds the opposite of the Karnopp friction that the
 model predicts for the measured column rate and the applied motor torque, converted
-to volts through the motor's static gain R_a / (K_t N1).
+to volts through the motor's static gain R_a / (K_t N1). Where it enters is a setting
+(``compensation_inside_clamp``): inside the loop, the PID output plus the compensation
+is clamped once and the inner integrator's anti-windup sees the sum (it then acts in
+both directions while the loop is off the rail); or after the PID's own clamp with the
+sum clamped again (the Table 3 reading, MODEL_NOTES C6).
 """
 
 from __future__ import annotations
@@ -64,6 +68,7 @@ class CascadeNumeric(NamedTuple):
     comp_voltage_limit_v: float
     motor_volts_per_nm: float
     motor_back_emf_v_s_per_rad: float
+    compensation_inside_clamp: float
 
 
 @kernel
@@ -72,15 +77,43 @@ def _clip(value, limit):
 
 
 @kernel
-def _pid(e_units, d_signal, kp, ki, kd, limit, s, i_int, i_d, i_prev, dt, tf):
+def _pid_unclamped(e_units, d_signal, kp, kd, s, i_int, i_d, i_prev, dt, tf):
+    """P + I + filtered D before the clamp (updates the derivative filter's state)."""
     d = (tf * s[i_d] + kd * (d_signal - s[i_prev])) / (tf + dt)
     s[i_d] = d
     s[i_prev] = d_signal
-    raw = kp * e_units + s[i_int] + d
+    return kp * e_units + s[i_int] + d
+
+
+@kernel
+def _clamp_and_integrate(e_units, raw, ki, limit, s, i_int, dt):
+    """Clamp ``raw`` to the limit; integrate unless the clamp is active and ``e`` pushes further into it."""
     out = _clip(raw, limit)
     if out == raw or e_units * raw < 0.0:
         s[i_int] += ki * e_units * dt
     return out
+
+
+@kernel
+def _pid(e_units, d_signal, kp, ki, kd, limit, s, i_int, i_d, i_prev, dt, tf):
+    raw = _pid_unclamped(e_units, d_signal, kp, kd, s, i_int, i_d, i_prev, dt, tf)
+    return _clamp_and_integrate(e_units, raw, ki, limit, s, i_int, dt)
+
+
+@kernel
+def _compensation(voltage, c, s):
+    """Karnopp compensation [V] for the column-rate estimate and the torque of ``voltage``."""
+    rate = s[S_RATE_EST]
+    applied_nm = (voltage - c.motor_back_emf_v_s_per_rad * rate) / c.motor_volts_per_nm
+    friction = karnopp_friction(
+        rate,
+        applied_nm,
+        c.comp_static_nm + c.comp_coulomb_nm,
+        c.comp_coulomb_nm,
+        c.comp_viscous_nm_s_per_rad,
+        c.comp_stick_rate_rad_s,
+    )
+    return _clip(-friction * c.motor_volts_per_nm, c.comp_voltage_limit_v)
 
 
 @kernel
@@ -124,9 +157,17 @@ def cascade_step(wheel_ref_rad, wheel_meas_rad, column_meas_rad, c, s):
     s[S_RATE_EST] = (tf * s[S_RATE_EST] + dt * raw_rate) / (tf + dt)
     # inner: column angle -> voltage
     inner_error = c.inner_error_unit_per_rad * (column_ref - column_meas_rad)
+    inner_d_signal = inner_error - c.inner_derivative_on_measurement * c.inner_error_unit_per_rad * column_ref
+    if c.compensation_enabled > 0.5 and c.compensation_inside_clamp > 0.5:
+        # compensation inside the loop: one clamp on PID + compensation, the anti-windup sees the sum
+        raw = _pid_unclamped(inner_error, inner_d_signal, c.inner_kp, c.inner_kd, s, S_INNER_INT, S_INNER_D,
+                             S_INNER_PREV_ERROR, dt, tf)
+        comp = _compensation(_clip(raw, c.voltage_limit_v), c, s)
+        voltage = _clamp_and_integrate(inner_error, raw + comp, c.inner_ki, c.voltage_limit_v, s, S_INNER_INT, dt)
+        return voltage, column_ref, comp
     voltage = _pid(
         inner_error,
-        inner_error - c.inner_derivative_on_measurement * c.inner_error_unit_per_rad * column_ref,
+        inner_d_signal,
         c.inner_kp,
         c.inner_ki,
         c.inner_kd,
@@ -140,15 +181,6 @@ def cascade_step(wheel_ref_rad, wheel_meas_rad, column_meas_rad, c, s):
     )
     comp = 0.0
     if c.compensation_enabled > 0.5:
-        rate = s[S_RATE_EST]
-        applied_nm = (voltage - c.motor_back_emf_v_s_per_rad * rate) / c.motor_volts_per_nm
-        friction = karnopp_friction(
-            rate,
-            applied_nm,
-            c.comp_static_nm + c.comp_coulomb_nm,
-            c.comp_coulomb_nm,
-            c.comp_viscous_nm_s_per_rad,
-            c.comp_stick_rate_rad_s,
-        )
-        comp = _clip(-friction * c.motor_volts_per_nm, c.comp_voltage_limit_v)
+        # compensation after the PID's clamp, the sum clamped again (the Table 3 reading, MODEL_NOTES C6)
+        comp = _compensation(voltage, c, s)
     return _clip(voltage + comp, c.voltage_limit_v), column_ref, comp

@@ -10,6 +10,7 @@ into the column-angle reference of the inner loop.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 
@@ -45,6 +46,9 @@ class TrackingConfig(FrozenParams):
     derivative_filter_s: float = Field(gt=0.0, le=1.0)
     derivative_on_measurement: bool
     column_reference_limit_rad: float = Field(gt=0.0)
+    #: where the compensation enters (control.py): ``inside_clamp`` adds it to the PID output before the
+    #: one clamp, which the inner anti-windup sees; ``after_pid_clamp`` adds it after the PID's clamp
+    friction_compensation_entry: Literal["inside_clamp", "after_pid_clamp"]
     friction_compensation: FrictionCompensation | None = None
 
     def numeric(self, plant: SteeringParams, compensate: bool | None = None) -> CascadeNumeric:
@@ -85,6 +89,7 @@ class TrackingConfig(FrozenParams):
             motor_volts_per_nm=plant.armature_resistance_ohm
             / (plant.torque_constant_nm_per_a * plant.motor_gear_ratio),
             motor_back_emf_v_s_per_rad=plant.back_emf_constant_v_s_per_rad * plant.motor_gear_ratio,
+            compensation_inside_clamp=1.0 if self.friction_compensation_entry == "inside_clamp" else 0.0,
         )
 
 
@@ -94,7 +99,7 @@ def list_control_presets() -> list[str]:
 
 
 def load_control_preset(name: str) -> tuple[TrackingConfig, dict[str, str]]:
-    """Load a cascade preset by name (``sils``, ``hils``)."""
+    """Load a cascade preset by name (``sils``, ``hils``, ``hils_table3``, ``sized``)."""
     path = Path(PRESET_DIR) / f"control_{name}.yaml"
     if not path.is_file():
         raise ParameterError(f"control preset {name!r} not found (available: {', '.join(list_control_presets())})")

@@ -18,3 +18,4 @@ friction_compensation:
   viscous_nm_s_per_rad: {value: 0.0, source: "identified on the emulated rig: no viscous part in the link friction"}
   stick_rate_rad_s: {value: 0.05, source: "assumed: Karnopp band D_v on the column-rate estimate, above its encoder noise"}
   voltage_limit_v: {value: 6.0, source: "assumed: cap on the compensation voltage (a quarter of the supply) so a wrong friction estimate cannot drive the motor alone"}
+friction_compensation_entry: {value: after_pid_clamp, source: "assumed: the compensation added after the PID's own clamp and the sum clamped again, the reading of MODEL_NOTES C6"}

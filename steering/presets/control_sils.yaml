@@ -12,3 +12,4 @@ outer:
 derivative_filter_s: {value: 0.01, source: "assumed: Simulink PID block default filter coefficient N = 100 (T_f = 1/N)"}
 derivative_on_measurement: {value: true, source: "assumed: derivative on the measured angle (set-point weight c = 0) so reference steps give no derivative kick (MODEL_NOTES C2)"}
 column_reference_limit_rad: {value: 16.8, source: "assumed: the column travel to lock, a 0.75 rad (43 deg) road-wheel lock of a heavy vehicle times the 22.5:1 steering ratio"}
+friction_compensation_entry: {value: after_pid_clamp, source: "assumed: the compensation added after the PID's own clamp and the sum clamped again, the reading of MODEL_NOTES C6 (no effect without a friction_compensation block)"}

@@ -17,3 +17,4 @@ outer:
 derivative_filter_s: {value: 0.005, source: "designed: 5 ms, fixed in the design: the derivative acts on the measurement through a first-order filter of 5 ticks (the optimum with the filter free, 0.4 ms, is an unfiltered difference and gains 3 % in the design cost)"}
 derivative_on_measurement: {value: true, source: "assumed: derivative on the measured angle (set-point weight c = 0) so command steps and command noise give no derivative kick (MODEL_NOTES C2)"}
 column_reference_limit_rad: {value: 16.8, source: "assumed: the column travel to lock, a 0.75 rad (43 deg) road-wheel lock of a heavy vehicle times the 22.5:1 steering ratio"}
+friction_compensation_entry: {value: after_pid_clamp, source: "assumed: the compensation added after the PID's own clamp and the sum clamped again, the reading of MODEL_NOTES C6 (no effect without a friction_compensation block)"}
