@@ -4,8 +4,10 @@ Modes (paper section 4):
 
 - ``sils``: the model plant with the SILS gains, exact sensors;
 - ``hils_nofc``: the emulated rig (backlash, link friction, encoders, dead time) with the
-  HILS gains and no friction compensation;
-- ``hils_fc``: the same with the Karnopp friction compensation.
+  cascade designed for it (preset ``hils``, MODEL_NOTES C8) and no friction compensation;
+- ``hils_fc``: the same with the Karnopp friction compensation;
+- ``hils_table3_nofc``, ``hils_table3_fc``: the emulated rig with the literal reading of the
+  paper's HILS gains (preset ``hils_table3``, MODEL_NOTES C1-C7), kept for reference.
 """
 
 from __future__ import annotations
@@ -23,7 +25,14 @@ from steering.parameters import SteeringParams, load_plant_preset, load_rig_pres
 from steering.simulate import simulate_tracking
 from steering.tracking_config import TrackingConfig, load_control_preset
 
-MODES = ("sils", "hils_nofc", "hils_fc")
+MODES = ("sils", "hils_nofc", "hils_fc", "hils_table3_nofc", "hils_table3_fc")
+#: mode -> (cascade preset, friction compensation on) of the modes on the emulated rig
+RIG_MODES = {
+    "hils_nofc": ("hils", False),
+    "hils_fc": ("hils", True),
+    "hils_table3_nofc": ("hils_table3", False),
+    "hils_table3_fc": ("hils_table3", True),
+}
 DURATION_S = 10.0
 STEP_TIME_S = 3.0
 PERIODIC_AMPLITUDE_DEG = 4.5
@@ -75,17 +84,42 @@ def mode_setup(mode: str) -> ModeSetup:
         plant, _ = load_plant_preset("paper")
         control, _ = load_control_preset("sils")
         return ModeSetup(plant, control, False, EXACT_SENSORS)
-    if mode in ("hils_nofc", "hils_fc"):
+    if mode in RIG_MODES:
+        preset, compensate = RIG_MODES[mode]
         plant, imperfections, _ = load_rig_preset("paper_rig")
-        control, _ = load_control_preset("hils")
+        control, _ = load_control_preset(preset)
         dead_ticks = round(imperfections.actuation_dead_time_s / control.sample_time_s)
         sensors = SensorNumeric(
             float(imperfections.column_encoder_counts_per_rev),
             float(imperfections.wheel_encoder_counts_per_rev),
             int(dead_ticks),
         )
-        return ModeSetup(plant, control, mode == "hils_fc", sensors)
+        return ModeSetup(plant, control, compensate, sensors)
     raise ValueError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
+
+
+def perturbed_rig(setup: ModeSetup, friction_scale: float, backlash_scale: float, dead_time_scale: float) -> ModeSetup:
+    """``setup`` on a rig whose link friction (Coulomb and break-away), backlash and actuation dead time
+    are scaled; the cascade and its friction compensation keep their nominal (identified) values.
+
+    The dead time is rounded to whole controller ticks (the delay line's resolution).
+    """
+    plant = setup.plant.model_copy(
+        update={
+            "link_static_friction_n": setup.plant.link_static_friction_n * friction_scale,
+            "link_coulomb_friction_n": setup.plant.link_coulomb_friction_n * friction_scale,
+            "backlash_rad": setup.plant.backlash_rad * backlash_scale,
+        }
+    )
+    sensors = setup.sensors._replace(dead_ticks=int(round(setup.sensors.dead_ticks * dead_time_scale)))
+    return ModeSetup(plant, setup.control, setup.compensate, sensors)
+
+
+def rail_share(setup: ModeSetup, traces: dict[str, np.ndarray]) -> float:
+    """Fraction of the ticks with the applied voltage at the supply (the drive clips to it exactly, so
+    a relative slack of 1e-9 separates the rail from any voltage off it)."""
+    limit = setup.plant.supply_voltage_v
+    return float(np.mean(np.abs(traces["motor_voltage_v"]) >= (1.0 - 1e-9) * limit))
 
 
 def run_case(setup: ModeSetup, case: TrackingCase, duration_s: float = DURATION_S) -> dict[str, np.ndarray]:

@@ -22,7 +22,7 @@ def test_bundled_presets_load_and_cite_every_value():
     assert set(sources) == set(SteeringParams.model_fields)
     assert all(len(text) > 10 for text in sources.values())
     assert "paper" in list_plant_presets() and "paper_rig" in list_rig_presets()
-    assert {"sils", "hils"} <= set(list_control_presets())
+    assert {"sils", "hils", "hils_table3"} <= set(list_control_presets())
     for name in list_control_presets():
         load_control_preset(name)
     rig, imperfections, _ = load_rig_preset("paper_rig")
@@ -40,7 +40,7 @@ def test_paper_values_are_carried_unchanged():
     )
     assert p.universal_joint_angle_rad == pytest.approx(math.radians(20.0), rel=1e-15)
     sils, _ = load_control_preset("sils")
-    hils, _ = load_control_preset("hils")
+    hils, _ = load_control_preset("hils_table3")
     assert (sils.inner.p, sils.inner.i_per_s, sils.inner.d_s) == (9.5, 0.01, 2.7)
     assert (sils.outer.p, sils.outer.i_per_s, sils.outer.d_s) == (33.0, 2.7, 0.03)
     assert (hils.inner.p, hils.inner.i_per_s, hils.inner.d_s) == (15.0, 0.01, 6.0)
