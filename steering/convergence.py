@@ -1,7 +1,7 @@
 """Convergence study of the fixed-step plant integration against an implicit reference.
 
-The voltage sequence of a closed SILS tracking run (a 2 Hz square wave, which drives
-the motor between the supply limits and excites the fast modes) is replayed on the
+The voltage sequence of a closed SILS tracking run (:data:`STUDY_CASE`, with the outer
+clamp at :data:`STUDY_COLUMN_REFERENCE_LIMIT_RAD`) is replayed on the
 plant with the steering wheel free: once with the production integrator
 (:func:`steering.integrator.rk4_hold`, ``n`` RK4 sub-steps per 1 ms tick) and once with
 scipy's Radau (implicit, order 5) at tight tolerances, restarted at every tick with
@@ -26,6 +26,12 @@ from steering.simulate import run_open_loop, simulate_tracking
 
 NOMINAL_ORDER = 4
 STUDY_CASE = TrackingCase("sine", 4.5, 1.0)
+#: outer clamp of the SILS run whose voltage is replayed: the lock travel, which bounds the column rate
+#: to 6.2 rad/s so the regularised friction bands are crossed over several sub-steps and the error is
+#: in RK4's asymptotic range (observed order 4.03). With the SILS preset's 60 rad the column reverses
+#: faster, the bands are crossed within one or two sub-steps and the observed order over 4-12 sub-steps
+#: drops to 2.97 (errors 6.3e-11 rad at 4 sub-steps, 3.7e-12 at 10: MODEL_NOTES N2)
+STUDY_COLUMN_REFERENCE_LIMIT_RAD = 16.8
 REFERENCE_RTOL = 1e-12
 
 
@@ -68,7 +74,8 @@ def convergence_study(duration_s: float = 0.5, substeps: tuple[int, ...] = (4, 6
     """
     setup = mode_setup("sils")
     plant = setup.plant.numeric()
-    cascade = setup.control.numeric(setup.plant, compensate=False)
+    control = setup.control.model_copy(update={"column_reference_limit_rad": STUDY_COLUMN_REFERENCE_LIMIT_RAD})
+    cascade = control.numeric(setup.plant, compensate=False)
     dt = cascade.sample_time_s
     time_s = np.arange(round(duration_s / dt)) * dt
     ref = STUDY_CASE.reference(time_s)
@@ -93,7 +100,8 @@ def convergence_study(duration_s: float = 0.5, substeps: tuple[int, ...] = (4, 6
         "max_error_rad": {str(n): errors[n] for n in substeps},
         "reference": (
             f"scipy solve_ivp Radau, rtol={REFERENCE_RTOL:g}, per-tick restart with the held voltage "
-            f"of a SILS run ({STUDY_CASE.kind} {STUDY_CASE.amplitude_deg} deg {STUDY_CASE.freq_hz} Hz), "
+            f"of a SILS run ({STUDY_CASE.kind} {STUDY_CASE.amplitude_deg} deg {STUDY_CASE.freq_hz} Hz, outer clamp "
+            f"{STUDY_COLUMN_REFERENCE_LIMIT_RAD:g} rad), "
             f"{duration_s:g} s"
         ),
         "duration_s": duration_s,
