@@ -1,11 +1,16 @@
-"""Open-loop validation manoeuvres of paper section 3.3 and the Table 2 comparison method.
+"""Open-loop validation manoeuvres of paper section 3.3, compared with the paper's Table 2.
 
 Each manoeuvre is a steering-wheel angle history imposed on the plant (motor at 0 V,
-no aligning moment). The paper compares its model with its rig; the rig's data are
-not published, so here the model is compared with the emulated rig (backlash and
-link friction; encoders do not enter an open-loop run) by the paper's two numbers:
-maximum error in % of the rig's peak, and the difference of the RMS values in % of
-the rig's RMS.
+no aligning moment). The paper compares its model with its rig by two numbers (maximum
+error in % of the rig's peak, difference of the RMS values in % of the rig's RMS) and
+lists the RMS values of both in Table 2. Neither its steering-wheel histories nor its rig
+data are published, so the model's RMS wheel angle is set beside Table 2's "actual" (rig)
+and "sim" RMS values, with the difference in % of the rig's; Table 2 gives no unit (read
+here as radians of road-wheel angle), and the manoeuvres are reconstructed from Figs. 7-10
+(amplitude, frequency, timing), so the difference measures the reconstruction as much as
+the model. The paper's own max-error and RMS-difference figures are reported beside them;
+they compare its model with its rig and cannot be recomputed without the rig's data (a
+user's rig log: ``foma validate --measured``, :mod:`steering.measured`).
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from steering.parameters import load_plant_preset, load_rig_preset
+from steering.parameters import load_plant_preset
 from steering.simulate import simulate_open_loop
 
 DURATION_S = 10.0
@@ -100,19 +105,17 @@ def table2_metrics(reference: np.ndarray, other: np.ndarray) -> dict[str, float]
 
 
 def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
-    """Rows of ``validation.json`` ``open_loop`` and the traces (model and emulated rig)."""
+    """Rows of ``validation.json`` ``open_loop`` and the model's traces."""
     model = load_plant_preset("paper")[0].numeric()
-    rig = load_rig_preset("paper_rig")[0].numeric()
     time_s = np.arange(round(DURATION_S / DT_S)) * DT_S
     rows: list[dict] = []
     traces: dict[str, dict[str, np.ndarray]] = {}
     for m in MANOEUVRES:
         sw = m.steering_wheel_angle(time_s)
         model_run = simulate_open_loop(sw, model, DT_S)
-        rig_run = simulate_open_loop(sw, rig, DT_S)
         wheel = model_run["wheel_angle_rad"]
-        compare = table2_metrics(rig_run["wheel_angle_rad"], wheel)
         paper = PAPER_TABLE2[m.name]
+        rms = math.sqrt(float(np.mean(wheel**2)))
         peak_sw = float(np.max(np.abs(sw)))
         peak_wheel = float(np.max(np.abs(wheel)))
         ratio = steering_ratio(sw, wheel, m.kind)
@@ -121,12 +124,13 @@ def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarr
                 "maneuver": m.name,
                 "peak_steering_wheel_deg": math.degrees(peak_sw),
                 "peak_wheel_angle_deg": math.degrees(peak_wheel),
-                "rms_wheel_angle_rad": math.sqrt(float(np.mean(wheel**2))),
+                "rms_wheel_angle_rad": rms,
                 "steady_wheel_angle_deg": math.degrees(float(np.mean(wheel[-STEADY_SAMPLES:]))) if m.kind == "step"
                 else None,
                 "steering_ratio": ratio,
-                "model_vs_rig_max_error_pct": compare["max_error_pct"],
-                "model_vs_rig_rms_difference_pct": compare["rms_difference_pct"],
+                "paper_rms_actual": paper[1],
+                "paper_rms_sim": paper[2],
+                "rms_difference_vs_paper_actual_pct": 100.0 * abs(rms - paper[1]) / paper[1],
                 "paper_max_error_pct": paper[0],
                 "paper_rms_difference_pct": paper[3],
             }
@@ -135,6 +139,6 @@ def run_open_loop_validation() -> tuple[list[dict], dict[str, dict[str, np.ndarr
             "time_s": time_s,
             "steering_wheel_angle_rad": sw,
             "model": wheel,
-            "rig": rig_run["wheel_angle_rad"],
+            "paper": paper,
         }
     return rows, traces

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from steering.experiments import mode_setup
+from steering.experiments import MODES, mode_setup
 from steering.open_loop import MANOEUVRES
 from steering.simulate import simulate_open_loop, simulate_tracking
 
@@ -44,7 +44,9 @@ def test_validation_document_has_the_promised_fields(validation):
         "overshoot_pct",
         "dead_time_s",
     }
-    assert len(doc["tracking"]) == 3 * 8
+    assert len(doc["tracking"]) == len(MODES) * 8
+    modes = {"sils", "hils_fc", "hils_nofc", "hils_table3_fc", "hils_table3_nofc"}
+    assert {r["mode"] for r in doc["tracking"]} == modes
     for row in doc["tracking"]:
         assert tracking_keys <= set(row)
         if row["signal"] == "step":
@@ -53,11 +55,12 @@ def test_validation_document_has_the_promised_fields(validation):
             assert row["rise_time_10_90_s"] is None and row["overshoot_pct"] is None
     assert {r["maneuver"] for r in doc["open_loop"]} == {m.name for m in MANOEUVRES}
     for row in doc["open_loop"]:
-        assert {"maneuver", "peak_steering_wheel_deg", "peak_wheel_angle_deg", "rms_wheel_angle_rad"} <= set(row)
+        assert {"maneuver", "peak_steering_wheel_deg", "peak_wheel_angle_deg", "rms_wheel_angle_rad",
+                "paper_rms_actual", "paper_rms_sim", "paper_max_error_pct", "paper_rms_difference_pct"} <= set(row)
     assert {"nominal_order", "observed_order", "error_at_default_step_rad", "reference"} <= set(doc["convergence"])
     assert len(list(out.glob("tracking_*.png"))) == 8 and len(list(out.glob("open_loop_*.png"))) == 4
     assert all(p.stat().st_size > 10_000 for p in out.glob("*.png"))
-    assert "paper" in stdout and "rise 0.38 s" in stdout
+    assert "paper" in stdout and "rise 0.38 s" in stdout and "curve only" in stdout
     assert not list(out.parent.glob(".out.*")), "temporary folder left behind"
 
 
