@@ -55,7 +55,7 @@ def run(setup, c, sensors, case):
 
 def report(name, reading, sensors, sils=True, filter_s=None):
     """Print one line block for ``reading`` on the rig with ``sensors``."""
-    sils_setup, hils_setup = mode_setup("sils"), mode_setup("hils_fc")
+    sils_setup, hils_setup = mode_setup("sils"), mode_setup("hils_table3_fc")
     print(f"== {name}")
     if sils:
         c = cascade(sils_setup, TABLE3["sils"], False, **reading)

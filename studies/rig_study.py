@@ -24,7 +24,7 @@ from steering.tracking_config import load_control_preset
 DEMO = "hil_broadside_demo"
 PAPER = {"backlash": {"backlash_rad": 0.01},
          "friction": {"link_coulomb_friction_n": 1700.0, "link_static_friction_n": 1000.0}}
-#: case name -> (plant overrides, column counts, wheel counts, dead ticks, gains "scenario"/"hils", compensation)
+#: case name -> (plant overrides, column counts, wheel counts, dead ticks, gains "scenario"/"hils_table3" (the Table 3 reading), compensation)
 CASES = {
     "ideal bench": ({}, 0, 0, 0, "scenario", False),
     "backlash 0.01 rad": (PAPER["backlash"], 0, 0, 0, "scenario", False),
@@ -33,9 +33,9 @@ CASES = {
     "wheel encoder 2000": ({}, 0, 2000, 0, "scenario", False),
     "column encoder 2000": ({}, 2000, 0, 0, "scenario", False),
     **{f"dead time {d} ms": ({}, 0, 0, d, "scenario", False) for d in (1, 2, 5, 10, 20)},
-    "HILS gains": ({}, 0, 0, 0, "hils", False),
-    "HILS gains + FC": ({}, 0, 0, 0, "hils", True),
-    "paper_rig, HILS gains + FC": ("paper_rig", 2000, 720, 20, "hils", True),
+    "HILS gains": ({}, 0, 0, 0, "hils_table3", False),
+    "HILS gains + FC": ({}, 0, 0, 0, "hils_table3", True),
+    "paper_rig, HILS gains + FC": ("paper_rig", 2000, 720, 20, "hils_table3", True),
     "paper_rig, scenario gains": ("paper_rig", 2000, 720, 20, "scenario", False),
     "paper_rig, scenario gains + FC": ("paper_rig", 2000, 720, 20, "scenario", True),
     "demo_rig without FC": ("demo_rig", 2000, 2000, 1, "scenario", False),
