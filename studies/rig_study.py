@@ -24,7 +24,7 @@ from steering.tracking_config import load_control_preset
 DEMO = "hil_broadside_demo"
 PAPER = {"backlash": {"backlash_rad": 0.01},
          "friction": {"link_coulomb_friction_n": 1700.0, "link_static_friction_n": 1000.0}}
-#: case name -> (plant overrides, column counts, wheel counts, dead ticks, gains "scenario"/"hils_table3" (the Table 3 reading), compensation)
+#: case name -> (plant overrides, column counts, wheel counts, dead ticks, gains "scenario"/"hils_table3", compensation)
 CASES = {
     "ideal bench": ({}, 0, 0, 0, "scenario", False),
     "backlash 0.01 rad": (PAPER["backlash"], 0, 0, 0, "scenario", False),
