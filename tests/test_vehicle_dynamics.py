@@ -307,9 +307,10 @@ def test_derivatives_alone_equal_those_of_the_full_evaluation(tyre):
 def test_load_transfer_is_the_fixed_point_at_0p4_g():
     # Boxer-like 8x8, MF tyres, roll on, at a quasi-steady 0.4 g left turn (yaw rate a_y/u, the static
     # roll angle of a_y, the steer that makes sum F_y = m a_y). Each axle's load transfer must solve
-    # dF = dF_elastic + h_rc F_y(dF) / t; scipy's brentq solves it independently (xtol 1e-9 N). The model
-    # stops at a residual of LOAD_TRANSFER_TOL_N (10 N) and the map contracts by < 0.1, so its transfer
-    # is within 11 N of the root: bound 12 N. Two plain passes would be 140-500 N off here.
+    # dF = dF_elastic + h_rc F_y(dF) / t; scipy's brentq solves it independently (xtol 1e-9 N). The
+    # model's three evaluations (plain step, secant step) leave a residual of at most 5.4 N at 0.4 g
+    # (studies.load_transfer_cost) and the map contracts by < 0.1, so its transfer is within 6 N of the
+    # root: bound 12 N. Two plain passes would be 140-500 N off here.
     from scipy.optimize import brentq
 
     from vehicle.tyre import mf_force

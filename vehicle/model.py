@@ -16,13 +16,12 @@ Left/right loads of axle i: ``F_z,i/2 -/+ dF_i`` with
 ``dF_i = (K_phi,i*phi + C_phi,i*phi' + h_rc*F_yi)/t_i`` (positive roll = right side down, the
 right tyre gains ``dF_i``). The roll-centre term depends on ``F_yi`` which depends on the loads:
 for the Magic Formula tyre the fixed point ``dF = g(dF) = dF_elastic + h_rc F_y(dF) / t`` is solved
-per axle by iteration: the first evaluation with the elastic transfer only, the second at ``g`` of the
-first, then secant steps on ``g(dF) - dF`` until the residual ``|g(dF) - dF|`` is at most
-``LOAD_TRANSFER_TOL_N`` = 10 N (or ``LOAD_TRANSFER_MAX_PASSES`` evaluations). The map contracts by
-about 0.05-0.07 at 0.4 g (the force depends on the transfer through the load sensitivity only), so two
-plain passes would leave 3-6 % of the roll-centre term (-0.27 % yaw rate, +2.4 % understeer at
-0.42 g); the secant reaches the tolerance in 3 evaluations (residual at most 6e-4 of the term;
-``python -m studies.load_transfer_cost`` prints the residuals and the cost).
+per axle by ``LOAD_TRANSFER_PASSES`` = 3 evaluations: the first with the elastic transfer only, the
+second at ``g`` of the first, the third at the secant step on ``g(dF) - dF`` through the first two.
+The map contracts by about 0.05-0.07 at 0.4 g (the force depends on the transfer through the load
+sensitivity only), so two plain passes would leave 3-6 % of the roll-centre term (-0.27 % yaw rate,
++2.4 % understeer at 0.42 g); the secant step leaves a residual ``|g(dF) - dF|`` of at most 6e-4 of
+it (5.4 N; ``python -m studies.load_transfer_cost`` prints the residuals and the cost).
 The forces and the aligning moments are those of the last evaluation, at the loads of its transfer.
 Without the roll DOF there is no lateral load transfer. The aligning moment is
 evaluated only for steered axles (``k_i != 0``), at the final loads.
@@ -112,14 +111,12 @@ OUTPUT_NAMES = (
     f"axle{i + 1}_lateral_force_n" for i in range(MAX_AXLES)
 ) + tuple(f"axle{i + 1}_load_transfer_n" for i in range(MAX_AXLES))
 
-#: residual of the load-transfer fixed point [N] at which the iteration stops: 1e-3 of the smallest
-#: roll-centre term at 0.4 g on the 8x8 (5-9 kN), 5e-4 of a wheel's static load (20 kN); with the
-#: map's contraction below 0.1 the transfer is then within 11 N of the fixed point. At 0.4 g three
-#: evaluations reach it (residuals 0.5-5.4 N, 1e-4 to 6e-4 of the roll-centre term); a tighter
-#: tolerance costs a fourth evaluation (+35 % of the derivative) for no figure the model reports
-LOAD_TRANSFER_TOL_N = 10.0
-#: evaluations of the tyre forces at most per axle pair (the secant needs 3 at 0.4 g)
-LOAD_TRANSFER_MAX_PASSES = 8
+#: tyre-force evaluations per axle pair for the load-transfer fixed point (roll on): a plain step, then a
+#: secant step, then the forces at that transfer. A fixed count, not a stop on a tolerance: a stop that
+#: depends on the state makes the derivative a piecewise function of it (finite-difference Jacobians
+#: and RK4's order see the jumps). At 0.4 g on the 8x8 the residual is 0.5-5.4 N, 1e-4 to 6e-4 of the
+#: roll-centre term (``python -m studies.load_transfer_cost``); a fourth evaluation costs +35 %.
+LOAD_TRANSFER_PASSES = 3
 
 
 @njit
@@ -169,8 +166,8 @@ def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
     """Magic Formula forces of axles ``i`` and ``i + 1`` (when it exists), four tyres per evaluation.
 
     Reads each axle's slip angle and elastic load transfer from ``y``'s per-axle slots, writes its
-    lateral force and final load transfer there (iterated to ``LOAD_TRANSFER_TOL_N`` when ``passes``
-    > 1, see the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
+    lateral force and final load transfer there (``passes`` evaluations of the load-transfer fixed
+    point, see the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
     Inlined at numba's IR level: a call passes the arrays of ``p`` field by field (15 % of the
     evaluation, measured).
     """
@@ -206,8 +203,6 @@ def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
             break
         r_i = elastic_i + h_rc * fy_i / p.axle_track_m[i] - transfer_i
         r_j = elastic_j + h_rc * fy_j / p.axle_track_m[j] - transfer_j if pair else 0.0
-        if abs(r_i) <= LOAD_TRANSFER_TOL_N and abs(r_j) <= LOAD_TRANSFER_TOL_N:
-            break
         step_i = r_i
         step_j = r_j
         if k > 0:
@@ -275,7 +270,7 @@ def _evaluate(x, u, p, dx, y, with_outputs):
         y[OUT_AXLE_TRANSFER_0 + i] = elastic
     aligning = 0.0
     if p.tyre_model > 0.5:
-        passes = LOAD_TRANSFER_MAX_PASSES if roll_on else 1
+        passes = LOAD_TRANSFER_PASSES if roll_on else 1
         for i in range(0, n, 2):
             aligning += _mf_axle_pair(i, p, p.road_friction_scale, passes, with_outputs, y)
     else:
