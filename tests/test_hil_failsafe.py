@@ -274,6 +274,10 @@ def test_a_stop_while_a_variant_is_being_built_ends_the_run_at_once_keeping_the_
     assert calls.count("foma_ff") == 1 and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("after", ["pydantic", "numba", "hil.config"])
 def test_sigint_while_foma_loads_its_modules_is_one_line_and_exit_130(after, tmp_path):
     """SIGINT once the import of ``after`` has finished (``-X importtime`` reports each import as it ends, so
@@ -282,6 +286,9 @@ def test_sigint_while_foma_loads_its_modules_is_one_line_and_exit_130(after, tmp
         [sys.executable, "-X", "importtime", "-m", "scenarios.apps.cli", "hil", DEMO, "--bus", "virtual:x",
          "--lockstep", "--out", str(tmp_path / "o")],
         stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+        # SIGINT as a terminal delivers it: a job started in the background inherits it ignored, and Python
+        # then leaves it ignored instead of raising KeyboardInterrupt
+        preexec_fn=_default_sigint,
     )
     try:
         lines = []
