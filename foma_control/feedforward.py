@@ -273,11 +273,10 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
     last_obj = min(n_f, last_var + n_h)
     nv, no = last_var - first, last_obj - first
     # impulse response of the errors to a unit f at tick 0
-    g = np.zeros((no, N_ERRORS))
-    _closed_loop_errors(phi, gam_w, out_e, np.zeros((no - 1, N_ERRORS)), np.ascontiguousarray(gam_f[:, 0]), g[1:])
+    closed = (phi, np.ascontiguousarray(gam_f[:, 0]), out_e)
+    g = error_impulse_response(closed, no)
 
-    scales = {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
-              E_LATERAL: params.lateral_scale_m}
+    scales = _error_scales(params)
     # the misfire: the values played before the plan is withdrawn at the announced tick
     arm = int(np.ceil(shot_times_s.min() / period - 1e-9))
     n_prefix = int(np.clip(arm - first, 0, nv))
@@ -294,62 +293,56 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
                 "heading_rad": float(np.abs(e[:, E_HEADING]).max()),
                 "lateral_m": float(np.abs(e[:, E_LATERAL]).max())}
 
-    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with),
-                           (phi, np.ascontiguousarray(gam_f[:, 0]), out_e), n_h)
+    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with), closed, n_h)
 
 
-def error_impulse_response(plan: FeedforwardPlan, n: int) -> np.ndarray:
-    """Errors (rows: FOMA ticks 0..n-1) of the plan's closed loop to a unit correction at tick 0."""
-    phi, gam_f, out_e = plan.closed_loop
+def _error_scales(params: FeedforwardParams) -> dict[int, float]:
+    """The plan's weighted errors and their scales (yaw rate, heading, lateral offset)."""
+    return {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
+            E_LATERAL: params.lateral_scale_m}
+
+
+def error_impulse_response(closed_loop: tuple[np.ndarray, np.ndarray, np.ndarray], n: int) -> np.ndarray:
+    """Errors (rows: FOMA ticks 0..n-1) of the closed loop (phi, gam_f, out_e) to a unit correction at tick 0."""
+    phi, gam_f, out_e = closed_loop
     g = np.zeros((n, N_ERRORS))
     _closed_loop_errors(phi, np.zeros((phi.shape[0], N_ERRORS)), out_e, np.zeros((n - 1, N_ERRORS)), gam_f, g[1:])
     return g
 
 
-def withdrawal_profile(plan: FeedforwardPlan, arm_tick: int, withdraw_tick: int, *, params: FeedforwardParams,
+def withdrawal_profile(plan: FeedforwardPlan, arm_tick: int, *, params: FeedforwardParams,
                        angle_limit_rad: float) -> np.ndarray:
     """The correction (rad, one value per FOMA tick) when the announced shot does not come.
 
-    Played until the withdrawal: the plan up to ``arm_tick`` (the announced shot's tick), then its
-    last value held until ``withdraw_tick`` (equal to ``arm_tick``: no hold). From there a new
-    profile over the plan's horizon undoes what that prefix did to the (shot-free) vehicle: the same
-    least squares as the plan (scaled yaw-rate, heading and lateral errors over two horizons, effort
-    and effort steps, the first step counted from the held value), bounded by the angle limit.
+    Played until the withdrawal: the plan up to ``arm_tick`` (the announced shot's tick). From there a
+    new profile over the plan's horizon undoes what that prefix did to the (shot-free) vehicle: the
+    plan's least squares (:func:`_stacked_system`: scaled yaw-rate, heading and lateral errors over two
+    horizons, effort and effort steps, the first step counted from the last played value), bounded by
+    the angle limit.
     """
     f = plan.profile_rad
     n_f = f.size
     first = plan.first_tick
-    arm = max(arm_tick, first + 1)
-    start = min(withdraw_tick, n_f)
-    prefix = np.zeros(n_f)
-    prefix[first:arm] = f[first:arm]
-    prefix[arm:start] = f[arm - 1]
+    start = min(max(arm_tick, first), n_f)
+    out = np.zeros(n_f)
+    out[first:start] = f[first:start]
     n_c = min(plan.horizon_ticks, n_f - start)
-    out = prefix.copy()
     if n_c <= 0:
         return out
     n_obj = min(2 * plan.horizon_ticks, n_f - start)
-    g = error_impulse_response(plan, start + n_obj - first + 1)
-    played = prefix[first:start]
-    scales = {E_YAW_RATE: params.yaw_rate_scale_rad_s, E_HEADING: params.heading_scale_rad,
-              E_LATERAL: params.lateral_scale_m}
-    blocks, rhs = [], []
-    for idx, scale in scales.items():
-        col = g[:, idx]
-        # errors at ticks start..start+n_obj-1 from the played prefix (a convolution) and the continuation
-        e_prefix = np.convolve(col, played)[start - first:start - first + n_obj]
-        blocks.append(toeplitz(col[:n_obj], np.zeros(n_c)) / scale)
-        rhs.append(-e_prefix / scale)
-    blocks.append(np.eye(n_c) / params.correction_scale_rad)
-    rhs.append(np.zeros(n_c))
-    blocks.append((np.eye(n_c) - np.eye(n_c, k=-1)) / params.correction_step_scale_rad)
-    step_rhs = np.zeros(n_c)
-    step_rhs[0] = prefix[start - 1] / params.correction_step_scale_rad
-    rhs.append(step_rhs)
-    mat, vec = np.vstack(blocks), np.concatenate(rhs)
+    g = error_impulse_response(plan.closed_loop, start + n_obj - first + 1)
+    played = out[first:start]
+    scales = _error_scales(params)
+    # errors at ticks start..start+n_obj-1 from the played prefix (a convolution of the impulse response)
+    e_prefix = np.zeros((n_obj, N_ERRORS))
+    if played.size:
+        for idx in scales:
+            e_prefix[:, idx] = np.convolve(g[:, idx], played)[start - first:start - first + n_obj]
+    mat, vec = _stacked_system(g[:n_obj], e_prefix, scales, n_c, params, 0)
+    if played.size:  # the first step counted from the last played value
+        vec[-n_c] = played[-1] / params.correction_step_scale_rad
     x = np.linalg.lstsq(mat, vec, rcond=None)[0]
     if np.abs(x).max() > angle_limit_rad:
         x = lsq_linear(mat, vec, bounds=(-angle_limit_rad, angle_limit_rad), method="bvls", tol=1e-12).x
     out[start:start + n_c] = x
-    out[start + n_c:] = 0.0
     return out

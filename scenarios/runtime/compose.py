@@ -239,7 +239,7 @@ def _fire_control(res: Resolved, plan, n_f: int) -> FireControl:
     if fired == arm:
         withdrawal = np.zeros(n_f)
     else:
-        withdrawal = withdrawal_profile(replace(plan, profile_rad=ff), arm, arm,
+        withdrawal = withdrawal_profile(replace(plan, profile_rad=ff), arm,
                                         params=res.foma.feedforward, angle_limit_rad=res.foma.limits.angle_rad)
     return FireControl(ff, withdrawal, arm, fired, confirm)
 
