@@ -44,7 +44,8 @@ class FeedforwardPlan:
     """The profile (rad, one value per FOMA tick over the whole run) and predicted peak errors.
 
     ``closed_loop``: (phi, gam_f, out_e) of the design model closed with the feedback at the FOMA
-    period, from which :func:`withdrawal_profile` re-plans; ``horizon_ticks``: the plan's horizon.
+    period, from which :func:`withdrawal_profile` re-plans; ``horizon_ticks``: the plan's horizon;
+    ``arm_tick``: the FOMA tick of the first announced round (:func:`tick_at_or_after`).
     """
 
     profile_rad: np.ndarray
@@ -54,6 +55,12 @@ class FeedforwardPlan:
     predicted_peak_with: dict[str, float]
     closed_loop: tuple[np.ndarray, np.ndarray, np.ndarray]
     horizon_ticks: int
+    arm_tick: int
+
+
+def tick_at_or_after(time_s: float, period_s: float) -> int:
+    """The first FOMA tick at or after ``time_s`` (1e-9 of a period of slack for round-off)."""
+    return int(np.ceil(time_s / period_s - 1e-9))
 
 
 def _closed_loop(a, b, ce, ctrl):
@@ -278,7 +285,7 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
 
     scales = _error_scales(params)
     # the misfire: the values played before the plan is withdrawn at the announced tick
-    arm = int(np.ceil(shot_times_s.min() / period - 1e-9))
+    arm = tick_at_or_after(float(shot_times_s.min()), period)
     n_prefix = int(np.clip(arm - first, 0, nv))
     x = _solve_normal_equations(g, e0[first:last_obj], scales, nv, params, n_prefix)
     if np.abs(x).max() > angle_limit_rad:  # the bound is active: bounded least squares on the full matrix
@@ -293,7 +300,7 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
                 "heading_rad": float(np.abs(e[:, E_HEADING]).max()),
                 "lateral_m": float(np.abs(e[:, E_LATERAL]).max())}
 
-    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with), closed, n_h)
+    return FeedforwardPlan(f, first, last_var, peaks(e0[first:last_obj]), peaks(e_with), closed, n_h, arm)
 
 
 def _error_scales(params: FeedforwardParams) -> dict[int, float]:

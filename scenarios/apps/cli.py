@@ -43,12 +43,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {text} (usage: {self.prog} --help)\n")
 
 
+def _number(text: str, unit: str) -> float:
+    """``text`` as a float, or argparse's type error naming ``unit``."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+
+
 def _seconds(text: str) -> float:
     """A finite duration in (0, :data:`MAX_DURATION_S`] seconds (argparse type)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    value = _number(text, "seconds")
     if not (math.isfinite(value) and 0.0 < value <= MAX_DURATION_S):
         raise argparse.ArgumentTypeError(f"expected seconds in (0, {MAX_DURATION_S:g}], got {text}")
     return value
@@ -56,10 +61,7 @@ def _seconds(text: str) -> float:
 
 def _milliseconds(text: str) -> float:
     """A finite, non-negative time in milliseconds (argparse type; the range is checked by the command)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of milliseconds, got {text!r}") from None
+    value = _number(text, "milliseconds")
     if not math.isfinite(value) or value < 0.0:
         raise argparse.ArgumentTypeError(f"expected a finite, non-negative number of milliseconds, got {text}")
     return value

@@ -25,7 +25,7 @@ from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
 from foma_control import design as D
 from foma_control.actuator_model import identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
-from foma_control.feedforward import _closed_loop, plan_feedforward, withdrawal_profile
+from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
 from foma_control.runtime import ControllerNumeric, ReferenceNumeric
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
@@ -224,17 +224,14 @@ class FireControl(NamedTuple):
     confirm_ticks: int           # FOMA ticks the plan waits for the fired signal
 
 
-def _foma_tick_at_or_after(res: Resolved, time_s: float) -> int:
-    return int(math.ceil(time_s / res.foma.period_s - 1e-9))
-
-
 def _fire_control(res: Resolved, plan, n_f: int) -> FireControl:
     """Arm at the announced first round, confirm by its fired signal, withdraw without one (first event)."""
     ff = np.zeros(n_f)
     ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
-    arm = _foma_tick_at_or_after(res, float(res.shot_times_s[0]))
+    arm = plan.arm_tick
     first = res.scenario.firing.events[0]
-    fired = -1 if first.misfire else _foma_tick_at_or_after(res, float(res.shot_times_s[0]) + first.fire_offset_s)
+    fired = -1 if first.misfire else tick_at_or_after(float(res.shot_times_s[0]) + first.fire_offset_s,
+                                                       res.foma.period_s)
     confirm = int(round(res.foma.feedforward.confirm_window_s / res.foma.period_s))
     if fired == arm:
         withdrawal = np.zeros(n_f)
