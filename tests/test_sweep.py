@@ -95,7 +95,7 @@ def test_set_path_lists_and_new_sections():
     set_path(data, "firing.events.0.time_s", 1.0, "w")
     set_path(data, "controllers.overrides.pid.heading_gain", 2.0, "w")
     assert data["firing"]["events"][0]["time_s"] == 1.0
-    assert data["controllers"]["overrides"]["pid"]["heading_gain"] == 2.0
+    assert data["controllers"]["overrides"] == {"pid.heading_gain": 2.0}  # one dotted key below overrides
     with pytest.raises(ParameterError, match="index 3 out of range"):
         set_path(data, "firing.events.3.time_s", 1.0, "w")
     with pytest.raises(ParameterError, match="is a value"):
@@ -222,7 +222,12 @@ def test_cli_sweep_writes_table_and_polar_figure(tmp_path, capsys):
     assert heading[az == 90].min() > 10 * heading[az == 0].max()
     assert (out / "figures" / "heading_dev_polar.png").stat().st_size > 1000
     assert (out / "figures" / "metrics_over_speed_km_h.png").is_file()
-    assert "8 run(s) computed" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "8 run(s) computed" in printed
+    # reductions over the broadside runs only: the shots along the hull axis are no baseline for a ratio
+    reductions = json.loads((out / "reductions.json").read_text())["metrics"]["peak_heading_dev_rad"]
+    assert reductions["runs_with_effect"] == 4 and "reduction against driver_only over 8 run(s)" in printed
+    assert (out / "figures" / "reductions.png").is_file()
 
 
 def test_bundled_example_expands():

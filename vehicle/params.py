@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from scenarios.core.parameters import (
     FrozenParams,
@@ -62,6 +62,9 @@ TYRE_RANGES: dict[str, Range] = {
                             "0.5-1 m for the 0.5 m heavy tyre"),
     "nominal_load_scale": (0.2, 5.0, "PAC2002 LFZO scales the fit's 21.7 kN nominal load (DESIGN.md section 4) "
                            "to wheel loads of about 4-110 kN"),
+    "cornering_stiffness_scale": (0.5, 2.0, "PAC2002 LKY: tyre-to-tyre, wear and pressure spread of a heavy "
+                                  "tyre's cornering stiffness is some tens of percent, a factor two is a "
+                                  "different tyre"),
 }
 ROLL_RANGES: dict[str, Range] = {
     "sprung_roll_inertia_kgm2": (100.0, 1.0e6, "the presets' 7.4e3-3.4e4 kg m^2 for 11-33 t sprung masses, "
@@ -160,6 +163,9 @@ class TyreParams(FrozenParams):
     road_friction_scale: float = Field(gt=0, le=2.0, description="PAC2002 LMUY (1 = dry road of the fit)")
     relaxation_length_m: float = Field(gt=0)
     relaxation_enabled: bool
+    cornering_stiffness_scale: float = Field(
+        default=1.0, gt=0, description="PAC2002 LKY: the Magic Formula's cornering stiffness K_y is scaled by it"
+    )
 
     @model_validator(mode="after")
     def _plausible(self) -> TyreParams:
@@ -178,6 +184,7 @@ class TyreParams(FrozenParams):
         c = self.coefficients
         values = {name: getattr(c, name) for name in _tyre.MF_COEFF_NAMES if name != "lfzo"}
         values["lfzo"] = self.nominal_load_scale
+        values["pky1"] = c.pky1 * self.cornering_stiffness_scale  # K_y is proportional to PKY1: LKY
         return np.array([float(values[name]) for name in _tyre.MF_COEFF_NAMES], dtype=np.float64)
 
 
@@ -292,7 +299,8 @@ class VehicleParams(FrozenParams):
                     raise ValueError(
                         f"axles.{i}.cornering_stiffness_n_per_rad: {lin:.5g} differs from the Magic "
                         f"Formula slope {mf_c:.5g} at the static load {load:.5g} N by more than "
-                        f"{STIFFNESS_CONSISTENCY_RTOL:.0%}"
+                        f"{STIFFNESS_CONSISTENCY_RTOL:.0%} (scale the tyre by tyre.cornering_stiffness_scale "
+                        "instead; a mass or axle override re-derives the stiffness)"
                     )
         return self
 
@@ -308,9 +316,14 @@ def static_axle_loads(params: VehicleParams) -> np.ndarray:
     assumption of equal vertical axle stiffness and a rigid hull, which makes the load linear in
     x: ``F_i = a + b*x_i`` with ``sum F_i = m*g`` and ``sum F_i*x_i = 0``.
     """
-    x = np.array([a.x_m for a in params.axles], dtype=np.float64)
+    return axle_loads_n(params.mass_kg, np.array([a.x_m for a in params.axles], dtype=np.float64))
+
+
+def axle_loads_n(mass_kg: float, axle_x_m: np.ndarray) -> np.ndarray:
+    """:func:`static_axle_loads` of a vehicle of ``mass_kg`` with axles at ``axle_x_m`` (from the CG, m)."""
+    x = np.asarray(axle_x_m, dtype=np.float64)
     n = x.size
-    weight = params.mass_kg * GRAVITY_M_S2
+    weight = mass_kg * GRAVITY_M_S2
     a, b = np.linalg.solve(np.array([[n, x.sum()], [x.sum(), (x * x).sum()]]), np.array([weight, 0.0]))
     return a + b * x
 
@@ -422,7 +435,11 @@ def with_options(params: VehicleParams, **changes: Any) -> VehicleParams:
     Example: ``with_options(p, **{"tyre.model": "linear", "roll.enabled": True})``.
     Unknown fields and bad values raise :class:`ParameterError` naming the field.
     """
-    data = params.model_dump()
+    return validate_model(VehicleParams, _with_dotted(params.model_dump(), changes), params.name)
+
+
+def _with_dotted(data: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """``data`` (a model dump, changed in place) with the dotted fields of ``changes`` set; unknown ones raise."""
     for dotted, value in changes.items():
         target = data
         parts = dotted.split(".")
@@ -433,4 +450,54 @@ def with_options(params: VehicleParams, **changes: Any) -> VehicleParams:
         if not isinstance(target, dict) or parts[-1] not in target:
             raise ParameterError(f"{dotted}: unknown field")
         target[parts[-1]] = value
-    return validate_model(VehicleParams, data, params.name)
+    return data
+
+
+#: override keys after which the linear axle stiffnesses no longer match the Magic Formula tyre
+_STIFFNESS_INPUTS = ("mass_kg", "tyre.nominal_load_scale", "tyre.cornering_stiffness_scale")
+
+
+def _changes_stiffness_inputs(key: str) -> bool:
+    return key in _STIFFNESS_INPUTS or key.startswith("tyre.coefficients.") or (
+        key.startswith("axles.") and key.endswith(".x_m"))
+
+
+def consistent_overrides(params: VehicleParams, overrides: dict[str, Any]) -> dict[str, Any]:
+    """``overrides`` (dotted field: value) plus the values that follow from them, so the result is one vehicle.
+
+    - ``mass_kg`` scales the sprung mass and its roll inertia by the same factor (the unsprung mass is
+      a fixed share of the vehicle), unless the override names them;
+    - with the Magic Formula tyre, a new mass, axle position or tyre (coefficients, ``nominal_load_scale``,
+      ``cornering_stiffness_scale``; an override does not re-read ``tyre.coefficient_set``) sets each
+      axle's linear cornering stiffness to the tyre's slope at the new static load
+      (:func:`vehicle.tyre.axle_slopes`), unless the override names that axle's stiffness, so the linear
+      model the controllers are designed on describes the plant near straight running.
+    Keys are not checked here (:func:`with_options` and the scenario's override path name unknown ones).
+    """
+    out = dict(overrides)
+    mass = out.get("mass_kg", params.mass_kg)
+    low, high, _ = VEHICLE_RANGES["mass_kg"]
+    if not (isinstance(mass, (int, float)) and low <= mass <= high):
+        return out  # the implausible mass is what the overrides' validation reports
+    if "mass_kg" in out:
+        ratio = float(mass) / params.mass_kg
+        out.setdefault("roll.sprung_mass_kg", params.roll.sprung_mass_kg * ratio)
+        out.setdefault("roll.sprung_roll_inertia_kgm2", params.roll.sprung_roll_inertia_kgm2 * ratio)
+    if params.tyre.model != "magic_formula" and out.get("tyre.model", params.tyre.model) != "magic_formula":
+        return out
+    if not any(_changes_stiffness_inputs(k) for k in overrides):
+        return out
+    tyre_changes = {k[len("tyre."):]: v for k, v in out.items() if k.startswith("tyre.")}
+    try:
+        tyre = TyreParams.model_validate(_with_dotted(params.tyre.model_dump(), tyre_changes))
+        x = np.array([float(out.get(f"axles.{i}.x_m", a.x_m)) for i, a in enumerate(params.axles)])
+        loads = axle_loads_n(float(mass), x)
+    except (ParameterError, ValidationError, TypeError, ValueError):
+        return out  # the bad value is reported when the overrides are applied
+    c = _tyre.symmetrised(tyre.coefficient_array())
+    for i, load in enumerate(loads):
+        if load > 0.0:
+            out.setdefault(f"axles.{i}.cornering_stiffness_n_per_rad",
+                           _tyre.axle_slopes(float(load), c, tyre.road_friction_scale)[0])
+    return out
+

@@ -30,6 +30,9 @@ rows are written in chunks; each chunk rewrites the table to a temporary file th
 over ``results.parquet``, so the file is always a complete, consistent table of finished runs, also
 after an interruption (Ctrl-C, a killed process: at most the rows of the last unfinished chunk are
 lost). Running the same sweep into the same folder again skips every run whose id is in the table.
+With ``driver_only`` among the variants, ``DIR/reductions.json`` and ``figures/reductions.png`` give every
+other variant's worst-case and median reduction of the headline metrics over the runs
+(:mod:`scenarios.outputs.reductions`), which ``foma sweep`` also prints.
 
 Executors: ``local`` (:class:`concurrent.futures.ProcessPoolExecutor`, ``spawn`` start method,
 one BLAS thread per worker; each worker loads the compiled loop once in its initializer and keeps
@@ -60,6 +63,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from scenarios.apps.progress import Steps
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
+from scenarios.outputs.reductions import format_reduction_table, reduction_figure, reduction_table
 from scenarios.outputs.runfolder import is_foma_output, write_marker
 from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.runtime.schema import field_vocabulary
@@ -67,6 +71,7 @@ from scenarios.runtime.schema import field_vocabulary
 SWEEP_SCHEMA_VERSION = 1
 SWEEP_LIBRARY_DIR = Path(__file__).resolve().parents[1] / "library" / "sweeps"
 RESULTS_FILE = "results.parquet"
+REDUCTIONS_FILE = "reductions.json"
 #: where runs execute (``--executor``)
 EXECUTORS = ("local", "dask")
 #: project data files hashed into every run id (presets and tables a scenario can name)
@@ -270,11 +275,18 @@ def format_sweep_error(err: ValidationError) -> str:
 # ------------------------------------------------------------------------- dotted paths
 
 def set_path(data: dict, path: str, value: Any, where: str) -> None:
-    """Set ``data[a][b]...= value`` for ``path = "a.b..."`` (integer segments index lists)."""
+    """Set ``data[a][b]...= value`` for ``path = "a.b..."`` (integer segments index lists). Below an
+    ``overrides`` mapping the rest of the path is one dotted key: ``vehicle.overrides.tyre.cornering_stiffness_scale``
+    sets the key ``tyre.cornering_stiffness_scale`` of ``vehicle.overrides``."""
     parts = path.split(".")
     node: Any = data
     for i, key in enumerate(parts):
         last = i == len(parts) - 1
+        if isinstance(node, dict) and key.endswith("overrides") and not last:
+            if not isinstance(node.get(key), dict):
+                node[key] = {}
+            node[key][".".join(parts[i + 1:])] = value
+            return
         here = ".".join(parts[: i + 1])
         if isinstance(node, list):
             if not key.isdigit():
@@ -955,7 +967,26 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
             fig.savefig(tmp / name, dpi=110)
             plt.close(fig)
             names.append(name)
+        fig = reduction_figure(plt, ok, variants)
+        if fig is not None:
+            fig.savefig(tmp / "reductions.png", dpi=110)
+            plt.close(fig)
+            names.append("reductions.png")
     return [fig_dir / n for n in names]
+
+
+def write_reductions(plan: Plan, out_dir: Path) -> list[str]:
+    """``out_dir/reductions.json`` (:func:`scenarios.outputs.reductions.reduction_table` of the finished runs)
+    and its console lines."""
+    from scenarios.outputs.runfolder import atomic_output
+
+    rows = read_rows(out_dir / RESULTS_FILE)
+    table = reduction_table(rows, list(plan.variants))
+    if not table["metrics"]:
+        return []
+    with atomic_output(out_dir / REDUCTIONS_FILE) as tmp:
+        tmp.write_text(json.dumps(table, indent=2) + "\n")
+    return format_reduction_table(table)
 
 
 # ------------------------------------------------------------------------------ command
@@ -1038,6 +1069,8 @@ def cmd_sweep(sweep_file: str, out: str | None, workers: int | None, executor: s
                         on_start=lambda: print(line, file=sys.stderr))
     print(f"{outcome.computed} run(s) computed, {outcome.skipped} already in the table, {outcome.failed} failed; "
           f"{outcome.wall_time_s:.1f} s ({outcome.runs_per_s:.2f} runs/s)")
+    for line in write_reductions(plan, outcome.out_dir):
+        print(line)
     print(f"wrote {outcome.out_dir / RESULTS_FILE}" + (f" and {len(outcome.figures)} figure(s) in "
                                                         f"{outcome.out_dir / 'figures'}" if outcome.figures else ""))
     if outcome.failed:

@@ -72,9 +72,11 @@ def loads_on_grid(times, headings, recoil, turret):
     return out
 
 
-def aligning_stiffness(res: Resolved) -> float:
-    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running, as configured."""
-    return aligning_stiffness_of(res.vehicle, res.speed_m_s, res.scenario.actuator.aligning_moment)
+def aligning_stiffness(res: Resolved, design: bool = False) -> float:
+    """Aligning stiffness (N m/rad, > 0) the actuator sees at straight running, as configured: of the plant
+    vehicle, or with ``design`` of the vehicle the controllers are designed on."""
+    veh = res.design_vehicle if design else res.vehicle
+    return aligning_stiffness_of(veh, res.speed_m_s, res.scenario.actuator.aligning_moment)
 
 
 def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float, dict[str, Any]]:
@@ -90,7 +92,7 @@ def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float
         ident = identify_time_constant(
             plant,
             cascade,
-            aligning_stiffness(res),
+            aligning_stiffness(res, design=True),
             am.identification_step_rad,
             am.identification_window_s,
             res.scenario.actuator.substeps,
@@ -153,7 +155,7 @@ def recoil_inputs(res: Resolved, path, model: control.StateSpace, times: np.ndar
     computer expects (a stabilised turret's azimuth follows it)."""
     heading = _predicted_heading(res, path, model, times)
     grid = loads_on_grid(times, np.ascontiguousarray(heading), res.planned_recoil, res.turret)
-    cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if res.vehicle.roll.enabled else [])
+    cols = [grid[:, 0], grid[:, 1]] + ([grid[:, 2]] if res.design_vehicle.roll.enabled else [])
     return np.column_stack(cols)
 
 
@@ -204,7 +206,7 @@ def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, An
         info["pid"] = foma.pid.model_dump()
         return D.pid_controller(foma.pid, period)
     if variant.feedback == "lqr":
-        lq = D.lqr_design(res.vehicle, res.speed_m_s, tau, foma.lqr, period)
+        lq = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
         info["lqr"] = {
             "gain": lq.gain.tolist(),
             "design_states": list(lq.design_states),
@@ -362,8 +364,9 @@ def build_closed_loop(
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
     dn, path = _driver(res)
-    # reference model: nominal vehicle (with the features the vehicle has) + actuator model
-    full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
+    # reference model: the design vehicle's nominal model (with the features it has) + actuator model
+    dv = res.design_vehicle
+    full = D.nominal_model(dv, res.speed_m_s, tau, relaxation=dv.tyre.relaxation_enabled, roll=dv.roll.enabled)
     rn = _reference_model(res, full, tau)
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,

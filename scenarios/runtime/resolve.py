@@ -156,6 +156,7 @@ class Resolved:
     scenario: Scenario
     source_path: Path
     vehicle: vehicle.VehicleParams
+    design_vehicle: vehicle.VehicleParams    # what the controllers' design models describe (default: vehicle)
     sources: dict[str, dict[str, str]]
     speed_m_s: float
     friction_ticks: np.ndarray
@@ -211,6 +212,8 @@ class Resolved:
             ],
             "manoeuvre": self.manoeuvre_si,
             "vehicle": self.vehicle.model_dump(mode="json"),
+            "design_vehicle": ("the plant vehicle" if self.design_vehicle is self.vehicle
+                               else self.design_vehicle.model_dump(mode="json")),
             "gun": self.gun.model_dump(mode="json"),
             "recoil": {
                 "model": sc.firing.recoil_model,
@@ -241,6 +244,14 @@ class Resolved:
             "variants": [vars(v) for v in self.variants],
             "sources": self.sources,
         }
+
+
+def _vehicle(base, overrides, context: str):
+    """``base`` with the scenario's overrides and the values that follow from them
+    (:func:`vehicle.params.consistent_overrides`)."""
+    if not overrides:
+        return base
+    return with_overrides(base, vehicle.consistent_overrides(base, dict(overrides)), context)
 
 
 def _turret(sc: Scenario) -> tuple[firing.TurretNumeric, dict[str, Any]]:
@@ -376,10 +387,16 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
     check_run_memory(n_ticks, len(sc.variants))
     with _section("vehicle.preset"):
         base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
-    veh = with_overrides(base, dict(sc.vehicle.overrides), "vehicle.overrides") if sc.vehicle.overrides else base
+    veh = _vehicle(base, sc.vehicle.overrides, "vehicle.overrides")
     if sc.road.friction_scale is not None:
         veh = with_overrides(veh, {"tyre.road_friction_scale": sc.road.friction_scale}, "road.friction_scale")
     f_ticks, f_vals = _road(sc, veh, n_ticks)
+    design_veh, design_sources = veh, None
+    if sc.controllers.design_vehicle is not None:
+        with _section("controllers.design_vehicle.preset"):
+            design_base, design_sources = vehicle.load_preset_with_sources(sc.controllers.design_vehicle.preset)
+        design_veh = _vehicle(design_base, sc.controllers.design_vehicle.overrides,
+                              "controllers.design_vehicle.overrides")
     with _section("firing.gun"):
         gun, gsources = firing.load_gun_with_sources(sc.firing.gun)
     shot_times = _shot_times(sc, gun, n_ticks)
@@ -432,9 +449,10 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
         "position_m": sc.sensors.position_noise_m,
     }
     sources = {"vehicle": vsources, "gun": gsources, "plant": psources, "cascade": csources, "driver": dsources,
-               "foma": fsources}
+               "foma": fsources, **({"design_vehicle": design_sources} if design_sources else {})}
     return Resolved(
-        scenario=sc, source_path=source_path, vehicle=veh, sources=sources, speed_m_s=km_h(sc.speed_km_h),
+        scenario=sc, source_path=source_path, vehicle=veh, design_vehicle=design_veh, sources=sources,
+        speed_m_s=km_h(sc.speed_km_h),
         friction_ticks=np.array(f_ticks, dtype=np.int64), friction_scales=np.array(f_vals, dtype=np.float64),
         gun=gun, recoil=recoil, planned_recoil=planned_recoil, shot_times_s=shot_times, fired_times_s=fired_times,
         turret=turret, turret_si=turret_si, manoeuvre_si=man,

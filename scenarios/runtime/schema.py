@@ -249,6 +249,16 @@ class PresetSection(Strict):
     )
 
 
+class ControllersSection(PresetSection):
+    """The FOMA controllers' preset, and the vehicle they are designed on."""
+
+    design_vehicle: VehicleSection | None = Field(
+        default=None,
+        description="the vehicle the controllers' design models (LQR, feedforward plan, intended motion, "
+        "actuator load) describe; default: the plant vehicle as the scenario gives it",
+    )
+
+
 class SensorSection(Strict):
     """White measurement noise (standard deviations) on what the driver and the FOMA read."""
 
@@ -291,7 +301,8 @@ class Scenario(Strict):
     firing: FiringSection = Field(description="gun, recoil model and shots")
     actuator: ActuatorSection = Field(description="the FOMA actuator")
     driver: PresetSection = Field(default_factory=PresetSection, description="driver model preset")
-    controllers: PresetSection = Field(default_factory=PresetSection, description="FOMA controllers preset")
+    controllers: ControllersSection = Field(default_factory=ControllersSection,
+                                            description="FOMA controllers preset and design vehicle")
     sensors: SensorSection = Field(default_factory=SensorSection, description="measurement noise")
     metrics: MetricsSection = Field(default_factory=MetricsSection, description="metric settings")
     variants: list[str | VariantSpec] = Field(
