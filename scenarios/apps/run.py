@@ -6,6 +6,7 @@ Also the ``foma run | list | check | show`` sub-commands (wired in :mod:`scenari
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import sys
 import time
@@ -18,17 +19,20 @@ import yaml
 
 from scenarios.apps.progress import Steps
 from scenarios.outputs.files import check_output_location, write_outputs
+from scenarios.runtime.columns import ALL_COLUMNS, COL
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import compute_metrics
 from scenarios.runtime.resolve import Resolved, check_run_memory, load_resolved, naming_file
 from scenarios.runtime.schema import list_library
-
-#: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one
-ACCEPT_HEADING_REDUCTION = 0.70
-ACCEPT_LATERAL_END_REDUCTION = 0.80
-ACCEPT_FF_YAW_RATE_REDUCTION = 0.30
-ACCEPT_REAL_VS_IDEAL = 0.70
+from scenarios.runtime.verdict import acceptance as acceptance_of_metrics
+from scenarios.runtime.verdict import (
+    capability_line,
+    correction_checks,
+    format_acceptance,
+    rail_check,
+    reduction,
+)
 
 
 @dataclass
@@ -85,47 +89,24 @@ def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
 
 
 def limit_checks(run: RunResult) -> dict[str, Any]:
-    """Every correction within the configured angle and rate limits (with round-off slack 1e-9 rel)."""
-    lim = run.resolved.foma.limits
-    ok = {}
+    """Corrections within the limits and at them (:func:`scenarios.runtime.verdict.correction_checks`), and the
+    steering motor's voltage against its supply rail (``motor_rail``: variants with a motor)."""
+    res = run.resolved
+    lim = res.foma.limits
+    out = correction_checks({v.name: v.metrics for v in run.variants}, lim.angle_rad, lim.rate_rad_s)
+    supply = getattr(res.plant, "supply_voltage_v", None)
+    rail = {}
     for v in run.variants:
-        ok[v.name] = (v.metrics["peak_correction_rad"] <= lim.angle_rad * (1 + 1e-9)
-                      and v.metrics["peak_correction_rate_rad_s"] <= lim.rate_rad_s * (1 + 1e-9))
-    return {"corrections_within_limits": ok}
-
-
-def reduction(base: float, value: float) -> float:
-    return 1.0 - value / base if base > 0 else float("nan")
+        found = None if supply is None else rail_check(v.traces[:, COL["motor_voltage_v"]], supply)
+        if found is not None:
+            rail[v.name] = found
+    out["motor_rail"] = rail
+    return out
 
 
 def acceptance(run: RunResult) -> dict[str, Any]:
-    """The flagship's acceptance figures (for scenarios that have the default variants)."""
-    v = run.by_name()
-    need = {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"}
-    if not need <= set(v):
-        return {}
-    base = v["driver_only"].metrics
-    real = ["foma_pid", "foma_lqr", "foma_ff"]
-    every = [*real, "ideal_actuator"]
-    head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in every}
-    lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in every}
-    best = max(real, key=lambda n: head[n])
-    ff_yaw = reduction(base["peak_yaw_rate_dev_rad_s"], v["foma_ff"].metrics["peak_yaw_rate_dev_rad_s"])
-    ratio = {n: head[n] / head["ideal_actuator"] for n in real}
-    return {
-        "best_real_variant": best,
-        "heading_dev_reduction": head,
-        "lateral_dev_at_end_reduction": lat,
-        "foma_ff_yaw_rate_dev_reduction": ff_yaw,
-        "heading_reduction_vs_ideal": ratio,
-        "pass": {
-            "best_heading_reduction_ge_70pct": head[best] >= ACCEPT_HEADING_REDUCTION,
-            "best_lateral_end_reduction_ge_80pct": lat[best] >= ACCEPT_LATERAL_END_REDUCTION,
-            "foma_ff_yaw_rate_reduction_ge_30pct": ff_yaw >= ACCEPT_FF_YAW_RATE_REDUCTION,
-            "real_variants_ge_70pct_of_ideal": {n: r >= ACCEPT_REAL_VS_IDEAL for n, r in ratio.items()},
-            "corrections_within_limits": all(run.checks["corrections_within_limits"].values()),
-        },
-    }
+    """The flagship's acceptance figures (:func:`scenarios.runtime.verdict.acceptance`) of a run."""
+    return acceptance_of_metrics({v.name: v.metrics for v in run.variants}, run.checks["corrections_within_limits"])
 
 
 def summary_dict(run: RunResult) -> dict[str, Any]:
@@ -183,36 +164,6 @@ def format_table(run: RunResult) -> str:
     return "\n".join(lines)
 
 
-def format_acceptance(acc: dict[str, Any]) -> str:
-    if not acc:
-        return ""
-    p = acc["pass"]
-    best = acc["best_real_variant"]
-    lines = [
-        "acceptance:",
-        f"  best real-actuator variant {best}: peak heading dev -{100 * acc['heading_dev_reduction'][best]:.1f} % "
-        f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), lateral dev at end "
-        f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % "
-        f"(>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",
-        f"  foma_ff peak yaw-rate dev -{100 * acc['foma_ff_yaw_rate_dev_reduction']:.1f} % "
-        f"(>= 30 %: {'yes' if p['foma_ff_yaw_rate_reduction_ge_30pct'] else 'NO'})",
-        "  heading-dev reduction relative to ideal_actuator: " + ", ".join(
-            f"{n} {100 * r:.0f} %{'' if p['real_variants_ge_70pct_of_ideal'][n] else ' (<70 %)'}"
-            for n, r in acc["heading_reduction_vs_ideal"].items()),
-        f"  all corrections within the limits: {'yes' if p['corrections_within_limits'] else 'NO'}",
-    ]
-    return "\n".join(lines)
-
-
-def format_capability_line(cap: dict[str, Any]) -> str:
-    """One line of the SIL actuator's loaded capability (:func:`scenarios.runtime.capability.capability_summary`)."""
-    rise, t63 = cap["step_1deg_rise_time_10_90_s"], cap["step_1deg_time_to_63pct_s"]
-    return (f"SIL actuator, loaded: slew {math.degrees(cap['slew_rate_loaded_rad_s']):.2f} deg/s, 1 deg step rise "
-            f"{'n/a' if rise is None else f'{rise * 1e3:.0f} ms'} (63 % at "
-            f"{'n/a' if t63 is None else f'{t63 * 1e3:.0f} ms'}), deflection under the shot "
-            f"{math.degrees(cap['shot_deflection_rad']):.2f} deg (foma actuator: the full figures)")
-
-
 # --- sub-commands ---------------------------------------------------------------------------------
 
 def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False) -> int:
@@ -246,22 +197,23 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
           f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms")
     print(format_table(run))
     if capability is not None:
-        print(format_capability_line(capability))
+        print(capability_line(capability))
     acc = acceptance(run)
     if acc:
         print(format_acceptance(acc))
     print(f"wrote {target}/summary.json and {len(run.variants)} trace file(s) in {target}/traces")
+    traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
     if rrd or view:
         from scenarios.outputs.recording import write_recording
-        from scenarios.runtime.columns import ALL_COLUMNS
 
-        traces = {v.name: dict(zip(ALL_COLUMNS, v.traces.T, strict=True)) for v in run.variants}
         write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")
         print(f"wrote {target}/run.rrd")
     if report:
         from scenarios.outputs.report import write_report
+        from scenarios.outputs.runfolder import make_run
 
-        print(f"wrote {write_report(target)}")
+        summary = json.loads((target / "summary.json").read_text(encoding="utf-8"))  # as the file has it
+        print(f"wrote {write_report(make_run(summary, traces, folder=target))}")
     if view:
         from scenarios.outputs.recording import open_viewer
 
