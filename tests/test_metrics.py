@@ -79,9 +79,10 @@ def test_the_sweep_table_has_one_column_per_metric_and_variant(tmp_path):
 
 
 def test_the_report_labels_every_metric_and_orders_by_the_list():
-    from scenarios.outputs.report import _METRIC_LABELS, metrics_table
+    from scenarios.outputs.metric_legend import has_entry
+    from scenarios.outputs.report import metrics_table
 
-    assert set(METRIC_NAMES) <= set(_METRIC_LABELS)
+    assert all(has_entry(m) for m in METRIC_NAMES)
     shuffled = {k: 1.0 for k in reversed(METRIC_NAMES)} | {"an_extra_metric": 2.0}
     run = RunData(summary={}, traces={"driver_only": {}}, metrics={"driver_only": shuffled})
     names, _, computed = metrics_table(run)

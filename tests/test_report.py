@@ -1,44 +1,143 @@
-"""foma report: self-contained report.html and figures/*.png from a run folder."""
+"""foma report: self-contained report.html and figures/*.png from a run folder, a one-page verdict."""
 
 from __future__ import annotations
 
 import base64
+import html
+import json
+import math
 import re
 import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from scenarios.apps import cli
+from scenarios.outputs.metric_legend import BASELINE_FLOOR, change_vs_baseline, has_entry, legend
 from scenarios.outputs.recording import synthetic_run, write_recording
-from scenarios.outputs.report import build_figures, improvement_pct, metrics_table, write_report
-from scenarios.outputs.runfolder import OUTPUT_MARKER, load_run, make_run, save_run
+from scenarios.outputs.report import build_figures, metrics_table, run_acceptance, write_report
+from scenarios.outputs.runfolder import OUTPUT_MARKER, RunData, load_run, make_run, save_run
+from scenarios.runtime import verdict
+from scenarios.runtime.metrics import METRIC_NAMES
 
 CHROMIUM = Path("/usr/bin/chromium")
-FIGURES = ("yaw_rate", "heading_deviation", "lateral_deviation", "wheel_angle", "motor_voltage", "paths")
+FIGURES = ("deviations", "heading", "paths", "yaw_rate", "wheel_angle", "motor_voltage")
+SECTIONS = ("scenario", "verdict", "checks", "metrics-section", "figures", "files")
+FOMA = ("foma_pid", "foma_lqr", "foma_ff", "ideal_actuator")
+ANGLE_LIMIT_RAD, RATE_LIMIT_RAD_S, SUPPLY_V = 0.0698, 0.349, 24.0
+
+
+def _flagship_like(run: RunData) -> RunData:
+    """The synthetic run with what ``foma run`` records: description, limits, supply, every metric (the FOMA
+    variants' correction rate at the rate limit), shimmy and capability; no acceptance block (computed)."""
+    summary = json.loads(json.dumps(run.summary))
+    scen = summary["scenario"]
+    scen["as_written"] = {"description": "A synthetic broadside at 40 km/h.", "vehicle": {"preset": "8x8_boxer_like"},
+                          "speed_km_h": 40, "manoeuvre": {"kind": "straight"}}
+    scen["foma"] = {"limits": {"angle_rad": ANGLE_LIMIT_RAD, "rate_rad_s": RATE_LIMIT_RAD_S},
+                    "feedforward": {"lead_s": 1.0}}
+    scen["actuator"] = {"plant": {"supply_voltage_v": SUPPLY_V}}
+    scen["shot_times_s"] = [2.0]
+    for v, entry in summary["variants"].items():
+        cols = run.traces[v]
+        foma = v != "driver_only"
+        entry["metrics"] |= {
+            "peak_lateral_dev_m": float(np.abs(cols["y_m"]).max()), "peak_sideslip_rad": 0.01,
+            "peak_lateral_accel_m_s2": 1.0, "peak_correction_rad": float(np.abs(cols["foma_correction_rad"]).max()),
+            "peak_correction_rate_rad_s": RATE_LIMIT_RAD_S if foma else 0.0, "yaw_rate_settling_time_s": 1.0,
+            "peak_path_error_m": float(np.abs(cols["y_m"]).max()),
+            "path_error_at_end_m": 0.001 if v == "driver_only" else 0.0005,  # a baseline below the floor
+        }  # fmt: skip
+    summary["checks"] = {
+        "shimmy": {"stable": True, "growth_rate_per_s": -4.8, "frequency_hz": 14.2},
+        "actuator_capability": {"slew_rate_loaded_rad_s": 0.455, "step_1deg_rise_time_10_90_s": 0.092,
+                                "step_1deg_time_to_63pct_s": 0.05, "shot_deflection_rad": 0.0035},
+    }  # fmt: skip
+    traces = {v: dict(c) for v, c in run.traces.items()}
+    traces["ideal_actuator"]["motor_voltage_v"] = np.full_like(traces["ideal_actuator"]["time_s"], np.nan)  # no motor
+    return make_run(summary, traces)
 
 
 @pytest.fixture(scope="module")
 def reported(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("run")
-    save_run(synthetic_run(duration_s=3.0, step_s=2e-3), folder)
+    save_run(_flagship_like(synthetic_run(duration_s=6.0, step_s=2e-3)), folder)
+    (folder / "run.rrd").write_bytes(b"")  # the files section links it
     assert cli.main(["report", str(folder)]) == 0
     return folder
 
 
-def test_html_embeds_every_figure_and_the_table(reported: Path) -> None:
-    text = (reported / "report.html").read_text(encoding="utf-8")
-    images = re.findall(r'<img alt="([a-z_]+)" src="data:image/png;base64,([A-Za-z0-9+/=]+)"', text)
+def _text(folder: Path) -> str:
+    return (folder / "report.html").read_text(encoding="utf-8")
+
+
+def _section(text: str, sid: str) -> str:
+    start = text.index(f'<section id="{sid}">')
+    return text[start : text.index("</section>", start)]
+
+
+def test_html_embeds_every_figure_and_every_section(reported: Path) -> None:
+    text = _text(reported)
+    images = re.findall(r'data-name="([a-z_]+)" src="data:image/png;base64,([A-Za-z0-9+/=]+)"', text)
     assert [name for name, _ in images] == list(FIGURES)
     for name, data in images:
         assert base64.b64decode(data) == (reported / "figures" / f"{name}.png").read_bytes()
     assert 'src="http' not in text and "<link" not in text and "<script" not in text  # self-contained
-    table = text[text.index('<table id="metrics">') : text.index("</table>")]
-    for v in ("driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"):
-        assert f">{v}<" in table
-    assert "peak heading dev. [deg]" in table and "lateral dev. at end [m]" in table and "[rad" not in table
-    assert table.count(" %)") == 4 * 3  # four variants x three metrics of the synthetic summary
+    assert [s for s in SECTIONS if f'<section id="{s}">' in text] == list(SECTIONS)
+    assert "A synthetic broadside at 40 km/h." in _section(text, "scenario")
+    assert 'name="viewport"' in text
+
+
+def test_verdict_shows_the_acceptance_lines_foma_run_prints(reported: Path) -> None:
+    run = load_run(reported)
+    acc = run_acceptance(run)
+    lines = verdict.acceptance_lines(acc)
+    assert len(lines) == 4
+    section = _section(_text(reported), "verdict")
+    for line, passed in lines:
+        assert f'{"PASS" if passed else "FAIL"}</span> {html.escape(line)}</li>' in section
+    assert html.escape(verdict.capability_line(run.summary["checks"]["actuator_capability"])) in section
+
+
+def test_checks_flag_every_variant_at_the_rate_limit(reported: Path) -> None:
+    rows = re.findall(r'<tr><th scope="row">(.*?)</th>(.*?)</tr>', _section(_text(reported), "checks"))
+    flagged = {name.replace("<wbr>", ""): "at the rate limit" in cells for name, cells in rows}
+    assert flagged == {"driver_only": False, **{v: True for v in FOMA}}
+    assert "no motor" in dict((n.replace("<wbr>", ""), c) for n, c in rows)["ideal_actuator"]  # NaN voltage
+    assert "no shimmy" in _section(_text(reported), "checks")
+
+
+def test_metric_table_units_legend_and_near_zero_baseline(reported: Path) -> None:
+    section = _section(_text(reported), "metrics-section")
+    table = section[section.index('<table id="metrics">') : section.index("</table>")]
+    for v in ("driver_only", *FOMA):
+        assert f">{v.replace('_', '_<wbr>')}<" in table
+    names, _, _ = metrics_table(load_run(reported))
+    assert names == list(METRIC_NAMES)
+    for m in names:
+        assert f">{html.escape(legend(m).header)}<" in table
+        assert f"<b>{html.escape(legend(m).header)}</b>: " in section  # one legend line per metric
+    assert "[rad" not in table and "peak heading dev. [deg]" in table
+    row = re.search(r"road-path error at end \[m\]</th>(.*?)</tr>", table).group(1)
+    assert row.count("n/a (baseline ≈ 0)") == 4  # 1 mm < the 5 mm floor
+    correction = re.search(r"peak correction \[deg\]</th>(.*?)</tr>", table).group(1)
+    assert 'class="pct' not in correction  # an effort is not compared
+
+
+def test_change_against_the_baseline() -> None:
+    heading = legend("peak_heading_dev_rad")
+    assert change_vs_baseline(heading, 0.2, 1.0) == pytest.approx(-0.8)
+    assert change_vs_baseline(heading, 1.5, 1.0) == pytest.approx(0.5)
+    floor_rad = BASELINE_FLOOR["deg"] / heading.scale
+    assert change_vs_baseline(heading, 1.0, 0.5 * floor_rad) == "baseline ≈ 0"
+    assert change_vs_baseline(heading, 1.0, 0.0) == "baseline ≈ 0"
+    assert change_vs_baseline(legend("peak_correction_rad"), 0.01, 0.02) is None
+    assert change_vs_baseline(heading, math.nan, 1.0) is None
+    new = legend("shot_road_path_error_m")  # a metric without an entry: unit and label from its name
+    assert (new.unit, new.label, new.scale) == ("m", "shot road path error", 1.0)
+    assert all(has_entry(m) for m in METRIC_NAMES)
 
 
 def test_pngs_non_empty_with_labelled_axes(reported: Path) -> None:
@@ -48,17 +147,16 @@ def test_pngs_non_empty_with_labelled_axes(reported: Path) -> None:
     figs = build_figures(load_run(reported))
     assert list(figs) == list(FIGURES)
     for name, fig in figs.items():
-        (ax,) = fig.axes
-        assert re.search(r"\[.+\]", ax.get_xlabel()), name
-        assert re.search(r"\[.+\]", ax.get_ylabel()), name
-        assert "rad" not in ax.get_ylabel(), name  # angles in degrees
-        assert len(ax.get_lines()) >= 5, name
+        axes = [ax for ax in fig.axes if ax.get_visible()]
+        assert any(re.search(r"\[.+\]", ax.get_xlabel()) for ax in axes), name
+        for ax in axes:
+            assert not ax.get_ylabel() or re.search(r"\[.+\]", ax.get_ylabel()), name
+            assert "rad" not in ax.get_ylabel(), name  # angles in degrees
+        labels = [t.get_text() for legend_ in fig.legends for t in legend_.get_texts()]
+        assert "shot" in labels, name
 
 
-def test_improvement_and_fallback_metrics(tmp_path: Path) -> None:
-    assert improvement_pct(0.2, 1.0) == pytest.approx(80.0)
-    assert improvement_pct(1.5, 1.0) == pytest.approx(-50.0)
-    assert improvement_pct(1.0, 0.0) is None
+def test_fallback_metrics(tmp_path: Path) -> None:
     full = synthetic_run(duration_s=3.0, step_s=2e-3, variants=["driver_only", "foma_ff"])
     run = make_run({"scenario": full.summary["scenario"]}, full.traces)
     names, values, computed = metrics_table(run)
@@ -67,7 +165,7 @@ def test_improvement_and_fallback_metrics(tmp_path: Path) -> None:
     assert values["foma_ff"]["peak_heading_dev_rad"] < values["driver_only"]["peak_heading_dev_rad"]
     save_run(run, tmp_path)
     text = write_report(tmp_path).read_text()
-    assert "computed from the traces" in text
+    assert "computed from the traces" in text and "No acceptance criteria" in text
 
 
 def test_bad_folder_leaves_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -88,23 +186,47 @@ def test_report_rerun_replaces_previous(tmp_path: Path) -> None:
                                                           "traces"]
 
 
+#: measures the page after load into a <pre id="probe"> (added to a copy: the report itself has no script)
+_PROBE = """<script>addEventListener('load', () => {
+  const d = document.documentElement, box = e => e.getBoundingClientRect();
+  const out = {width: innerWidth, scroll_width: d.scrollWidth,
+    sections: [...document.querySelectorAll('section')].map(s => s.id),
+    images: [...document.images].map(i => [i.dataset.name, box(i).left, box(i).right, i.naturalWidth]),
+    boxes: [...document.querySelectorAll('.scroll')].map(b => [b.firstElementChild.id, box(b).right])};
+  const p = document.createElement('pre'); p.id = 'probe'; p.textContent = JSON.stringify(out);
+  document.body.appendChild(p);
+});</script>"""
+
+
+def _chromium(args: list[str], profile: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}", *args],
+        check=True, timeout=60, capture_output=True, text=True)  # fmt: skip
+
+
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium not installed (apt-get install chromium)")
-def test_renders_in_headless_chromium(reported: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("width", [800, 1400])
+def test_renders_in_headless_chromium_without_overflow(reported: Path, tmp_path: Path, width: int) -> None:
+    probe = tmp_path / "probe.html"
+    probe.write_text(_text(reported).replace("</body>", f"{_PROBE}</body>"), encoding="utf-8")
+    dom = _chromium([f"--window-size={width},1200", "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
+                    tmp_path / "p1").stdout
+    found = re.search(r'<pre id="probe">(.*?)</pre>', dom)
+    assert found, "the page did not finish loading"
+    page = json.loads(html.unescape(found.group(1)))
+    assert page["width"] == width
+    assert page["scroll_width"] <= page["width"]  # nothing overflows the window horizontally
+    assert page["sections"] == list(SECTIONS)
+    assert [name for name, *_ in page["images"]] == list(FIGURES)
+    for name, left, right, natural in page["images"]:
+        assert natural > 0 and 0 <= left < right <= width, name  # decoded, and inside the window
+    for box, right in page["boxes"]:
+        assert right <= width, box  # a wide table scrolls inside its own box
     shot = tmp_path / "report.png"
-    subprocess.run(
-        [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
-         "--window-size=1200,4000", f"--screenshot={shot}", (reported / "report.html").as_uri()],
-        check=True, timeout=60, capture_output=True,
-    )  # fmt: skip
-    assert shot.stat().st_size > 50_000  # six figures and the table, not a blank page
-    dom = subprocess.run(
-        [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'p2'}",
-         "--dump-dom", (reported / "report.html").as_uri()],
-        check=True, timeout=60, capture_output=True, text=True,
-    ).stdout  # fmt: skip
-    assert dom.count("data:image/png;base64,") == len(FIGURES)
+    _chromium([f"--window-size={width},3000", "--hide-scrollbars", f"--screenshot={shot}", reported.joinpath(
+        "report.html").as_uri()], tmp_path / "p2")
+    assert shot.stat().st_size > 50_000  # the verdict, tables and figures, not a blank page
 
 
 def _has_run_command() -> bool:
@@ -112,14 +234,24 @@ def _has_run_command() -> bool:
 
 
 @pytest.mark.skipif(not _has_run_command(), reason="'foma run' not in scenarios/apps/cli.py")
-def test_flagship_run_then_recording_and_report(tmp_path: Path) -> None:
+def test_flagship_run_then_recording_and_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     flagship = Path(__file__).resolve().parents[1] / "scenarios" / "library" / "broadside_105mm_8x8.yaml"
     out = tmp_path / "flagship"
-    assert cli.main(["run", str(flagship), "--out", str(out)]) == 0
+    assert cli.main(["run", str(flagship), "--out", str(out), "--no-rrd", "--report"]) == 0
+    printed = capsys.readouterr().out
     run = load_run(out)
     assert "driver_only" in run.variants
+    text = _text(out)
+    block = printed[printed.index("acceptance:\n") :].splitlines()[1:5]
+    for line in block:  # the lines foma run prints, each with its verdict in the report
+        assert html.escape(line.strip()) in _section(text, "verdict")
+    at_limit = run.summary["checks"]["corrections_at_limit"]
+    assert all(at_limit[v]["rate"] for v in FOMA) and not at_limit["driver_only"]["rate"]
+    rows = re.findall(r'<tr><th scope="row">(.*?)</th>(.*?)</tr>', _section(text, "checks"))
+    assert {n.replace("<wbr>", "") for n, cells in rows if "at the rate limit" in cells} == set(FOMA)
+    assert set(run.summary["checks"]["motor_rail"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff"}
     rrd = write_recording(out)
     assert rrd.stat().st_size > 0
-    assert write_report(out).is_file()
+    assert write_report(out).is_file()  # again, from the files
     assert len(list((out / "figures").glob("*.png"))) == len(FIGURES)
     shutil.rmtree(out)

@@ -483,3 +483,29 @@ def save_run(run: RunData, folder: str | os.PathLike[str]) -> Path:
                    comments="", fmt="%.17g")  # fmt: skip
     run.folder = folder
     return folder
+
+
+def trace_metrics(run: RunData) -> dict[str, dict[str, float]]:
+    """Metrics read off the traces (deviations from the first shot on), for variants whose summary has none.
+
+    A subset of :data:`scenarios.runtime.metrics.METRIC_NAMES` (the run's own figures start the window at the
+    feedforward's lead and hold the settling time and path errors, which need the scenario).
+    """
+    out: dict[str, dict[str, float]] = {}
+    for v, cols in run.traces.items():
+        d = derived_signals(cols)
+        shots = shot_indices(cols["recoil_force_n"])
+        k0 = int(shots[0]) if shots.size else 0
+        t = cols["time_s"]
+        corr = cols["foma_correction_rad"]
+        out[v] = {
+            "peak_yaw_rate_dev_rad_s": float(np.abs(cols["yaw_rate_rad_s"] - cols["yaw_rate_ref_rad_s"])[k0:].max()),
+            "peak_heading_dev_rad": float(np.abs(d["heading_dev_rad"][k0:]).max()),
+            "peak_lateral_dev_m": float(np.abs(d["lateral_dev_m"][k0:]).max()),
+            "lateral_dev_at_end_m": float(abs(d["lateral_dev_m"][-1])),
+            "peak_sideslip_rad": float(np.abs(cols["sideslip_rad"][k0:]).max()),
+            "peak_lateral_accel_m_s2": float(np.abs(cols["lateral_accel_m_s2"][k0:]).max()),
+            "peak_correction_rad": float(np.abs(corr).max()),
+            "peak_correction_rate_rad_s": float(np.abs(np.diff(corr) / np.diff(t)).max()),
+        }
+    return out
