@@ -275,8 +275,7 @@ def _checks_html(run: RunData) -> str:
         else:
             out.append(f'<p class="shimmy">{_badge("fail", "shimmy")} {_e(shim.get("message", detail))}</p>')
     else:
-        out.append('<p class="shimmy note">No shimmy check in the summary (the ideal actuator has no road-wheel '
-                   "mode).</p>")
+        out.append('<p class="shimmy note">No shimmy check in the summary.</p>')
     return "".join(out)
 
 
@@ -369,10 +368,10 @@ thead th{background:#eee;text-align:center}tbody th{text-align:left;font-weight:
 .badge{display:inline-block;border-radius:0.25rem;padding:0 0.4em;font-size:0.78rem;font-weight:700;color:#fff;
 white-space:nowrap}
 .badge.pass{background:#1a7f37}.badge.fail{background:#b42318}.badge.warn{background:#b54708}
-.overall{font-size:1.1rem;font-weight:600}
+.overall{font-size:1.1rem;font-weight:600}.overall.none{font-size:1rem;font-weight:400}
 ul.verdicts{list-style:none;padding-left:0}ul.verdicts li{margin:0.25rem 0}
 .capability{background:#f6f8fa;border-left:3px solid #888;padding:0.3rem 0.6rem}
-figure{margin:1.2rem 0}img{max-width:100%;height:auto;display:block}
+figure{margin:1.2rem 0}img{max-width:100%;height:auto;display:block;margin:0 auto}
 figcaption{font-size:0.85rem;color:#444}
 .note{font-size:0.85rem;color:#555}
 ul.legend{font-size:0.85rem;color:#333;padding-left:1.2rem}ul.legend li{margin:0.1rem 0}
