@@ -121,7 +121,7 @@ def test_metric_table_units_legend_and_near_zero_baseline(reported: Path) -> Non
         assert f"<b>{html.escape(legend(m).header)}</b>: " in section  # one legend line per metric
     assert "[rad" not in table and "peak heading dev. [deg]" in table
     row = re.search(r"road-path error at end \[m\]</th>(.*?)</tr>", table).group(1)
-    assert row.count("n/a (baseline ≈ 0)") == 4  # 1 mm < the 5 mm floor
+    assert row.count("n/a (baseline&nbsp;≈&nbsp;0)") == 4  # 1 mm < the 5 mm floor
     correction = re.search(r"peak correction \[deg\]</th>(.*?)</tr>", table).group(1)
     assert 'class="pct' not in correction  # an effort is not compared
 

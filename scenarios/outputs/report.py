@@ -283,7 +283,7 @@ def _change_html(change: float | str | None) -> str:
     if change is None:
         return ""
     if isinstance(change, str):
-        return f'<span class="pct na">n/a ({_e(change)})</span>'
+        return f'<span class="pct na">n/a ({_e(change).replace(" ", "&nbsp;")})</span>'  # breaks after n/a only
     if round(100 * change) == 0:
         return '<span class="pct same">±0 %</span>'
     cls = "better" if change < 0 else "worse"
