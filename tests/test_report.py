@@ -255,3 +255,29 @@ def test_flagship_run_then_recording_and_report(tmp_path: Path, capsys: pytest.C
     assert write_report(out).is_file()  # again, from the files
     assert len(list((out / "figures").glob("*.png"))) == len(FIGURES)
     shutil.rmtree(out)
+
+
+@pytest.mark.parametrize("manoeuvre", [
+    {"kind": "lane_change", "start_m": 20.0, "length_m": 40.0, "offset_m": 3.5},
+    {"kind": "constant_radius", "entry_length_m": 10.0, "radius_m": 20.0, "direction": "right"},
+    {"kind": "steer_step", "time_s": 1.0, "wheel_angle_deg": 1.0},
+])  # fmt: skip
+def test_the_road_of_every_manoeuvre_kind(manoeuvre: dict) -> None:
+    from scenarios.outputs import report_figures
+    from scenarios.outputs.report import figure_context
+
+    run = _flagship_like(synthetic_run(duration_s=6.0, step_s=2e-3))  # 67 m: past the lane change's end at 60 m
+    run.summary["scenario"]["as_written"]["manoeuvre"] = manoeuvre
+    ctx = figure_context(run)
+    road = manoeuvre["kind"] != "steer_step"  # an open-loop step has no road
+    assert (ctx.road_xy_m is not None) == road and (ctx.road_errors_m is not None) == road
+    if manoeuvre["kind"] == "lane_change":  # past the change the road is the line y = 3.5 m (left +)
+        y_end = run.traces["driver_only"]["y_m"][:: report_figures.ROAD_STRIDE][-1]
+        assert ctx.road_errors_m["driver_only"][-1] == pytest.approx(y_end - 3.5, abs=1e-9)  # round-off
+    heading = report_figures.heading_figure(ctx)
+    assert ("road heading" in [t.get_text() for t in heading.legends[0].get_texts()]) == road
+    deviations = report_figures.deviations_figure(ctx)
+    expected = "distance from the road [m]" if road else "lateral dev. from intended path [m]"
+    assert deviations.axes[1].get_ylabel() == expected
+    paths = report_figures.paths_figure(ctx)
+    assert ("road (the driver's path)" in [t.get_text() for t in paths.legends[0].get_texts()]) == road
