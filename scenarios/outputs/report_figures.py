@@ -255,7 +255,7 @@ def motor_voltage_figure(ctx: Context) -> Figure | None:
 
 
 def paths_figure(ctx: Context) -> Figure:
-    """Top-down: the road and every variant's path, the shots marked; the lateral axis exaggerated."""
+    """Top-down: the road and every variant's path, the shots marked; the axes not to the same scale."""
     fig = _figure(3.8)
     ax = fig.add_subplot()
     xs = np.concatenate([c["x_m"] for c in ctx.run.traces.values()])
@@ -272,7 +272,7 @@ def paths_figure(ctx: Context) -> Figure:
         ax.plot(cols["x_m"][shot_k], cols["y_m"][shot_k], "v", color="crimson", ms=6, ls="none",
                 label="shot" if i == 0 and shot_k.size else None)
     _axes_style(ax, "x [m]", "y (left +) [m]")
-    return _finish(fig, "Top-down paths (lateral axis exaggerated)", ax)
+    return _finish(fig, "Top-down paths (the axes are not to the same scale)", ax)
 
 
 def build_figures(ctx: Context) -> dict[str, Figure]:
