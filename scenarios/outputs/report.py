@@ -6,7 +6,7 @@ description and facts), the verdict (the acceptance lines ``foma run`` prints, e
 failed, and the actuator's capability line), the checks (correction limits and saturation, the
 motor's supply rail, shimmy), the metrics of every variant against ``driver_only`` with a legend
 line per metric, the figures (:mod:`scenarios.outputs.report_figures`) and the run's files with
-the commands that open them. Figures, verdict and checks come from the summary where it holds them
+the commands that open them. The verdict and the checks come from the summary where it holds them
 and are otherwise computed by the same functions (:mod:`scenarios.runtime.verdict`); the report
 computes no metric. Output is staged in a temporary folder and moved into place only when complete.
 """
