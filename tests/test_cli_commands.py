@@ -118,6 +118,25 @@ def test_readme_lists_every_command_and_option():
                 assert option in ("-h", "--help", "--debug") or option in row, (name, option)
 
 
+def _named(option: str, text: str) -> bool:
+    """``option`` appears in ``text`` as a whole flag (``--fault`` is not found in ``--rig-fault``)."""
+    return re.search(rf"(?<![\w-]){re.escape(option)}(?![\w-])", text) is not None
+
+
+def test_the_commands_table_shows_every_option_in_its_synopsis():
+    """The hand-written commands table (first column: the synopsis) names every option of its command."""
+    from scenarios.apps.reference import OPTIONS_BEGIN
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    rows = readme[:readme.index(OPTIONS_BEGIN)].splitlines()
+    for name, parser in _subcommands().items():
+        synopsis = " ".join(re.split(r"(?<!\\)\|", row)[1] for row in rows
+                            if re.match(rf"^\| [^|]*`foma {name}\b", row))
+        missing = [o for a in parser._actions for o in a.option_strings
+                   if o not in ("-h", "--help", "--debug") and not _named(o, synopsis)]
+        assert not missing, f"foma {name}: the commands table's synopsis lacks {missing}"
+
+
 
 def test_tune_names_its_default_preset_after_the_sweep_and_variant():
     from scenarios.apps.tune import default_out, load_problem

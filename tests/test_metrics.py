@@ -20,7 +20,7 @@ from scenarios.apps.sweep import load_plan, table_schema
 from scenarios.outputs.runfolder import RunData
 from scenarios.runtime.columns import COL, N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path
-from scenarios.runtime.metrics import METRIC_NAMES, compute_metrics
+from scenarios.runtime.metrics import METRIC_NAMES, SETTLING_HOLD_S, compute_metrics, settling_time_s
 from scenarios.runtime.schema import Straight
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
@@ -96,3 +96,42 @@ def test_reading_the_names_does_not_load_the_loop():
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out.stderr
+
+
+H_S = 1e-3
+
+
+def test_settling_time_of_an_exponential_decay_is_where_it_enters_the_band():
+    """A e^(-t/tau) enters the band b at t* = tau ln(A/b) = 0.4605 s (0.517 of a sample past 460 ms, so
+    round-off cannot move the last sample outside the band): the first sample inside is 461."""
+    tau, band = 0.2, 0.1
+    t = np.arange(2001) * H_S
+    settle = settling_time_s(np.exp(-t / tau), band, H_S)
+    assert settle == pytest.approx(0.461, abs=1e-12)
+    assert tau * np.log(1.0 / band) < settle <= tau * np.log(1.0 / band) + H_S
+
+
+def test_not_settled_when_outside_the_band_at_the_end_or_inside_it_too_briefly():
+    t = np.arange(2001) * H_S
+    assert settling_time_s(np.sin(2 * np.pi * t), 0.1, H_S) is None  # still swinging at the end
+    short = np.exp(-t[:862] / 0.2)  # inside from 0.461 s to 0.861 s: 0.4 s < SETTLING_HOLD_S
+    assert settling_time_s(short, 0.1, H_S) is None
+    assert settling_time_s(np.zeros(2001), 0.1, H_S) == 0.0  # never leaves the band
+
+
+def test_the_hold_counts_samples_exactly():
+    hold = round(SETTLING_HOLD_S / H_S)
+    assert settling_time_s(np.r_[np.ones(10), np.zeros(hold + 1)], 0.5, H_S) == pytest.approx(0.01, abs=1e-15)
+    assert settling_time_s(np.r_[np.ones(10), np.zeros(hold)], 0.5, H_S) is None
+
+
+def test_compute_metrics_reports_none_when_the_run_ends_before_settling():
+    tr = _traces()
+    tr[:, COL["yaw_rate_rad_s"]] = np.where(np.arange(len(tr)) * H_S >= 0.5, 0.02, 0.0)  # a step that stays
+    m = compute_metrics(tr, first_shot_s=0.5, lead_s=0.1, base_step_s=H_S, foma_period_ticks=5,
+                        settling_band_rad_s=1e-3, path=None)
+    assert m["yaw_rate_settling_time_s"] is None
+    m = compute_metrics(_traces(), first_shot_s=0.5, lead_s=0.1, base_step_s=H_S, foma_period_ticks=5,
+                        settling_band_rad_s=1e-3, path=None)
+    leaves = 0.8 + 0.05 * np.sqrt(np.log(0.02 / 1e-3)) - 0.5  # the pulse falls below the band 0.3866 s after the shot
+    assert leaves < m["yaw_rate_settling_time_s"] <= leaves + H_S

@@ -133,7 +133,7 @@ def test_check_in_a_pipe_shows_no_progress(tmp_path, capsys):
     assert captured.err == "" and "ok (2 variant(s)" in captured.out
 
 
-@pytest.mark.parametrize("command", ["validate", "run", "check", "bench", "tune", "actuator", "sweep"])
+@pytest.mark.parametrize("command", ["validate", "run", "check", "bench", "tune", "actuator", "sweep", "hil"])
 def test_every_long_command_takes_quiet(command):
     from scenarios.apps.cli import build_parser
 
@@ -160,3 +160,23 @@ def test_run_gives_a_line_per_variant(tmp_path):
     for name in ("driver_only", "foma_pid"):
         assert any(x.startswith(f"{name}  ") and x.endswith(" s") for x in lines), lines
     assert any("2/2" in x for x in lines)
+
+
+def _redraw_threads() -> int:
+    import threading
+
+    return sum(t.name == "foma-progress" for t in threading.enumerate())
+
+
+def test_still_stops_the_redraws_for_a_real_time_phase():
+    tty = FakeTerminal()
+    with P.Steps(1, "foma hil demo", unit="phase", stream=tty) as steps:
+        assert _redraw_threads() == 1
+        with steps.still():
+            assert _redraw_threads() == 0  # nothing takes the GIL from the paced loop
+        assert _redraw_threads() == 1
+        with steps.step("driver_only rig"):
+            pass
+    assert _redraw_threads() == 0
+    with P.Steps(1, "quiet", stream=io.StringIO()) as steps, steps.still():  # no bar: nothing to stop
+        pass

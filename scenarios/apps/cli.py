@@ -305,6 +305,7 @@ def _add_hil_command(sub) -> None:
                      help="simulated time, cycle by cycle (no pacing; deterministic)")
     hil.add_argument("--no-rrd", action="store_true", help="do not write DIR/run.rrd")
     hil.add_argument("--report", action="store_true", help="also write DIR/report.html")
+    _add_quiet(hil)
     hil.set_defaults(func=_cmd_hil)
 
 

@@ -69,6 +69,7 @@ from scenarios.core.parameters import ParameterError
 from scenarios.runtime.columns import COL, TRACE_COLUMNS
 
 if TYPE_CHECKING:
+    from scenarios.apps.progress import Steps
     from scenarios.apps.run import RunResult, VariantResult
     from scenarios.runtime.resolve import Resolved
 
@@ -76,6 +77,11 @@ EXIT_OK = 0
 EXIT_ABORTED = 3
 #: columns of a host trace row that a live sink receives each cycle
 N_TRACE = len(TRACE_COLUMNS)
+#: share of a variant's paced cycles above which the overruns are warned about: ten times the real-time
+#: target (< 0.1 %, hil/NOTES.md), beyond which lateness is no longer a rare event of the run
+OVERRUN_WARNING_FRACTION = 0.01
+#: how the timing line names a ``rejected`` count (any other key: its words)
+REJECTED_LABELS = {"bad_crc": "bad CRC"}
 
 
 @dataclass(frozen=True)
@@ -382,14 +388,25 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
     return block
 
 
+def _note(progress: Steps | None, text: str) -> None:
+    if progress is not None:
+        progress.note(text)
+
+
 def run_variant(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, rig=None, *, sink=None,
-                stop: dict | None = None) -> tuple[HilHost, dict[str, Any]]:
+                stop: dict | None = None, progress: Steps | None = None) -> tuple[HilHost, dict[str, Any]]:
     """One variant over the link: :func:`build_setup`, :func:`run_cycles`, :func:`timing_block`.
 
+    ``progress``: a bar that names the phase (set-up, cycles) and is not redrawn during the cycles.
     Returns the host (traces, link) and its timing block.
     """
+    name = closed.variant.name
+    _note(progress, f"{name}: compiling and warming up the host and the rig")
     setup = build_setup(res, closed, cfg, opts, rig, sink=sink, stop=stop)
-    timing, unpaced = run_cycles(setup, opts)
+    _note(progress, f"{name}: {setup.n_cycles - 1} cycles of {setup.cycle_s * 1e3:g} ms "
+                    f"{'lock-step' if opts.lockstep else 'in real time'}")
+    with progress.still() if progress is not None else contextlib.nullcontext():
+        timing, unpaced = run_cycles(setup, opts)
     return setup.host, timing_block(setup, opts, timing, unpaced)
 
 
@@ -437,18 +454,22 @@ def _hil_info(host: HilHost, tr: np.ndarray, sil_tr: np.ndarray) -> dict[str, An
 
 
 def compare_variant(res: Resolved, variant, cache: dict, cfg: LinkConfig, opts: VariantOptions, rig=None, *,
-                    sink=None, stop: dict | None = None) -> VariantOutcome:
+                    sink=None, stop: dict | None = None, progress: Steps | None = None) -> VariantOutcome:
     """``variant`` of ``res`` in SIL and over the link (``opts``, ``rig``, ``sink``, ``stop``: :func:`build_setup`).
 
-    ``cache``: :func:`scenarios.runtime.compose.build_closed_loop`'s, shared between the variants.
+    ``cache``: :func:`scenarios.runtime.compose.build_closed_loop`'s, shared between the variants;
+    ``progress``: a bar with two steps per variant, the SIL run and the run over the link.
     """
     from scenarios.apps.run import VariantResult
     from scenarios.runtime.compose import build_closed_loop, simulate
 
-    sil_closed = build_closed_loop(res, variant, cache)
-    sil_tr = simulate(sil_closed)
-    closed = build_closed_loop(res, variant, cache, actuator="rig")
-    host, block = run_variant(res, closed, cfg, opts, rig, sink=sink, stop=stop)
+    with progress.step(f"{variant.name} SIL") if progress is not None else contextlib.nullcontext():
+        _note(progress, f"{variant.name}: SIL run")
+        sil_closed = build_closed_loop(res, variant, cache)
+        sil_tr = simulate(sil_closed)
+    with progress.step(f"{variant.name} rig") if progress is not None else contextlib.nullcontext():
+        closed = build_closed_loop(res, variant, cache, actuator="rig")
+        host, block = run_variant(res, closed, cfg, opts, rig, sink=sink, stop=stop, progress=progress)
     tr = host.kept_traces()
     n = len(tr)
     hil = VariantResult(variant.name, _metrics(tr, res), closed.design, tr, float(block["cycles"] * res.base_step_s))
@@ -545,7 +566,8 @@ class StopRequested(BaseException):
     A BaseException, so that no ``except Exception`` on the way swallows it."""
 
 
-def _each_variant(plan: HilPlan, link: VariantOptions, rec, stop: dict) -> tuple[list[VariantOutcome], str | None]:
+def _each_variant(plan: HilPlan, link: VariantOptions, rec, stop: dict,
+                  progress: Steps | None = None) -> tuple[list[VariantOutcome], str | None]:
     """:func:`compare_variant` of each variant in turn, up to the first that aborts; returns (outcomes, abort).
 
     A stop request ends the loop: before a variant starts, or at once while one is being built (the
@@ -568,7 +590,7 @@ def _each_variant(plan: HilPlan, link: VariantOptions, rec, stop: dict) -> tuple
 
                 sink = LiveSink(rec, v.name, base_step_s=res.base_step_s,
                                 variant_order=[x.name for x in plan.variants])
-            outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop)
+            outcome = compare_variant(res, v, cache, plan.cfg, link, sink=sink, stop=stop, progress=progress)
         except StopRequested:
             break
         except LinkUnavailable as exc:
@@ -587,7 +609,8 @@ def run_variants(opts: HilOptions, plan: HilPlan, live_recording=None) -> HilRun
     """Every variant of the plan, SIGINT/SIGTERM turned into a safe stop and the scheduling asked for tried.
 
     Signal handlers and scheduling are restored afterwards, errors included. ``live_recording``: see
-    :func:`run_hil`.
+    :func:`run_hil`. Progress on stderr (:class:`scenarios.apps.progress.Steps`, two phases per variant:
+    SIL and rig), not redrawn while the cycles run.
     """
     stop: dict = {"signal": None, "interruptible": False}
 
@@ -597,12 +620,15 @@ def run_variants(opts: HilOptions, plan: HilPlan, live_recording=None) -> HilRun
             stop["interruptible"] = False
             raise StopRequested(stop["signal"])
 
+    from scenarios.apps.progress import Steps
+
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     rec = _recording(opts, live_recording)
     saved_scheduling = current_scheduling()
     scheduling = "lock-step (none)" if opts.lockstep else apply_scheduling(opts.fifo_priority, opts.cpu)
     try:
-        outcomes, aborted = _each_variant(plan, replace(plan.link, scheduling=scheduling), rec, stop)
+        with Steps(2 * len(plan.variants), f"foma hil {plan.res.scenario.name}", unit="phase") as progress:
+            outcomes, aborted = _each_variant(plan, replace(plan.link, scheduling=scheduling), rec, stop, progress)
     finally:
         restore_scheduling(saved_scheduling)
         for s, handler in previous.items():
@@ -655,6 +681,16 @@ def _comparison_line(name: str, i: dict[str, Any]) -> str:
     return line
 
 
+def rejected_text(counts: dict[str, int]) -> str:
+    """``counts`` (frames refused, by reason) as ``"0"`` or ``"3 (bad CRC 2, wrong sequence 1)"``, zero counts
+    left out."""
+    total = sum(counts.values())
+    if total == 0:
+        return "0"
+    parts = [f"{REJECTED_LABELS.get(k, k.replace('_', ' '))} {n}" for k, n in counts.items() if n]
+    return f"{total} ({', '.join(parts)})"
+
+
 def _timing_line(name: str, b: dict[str, Any]) -> str:
     lat = b["round_trip_latency"]
     extra = ""
@@ -667,17 +703,44 @@ def _timing_line(name: str, b: dict[str, Any]) -> str:
                       f"p99 {b['host_compute_p99_s'] * 1e6:.0f} us, ")
     p50 = "n/a" if lat["p50_s"] is None else f"{lat['p50_s'] * 1e3:.3f}"
     p99 = "n/a" if lat["p99_s"] is None else f"{lat['p99_s'] * 1e3:.3f}"
+    rig = f", rig rejected {rejected_text(b['rig']['rejected'])}" if "rig" in b else ""
     return (f"  timing {name}: {extra}round trip p50 {p50} ms p99 {p99} ms, frames sent {b['frames_sent']} "
-            f"received {b['frames_received']} rejected {b['rejected']}")
+            f"received {b['frames_received']} rejected {rejected_text(b['rejected'])}{rig}")
+
+
+def overrun_warnings(summary: dict[str, Any]) -> list[str]:
+    """One line per variant whose paced cycles overran their deadline more often than
+    :data:`OVERRUN_WARNING_FRACTION` (lock-step and unpaced runs have no deadlines)."""
+    lines = []
+    for name, b in summary["timing"].items():
+        if b.get("overrun_fraction", 0.0) > OVERRUN_WARNING_FRACTION:
+            lines.append(f"{name}: {b['overruns']} of {b['ticks_paced']} cycles ({100 * b['overrun_fraction']:.1f} %) "
+                         f"overran their deadline, more than {100 * OVERRUN_WARNING_FRACTION:g} %: the run did not "
+                         f"keep real time (--spin-ms 1 keeps a core; hil/NOTES.md)")
+    return lines
+
+
+def run_duration_s(plan: HilPlan) -> float:
+    """The seconds of the scenario each variant runs: the scenario's, or fewer with ``--duration``."""
+    res, ticks = plan.res, plan.link.duration_ticks
+    return (res.n_ticks if ticks is None else min(ticks, res.n_ticks)) * res.base_step_s
+
+
+def header_line(opts: HilOptions, plan: HilPlan) -> str:
+    """The report's first line: scenario, bus, rig, mode and the duration actually run."""
+    res = plan.res
+    run_s = run_duration_s(plan)
+    span = f"{run_s:g} s of the scenario's {res.duration_s:g} s" if run_s < res.duration_s else f"{run_s:g} s"
+    return (f"{res.scenario.name} over {opts.bus} (rig {opts.rig}, {'lock-step' if opts.lockstep else 'real time'}): "
+            f"{span} at {res.base_step_s * 1e3:g} ms")
 
 
 def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream) -> None:
-    """The run's header, bench, comparison table, HIL-vs-SIL lines and timing lines, on ``stream``."""
+    """The run's header, bench, comparison table, HIL-vs-SIL lines and timing lines, on ``stream``; the
+    overrun warnings (:func:`overrun_warnings`) on stderr."""
     from scenarios.apps.run import format_table
 
-    res = run.plan.res
-    print(f"{res.scenario.name} over {opts.bus} (rig {opts.rig}, {'lock-step' if opts.lockstep else 'real time'}): "
-          f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms", file=stream)
+    print(header_line(opts, run.plan), file=stream)
     bench = summary["hil"]["bench"]
     if bench is not None:
         print(_bench_line(bench), file=stream)
@@ -690,6 +753,8 @@ def print_report(opts: HilOptions, run: HilRun, summary: dict[str, Any], stream)
         print(_comparison_line(name, info), file=stream)
     for name, block in summary["timing"].items():
         print(_timing_line(name, block), file=stream)
+    for line in overrun_warnings(summary):
+        print(f"foma hil: warning: {line}", file=sys.stderr)
 
 
 def write_extras(opts: HilOptions, run: HilRun, summary: dict[str, Any], target: Path, stream) -> None:

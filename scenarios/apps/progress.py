@@ -76,15 +76,36 @@ class Steps:
             self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream, leave=True,
                             dynamic_ncols=width > 0, ncols=None if width > 0 else DEFAULT_COLUMNS,
                             nrows=None if width > 0 else DEFAULT_ROWS, mininterval=0.2)
-            # tqdm redraws on updates only: a long step would freeze the elapsed time
-            self._stop = threading.Event()
-            self._ticker = threading.Thread(target=self._tick, name="foma-progress", daemon=True)
-            self._ticker.start()
+            self._start_ticker()
+
+    def _start_ticker(self) -> None:
+        """tqdm redraws on updates only: a thread redraws every :data:`REFRESH_S`, or a long step would freeze
+        the elapsed time."""
+        self._stop = threading.Event()
+        self._ticker = threading.Thread(target=self._tick, name="foma-progress", daemon=True)
+        self._ticker.start()
+
+    def _stop_ticker(self) -> None:
+        self._stop.set()
+        self._ticker.join()
 
     def _tick(self) -> None:
         while not self._stop.wait(REFRESH_S):
             with contextlib.suppress(Exception):  # a redraw must never break the command
                 self.bar.refresh()
+
+    @contextmanager
+    def still(self) -> Iterator[None]:
+        """No redraw while the block runs (a real-time phase: the redraw thread would take the GIL from a
+        paced loop); the bar is redrawn again afterwards."""
+        if self.bar is None:
+            yield
+            return
+        self._stop_ticker()
+        try:
+            yield
+        finally:
+            self._start_ticker()
 
     def __enter__(self) -> Steps:
         return self
@@ -121,6 +142,5 @@ class Steps:
 
     def close(self) -> None:
         if self.bar is not None:
-            self._stop.set()
-            self._ticker.join()
+            self._stop_ticker()
             self.bar.close()

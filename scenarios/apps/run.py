@@ -161,16 +161,36 @@ TABLE = (  # (metric, header, scale to human units, digits)
 )
 
 
+#: what a table cell says for a metric that is None (any other None or NaN: "n/a")
+NONE_TEXT = {"yaw_rate_settling_time_s": "not settled"}
+
+
+def _cell(metric: str, value, scale: float, digits: int) -> str:
+    return NONE_TEXT[metric] if value is None and metric in NONE_TEXT else _fmt(value, scale, digits)
+
+
+def settling_legend(res: Resolved) -> str:
+    """What the table's settling column means, with the scenario's band."""
+    from scenarios.runtime.metrics import SETTLING_HOLD_S
+
+    return (f"settle s: time after the shot from which |r - r_ref| stays within "
+            f"{math.degrees(res.settling_band_rad_s):g} deg/s (metrics.yaw_rate_settling_band_deg_s) to the end of "
+            f"the run,\n  for at least {SETTLING_HOLD_S:g} s; not settled: outside the band at the end of the run, "
+            f"or inside it for less than {SETTLING_HOLD_S:g} s")
+
+
 def format_table(run: RunResult) -> str:
-    """The comparison table (human units) with the reduction against ``driver_only``."""
+    """The comparison table (human units), the settling column's legend and the reduction against
+    ``driver_only``."""
     names = [v.name for v in run.variants]
     width = max(14, max(len(n) for n in names) + 1)
     head = f"{'variant':<{width}}" + "".join(f"{h:>12}" for _, h, _, _ in TABLE) + f"{'wall ms':>9}"
     lines = [head, "-" * len(head)]
     base = run.by_name().get("driver_only")
     for v in run.variants:
-        lines.append(f"{v.name:<{width}}" + "".join(f"{_fmt(v.metrics[m], s, d):>12}" for m, _, s, d in TABLE)
+        lines.append(f"{v.name:<{width}}" + "".join(f"{_cell(m, v.metrics[m], s, d):>12}" for m, _, s, d in TABLE)
                      + f"{v.wall_time_s * 1e3:>9.0f}")
+    lines.append(settling_legend(run.resolved))
     if base is not None:
         lines.append("")
         lines.append("reduction against driver_only (peak r dev / peak psi dev / lat dev at end):")
