@@ -233,6 +233,20 @@ def format_capability_line(cap: dict[str, Any]) -> str:
             f"{math.degrees(cap['shot_deflection_rad']):.2f} deg (foma actuator: the full figures)")
 
 
+def add_capability_check(run: RunResult) -> list[str]:
+    """The SIL actuator's loaded capability into ``run.checks["actuator_capability"]`` (when a variant has the SIL
+    actuator); returns the run's warnings: the shimmy check's, then the capability's (``foma run`` prints them)."""
+    shim = run.checks["shimmy"]
+    lines = [] if shim["stable"] else [shim["message"]]
+    if any(v.actuator == "sil" for v in run.resolved.variants):
+        from scenarios.runtime.capability import capability_summary, capability_warnings
+
+        capability = capability_summary(run.resolved)
+        run.checks["actuator_capability"] = capability
+        lines += capability_warnings(capability)
+    return lines
+
+
 # --- sub-commands ---------------------------------------------------------------------------------
 
 def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False) -> int:
@@ -248,17 +262,9 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         check_run_memory(res.n_ticks, len(res.variants), recording=rrd or view)
     with Steps(len(res.variants), f"foma run {res.scenario.name}", unit="variant") as progress:
         run = run_resolved(res, progress)
-    shim = run.checks["shimmy"]
-    if not shim["stable"]:
-        print(f"foma run: warning: {shim['message']}", file=sys.stderr)
-    capability = None
-    if any(v.actuator == "sil" for v in res.variants):
-        from scenarios.runtime.capability import capability_summary, capability_warnings
-
-        capability = capability_summary(res)
-        run.checks["actuator_capability"] = capability
-        for line in capability_warnings(capability):
-            print(f"foma run: warning: {line}", file=sys.stderr)
+    for line in add_capability_check(run):
+        print(f"foma run: warning: {line}", file=sys.stderr)
+    capability = run.checks.get("actuator_capability")
     target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
     sc = res.scenario
     print(f"{sc.name}: {sc.vehicle.preset}, {sc.speed_km_h:g} km/h, {sc.manoeuvre.kind}, "
