@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from scenarios.apps.run import RunResult, add_capability_check, format_table, run_resolved, summary_dict
+from scenarios.apps.run import RunResult, complete_checks, format_table, run_resolved, summary_dict
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.resolve import Resolved, check_run_memory, naming_file
 
@@ -90,7 +90,7 @@ def run_scenario(scenario: str | Path | Mapping[str, Any], overrides: Mapping[st
     """
     res = load(scenario, overrides, base_dir)
     run = run_resolved(res)
-    lines = add_capability_check(run)
+    lines = complete_checks(run)
     for line in lines:
         warnings.warn(f"{res.scenario.name}: {line}", RuntimeWarning, stacklevel=2)
     return ScenarioResult(run, lines)

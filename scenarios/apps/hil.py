@@ -401,10 +401,10 @@ def run_variant(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
     Returns the host (traces, link) and its timing block.
     """
     name = closed.variant.name
-    _note(progress, f"{name}: compiling and warming up the host and the rig")
+    _note(progress, f"{name}: compiling")
     setup = build_setup(res, closed, cfg, opts, rig, sink=sink, stop=stop)
-    _note(progress, f"{name}: {setup.n_cycles - 1} cycles of {setup.cycle_s * 1e3:g} ms "
-                    f"{'lock-step' if opts.lockstep else 'in real time'}")
+    mode = "lock-step" if opts.lockstep else "real time"
+    _note(progress, f"{name}: {(setup.n_cycles - 1) * setup.cycle_s:g} s {mode}")
     with progress.still() if progress is not None else contextlib.nullcontext():
         timing, unpaced = run_cycles(setup, opts)
     return setup.host, timing_block(setup, opts, timing, unpaced)
@@ -464,7 +464,7 @@ def compare_variant(res: Resolved, variant, cache: dict, cfg: LinkConfig, opts: 
     from scenarios.runtime.compose import build_closed_loop, simulate
 
     with progress.step(f"{variant.name} SIL") if progress is not None else contextlib.nullcontext():
-        _note(progress, f"{variant.name}: SIL run")
+        _note(progress, f"{variant.name}: SIL")
         sil_closed = build_closed_loop(res, variant, cache)
         sil_tr = simulate(sil_closed)
     with progress.step(f"{variant.name} rig") if progress is not None else contextlib.nullcontext():

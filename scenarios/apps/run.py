@@ -233,9 +233,10 @@ def format_capability_line(cap: dict[str, Any]) -> str:
             f"{math.degrees(cap['shot_deflection_rad']):.2f} deg (foma actuator: the full figures)")
 
 
-def add_capability_check(run: RunResult) -> list[str]:
-    """The SIL actuator's loaded capability into ``run.checks["actuator_capability"]`` (when a variant has the SIL
-    actuator); returns the run's warnings: the shimmy check's, then the capability's (``foma run`` prints them)."""
+def complete_checks(run: RunResult) -> list[str]:
+    """The checks ``foma run`` adds after the variants: the SIL actuator's loaded capability into
+    ``run.checks["actuator_capability"]`` (when a variant has the SIL actuator). Returns the run's warnings:
+    the shimmy check's (:func:`run_resolved`), then the capability's (``foma run`` prints them)."""
     shim = run.checks["shimmy"]
     lines = [] if shim["stable"] else [shim["message"]]
     if any(v.actuator == "sil" for v in run.resolved.variants):
@@ -262,7 +263,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         check_run_memory(res.n_ticks, len(res.variants), recording=rrd or view)
     with Steps(len(res.variants), f"foma run {res.scenario.name}", unit="variant") as progress:
         run = run_resolved(res, progress)
-    for line in add_capability_check(run):
+    for line in complete_checks(run):
         print(f"foma run: warning: {line}", file=sys.stderr)
     capability = run.checks.get("actuator_capability")
     target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
