@@ -165,3 +165,18 @@ def test_the_example_script_runs(tmp_path):
     assert (tmp_path / "ex" / "run" / "summary.json").is_file()
     for text in ("peak yaw-rate deviation [deg/s]", "foma_ff at 45 deg azimuth", "steady yaw rate", "as_nlsys: "):
         assert text in proc.stdout, proc.stdout
+
+
+def test_variants_and_metrics_are_read_from_the_run_not_from_a_list(short):
+    """A variant or metric the project adds (another controller, another summary figure) appears as it is."""
+    from dataclasses import replace
+
+    from scenarios.apps.run import RunResult
+
+    extra = [replace(v, name="foma_mpc" if v.name == "foma_pid" else v.name,
+                     metrics={**v.metrics, "peak_extra_m": 1.5, "extra_note": "text"}) for v in short.run.variants]
+    result = ScenarioResult(RunResult(short.resolved, extra, dict(short.run.checks)))
+    assert result.variants == ["driver_only", "foma_mpc"] and list(result.traces) == result.variants
+    assert result.metrics.loc["foma_mpc", "peak_extra_m"] == 1.5
+    assert result.metrics["extra_note"].tolist() == ["text", "text"]
+    assert result.metrics["peak_yaw_rate_dev_rad_s"].dtype == float

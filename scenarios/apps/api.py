@@ -141,11 +141,17 @@ class ScenarioResult:
     @functools.cached_property
     def metrics(self) -> pd.DataFrame:
         """One row per variant (index ``variant``), one column per metric of ``summary.json`` (SI; a metric that
-        is None there, e.g. a settling time of a run that has not settled, is NaN)."""
+        is None there, e.g. a settling time of a run that has not settled, is NaN; a metric that is not a number
+        keeps its values)."""
         import pandas as pd
 
         rows = {name: entry["metrics"] for name, entry in self.summary["variants"].items()}
-        frame = pd.DataFrame.from_dict(rows, orient="index").astype(float)
+        frame = pd.DataFrame.from_dict(rows, orient="index")
+        for column in frame.columns:
+            try:
+                frame[column] = pd.to_numeric(frame[column]).astype(float)
+            except (TypeError, ValueError):
+                continue  # not a number: left as the summary has it
         frame.index.name = "variant"
         return frame
 
