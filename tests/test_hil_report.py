@@ -118,5 +118,5 @@ def test_a_terminal_gets_a_line_per_phase(demo_run):
     *_, terminal = demo_run
     lines = [x.strip() for x in terminal.replace("\r", "\n").splitlines()]
     for phase in ("driver_only SIL", "driver_only rig", "foma_ff SIL", "foma_ff rig"):
-        assert any(re.fullmatch(rf"{phase}  \d+\.\d s", x) for x in lines), (phase, lines)
+        assert any(re.fullmatch(rf"{phase}  (\d+ min )?\d+\.\d s", x) for x in lines), (phase, lines)  # format_seconds
     assert any("foma hil hil_broadside_demo" in x and "4/4" in x for x in lines)
