@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from scenarios.apps.api import ScenarioResult, load, run_scenario
+from scenarios.apps.api import FIGURE_NAMES, ScenarioResult, load, run_scenario
 from scenarios.apps.cli import main
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.columns import ALL_COLUMNS
@@ -106,12 +106,10 @@ def test_a_bad_dict_is_refused_as_the_command_line_refuses_the_file(tmp_path, ca
 
 
 def test_plot_draws_every_variant(short):
-    fig = short.plot("yaw_rate")
-    labels = [line.get_label() for line in fig.axes[0].lines]
-    assert {"driver_only", "foma_pid"} <= set(labels)
-    assert set(short.figures()) == {"yaw_rate", "heading_deviation", "lateral_deviation", "wheel_angle",
-                                    "motor_voltage", "paths"}
-    with pytest.raises(ValueError, match="plot: name must be one of yaw_rate"):
+    fig = short.plot("yaw_rate")  # one panel per variant
+    assert {"driver_only", "foma_pid"} <= {ax.get_title() for ax in fig.axes}
+    assert set(short.figures()) == set(FIGURE_NAMES)
+    with pytest.raises(ValueError, match="plot: name must be one of deviations, heading"):
         short.plot("yaw")
 
 

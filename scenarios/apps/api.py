@@ -39,7 +39,8 @@ if TYPE_CHECKING:
 #: looked up in ``base_dir``)
 DICT_SOURCE = "scenario dict"
 #: the figures :meth:`ScenarioResult.plot` draws (those of ``foma report``)
-FIGURE_NAMES = ("yaw_rate", "heading_deviation", "lateral_deviation", "wheel_angle", "motor_voltage", "paths")
+#: the report's figures (:func:`scenarios.outputs.report_figures.build_figures`; motor_voltage only with a motor)
+FIGURE_NAMES = ("deviations", "heading", "paths", "yaw_rate", "wheel_angle", "motor_voltage")
 
 
 def _scenario_data(scenario: str | Path | Mapping[str, Any]) -> tuple[dict[str, Any], Path | None]:
@@ -169,8 +170,9 @@ class ScenarioResult:
         return build_figures(make_run(self.summary, traces))
 
     def plot(self, name: str = "yaw_rate") -> Figure:
-        """One figure of :data:`FIGURE_NAMES`: every variant's trace over time, the shots marked (``paths``: the
-        top-down paths). ValueError naming the choices for another name."""
+        """One figure of :data:`FIGURE_NAMES` (the report's: deviations, absolute heading, paths with the road,
+        yaw rate and wheel angle per variant, motor voltage), the shots marked. ValueError naming the choices
+        for another name."""
         if name not in FIGURE_NAMES:
             raise ValueError(f"plot: name must be one of {', '.join(FIGURE_NAMES)}, got {name!r}")
         return self.figures()[name]
