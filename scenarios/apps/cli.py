@@ -92,9 +92,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from scenarios.outputs.recording import open_viewer
+    from scenarios.outputs.viewer import open_viewer
 
-    return open_viewer(args.path)
+    return open_viewer(args.path, serve_for_s=args.serve_for)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -345,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open a run's recording (DIR/run.rrd or a .rrd file) in the Rerun viewer")
     view.add_argument("path", metavar="DIR_OR_FILE")
+    view.add_argument("--serve-for", type=_seconds, default=None, metavar="S",
+                      help="without a display the recording is served to the web viewer on 127.0.0.1 (its address "
+                           "is printed): stop after S seconds (default: at Ctrl+C)")
     view.set_defaults(func=_cmd_view)
     _add_scenario_commands(sub)
     _add_schema_command(sub)

@@ -263,7 +263,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
 
         print(f"wrote {write_report(target)}")
     if view:
-        from scenarios.outputs.recording import open_viewer
+        from scenarios.outputs.viewer import open_viewer
 
         return open_viewer(target / "run.rrd")
     return 0

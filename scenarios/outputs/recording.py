@@ -1,282 +1,345 @@
 """Rerun recordings of a run: ``DIR/run.rrd`` with a stored layout, and a live sink.
 
-Entity layout (one subtree per variant, so variants overlay and toggle)::
-
-    /variants/<variant>/yaw_rate/actual         Scalars  [rad/s]
-    /variants/<variant>/yaw_rate/reference      Scalars  [rad/s]
-    /variants/<variant>/heading_dev             Scalars  [rad]
-    /variants/<variant>/lateral_dev             Scalars  [m]
-    /variants/<variant>/sideslip                Scalars  [rad]
-    /variants/<variant>/lateral_accel           Scalars  [m/s^2]
-    /variants/<variant>/wheel_angle/command     Scalars  [rad]  (also actual, driver, correction)
-    /variants/<variant>/motor_voltage           Scalars  [V]
-    /variants/<variant>/motor_current           Scalars  [A]
-    /variants/<variant>/recoil_force            Scalars  [N]
-    /variants/<variant>/dist_yaw_moment         Scalars  [N m]
-    /variants/<variant>/topdown/hull            LineStrips2D, hull outline at every sample
-    /variants/<variant>/topdown/gun             Arrows2D, gun direction at every sample
-    /variants/<variant>/topdown/path            LineStrips2D, path driven so far (every ~100 ms)
-    /variants/<variant>/topdown/reference_path  LineStrips2D, intended path so far
-    /variants/<variant>/topdown/recoil          Arrows2D, recoil force at each shot so far
-
-Everything is on the ``sim_time`` duration timeline. The top-down view shows world x to
-the right and world y (left of the initial heading) up: the 2-D view's y axis points down,
-so the y coordinate is logged negated. Series are sent with the columnar API, one
-``send_columns`` call per series for a whole run (:func:`write_recording`) or per
-~100 ms block (:class:`LiveSink`).
+Entity layout and units: :mod:`scenarios.outputs.recording_layout`; the stored viewer layout:
+:mod:`scenarios.outputs.recording_blueprint`; the top-down frame: :mod:`scenarios.outputs.road_frame`.
+Series are sent with the columnar API, one ``send_columns`` call per series for a whole run
+(:func:`write_recording`) or per ~100 ms block (:class:`LiveSink`). The top-down entities go block by
+block in both (:class:`TopDownSender`), so a live sink and a whole run send the same rows: each path
+point at most ``PATH_CHUNK_S / BLOCK_S`` times (its second's strip grows block by block).
 """
 
 from __future__ import annotations
 
+import math
 import os
-import re
-import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from scenarios.core.parameters import ParameterError
+from scenarios.outputs.recording_blueprint import TAB_SERIES, TopDownLayout, make_blueprint
+from scenarios.outputs.recording_layout import (
+    ABOUT_PATH,
+    EVENTS_PATH,
+    HULL_SPACING_S,
+    PATH_CHUNK_S,
+    SERIES,
+    TIMELINE,
+    TOPDOWN_PATH,
+    WHEEL_SERIES,
+    entity_name,
+    path_chunk_entity,
+    variant_root,
+)
+from scenarios.outputs.recording_text import scenario_markdown, shot_message
+from scenarios.outputs.road_frame import RoadFrame, nice_exaggeration, road_polyline
 from scenarios.outputs.runfolder import (
     TRACE_COLUMNS,
     ReferenceTracker,
     RunData,
     atomic_output,
     gun_world_angle,
-    hull_polygons,
+    hull_outline_m,
     load_run,
     make_run,
     shot_indices,
     variant_colour,
 )
+from scenarios.outputs.viewer import open_viewer, resolve_rrd
+
+__all__ = ["APPLICATION_ID", "RRD_NAME", "TIMELINE", "LiveSink", "TopDownSender", "entity_name", "log_run",
+           "new_recording", "open_viewer", "resolve_rrd", "synthetic_run", "variant_root", "write_recording"]
 
 APPLICATION_ID = "foma"
-TIMELINE = "sim_time"
 RRD_NAME = "run.rrd"
-
-#: time-series panels: (entity sub-path shared by the panel's series, title with units)
-PANELS: tuple[tuple[str, str], ...] = (
-    ("yaw_rate", "Yaw rate, actual and reference [rad/s]"),
-    ("heading_dev", "Heading deviation [rad]"),
-    ("lateral_dev", "Lateral deviation [m]"),
-    ("sideslip", "Sideslip [rad]"),
-    ("lateral_accel", "Lateral acceleration [m/s²]"),
-    ("wheel_angle", "Road-wheel angle: command, actual, driver, correction [rad]"),
-    ("motor_voltage", "Motor voltage [V]"),
-    ("motor_current", "Motor current [A]"),
-    ("recoil_force", "Recoil force [N]"),
-    ("dist_yaw_moment", "Disturbance yaw moment [N·m]"),
-)
-
-#: series: (entity sub-path, source column, label suffix, lightness 0..1, line width)
-SERIES: tuple[tuple[str, str, str, float, float], ...] = (
-    ("yaw_rate/actual", "yaw_rate_rad_s", "actual", 0.0, 2.0),
-    ("yaw_rate/reference", "yaw_rate_ref_rad_s", "reference", 0.5, 1.0),
-    ("heading_dev", "heading_dev_rad", "", 0.0, 2.0),
-    ("lateral_dev", "lateral_dev_m", "", 0.0, 2.0),
-    ("sideslip", "sideslip_rad", "", 0.0, 2.0),
-    ("lateral_accel", "lateral_accel_m_s2", "", 0.0, 2.0),
-    ("wheel_angle/command", "wheel_angle_cmd_rad", "command", 0.45, 1.0),
-    ("wheel_angle/actual", "wheel_angle_rad", "actual", 0.0, 2.0),
-    ("wheel_angle/driver", "driver_wheel_angle_rad", "driver", 0.65, 1.0),
-    ("wheel_angle/correction", "foma_correction_rad", "correction", 0.3, 1.0),
-    ("motor_voltage", "motor_voltage_v", "", 0.0, 1.5),
-    ("motor_current", "motor_current_a", "", 0.0, 1.5),
-    ("recoil_force", "recoil_force_n", "", 0.0, 1.5),
-    ("dist_yaw_moment", "dist_mz_nm", "", 0.0, 1.5),
-)
-
 GUN_LENGTH_M = 6.0
 RECOIL_ARROW_M = 8.0  # arrow length of the largest recoil force of the run
-PATH_POINT_SPACING_S = 0.01
 BLOCK_S = 0.1
-
-
-def entity_name(variant: str) -> str:
-    """Variant name as one entity-path part (letters, digits, ``_``, ``-``)."""
-    return re.sub(r"[^A-Za-z0-9_\-]", "_", variant) or "_"
-
-
-def variant_root(variant: str) -> str:
-    return f"/variants/{entity_name(variant)}"
-
-
-def _shade(rgb: tuple[int, int, int], lightness: float) -> list[int]:
-    return [round(c + (255 - c) * lightness) for c in rgb]
+#: lateral exaggeration of a live sink's top-down view (a whole run picks its own, :func:`nice_exaggeration`)
+LIVE_EXAGGERATION = 20.0
+SCALE_ALONG_M = 10.0
 
 
 def _flip(points: np.ndarray) -> np.ndarray:
-    """World (x, y) to 2-D view coordinates (y down on screen)."""
+    """View (x, y up) to 2-D view coordinates (y down on screen)."""
     out = np.array(points, dtype=np.float32, copy=True)
     out[..., 1] *= -1.0
     return out
 
 
-# ---------------------------------------------------------------- blueprint
+def _times(t_s: np.ndarray) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn(TIMELINE, duration=np.asarray(t_s, dtype=np.float64))]
 
 
-def make_blueprint(variants: Sequence[str], bounds: tuple[float, float, float, float] | None = None) -> rrb.Blueprint:
-    """Top-down view on the left, the time-series panels in a grid on the right."""
-    roots = [variant_root(v) for v in variants]
-    panels = [
-        rrb.TimeSeriesView(
-            name=title,
-            origin="/",
-            contents=[f"+ {root}/{key}/**" for root in roots],
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop, visible=True),
-        )
-        for key, title in PANELS
-    ]
-    kwargs: dict[str, Any] = {}
-    if bounds is not None:
-        kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=bounds[:2], y_range=bounds[2:])
-    topdown = rrb.Spatial2DView(
-        name="Top-down: paths, hull, gun, recoil [m] (x right, y up)",
-        origin="/",
-        contents=[f"+ {root}/topdown/**" for root in roots],
-        **kwargs,
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(topdown, rrb.Grid(*panels, grid_columns=2), column_shares=[2, 3]),
-        rrb.TimePanel(expanded=True),
-        collapse_panels=False,
-    )
+# ---------------------------------------------------------------- series
 
 
-def _bounds(run: RunData) -> tuple[float, float, float, float]:
-    xs = np.concatenate([c["x_m"] for c in run.traces.values()])
-    ys = -np.concatenate([c["y_m"] for c in run.traces.values()])
-    margin = 10.0
-    x0, x1 = float(xs.min()) - margin, float(xs.max()) + margin
-    y0, y1 = float(ys.min()) - margin, float(ys.max()) + margin
-    half = 0.5 * max(x1 - x0, y1 - y0) * 0.35  # the path is long and thin; keep the hull visible
-    ym = 0.5 * (y0 + y1)
-    return x0, x1, min(y0, ym - half), max(y1, ym + half)
-
-
-# ---------------------------------------------------------------- sending
-
-
-def _send_styles(rec: rr.RecordingStream, variant: str, order: Sequence[str]) -> None:
+def send_styles(rec: rr.RecordingStream, variant: str, order: Sequence[str]) -> None:
+    """Static name (with unit), colour and width of every series and top-down entity of ``variant``."""
     root = variant_root(variant)
     rgb = variant_colour(variant, list(order))
-    for sub, _col, label, lightness, width in SERIES:
-        name = f"{variant} {label}".strip()
-        rec.log(f"{root}/{sub}", rr.SeriesLines(colors=[_shade(rgb, lightness)], names=[name], widths=[width]),
+    for s in SERIES:
+        rec.log(f"{root}/{s.key}", rr.SeriesLines(colors=[rgb], names=[s.name(variant)], widths=[1.5]), static=True)
+    for s, colour, _colour_name, width in WHEEL_SERIES:
+        rec.log(f"{root}/{s.key}", rr.SeriesLines(colors=[colour], names=[s.name(variant)], widths=[width]),
                 static=True)  # fmt: skip
-    rec.log(f"{root}/topdown/hull", rr.LineStrips2D.from_fields(colors=[rgb], radii=[0.08]), static=True)
-    rec.log(f"{root}/topdown/gun", rr.Arrows2D.from_fields(colors=[_shade(rgb, 0.2)], radii=[0.12]), static=True)
-    rec.log(f"{root}/topdown/path", rr.LineStrips2D.from_fields(colors=[rgb], radii=[0.05], labels=[variant]),
+    rec.log(f"{root}/topdown/hull", rr.LineStrips2D.from_fields(colors=[rgb], radii=[0.12], draw_order=30.0),
             static=True)  # fmt: skip
-    rec.log(f"{root}/topdown/reference_path",
-            rr.LineStrips2D.from_fields(colors=[_shade(rgb, 0.6)], radii=[0.03]), static=True)  # fmt: skip
-    rec.log(f"{root}/topdown/recoil", rr.Arrows2D.from_fields(colors=[[220, 30, 30]], radii=[0.15]), static=True)
+    rec.log(f"{root}/topdown/gun", rr.Arrows2D.from_fields(colors=[rgb], radii=[0.15], draw_order=31.0), static=True)
+    rec.log(f"{root}/topdown/recoil", rr.Arrows2D.from_fields(colors=[[230, 40, 40]], radii=[0.2], draw_order=32.0),
+            static=True)  # fmt: skip
 
 
-def _send_samples(
-    rec: rr.RecordingStream,
-    variant: str,
-    cols: Mapping[str, np.ndarray],
-    derived: Mapping[str, np.ndarray],
-    gun_angle: np.ndarray,
-    hulls: np.ndarray,
-) -> None:
-    """Every per-sample series of one block (or a whole run): one ``send_columns`` per entity."""
+def send_series(rec: rr.RecordingStream, variant: str, cols: Mapping[str, np.ndarray],
+                extra: Mapping[str, np.ndarray]) -> None:  # fmt: skip
+    """Every series of :data:`SERIES` and :data:`WHEEL_SERIES` whose column is there, one call each."""
     root = variant_root(variant)
-    times = rr.TimeColumn(TIMELINE, duration=cols["time_s"])
-    for sub, col, _label, _l, _w in SERIES:
-        values = derived[col] if col in derived else cols[col]
-        rr.send_columns(f"{root}/{sub}", indexes=[times], columns=rr.Scalars.columns(scalars=values), recording=rec)
-    n = hulls.shape[0]
-    rr.send_columns(
-        f"{root}/topdown/hull",
-        indexes=[times],
-        columns=rr.LineStrips2D.columns(strips=_flip(hulls)).partition(np.ones(n, dtype=np.int64)),
-        recording=rec,
-    )
-    origins = _flip(np.column_stack((cols["x_m"], cols["y_m"])))
-    vectors = _flip(np.column_stack((np.cos(gun_angle), np.sin(gun_angle))) * GUN_LENGTH_M)
-    rr.send_columns(f"{root}/topdown/gun", indexes=[times],
-                    columns=rr.Arrows2D.columns(origins=origins, vectors=vectors), recording=rec)  # fmt: skip
+    times = _times(cols["time_s"])
+    for s in (*SERIES, *(w[0] for w in WHEEL_SERIES)):
+        values = extra.get(s.column, cols.get(s.column))
+        if values is None or not np.isfinite(values).any():  # e.g. the motor of the ideal actuator (NaN)
+            continue
+        rr.send_columns(f"{root}/{s.key}", indexes=times,
+                        columns=rr.Scalars.columns(scalars=np.asarray(values) * s.factor), recording=rec)  # fmt: skip
 
 
-def _send_paths(
-    rec: rr.RecordingStream, variant: str, times_s: np.ndarray, paths: list[np.ndarray], refs: list[np.ndarray]
-) -> None:
-    """Paths so far, one row per entry of ``times_s``."""
-    root = variant_root(variant)
-    idx = [rr.TimeColumn(TIMELINE, duration=times_s)]
-    ones = np.ones(len(paths), dtype=np.int64)
-    rr.send_columns(f"{root}/topdown/path", indexes=idx,
-                    columns=rr.LineStrips2D.columns(strips=[_flip(p) for p in paths]).partition(ones),
-                    recording=rec)  # fmt: skip
-    rr.send_columns(f"{root}/topdown/reference_path", indexes=idx,
-                    columns=rr.LineStrips2D.columns(strips=[_flip(p) for p in refs]).partition(ones),
-                    recording=rec)  # fmt: skip
+# ---------------------------------------------------------------- top-down
 
 
-def _world_force(cols: Mapping[str, np.ndarray], k: int, gun_angle: np.ndarray) -> np.ndarray:
-    """Recoil force on the hull in world axes at sample ``k`` (body ``dist_fx/fy`` rotated by heading)."""
-    fx, fy = float(cols["dist_fx_n"][k]), float(cols["dist_fy_n"][k])
-    if fx == 0.0 and fy == 0.0:  # no planar components recorded: along the bore, against the gun
-        f = abs(float(cols["recoil_force_n"][k]))
-        return -f * np.array([np.cos(gun_angle[k]), np.sin(gun_angle[k])])
-    c, s = np.cos(cols["heading_rad"][k]), np.sin(cols["heading_rad"][k])
-    return np.array([c * fx - s * fy, s * fx + c * fy])
+def _hull_body(summary: Mapping[str, Any]) -> np.ndarray:
+    """Closed hull outline in hull axes [m] (x forward, y left; bow marked), shape ``(6, 2)``."""
+    front, rear, half = hull_outline_m(dict(summary))
+    return np.array([[rear, -half], [front - 0.8, -half], [front, 0.0], [front - 0.8, half], [rear, half],
+                     [rear, -half]])  # fmt: skip
 
 
-def _send_shots(rec: rr.RecordingStream, variant: str, shots: list[tuple[float, np.ndarray, np.ndarray]],
-                scale_m_per_n: float, first: int = 0) -> None:  # fmt: skip
-    """Recoil arrows: at the time of shot ``i`` (from ``first`` on) every arrow of shots ``0..i``."""
-    if len(shots) <= first:
-        return
-    times = np.array([s[0] for s in shots[first:]])
-    origins = [_flip(np.array([s[1] for s in shots[: i + 1]])) for i in range(first, len(shots))]
-    vectors = [_flip(np.array([s[2] for s in shots[: i + 1]]) * scale_m_per_n) for i in range(first, len(shots))]
-    lengths = np.array([len(o) for o in origins], dtype=np.int64)
-    rr.send_columns(
-        f"{variant_root(variant)}/topdown/recoil",
-        indexes=[rr.TimeColumn(TIMELINE, duration=times)],
-        columns=rr.Arrows2D.columns(origins=np.concatenate(origins), vectors=np.concatenate(vectors)).partition(
-            lengths
-        ),
-        recording=rec,
-    )
+def _stretched(angle_rad: np.ndarray, exaggeration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unit direction of ``angle_rad`` (against the road) after stretching the lateral axis."""
+    c, s = np.cos(angle_rad), exaggeration * np.sin(angle_rad)
+    norm = np.hypot(c, s)
+    return c / norm, s / norm
 
 
-def _decimation(times_s: np.ndarray) -> int:
-    dt = float(np.median(np.diff(times_s))) if times_s.size > 1 else PATH_POINT_SPACING_S
-    return max(1, round(PATH_POINT_SPACING_S / dt))
+class TopDownSender:
+    """One variant's hull, gun, path and recoil arrows in the along-road view, block by block.
+
+    View coordinates: x the distance driven [m], y the distance from the road times ``exaggeration``.
+    Hulls keep their true size; a hull's and the gun's directions are stretched as the lateral axis
+    is. Hull and gun every :data:`HULL_SPACING_S`; the path in one entity per :data:`PATH_CHUNK_S`,
+    whose strip grows by each block's points; recoil arrows: at each shot, every shot so far.
+    """
+
+    def __init__(self, rec: rr.RecordingStream, variant: str, summary: Mapping[str, Any] | None, *,
+                 exaggeration: float, recoil_scale_m_per_n: float, order: Sequence[str]) -> None:  # fmt: skip
+        self.rec, self.variant, self.k = rec, variant, float(exaggeration)
+        self.summary = dict(summary or {})
+        self.body = _hull_body(self.summary)
+        self.colour = variant_colour(variant, list(order))
+        self.scale = recoil_scale_m_per_n
+        self._slot = -1  # last HULL_SPACING_S slot sent
+        self._chunks: dict[int, list[np.ndarray]] = {}
+        self._last_point: np.ndarray | None = None
+        self._shots: list[tuple[float, np.ndarray, np.ndarray]] = []
+
+    def view_xy(self, frame: Mapping[str, np.ndarray]) -> np.ndarray:
+        return np.column_stack((frame["distance_m"], self.k * frame["offset_m"]))
+
+    def send(self, cols: Mapping[str, np.ndarray], frame: Mapping[str, np.ndarray],
+             block_ends: np.ndarray | None = None) -> None:  # fmt: skip
+        """Samples of one block, or of several whose last indices are ``block_ends`` (a whole run sends the
+        rows its blocks would); ``frame`` is :meth:`RoadFrame.update` of the same samples."""
+        t = cols["time_s"]
+        slots = np.floor(t / HULL_SPACING_S + 1e-6).astype(np.int64)
+        new = np.flatnonzero(slots > np.maximum.accumulate(np.concatenate(([self._slot], slots[:-1]))))
+        if slots.size:
+            self._slot = max(self._slot, int(slots.max()))
+        xy = self.view_xy(frame)
+        if new.size:
+            self._send_hulls(cols, frame, xy, new)
+        ends = np.array([t.size - 1]) if block_ends is None else np.asarray(block_ends, dtype=np.int64)
+        picks = np.union1d(new, ends)
+        self._send_path(t[picks], xy[picks], np.isin(picks, ends))
+
+    def _send_hulls(self, cols: Mapping[str, np.ndarray], frame: Mapping[str, np.ndarray], xy: np.ndarray,
+                    idx: np.ndarray) -> None:  # fmt: skip
+        root = variant_root(self.variant)
+        rel = frame["relative_heading_rad"][idx]
+        c, s = _stretched(rel, self.k)
+        bx, by = self.body[:, 0], self.body[:, 1]
+        hulls = np.empty((idx.size, bx.size, 2))
+        hulls[:, :, 0] = xy[idx, 0, None] + c[:, None] * bx - s[:, None] * by
+        hulls[:, :, 1] = xy[idx, 1, None] + s[:, None] * bx + c[:, None] * by
+        times = _times(cols["time_s"][idx])
+        rr.send_columns(f"{root}/topdown/hull", indexes=times,
+                        columns=rr.LineStrips2D.columns(strips=_flip(hulls)).partition(np.ones(idx.size, np.int64)),
+                        recording=self.rec)  # fmt: skip
+        gun_rel = gun_world_angle(self.summary, cols)[idx] - cols["heading_rad"][idx]
+        gc, gs = _stretched(rel + gun_rel, self.k)
+        vectors = np.column_stack((gc, gs)) * GUN_LENGTH_M
+        rr.send_columns(f"{root}/topdown/gun", indexes=times,
+                        columns=rr.Arrows2D.columns(origins=_flip(xy[idx]), vectors=_flip(vectors)),
+                        recording=self.rec)  # fmt: skip
+
+    def _send_path(self, t: np.ndarray, points: np.ndarray, block_end: np.ndarray) -> None:
+        """Path points; a row of a chunk's strip so far at each block end and where a block leaves the chunk."""
+        chunk_of = np.floor(t / PATH_CHUNK_S + 1e-6).astype(np.int64)
+        emit = block_end | np.append(chunk_of[1:] != chunk_of[:-1], True)
+        for chunk in map(int, np.unique(chunk_of)):
+            sel = np.flatnonzero(chunk_of == chunk)
+            entity = path_chunk_entity(self.variant, chunk)
+            strip = self._chunks.get(chunk)
+            if strip is None:
+                strip = self._chunks[chunk] = [] if self._last_point is None else [self._last_point]
+                self.rec.log(entity, rr.LineStrips2D.from_fields(colors=[self.colour], radii=[0.1], draw_order=20.0),
+                             static=True)  # fmt: skip
+            base = len(strip)
+            strip.extend(points[sel])
+            self._last_point = points[sel[-1]]
+            rows = np.flatnonzero(emit[sel])
+            whole = _flip(np.array(strip))
+            rr.send_columns(entity, indexes=_times(t[sel[rows]]),
+                            columns=rr.LineStrips2D.columns(strips=[whole[: base + r + 1] for r in rows]).partition(
+                                np.ones(rows.size, np.int64)), recording=self.rec)  # fmt: skip
+
+    def shot(self, cols: Mapping[str, np.ndarray], frame: Mapping[str, np.ndarray], k: int) -> None:
+        """Record the shot at sample ``k`` of this block and send the arrows of every shot so far."""
+        rel = float(frame["relative_heading_rad"][k])
+        fx, fy = float(cols["dist_fx_n"][k]), float(cols["dist_fy_n"][k])
+        if fx == 0.0 and fy == 0.0:  # no planar components recorded: along the bore, against the gun
+            gun_rel = float(gun_world_angle(self.summary, cols)[k] - cols["heading_rad"][k])
+            f = abs(float(cols["recoil_force_n"][k]))
+            fx, fy = -f * math.cos(gun_rel), -f * math.sin(gun_rel)
+        along = math.cos(rel) * fx - math.sin(rel) * fy
+        across = math.sin(rel) * fx + math.cos(rel) * fy
+        length = self.scale * math.hypot(fx, fy)
+        norm = math.hypot(along, self.k * across) or 1.0
+        vector = np.array([along, self.k * across]) / norm * length
+        t_shot = float(cols["time_s"][k])
+        self._shots.append((t_shot, self.view_xy(frame)[k], vector))
+        origins = _flip(np.array([s[1] for s in self._shots]))
+        vectors = _flip(np.array([s[2] for s in self._shots]))
+        rr.send_columns(f"{variant_root(self.variant)}/topdown/recoil", indexes=_times([t_shot]),
+                        columns=rr.Arrows2D.columns(origins=origins, vectors=vectors).partition([len(self._shots)]),
+                        recording=self.rec)  # fmt: skip
 
 
-def log_run(rec: rr.RecordingStream, run: RunData) -> None:
-    """Log every variant of ``run`` into ``rec`` (whole-run columnar calls)."""
+def send_topdown_statics(rec: rr.RecordingStream, variants: Sequence[str], layout: TopDownLayout,
+                         length_m: float, shots: Sequence[tuple[float, float]], has_road: bool) -> None:  # fmt: skip
+    """Road (the view's x axis), scale bars, variant key and shot marks (``(time_s, distance_m)``)."""
+    x0, x1 = layout.x_range
+    y0, y1 = layout.y_range
+    label = "road centre line" if has_road else "initial heading line (no road)"
+    rec.log(f"{TOPDOWN_PATH}/road", rr.LineStrips2D([[[x0, 0.0], [length_m, 0.0]]], colors=[[200, 200, 200]],
+                                                    radii=[0.08], labels=[label], draw_order=10.0), static=True)
+    lateral_m = _nice_length(0.25 * (y1 - y0) / layout.exaggeration)
+    bx, by = x0 + 0.1 * (x1 - x0), y0 + 0.15 * (y1 - y0)
+    bars = [[[bx, by], [bx + SCALE_ALONG_M, by]], [[bx, by], [bx, by + lateral_m * layout.exaggeration]]]
+    rec.log(f"{TOPDOWN_PATH}/scale", rr.LineStrips2D(_flip(np.array(bars)), colors=[[240, 240, 240]], radii=[0.12],
+                                                     labels=[f"{SCALE_ALONG_M:g} m along",
+                                                             f"{lateral_m:g} m lateral (x{layout.exaggeration:g})"],
+                                                     draw_order=40.0), static=True)  # fmt: skip
+    step = (y1 - y0) / 10.0
+    key = np.array([[x1 - 9.0, y1 - (i + 1) * step] for i in range(len(variants))])
+    rec.log(f"{TOPDOWN_PATH}/key", rr.Points2D(_flip(key), radii=[0.6], labels=list(variants),
+                                               colors=[variant_colour(v, list(variants)) for v in variants],
+                                               draw_order=40.0), static=True)  # fmt: skip
+    if shots:
+        marks = np.array([[s, y0 + 0.05 * (y1 - y0)] for _t, s in shots])
+        rec.log(f"{TOPDOWN_PATH}/shots", rr.Points2D(_flip(marks), radii=[0.5], colors=[[230, 40, 40]],
+                                                     labels=[f"shot {i + 1} ({t:.2f} s)" for i, (t, _s) in
+                                                             enumerate(shots)], draw_order=40.0), static=True)
+
+
+def _nice_length(limit: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above ``limit`` (> 0)."""
+    decade = 10.0 ** math.floor(math.log10(limit))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= limit * (1 + 1e-12))
+
+
+# ---------------------------------------------------------------- whole run
+
+
+def _blocks(n: int, size: int) -> list[tuple[int, int]]:
+    return [(a, min(a + size, n)) for a in range(0, n, size)]
+
+
+def _finite_range(values: Sequence[np.ndarray]) -> tuple[float, float] | None:
+    finite = [v[np.isfinite(v)] for v in values]
+    finite = [v for v in finite if v.size]
+    if not finite:
+        return None
+    return float(min(v.min() for v in finite)), float(max(v.max() for v in finite))
+
+
+class _RunGeometry:
+    """Per variant: derived columns and along-road frame; the run's exaggeration and view bounds."""
+
+    def __init__(self, run: RunData) -> None:
+        length = max(float(np.hypot(np.diff(c["x_m"]), np.diff(c["y_m"])).sum()) for c in run.traces.values())
+        self.road = road_polyline(run.summary, length)
+        self.length_m = length
+        self.extra: dict[str, dict[str, np.ndarray]] = {}
+        for v, cols in run.traces.items():
+            extra = ReferenceTracker().update(cols)
+            extra.update(RoadFrame(self.road).update(cols))
+            self.extra[v] = extra
+        largest = max(float(np.max(np.abs(e["offset_m"]))) for e in self.extra.values())
+        self.exaggeration = nice_exaggeration(largest, length)
+        front, rear, half = hull_outline_m(run.summary)
+        reach = max(self.exaggeration * largest, half) + GUN_LENGTH_M + 2.0
+        self.layout = TopDownLayout(x_range=(rear - 6.0, length + front + 24.0), y_range=(-reach, reach),
+                                    exaggeration=self.exaggeration)  # fmt: skip
+
+    def legend_ranges(self, run: RunData) -> dict[str, tuple[float, float]]:
+        """Data range of the views that carry a legend (the first of each tab)."""
+        keys = [keys[0] for _tab, keys in TAB_SERIES]
+        by_key = {s.key: s for s in SERIES}
+        out: dict[str, tuple[float, float]] = {}
+        for key in keys:
+            s = by_key[key]
+            found = _finite_range([np.asarray(self.extra[v].get(s.column, c.get(s.column, np.zeros(0)))) * s.factor
+                                   for v, c in run.traces.items()])  # fmt: skip
+            if found is not None:
+                out[key] = found
+        return out
+
+
+def log_run(rec: rr.RecordingStream, run: RunData, geometry: _RunGeometry | None = None) -> None:
+    """Log every variant of ``run`` into ``rec``: series in whole-run calls, the top-down view by blocks."""
+    geometry = geometry or _RunGeometry(run)
     order = run.variants
     peak_force = max(float(np.abs(c["recoil_force_n"]).max()) for c in run.traces.values())
     scale = RECOIL_ARROW_M / peak_force if peak_force > 0 else 0.0
+    first_shots: list[tuple[float, float, float]] = []  # (time, distance, force) of the first variant's shots
     for variant, cols in run.traces.items():
-        _send_styles(rec, variant, order)
-        derived = ReferenceTracker().update(cols)
-        gun = gun_world_angle(run.summary, cols)
-        _send_samples(rec, variant, cols, derived, gun, hull_polygons(run.summary, cols))
+        extra = geometry.extra[variant]
+        send_styles(rec, variant, order)
+        send_series(rec, variant, cols, extra)
         t = cols["time_s"]
-        step = _decimation(t)
         block = max(1, round(BLOCK_S / float(np.median(np.diff(t)))))
-        ends = list(range(block, t.size, block))
-        if not ends or ends[-1] != t.size - 1:
-            ends.append(t.size - 1)
-        xy = np.column_stack((cols["x_m"], cols["y_m"]))
-        ref = np.column_stack((derived["x_ref_m"], derived["y_ref_m"]))
-        paths = [np.vstack((xy[: e + 1 : step], xy[e])) for e in ends]
-        refs = [np.vstack((ref[: e + 1 : step], ref[e])) for e in ends]
-        _send_paths(rec, variant, t[ends], paths, refs)
-        shots = [
-            (float(t[k]), xy[k].copy(), _world_force(cols, int(k), gun)) for k in shot_indices(cols["recoil_force_n"])
-        ]
-        _send_shots(rec, variant, shots, scale)
+        sender = TopDownSender(rec, variant, run.summary, exaggeration=geometry.exaggeration,
+                               recoil_scale_m_per_n=scale, order=order)  # fmt: skip
+        frame_keys = ("distance_m", "offset_m", "relative_heading_rad")
+        shots = shot_indices(cols["recoil_force_n"])
+        sender.send(cols, extra, block_ends=np.array([b - 1 for _a, b in _blocks(t.size, block)]))
+        for k in shots:
+            a = int(k)
+            sender.shot({c: v[a : a + 1] for c, v in cols.items()}, {f: extra[f][a : a + 1] for f in frame_keys}, 0)
+        if not first_shots:
+            first_shots = [(float(t[k]), float(extra["distance_m"][k]), float(cols["recoil_force_n"][k]))
+                           for k in shots]
+    send_topdown_statics(rec, order, geometry.layout, geometry.length_m, [(t, s) for t, s, _f in first_shots],
+                         geometry.road is not None)  # fmt: skip
+    if first_shots:
+        rr.send_columns(EVENTS_PATH, indexes=_times([t for t, _s, _f in first_shots]),
+                        columns=rr.TextLog.columns(text=[shot_message(i, t, f) for i, (t, _s, f) in
+                                                         enumerate(first_shots)], level=["INFO"] * len(first_shots)),
+                        recording=rec)  # fmt: skip
+    rec.log(ABOUT_PATH, rr.TextDocument(scenario_markdown(run.summary, order, run.metrics),
+                                        media_type=rr.MediaType.MARKDOWN), static=True)  # fmt: skip
 
 
 def new_recording(recording_id: str | None = None) -> rr.RecordingStream:
@@ -310,10 +373,11 @@ def write_recording(
             raise ParameterError("write_recording: in-memory traces need an output path")
         out = run.folder / RRD_NAME
     out = Path(out)
+    geometry = _RunGeometry(run)
     with atomic_output(out) as tmp:
         rec = new_recording()
-        rec.save(tmp, default_blueprint=make_blueprint(run.variants, _bounds(run)))
-        log_run(rec, run)
+        rec.save(tmp, default_blueprint=make_blueprint(run.variants, geometry.layout, geometry.legend_ranges(run)))
+        log_run(rec, run, geometry)
         rec.flush()
         rec.disconnect()
     return out
@@ -327,10 +391,10 @@ class LiveSink:
 
     For a 1 kHz loop: :meth:`append` costs a row copy; every ``block_s`` of samples
     :meth:`flush` sends each series with one ``send_columns`` call, in the same entity
-    layout as :func:`write_recording`. ``rec`` is any recording stream: connected to a
-    viewer (``rec.connect_grpc()`` / ``rec.spawn()``) or saved to a file (tests).
-    Columns are :data:`TRACE_COLUMNS` plus any of ``extra_columns``
-    (e.g. ``heading_dev_rad``, ``lateral_dev_m``).
+    layout as :func:`write_recording` (without the distance from the road when ``summary``
+    records no road). ``rec`` is any recording stream: connected to a viewer
+    (``rec.connect_grpc()`` / ``rec.spawn()``) or saved to a file (tests). Columns are
+    :data:`TRACE_COLUMNS` plus any of ``extra_columns`` (e.g. ``heading_dev_rad``, ``lateral_dev_m``).
     """
 
     def __init__(
@@ -345,30 +409,32 @@ class LiveSink:
         extra_columns: Sequence[str] = (),
         recoil_scale_m_per_n: float = RECOIL_ARROW_M / 1.0e6,
         shot_threshold_n: float = 1.0e3,
+        lateral_exaggeration: float = LIVE_EXAGGERATION,
+        road_length_m: float = 1000.0,
     ) -> None:
         if not base_step_s > 0 or not block_s >= base_step_s:
             raise ParameterError("LiveSink: need base_step_s > 0 and block_s >= base_step_s")
         self.rec, self.variant = rec, variant
         self.summary = summary or {}
+        order = list(variant_order or [variant])
         self.columns: tuple[str, ...] = TRACE_COLUMNS + tuple(c for c in extra_columns if c not in TRACE_COLUMNS)
         self.index = {c: i for i, c in enumerate(self.columns)}
         self.capacity = max(1, round(block_s / base_step_s))
         self._buf = np.zeros((self.capacity, len(self.columns)))
         self._n = 0
         self._tracker = ReferenceTracker()
-        self._path_step = max(1, round(PATH_POINT_SPACING_S / base_step_s))
-        self._path_cap = 4096
-        self._path = np.zeros((self._path_cap, 2))
-        self._ref = np.zeros((self._path_cap, 2))
-        self._path_n = 0
-        self._since_point = 0
-        self._shots: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self._pulse: tuple[float, float, np.ndarray, np.ndarray] | None = None  # (|F|, t, xy, F)
-        self._scale = recoil_scale_m_per_n
+        road = road_polyline(self.summary, road_length_m)
+        self._frame = RoadFrame(road)
+        self._has_road = road is not None
+        self._topdown = TopDownSender(rec, variant, self.summary, exaggeration=lateral_exaggeration,
+                                      recoil_scale_m_per_n=recoil_scale_m_per_n, order=order)  # fmt: skip
+        self._pulse: tuple[float, dict[str, np.ndarray], dict[str, np.ndarray]] | None = None  # (|F|, sample, frame)
         self._threshold = shot_threshold_n
+        self._log_events = variant == order[0]
+        self._shots = 0
         self.blocks_sent = 0
         self.samples_sent = 0
-        _send_styles(rec, variant, list(variant_order or [variant]))
+        send_styles(rec, variant, order)
 
     def append(self, row: Sequence[float] | np.ndarray) -> None:
         """One sample, values in :attr:`columns` order."""
@@ -377,11 +443,6 @@ class LiveSink:
         if self._n == self.capacity:
             self.flush()
 
-    def _grow_path(self) -> None:
-        self._path_cap *= 2
-        self._path = np.resize(self._path, (self._path_cap, 2))
-        self._ref = np.resize(self._ref, (self._path_cap, 2))
-
     def flush(self) -> None:
         """Send the buffered samples (if any) as one block."""
         n = self._n
@@ -389,72 +450,41 @@ class LiveSink:
             return
         block = self._buf[:n]
         cols = {c: block[:, i].copy() for c, i in self.index.items()}
-        derived = self._tracker.update(cols)
-        gun = gun_world_angle(self.summary, cols)
-        _send_samples(self.rec, self.variant, cols, derived, gun, hull_polygons(self.summary, cols))
-        # path points every PATH_POINT_SPACING_S, plus the newest sample
-        first = (self._path_step - self._since_point) % self._path_step
-        picks = np.arange(first, n, self._path_step)
-        self._since_point = (n - 1 - picks[-1]) + 1 if picks.size else self._since_point + n
-        while self._path_n + picks.size + 1 > self._path_cap:
-            self._grow_path()
-        k = self._path_n
-        self._path[k : k + picks.size] = np.column_stack((cols["x_m"][picks], cols["y_m"][picks]))
-        self._ref[k : k + picks.size] = np.column_stack((derived["x_ref_m"][picks], derived["y_ref_m"][picks]))
-        self._path_n += picks.size
-        m = self._path_n
-        last_xy = np.array([[cols["x_m"][-1], cols["y_m"][-1]]])
-        last_ref = np.array([[derived["x_ref_m"][-1], derived["y_ref_m"][-1]]])
-        _send_paths(self.rec, self.variant, cols["time_s"][-1:], [np.vstack((self._path[:m], last_xy))],
-                    [np.vstack((self._ref[:m], last_ref))])  # fmt: skip
+        extra = self._tracker.update(cols)
+        frame = self._frame.update(cols)
+        if self._has_road:
+            extra.update(frame)
+        send_series(self.rec, self.variant, cols, extra)
+        self._topdown.send(cols, frame)
         # shots: a pulse is complete when the force falls back under the threshold
-        done_before = len(self._shots)
         force = np.abs(cols["recoil_force_n"])
         for j in np.flatnonzero((force > self._threshold) | (self._pulse is not None)):
             if force[j] > self._threshold:
                 if self._pulse is None or force[j] > self._pulse[0]:
-                    xy = np.array([cols["x_m"][j], cols["y_m"][j]])
-                    self._pulse = (float(force[j]), float(cols["time_s"][j]), xy, _world_force(cols, int(j), gun))
+                    self._pulse = (float(force[j]), {c: v[j : j + 1] for c, v in cols.items()},
+                                   {f: v[j : j + 1] for f, v in frame.items()})  # fmt: skip
             elif self._pulse is not None:
-                _f, t_peak, xy, f_world = self._pulse
-                self._shots.append((t_peak, xy, f_world))
-                self._pulse = None
-        _send_shots(self.rec, self.variant, self._shots, self._scale, first=done_before)
+                self._end_pulse()
         self.blocks_sent += 1
         self.samples_sent += n
         self._n = 0
+
+    def _end_pulse(self) -> None:
+        force, sample, frame = self._pulse
+        self._pulse = None
+        self._topdown.shot(sample, frame, 0)
+        if self._log_events:
+            t = float(sample["time_s"][0])
+            rr.send_columns(EVENTS_PATH, indexes=_times([t]),
+                            columns=rr.TextLog.columns(text=[shot_message(self._shots, t, force)], level=["INFO"]),
+                            recording=self.rec)  # fmt: skip
+        self._shots += 1
 
     def close(self) -> None:
         """Flush the last partial block and any pulse still under way."""
         self.flush()
         if self._pulse is not None:
-            _f, t_peak, xy, f_world = self._pulse
-            self._shots.append((t_peak, xy, f_world))
-            self._pulse = None
-            _send_shots(self.rec, self.variant, self._shots, self._scale, first=len(self._shots) - 1)
-
-
-# ---------------------------------------------------------------- viewer
-
-
-def resolve_rrd(path: str | os.PathLike[str]) -> Path:
-    """``DIR`` -> ``DIR/run.rrd``; a file is taken as it is. Missing -> :class:`ParameterError`."""
-    p = Path(path)
-    if p.is_dir():
-        p = p / RRD_NAME
-    if not p.is_file():
-        raise ParameterError(f"{p}: no such recording (run 'foma run' first, or give a .rrd file)")
-    return p
-
-
-def open_viewer(path: str | os.PathLike[str]) -> int:
-    """Open an existing recording in the Rerun viewer (user command only; never in tests)."""
-    import subprocess
-
-    rrd = resolve_rrd(path)
-    exe = Path(sys.executable).with_name("rerun")
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "rerun"]
-    return subprocess.call([*cmd, str(rrd)])
+            self._end_pulse()
 
 
 # ---------------------------------------------------------------- logging cost
