@@ -391,8 +391,8 @@ class LiveSink:
 
     For a 1 kHz loop: :meth:`append` costs a row copy; every ``block_s`` of samples
     :meth:`flush` sends each series with one ``send_columns`` call, in the same entity
-    layout as :func:`write_recording` (without the distance from the road when ``summary``
-    records no road). ``rec`` is any recording stream: connected to a viewer
+    layout as :func:`write_recording` (the distance from the road measured from the line of the
+    first heading when ``summary`` records no road). ``rec`` is any recording stream: connected to a viewer
     (``rec.connect_grpc()`` / ``rec.spawn()``) or saved to a file (tests). Columns are
     :data:`TRACE_COLUMNS` plus any of ``extra_columns`` (e.g. ``heading_dev_rad``, ``lateral_dev_m``).
     """
@@ -425,7 +425,6 @@ class LiveSink:
         self._tracker = ReferenceTracker()
         road = road_polyline(self.summary, road_length_m)
         self._frame = RoadFrame(road)
-        self._has_road = road is not None
         self._topdown = TopDownSender(rec, variant, self.summary, exaggeration=lateral_exaggeration,
                                       recoil_scale_m_per_n=recoil_scale_m_per_n, order=order)  # fmt: skip
         self._pulse: tuple[float, dict[str, np.ndarray], dict[str, np.ndarray]] | None = None  # (|F|, sample, frame)
@@ -452,8 +451,7 @@ class LiveSink:
         cols = {c: block[:, i].copy() for c, i in self.index.items()}
         extra = self._tracker.update(cols)
         frame = self._frame.update(cols)
-        if self._has_road:
-            extra.update(frame)
+        extra.update(frame)
         send_series(self.rec, self.variant, cols, extra)
         self._topdown.send(cols, frame)
         # shots: a pulse is complete when the force falls back under the threshold
