@@ -155,12 +155,24 @@ def test_every_series_in_its_unit_named_with_it(run_folder: Path, recording: Rec
 
 
 def test_road_offset_is_the_path_error_of_a_recorded_road(tmp_path: Path) -> None:
-    """A straight road along x: the distance from it is y (left +), as the path-error metric measures it."""
+    """A recorded lane change: the distance from the road is the path-error function's, every 10 ms and linear in
+    the distance driven between; the synthetic vehicle drives straight, so it is minus the road's own offset."""
+    from scenarios.runtime.manoeuvres import build_path, path_errors
+    from scenarios.runtime.schema import LaneChange
+
     run = synthetic(duration_s=1.0, variants=["driver_only"], shots=(0.5,))
-    run.summary["scenario"]["manoeuvre"] = {"kind": "straight"}
+    change = {"kind": "lane_change", "start_m": 2.0, "length_m": 6.0, "offset_m": 0.5}
+    run.summary["scenario"]["manoeuvre"] = change
     rec = read_rrd(write_recording(run, out=tmp_path / "road.rrd"))
-    t, offset = scalars(rec.temporal[f"{variant_root('driver_only')}/road_offset_m"])
-    np.testing.assert_allclose(offset, run.traces["driver_only"]["y_m"], atol=1e-12)
+    _t, offset = scalars(rec.temporal[f"{variant_root('driver_only')}/road_offset_m"])
+    cols = run.traces["driver_only"]
+    exact = path_errors(build_path(LaneChange(**change), 30.0), cols["x_m"], cols["y_m"])
+    assert np.abs(exact).max() > 0.4
+    # between the 10 ms points (0.11 m apart) the exact distance to the polyline bends at its vertices (0.25 m
+    # apart): on a cosine of curvature <= pi^2 0.5 / (2 * 6^2) = 0.069 1/m the two differ by at most the chord
+    # errors 0.069 * (0.25^2 + 0.111^2) / 8 = 6.4e-4 m
+    np.testing.assert_allclose(offset, exact, atol=6.4e-4)
+    np.testing.assert_allclose(offset[::10], exact[::10], atol=1e-12)  # measured every 10 ms
     assert rec.static_value("/topdown/road", "LineStrips2D:labels") == ["road centre line"]
 
 

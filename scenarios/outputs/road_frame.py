@@ -18,6 +18,9 @@ import numpy as np
 
 #: road polyline beyond the distance driven [m]: the road drawn ahead of the last hull
 ROAD_AHEAD_M = 10.0
+#: the distance from the road is measured every this long [s] and linear in the distance driven between
+#: (0.11 m apart at 40 km/h; the offset changes over seconds, as the path-error metrics assume)
+NODE_SPACING_S = 0.01
 
 
 def road_polyline(summary: Mapping[str, Any], length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -54,14 +57,16 @@ class RoadFrame:
     """Along-road coordinates of a trace, block by block.
 
     :meth:`update` returns ``distance_m`` (driven since the first sample, the along-road coordinate),
-    ``offset_m`` (signed distance from the road, positive left) and ``relative_heading_rad``
-    (heading against the road's tangent there).
+    ``offset_m`` (signed distance from the road, positive left; with a road measured at the first
+    sample of every :data:`NODE_SPACING_S` slot and at the block's last sample, linear between) and
+    ``relative_heading_rad`` (heading against the road's tangent there).
     """
 
     def __init__(self, road: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> None:
         self.road = road
         self._last: tuple[float, float, float] | None = None  # x, y, distance of the previous sample
         self._line: tuple[float, float, float] | None = None  # x0, y0, heading0 without a road
+        self._slot = -1.0  # last NODE_SPACING_S slot measured
 
     def update(self, cols: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         x, y, heading = cols["x_m"], cols["y_m"], cols["heading_rad"]
@@ -79,7 +84,12 @@ class RoadFrame:
         else:
             from scenarios.runtime.manoeuvres import path_errors, path_heading_at
 
-            offset = path_errors(self.road, x, y)
+            t = cols["time_s"]
+            slot = np.floor(t / NODE_SPACING_S + 1e-6)
+            nodes = np.flatnonzero(np.diff(slot, prepend=self._slot) > 0)
+            nodes = np.union1d(nodes, [t.size - 1])
+            self._slot = float(slot[-1])
+            offset = np.interp(distance, distance[nodes], path_errors(self.road, x[nodes], y[nodes]))
             tangent = path_heading_at(self.road, distance)
         relative = np.angle(np.exp(1j * (heading - tangent)))
         return {"distance_m": distance, "offset_m": offset, "relative_heading_rad": relative}
