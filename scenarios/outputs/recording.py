@@ -42,19 +42,19 @@ from scenarios.outputs.runfolder import (
     RunData,
     atomic_output,
     gun_world_angle,
+    hull_body_m,
     hull_outline_m,
     load_run,
     make_run,
     shot_indices,
     variant_colour,
 )
-from scenarios.outputs.viewer import open_viewer, resolve_rrd
+from scenarios.outputs.viewer import RRD_NAME
 
 __all__ = ["APPLICATION_ID", "RRD_NAME", "TIMELINE", "LiveSink", "TopDownSender", "entity_name", "log_run",
-           "new_recording", "open_viewer", "resolve_rrd", "synthetic_run", "variant_root", "write_recording"]
+           "new_recording", "synthetic_run", "variant_root", "write_recording"]
 
 APPLICATION_ID = "foma"
-RRD_NAME = "run.rrd"
 GUN_LENGTH_M = 6.0
 RECOIL_ARROW_M = 8.0  # arrow length of the largest recoil force of the run
 BLOCK_S = 0.1
@@ -109,13 +109,6 @@ def send_series(rec: rr.RecordingStream, variant: str, cols: Mapping[str, np.nda
 # ---------------------------------------------------------------- top-down
 
 
-def _hull_body(summary: Mapping[str, Any]) -> np.ndarray:
-    """Closed hull outline in hull axes [m] (x forward, y left; bow marked), shape ``(6, 2)``."""
-    front, rear, half = hull_outline_m(dict(summary))
-    return np.array([[rear, -half], [front - 0.8, -half], [front, 0.0], [front - 0.8, half], [rear, half],
-                     [rear, -half]])  # fmt: skip
-
-
 def _stretched(angle_rad: np.ndarray, exaggeration: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit direction of ``angle_rad`` (against the road) after stretching the lateral axis."""
     c, s = np.cos(angle_rad), exaggeration * np.sin(angle_rad)
@@ -136,7 +129,7 @@ class TopDownSender:
                  exaggeration: float, recoil_scale_m_per_n: float, order: Sequence[str]) -> None:  # fmt: skip
         self.rec, self.variant, self.k = rec, variant, float(exaggeration)
         self.summary = dict(summary or {})
-        self.body = _hull_body(self.summary)
+        self.body = hull_body_m(self.summary)
         self.colour = variant_colour(variant, list(order))
         self.scale = recoil_scale_m_per_n
         self._slot = -1  # last HULL_SPACING_S slot sent
@@ -204,8 +197,10 @@ class TopDownSender:
                             columns=rr.LineStrips2D.columns(strips=[whole[: base + r + 1] for r in rows]).partition(
                                 np.ones(rows.size, np.int64)), recording=self.rec)  # fmt: skip
 
-    def shot(self, cols: Mapping[str, np.ndarray], frame: Mapping[str, np.ndarray], k: int) -> None:
-        """Record the shot at sample ``k`` of this block and send the arrows of every shot so far."""
+    def shot(self, cols: Mapping[str, np.ndarray], frame: Mapping[str, np.ndarray]) -> None:
+        """Record the shot at the one sample of ``cols`` (``frame`` its :class:`RoadFrame` coordinates) and send
+        the arrows of every shot so far."""
+        k = 0
         rel = float(frame["relative_heading_rad"][k])
         fx, fy = float(cols["dist_fx_n"][k]), float(cols["dist_fy_n"][k])
         if fx == 0.0 and fy == 0.0:  # no planar components recorded: along the bore, against the gun
@@ -327,7 +322,7 @@ def log_run(rec: rr.RecordingStream, run: RunData, geometry: _RunGeometry | None
         sender.send(cols, extra, block_ends=np.array([b - 1 for _a, b in _blocks(t.size, block)]))
         for k in shots:
             a = int(k)
-            sender.shot({c: v[a : a + 1] for c, v in cols.items()}, {f: extra[f][a : a + 1] for f in frame_keys}, 0)
+            sender.shot({c: v[a : a + 1] for c, v in cols.items()}, {f: extra[f][a : a + 1] for f in frame_keys})
         if not first_shots:
             first_shots = [(float(t[k]), float(extra["distance_m"][k]), float(cols["recoil_force_n"][k]))
                            for k in shots]
@@ -470,7 +465,7 @@ class LiveSink:
     def _end_pulse(self) -> None:
         force, sample, frame = self._pulse
         self._pulse = None
-        self._topdown.shot(sample, frame, 0)
+        self._topdown.shot(sample, frame)
         if self._log_events:
             t = float(sample["time_s"][0])
             rr.send_columns(EVENTS_PATH, indexes=_times([t]),

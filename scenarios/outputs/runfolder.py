@@ -321,16 +321,11 @@ def hull_outline_m(summary: dict[str, Any]) -> tuple[float, float, float]:
     return max(xs) + 1.2, min(xs) - 1.2, max(tracks) / 2.0 + 0.25
 
 
-def hull_polygons(summary: dict[str, Any], cols: Traces) -> np.ndarray:
-    """Closed hull outline in world coordinates at every sample, shape ``(n, 6, 2)`` (bow marked)."""
+def hull_body_m(summary: dict[str, Any]) -> np.ndarray:
+    """Closed hull outline in hull axes [m] (x forward from the CG, y left; bow marked), shape ``(6, 2)``."""
     front, rear, half = hull_outline_m(summary)
-    body = np.array([[rear, -half], [front - 0.8, -half], [front, 0.0], [front - 0.8, half], [rear, half],
+    return np.array([[rear, -half], [front - 0.8, -half], [front, 0.0], [front - 0.8, half], [rear, half],
                      [rear, -half]])  # fmt: skip
-    c, s = np.cos(cols["heading_rad"]), np.sin(cols["heading_rad"])
-    out = np.empty((c.size, body.shape[0], 2))
-    out[:, :, 0] = cols["x_m"][:, None] + c[:, None] * body[None, :, 0] - s[:, None] * body[None, :, 1]
-    out[:, :, 1] = cols["y_m"][:, None] + s[:, None] * body[None, :, 0] + c[:, None] * body[None, :, 1]
-    return out
 
 
 def gun_world_angle(summary: dict[str, Any], cols: Traces) -> np.ndarray:
