@@ -102,10 +102,12 @@ def _answers(port: int) -> bool:
 
 
 def _last_line(log: IO[bytes]) -> str:
+    """The last error (or else last) line of a log, without colour codes."""
     log.seek(0)
     lines = [_ANSI.sub("", line).strip() for line in log.read().decode("utf-8", "replace").splitlines()]
     lines = [line for line in lines if line]
-    return lines[-1][:300] if lines else "no output"
+    errors = [line for line in lines if "panicked" in line or "error" in line.lower()]
+    return (errors or lines)[-1][:300] if lines else "no output"
 
 
 def _stop(proc: subprocess.Popen) -> None:
