@@ -310,6 +310,7 @@ def test_in_memory_traces_and_logging_cost(tmp_path: Path) -> None:
 
 def test_live_sink_sends_the_rows_of_the_whole_run(tmp_path: Path) -> None:
     run = synthetic_run(duration_s=1.05, step_s=1e-3, variants=["foma_pid"], shot_times_s=(0.5,))
+    run.summary["scenario"]["manoeuvre"] = {"kind": "straight"}  # a road, measured block by block when live
     cols = run.traces["foma_pid"]
     write_recording(run, out=tmp_path / "whole.rrd")
     whole = read_rrd(tmp_path / "whole.rrd")
