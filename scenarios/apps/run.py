@@ -242,7 +242,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
         summary = json.loads((target / "summary.json").read_text(encoding="utf-8"))  # as the file has it
         print(f"wrote {write_report(make_run(summary, traces, folder=target))}")
     if view:
-        from scenarios.outputs.recording import open_viewer
+        from scenarios.outputs.viewer import open_viewer
 
         return open_viewer(target / "run.rrd")
     return 0
