@@ -82,6 +82,55 @@ def nominal_model(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_
                       outputs=list(MODEL_OUTPUTS), name="nominal_model")
 
 
+def _wheel_first(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the same actuator model in coordinates whose first state is its output ``c @ x``."""
+    n = a.shape[0]
+    # c and the unit vectors but the one of c's largest entry: a basis
+    keep = [i for i in range(n) if i != int(np.argmax(np.abs(c)))]
+    t = np.vstack([c.reshape(1, -1), np.eye(n)[keep]])
+    return t @ a @ np.linalg.inv(t), t @ b
+
+
+def loaded_nominal_model(params: vehicle.VehicleParams, speed_mps: float, actuator, aligning_output: str, *,
+                         relaxation: bool, roll: bool) -> control.StateSpace:
+    """Continuous linear vehicle driven through the identified loaded actuator
+    (:class:`foma_control.actuator_model.LoadedActuatorModel`), its moment input closed on the vehicle.
+
+    The actuator was identified against ``-K_al * delta + M_ext``; the vehicle's aligning moment
+    ``M_al = C_m x + D_m delta (+ D_w w)`` (output ``aligning_output`` of :func:`vehicle.linearize`) makes
+    ``M_ext = M_al + K_al * delta``. Inputs, outputs and vehicle states as :func:`nominal_model`; the
+    actuator states follow, the first being the road-wheel angle (``actuator_angle_rad``).
+    """
+    lin = vehicle.linearize(params, speed_mps, tyre_relaxation=relaxation, roll=roll, path=True)
+    a, b = np.asarray(lin.A), np.asarray(lin.B)
+    n = a.shape[0]
+    states = list(lin.state_labels)
+    dist_inputs = list(lin.input_labels)[1:]
+    out = list(lin.output_labels).index(aligning_output)
+    c_m, d_m = np.asarray(lin.C)[out], np.asarray(lin.D)[out]
+    a_act, b_act = _wheel_first(np.asarray(actuator.a), np.asarray(actuator.b), np.asarray(actuator.c))
+    na = a_act.shape[0]
+    nd = b.shape[1] - 1
+    k_al = actuator.aligning_stiffness_nm_per_rad
+    aa = np.zeros((n + na, n + na))
+    aa[:n, :n] = a
+    aa[:n, n] = b[:, 0]
+    aa[n:, :n] = np.outer(b_act[:, 1], c_m)
+    aa[n:, n:] = a_act
+    aa[n:, n] += b_act[:, 1] * (d_m[0] + k_al)
+    bb = np.zeros((n + na, 1 + nd))
+    bb[:n, 1:] = b[:, 1:]
+    bb[n:, 0] = b_act[:, 0]
+    bb[n:, 1:] = np.outer(b_act[:, 1], d_m[1:])
+    cc = np.zeros((5, n + na))
+    for row, name in enumerate(("lateral_velocity_m_s", "yaw_rate_rad_s", "heading_rad", "lateral_offset_m")):
+        cc[row, states.index(name)] = 1.0
+    cc[4, n] = 1.0
+    names = states + ["actuator_angle_rad"] + [f"actuator_state{i + 2}" for i in range(na - 1)]
+    return control.ss(aa, bb, cc, np.zeros((5, 1 + nd)), states=names, inputs=["wheel_angle_cmd_rad"] + dist_inputs,
+                      outputs=list(MODEL_OUTPUTS), name="loaded_nominal_model")
+
+
 def static_controller(gain_row: np.ndarray, period_s: float, name: str) -> control.StateSpace:
     """Memoryless discrete controller ``correction = gain_row @ errors``."""
     return control.ss(np.zeros((0, 0)), np.zeros((0, N_ERRORS)), np.zeros((1, 0)),

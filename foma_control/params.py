@@ -50,6 +50,11 @@ class CorrectionLimits(FrozenParams):
 class ActuatorModelParams(FrozenParams):
     """First-order actuator model ``1/(tau s + 1)`` used by every design (LQR, feedforward, reference).
 
+    The receding-horizon FOMA (``preview`` feedback) uses the loaded model of ``loaded_model_order``
+    with the aligning-moment input (:func:`foma_control.actuator_model.identify_loaded_actuator`), fitted
+    to steps and rate-limited ramps at ``identification_amplitudes_rad`` and a moment step of
+    ``K_al * identification_step_rad``.
+
     ``sil``: ``identified`` fits tau to the SIL actuator's step response under the scenario vehicle's
     aligning stiffness before time zero (:mod:`foma_control.actuator_model`); ``fixed`` uses
     ``sil_time_constant_s``. ``ideal``: the commanded angle is applied at once (no actuator state).
@@ -59,6 +64,8 @@ class ActuatorModelParams(FrozenParams):
     sil_time_constant_s: float = Field(gt=0, le=2.0)
     identification_step_rad: float = Field(gt=0, le=0.1)
     identification_window_s: float = Field(gt=0, le=5.0)
+    loaded_model_order: int = Field(ge=2, le=4)
+    identification_amplitudes_rad: tuple[float, ...] = Field(min_length=1, max_length=6)
 
 
 class PidGains(FrozenParams):
@@ -110,8 +117,31 @@ class FeedforwardParams(FrozenParams):
     misfire_weight: float = Field(ge=0, le=100)
 
 
+class PreviewParams(FrozenParams):
+    """Receding-horizon FOMA (:mod:`foma_control.preview`): LQ preview weights and the observer's noise.
+
+    Cost per tick: ``(e_r/s_r)^2 + (e_psi/s_psi)^2 + (e_y/s_y)^2 + (u/s_u)^2 + (du/s_du)^2`` over an
+    infinite horizon, the announced recoil loads previewed from ``feedforward.lead_s`` before the first
+    round. Observer: process noise of the loads (force, moment) and of the correction channel per
+    tick, measurement noise of the sensors (the scenario's) and of the wheel encoder.
+    ``waiting``: between the announced tick and the confirmation window's end without a fired signal,
+    ``imminent`` keeps the round in the preview one tick ahead, ``withdrawn`` removes it.
+    """
+
+    yaw_rate_scale_rad_s: float = Field(gt=0)
+    heading_scale_rad: float = Field(gt=0)
+    lateral_scale_m: float = Field(gt=0)
+    correction_scale_rad: float = Field(gt=0)
+    correction_step_scale_rad: float = Field(gt=0)
+    observer_force_n: float = Field(gt=0)
+    observer_moment_nm: float = Field(gt=0)
+    observer_correction_rad: float = Field(gt=0)
+    wheel_encoder_std_rad: float = Field(gt=0)
+    waiting: Literal["imminent", "withdrawn"]
+
+
 class FomaParams(FrozenParams):
-    """The FOMA outer loop: period, limits, actuator model and the three designs."""
+    """The FOMA outer loop: period, limits, actuator model and the designs."""
 
     period_s: float = Field(gt=0, le=0.1)
     limits: CorrectionLimits
@@ -119,6 +149,7 @@ class FomaParams(FrozenParams):
     pid: PidGains
     lqr: LqrWeights
     feedforward: FeedforwardParams
+    preview: PreviewParams
 
 
 def _list(kind: str) -> list[str]:

@@ -62,6 +62,39 @@ class ControllerNumeric(NamedTuple):
     rate_limit_rad_s: float
     period_s: float
     wheel_error_used: float
+    preview: PreviewNumeric
+
+
+class PreviewNumeric(NamedTuple):
+    """The receding-horizon law of :mod:`foma_control.preview` in compiled form (``enabled`` 0: unused).
+
+    Observer and law on the error model ``z <- a z + b u + d``; ``term_first``/``dist_first``: the preview
+    term and disturbance increments of the first event's announced rounds (moved or removed by the fired
+    signal, :func:`preview_shift`), ``term_rest``/``dist_rest`` those of the later events (terms zero before
+    each event's announcement). ``announce_tick``: the FOMA tick the first event is announced.
+    """
+
+    enabled: int
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    observer_gain: np.ndarray
+    gain: np.ndarray
+    term_first: np.ndarray
+    term_rest: np.ndarray
+    dist_first: np.ndarray
+    dist_rest: np.ndarray
+    announce_tick: int
+    waiting_imminent: int
+
+
+def no_preview(n_ticks: int) -> PreviewNumeric:
+    """The unused law (types as the real one's, so every variant compiles the same loop)."""
+    from foma_control.design import N_ERRORS
+
+    return PreviewNumeric(0, np.zeros((0, 0)), np.zeros(0), np.zeros((N_ERRORS, 0)), np.zeros((0, N_ERRORS)),
+                          np.zeros(1), np.zeros(n_ticks), np.zeros(n_ticks), np.zeros((n_ticks, 0)),
+                          np.zeros((n_ticks, 0)), -1, 1)
 
 
 @kernel
@@ -139,18 +172,84 @@ def feedforward_value(cn, j):
 
 
 @kernel
+def limit(raw, previous, cn):
+    """Rate limit (per FOMA tick, from ``previous``), then angle limit [rad]."""
+    step = cn.rate_limit_rad_s * cn.period_s
+    out = max(previous - step, min(previous + step, raw))
+    return max(-cn.angle_limit_rad, min(cn.angle_limit_rad, out))
+
+
+@kernel
+def preview_shift(cn, j):
+    """(first event in the preview: 1/0, its shift in FOMA ticks from the announced tick) at tick ``j``.
+
+    Not before the announcement. Fired (early, or late within the confirmation window): moved to the
+    fired tick. Not fired by the announced tick: while within the window, ``waiting_imminent`` keeps it
+    one tick ahead (else it is removed); after the window (misfire, or a later hang-fire): removed.
+    """
+    pv = cn.preview
+    a = cn.arm_tick
+    f = cn.fired_tick
+    if a < 0 or j < pv.announce_tick:
+        return 0, 0
+    if 0 <= f <= j:
+        if f <= a + cn.confirm_ticks:
+            return 1, f - a
+        return 0, 0
+    if j < a:
+        return 1, 0
+    if j < a + cn.confirm_ticks and pv.waiting_imminent != 0:
+        return 1, j + 1 - a
+    return 0, 0
+
+
+@kernel
+def preview_step(xc, e, j, previous, cn, scratch):
+    """One tick of the receding-horizon law: (limited, raw correction); ``xc`` holds the observer's
+    prior estimate (updated every tick with the applied correction), ``scratch`` its corrected one."""
+    pv = cn.preview
+    n = pv.a.shape[0]
+    for i in range(n):
+        scratch[i] = xc[i]
+    for r in range(e.shape[0]):
+        innovation = e[r]
+        for m in range(n):
+            innovation -= pv.c[r, m] * xc[m]
+        for i in range(n):
+            scratch[i] += pv.observer_gain[i, r] * innovation
+    armed, shift = preview_shift(cn, j)
+    n_t = pv.term_rest.shape[0]
+    js = j - shift
+    first = armed != 0 and 0 <= js < n_t
+    v = -pv.term_rest[j] - (pv.term_first[js] if first else 0.0) - pv.gain[n] * previous
+    for i in range(n):
+        v -= pv.gain[i] * scratch[i]
+    raw = previous + v
+    out = limit(raw, previous, cn)
+    for i in range(n):
+        acc = pv.b[i] * out + pv.dist_rest[j, i]
+        if first:
+            acc += pv.dist_first[js, i]
+        for m in range(n):
+            acc += pv.a[i, m] * scratch[m]
+        xc[i] = acc
+    return out, raw
+
+
+@kernel
 def controller_step(xc, e, j, previous, cn, scratch):
-    """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited."""
-    n = xc.shape[0]
+    """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited
+    (the receding-horizon law: :func:`preview_step`)."""
+    if cn.preview.enabled != 0:
+        return preview_step(xc, e, j, previous, cn, scratch)
+    n = cn.a.shape[0]
     ne = e.shape[0]
     raw = feedforward_value(cn, j)
     for i in range(n):
         raw += cn.c[i] * xc[i]
     for k in range(ne):
         raw += cn.d[k] * e[k]
-    step = cn.rate_limit_rad_s * cn.period_s
-    out = max(previous - step, min(previous + step, raw))
-    out = max(-cn.angle_limit_rad, min(cn.angle_limit_rad, out))
+    out = limit(raw, previous, cn)
     if out == raw:
         for i in range(n):
             acc = 0.0

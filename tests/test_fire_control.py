@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from foma_control import design as D
-from foma_control.runtime import ControllerNumeric, feedforward_value
+from foma_control.runtime import ControllerNumeric, feedforward_value, no_preview
 from scenarios.apps.run import run_resolved
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.resolve import resolve
@@ -25,7 +25,8 @@ def _controller(arm: int, fired: int, confirm: int) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
                              feedforward_rad=np.arange(20, dtype=float), withdrawal_rad=-np.arange(20, dtype=float),
                              arm_tick=arm, fired_tick=fired, confirm_ticks=confirm, angle_limit_rad=1.0,
-                             rate_limit_rad_s=1.0, period_s=0.005, wheel_error_used=0.0)
+                             rate_limit_rad_s=1.0, period_s=0.005, wheel_error_used=0.0,
+                             preview=no_preview(20))
 
 
 def _played(cn) -> list[float]:

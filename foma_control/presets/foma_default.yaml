@@ -10,6 +10,8 @@ actuator_model:
   sil_time_constant_s: {value: 0.25, source: "used only with sil_method fixed: about the identified value on the flagship"}
   identification_step_rad: {value: 0.01745, source: "assumed: 1 deg step, the size of the corrections a 105 mm broadside needs"}
   identification_window_s: {value: 1.5, source: "assumed: covers rise and overshoot of the loaded response"}
+  loaded_model_order: {value: 3, source: "measured on the flagship (foma_control/MODEL_NOTES.md): RMS fit error 0.0727/0.0715/0.0731 deg for orders 2/3/4 over the fitted responses"}
+  identification_amplitudes_rad: {value: [0.00873, 0.02618, 0.04363], source: "assumed: 0.5, 1.5 and 2.5 deg, the range of corrections the FOMA commands against a 105 mm broadside"}
 pid:
   yaw_rate_gain_s: {value: 0.25, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md): damping of the heading loop"}
   heading_gain: {value: 1.2, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
@@ -34,3 +36,14 @@ feedforward:
   confirm_window_s: {value: 0.1, source: "assumed: a round that leaves within 100 ms of the announced time is the announced shot (hang-fire); the fired signal (recoil or breech sensor) reaches the FOMA within one 5 ms tick"}
   misfire_weight: {value: 0.0, source: "design weight: 0, the plan as without fire confirmation. Flagship, peak heading reduction on time / a misfire's heading as a share of the shot's: weight 0: 84 % / 74 %; 1: 75 % / 16 % (foma_control/MODEL_NOTES.md)"}
   correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, i.e. about 23 deg/s, at the rate limit"}
+preview:
+  yaw_rate_scale_rad_s: {value: 0.005, source: "design weight: 0.3 deg/s, as the feedforward plan"}
+  heading_scale_rad: {value: 0.002, source: "design weight: 0.11 deg, as the feedforward plan"}
+  lateral_scale_m: {value: 0.05, source: "design weight: 5 cm, as the feedforward plan"}
+  correction_scale_rad: {value: 0.05, source: "design weight: a loose penalty on the correction itself (the limit bounds it)"}
+  correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, about 23 deg/s, at the rate limit"}
+  observer_force_n: {value: 2000.0, source: "assumed: unmodelled lateral force per tick (tyre nonlinearity, load transfer), a few % of a 105 mm broadside's peak"}
+  observer_moment_nm: {value: 2000.0, source: "assumed: unmodelled yaw moment per tick, the same share"}
+  observer_correction_rad: {value: 0.002, source: "assumed: actuator model error per tick, about the identified model's RMS error (0.07 deg) for a 1 deg correction"}
+  wheel_encoder_std_rad: {value: 0.0002, source: "assumed: road-wheel angle encoder noise, 0.01 deg"}
+  waiting: {value: imminent, source: "design choice (foma_control/MODEL_NOTES.md): while the round may still be a hang-fire, keep it one tick ahead in the preview"}

@@ -23,10 +23,12 @@ import numpy as np
 import vehicle
 from firing.loadpath import FX, FY, MX, MZ, firing_loads_into
 from foma_control import design as D
-from foma_control.actuator_model import identify_time_constant
+from foma_control import feedforward as FF
+from foma_control.actuator_model import identify_loaded_actuator, identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
-from foma_control.runtime import ControllerNumeric, ReferenceNumeric
+from foma_control.preview import disturbance_increments, preview_design, preview_terms
+from foma_control.runtime import ControllerNumeric, PreviewNumeric, ReferenceNumeric, no_preview
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime import loop as L
@@ -98,6 +100,35 @@ def actuator_time_constant(res: Resolved, kind: str, cache: dict) -> tuple[float
         cache[key] = ident
     ident = cache[key]
     return ident.time_constant_s, {"method": "identified", **vars(ident)}
+
+
+def loaded_actuator(res: Resolved, cache: dict):
+    """The SIL actuator's identified loaded model (:func:`foma_control.actuator_model.identify_loaded_actuator`),
+    once per scenario (``cache``) and per process."""
+    key = "sil_loaded_identification"
+    if key not in cache:
+        am = res.foma.actuator_model
+        k_al = aligning_stiffness(res)
+        cache[key] = identify_loaded_actuator(
+            res.plant.numeric(), res.cascade.numeric(res.plant), k_al, tuple(am.identification_amplitudes_rad),
+            res.foma.limits.rate_rad_s, k_al * am.identification_step_rad, am.identification_window_s,
+            res.scenario.actuator.substeps * res.cascade_ticks, am.loaded_model_order)
+    return cache[key]
+
+
+def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[control.StateSpace, dict[str, Any]]:
+    """The nominal model a variant is designed on and its reference runs (with the vehicle's relaxation
+    and roll), and how its actuator model was obtained. The receding-horizon FOMA on the SIL actuator
+    uses the loaded model with the aligning-moment input; the other designs the first-order one."""
+    veh = res.vehicle
+    options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
+    if variant.feedback == "preview" and variant.actuator == "sil":
+        act = loaded_actuator(res, cache)
+        model = D.loaded_nominal_model(veh, res.speed_m_s, act, aligning_output(res.scenario.actuator.aligning_moment),
+                                       **options)
+        return model, act.summary()
+    tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
+    return D.nominal_model(veh, res.speed_m_s, tau, **options), tau_info
 
 
 def _driver(res: Resolved) -> tuple[DriverNumeric, Any]:
@@ -178,8 +209,8 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
 
 
-def _reference_model(res: Resolved, full: control.StateSpace, tau: float) -> ReferenceNumeric:
-    """The driver's intended motion: the nominal model (with the actuator lag ``tau``) sampled at the base step."""
+def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeric:
+    """The driver's intended motion: the nominal model (with its actuator model) sampled at the base step."""
     ref_d = control.c2d(full[:, 0], res.base_step_s, method="zoh")
     labels = list(full.state_labels)
     return ReferenceNumeric(
@@ -188,7 +219,7 @@ def _reference_model(res: Resolved, full: control.StateSpace, tau: float) -> Ref
         lateral_velocity_index=labels.index("lateral_velocity_m_s"),
         yaw_rate_index=labels.index("yaw_rate_rad_s"),
         heading_index=labels.index("heading_rad"),
-        wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
+        wheel_index=labels.index("actuator_angle_rad") if "actuator_angle_rad" in labels else -1,
         speed_m_s=res.speed_m_s,
         step_s=res.base_step_s,
     )
@@ -198,7 +229,7 @@ def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, An
     """The variant's discrete feedback controller on the FOMA errors; its design figures go into ``info``."""
     foma = res.foma
     period = foma.period_s
-    if variant.feedback == "none":
+    if variant.feedback in ("none", "preview"):
         return D.no_controller(period)
     if variant.feedback == "pid":
         info["pid"] = foma.pid.model_dump()
@@ -281,6 +312,73 @@ def _feedforward(
     return fc
 
 
+def _event_loads(res: Resolved, loads: np.ndarray) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
+    """The announced loads (rows: base ticks) split into the first event's and each later event's
+    (announced time, loads): a later event's part starts at its announced time."""
+    starts = [ev.time_s for ev in res.scenario.firing.events[1:]]
+    ticks = [int(round(t / res.base_step_s)) for t in starts] + [loads.shape[0]]
+    first = loads.copy()
+    first[ticks[0]:] = 0.0
+    rest = []
+    for i, t in enumerate(starts):
+        part = np.zeros_like(loads)
+        part[ticks[i]:ticks[i + 1]] = loads[ticks[i]:ticks[i + 1]]
+        rest.append((t, part))
+    return first, rest
+
+
+def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, shot_preview: bool,
+             info: dict[str, Any]) -> tuple[PreviewNumeric, FireControl]:
+    """The receding-horizon law (:mod:`foma_control.preview`) with the fire control's schedule as its preview."""
+    foma = res.foma
+    period = foma.period_s
+    n, h, ticks = res.n_ticks, res.base_step_s, res.foma_ticks
+    n_f = n // ticks + 1
+    sd = res.sensor_noise_si
+    std = np.array([sd["lateral_velocity_m_s"], sd["yaw_rate_rad_s"], sd["heading_rad"], sd["position_m"],
+                    foma.preview.wheel_encoder_std_rad])
+    design = preview_design(model, period, foma.preview, wheel_measured=wheel_used, measurement_std=std)
+    nz = design.a.shape[0]
+    term_first, term_rest = np.zeros(n_f), np.zeros(n_f)
+    dist_first, dist_rest = np.zeros((n_f, nz)), np.zeros((n_f, nz))
+    fc = _no_fire_control(n_f)
+    announce = -1
+    if shot_preview:
+        times = np.arange(n + 1) * h
+        first, rest = _event_loads(res, recoil_inputs(res, path, model, times))
+        dist_first = disturbance_increments(design, FF.disturbance_response(model, h, first)[::ticks][:n_f])
+        term_first = preview_terms(design, dist_first)
+        for t_event, part in rest:
+            d = disturbance_increments(design, FF.disturbance_response(model, h, part)[::ticks][:n_f])
+            dist_rest += d
+            term = preview_terms(design, d)
+            term[: max(tick_at_or_after(t_event - foma.feedforward.lead_s, period), 0)] = 0.0
+            term_rest += term
+        first_event = res.scenario.firing.events[0]
+        arm = tick_at_or_after(float(res.shot_times_s[0]), period)
+        fired = -1 if first_event.misfire else tick_at_or_after(float(res.shot_times_s[0]) + first_event.fire_offset_s,
+                                                                 period)
+        confirm = int(round(foma.feedforward.confirm_window_s / period))
+        fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, fired, confirm)
+        announce = max(tick_at_or_after(float(res.shot_times_s[0]) - foma.feedforward.lead_s, period), 0)
+    arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
+              dist_rest)
+    pn = PreviewNumeric(1, *(np.ascontiguousarray(x, dtype=float) for x in arrays), announce,
+                        1 if foma.preview.waiting == "imminent" else 0)
+    info["preview"] = {
+        "design_states": list(design.state_labels),
+        "gain": design.gain.tolist(),
+        "spectral_radius": design.spectral_radius,
+        "announce_tick": announce,
+        "armed_tick": fc.arm_tick,
+        "fired_tick": fc.fired_tick,
+        "confirm_window_ticks": fc.confirm_ticks,
+        "waiting": foma.preview.waiting,
+        "peak_preview_term_rad": float(np.abs(term_first).max(initial=0.0) + np.abs(term_rest).max(initial=0.0)),
+    }
+    return pn, fc
+
+
 def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel_used: bool) -> float:
     """Spectral radius of the linear closed loop of the design on the full nominal model at the FOMA period."""
     sampled = control.c2d(full[:, 0], res.foma.period_s, method="zoh")
@@ -291,7 +389,8 @@ def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel
     return float(np.abs(np.linalg.eigvals(phi)).max())
 
 
-def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool) -> ControllerNumeric:
+def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool,
+                        preview: PreviewNumeric) -> ControllerNumeric:
     """The feedback controller, feedforward profile and limits in compiled form (checked against the errors)."""
     foma = res.foma
     a_c = np.ascontiguousarray(np.atleast_2d(ctrl.A)) if ctrl.nstates else np.zeros((0, 0))
@@ -314,6 +413,7 @@ def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool) 
         rate_limit_rad_s=foma.limits.rate_rad_s,
         period_s=foma.period_s,
         wheel_error_used=1.0 if wheel_used else 0.0,
+        preview=preview,
     )
 
 
@@ -360,11 +460,11 @@ def build_closed_loop(
     )
     sp = res.plant.numeric()
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
-    tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
     dn, path = _driver(res)
     # reference model: nominal vehicle (with the features the vehicle has) + actuator model
-    full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
-    rn = _reference_model(res, full, tau)
+    full, tau_info = design_model(res, variant, cache)
+    tau = tau_info.get("time_constant_s", 0.0)
+    rn = _reference_model(res, full)
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
         "actuator_model": tau_info,
@@ -373,11 +473,14 @@ def build_closed_loop(
     }
     ctrl = _feedback(res, variant, tau, info)
     wheel_used = variant.actuator == "sil"
-    if variant.feedforward:
-        fc = _feedforward(res, path, full, ctrl, wheel_used, info)
+    n_f = res.n_ticks // res.foma_ticks + 1
+    preview = no_preview(n_f)
+    if variant.feedback == "preview":
+        preview, fc = _preview(res, path, full, wheel_used, variant.feedforward, info)
+        info["linear_closed_loop_spectral_radius"] = info["preview"]["spectral_radius"]
     else:
-        fc = _no_fire_control(res.n_ticks // res.foma_ticks + 1)
-    info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
+        fc = _feedforward(res, path, full, ctrl, wheel_used, info) if variant.feedforward else _no_fire_control(n_f)
+        info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
     try:
         loop = L.LoopArgs(
             n_ticks=res.n_ticks,
@@ -398,7 +501,7 @@ def build_closed_loop(
             turret=res.turret,
             driver=dn,
             reference=rn,
-            controller=_controller_numeric(res, ctrl, fc, wheel_used),
+            controller=_controller_numeric(res, ctrl, fc, wheel_used, preview),
             noise=_sensor_noise(res),
         )
         _check_wiring(loop)

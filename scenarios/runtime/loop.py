@@ -184,7 +184,7 @@ class LoopWorkspace(NamedTuple):
 def loop_workspace(loop):
     """Every array a run of ``loop`` (:class:`LoopArgs`) needs, allocated once."""
     n_ref = loop.reference.a.shape[0]
-    n_ctrl = loop.controller.a.shape[0]
+    n_ctrl = max(loop.controller.a.shape[0], loop.controller.preview.a.shape[0])
     return LoopWorkspace(
         loop.vehicle_state0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
         np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES),

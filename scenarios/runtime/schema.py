@@ -22,12 +22,14 @@ SCHEMA_VERSION = 1
 LIBRARY_DIR = Path(__file__).resolve().parents[1] / "library"
 
 #: built-in variants: (feedback design, feedforward on, actuator or None = the scenario's).
-#: Feedback None: the design named by the FOMA preset's ``feedforward.feedback``.
+#: Feedback None: the design named by the FOMA preset's ``feedforward.feedback``; ``preview``: the
+#: receding-horizon FOMA (with feedforward: the fire control's schedule previewed).
 BUILTIN_VARIANTS = {
     "driver_only": ("none", False, None),
     "foma_pid": ("pid", False, None),
     "foma_lqr": ("lqr", False, None),
     "foma_ff": (None, True, None),
+    "foma_mpc": ("preview", True, None),
     "ideal_actuator": (None, True, "ideal"),
 }
 DEFAULT_VARIANTS = tuple(BUILTIN_VARIANTS)
@@ -271,8 +273,10 @@ class VariantSpec(Strict):
     """A variant of one's own: feedback design, feedforward, actuator."""
 
     name: str = Field(pattern=r"^[A-Za-z0-9_\-]+$", description="variant name (table rows, trace files)")
-    feedback: Literal["none", "pid", "lqr"] = Field(description="outer yaw-rejection feedback")
-    feedforward: bool = Field(default=False, description="add the fire-control feedforward")
+    feedback: Literal["none", "pid", "lqr", "preview"] = Field(
+        description="outer yaw-rejection feedback (preview: the receding-horizon FOMA)")
+    feedforward: bool = Field(default=False, description="add the fire-control feedforward (preview: the "
+                                                          "announced shots previewed)")
     actuator: Literal["sil", "ideal"] | None = Field(default=None, description="default: the scenario's")
 
 
