@@ -126,6 +126,10 @@ class PreviewParams(FrozenParams):
     tick, measurement noise of the sensors (the scenario's) and of the wheel encoder.
     ``waiting``: between the announced tick and the confirmation window's end without a fired signal,
     ``imminent`` keeps the round in the preview one tick ahead, ``withdrawn`` removes it.
+    ``misfire_weight`` w: the cost of a misfire's errors relative to the shot's. Before the fired signal
+    the states of the two outcomes agree, and after it each is controlled optimally (cost-to-go
+    ``x'Px + 2x'g`` with the shot, ``x'Px`` without), so the expected cost is minimised by the preview
+    term times ``1/(1 + w)`` until the round is confirmed (:mod:`foma_control.preview`).
     """
 
     yaw_rate_scale_rad_s: float = Field(gt=0)
@@ -138,6 +142,7 @@ class PreviewParams(FrozenParams):
     observer_correction_rad: float = Field(gt=0)
     wheel_encoder_std_rad: float = Field(gt=0)
     waiting: Literal["imminent", "withdrawn"]
+    misfire_weight: float = Field(ge=0, le=100)
 
 
 class FomaParams(FrozenParams):

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
-from scenarios.core.jit import kernel
+from scenarios.core.jit import kernel, njit
 
 # reference kinematic state slots
 R_X = 0
@@ -71,7 +71,9 @@ class PreviewNumeric(NamedTuple):
     Observer and law on the error model ``z <- a z + b u + d``; ``term_first``/``dist_first``: the preview
     term and disturbance increments of the first event's announced rounds (moved or removed by the fired
     signal, :func:`preview_shift`), ``term_rest``/``dist_rest`` those of the later events (terms zero before
-    each event's announcement). ``announce_tick``: the FOMA tick the first event is announced.
+    each event's announcement). ``announce_tick``: the FOMA tick the first event is announced;
+    ``unconfirmed_scale``: factor on the first event's preview term until its fired signal
+    (``1 / (1 + misfire weight)``, :class:`foma_control.params.PreviewParams`).
     """
 
     enabled: int
@@ -86,6 +88,7 @@ class PreviewNumeric(NamedTuple):
     dist_rest: np.ndarray
     announce_tick: int
     waiting_imminent: int
+    unconfirmed_scale: float
 
 
 def no_preview(n_ticks: int) -> PreviewNumeric:
@@ -94,7 +97,7 @@ def no_preview(n_ticks: int) -> PreviewNumeric:
 
     return PreviewNumeric(0, np.zeros((0, 0)), np.zeros(0), np.zeros((N_ERRORS, 0)), np.zeros((0, N_ERRORS)),
                           np.zeros(1), np.zeros(n_ticks), np.zeros(n_ticks), np.zeros((n_ticks, 0)),
-                          np.zeros((n_ticks, 0)), -1, 1)
+                          np.zeros((n_ticks, 0)), -1, 1, 1.0)
 
 
 @kernel
@@ -221,7 +224,9 @@ def preview_step(xc, e, j, previous, cn, scratch):
     n_t = pv.term_rest.shape[0]
     js = j - shift
     first = armed != 0 and 0 <= js < n_t
-    v = -pv.term_rest[j] - (pv.term_first[js] if first else 0.0) - pv.gain[n] * previous
+    confirmed = 0 <= cn.fired_tick <= j
+    term = pv.term_first[js] * (1.0 if confirmed else pv.unconfirmed_scale) if first else 0.0
+    v = -pv.term_rest[j] - term - pv.gain[n] * previous
     for i in range(n):
         v -= pv.gain[i] * scratch[i]
     raw = previous + v
@@ -261,3 +266,28 @@ def controller_step(xc, e, j, previous, cn, scratch):
         for i in range(n):
             xc[i] = scratch[i]
     return out, raw
+
+
+@njit
+def _repeated_ticks(cn, n_calls, xc, e, scratch):
+    """``n_calls`` controller ticks over the run's FOMA ticks (errors held), for timing."""
+    n_t = cn.preview.term_rest.shape[0]
+    out = 0.0
+    for i in range(n_calls):
+        out, _ = controller_step(xc, e, i % n_t, out, cn, scratch)
+    return out
+
+
+def tick_cost_s(cn: ControllerNumeric, n_calls: int = 20000) -> float:
+    """Wall time of one compiled controller tick [s] (median of 5 batches of ``n_calls``, compiled first)."""
+    import time
+
+    n = max(cn.a.shape[0], cn.preview.a.shape[0])
+    xc, scratch, e = np.zeros(n), np.zeros(n), np.full(len(cn.d), 1e-3)
+    _repeated_ticks(cn, 1, xc, e, scratch)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        _repeated_ticks(cn, n_calls, xc, e, scratch)
+        times.append((time.perf_counter() - t0) / n_calls)
+    return float(np.median(times))

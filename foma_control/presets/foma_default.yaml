@@ -38,12 +38,13 @@ feedforward:
   correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, i.e. about 23 deg/s, at the rate limit"}
 preview:
   yaw_rate_scale_rad_s: {value: 0.005, source: "design weight: 0.3 deg/s, as the feedforward plan"}
-  heading_scale_rad: {value: 0.002, source: "design weight: 0.11 deg, as the feedforward plan"}
+  heading_scale_rad: {value: 0.001, source: "design weight: 0.06 deg; tuned on the flagship (foma_control/MODEL_NOTES.md): peak heading reduction 90.2 % against 85.4 % with 0.002"}
   lateral_scale_m: {value: 0.05, source: "design weight: 5 cm, as the feedforward plan"}
   correction_scale_rad: {value: 0.05, source: "design weight: a loose penalty on the correction itself (the limit bounds it)"}
-  correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, about 23 deg/s, at the rate limit"}
+  correction_step_scale_rad: {value: 0.003, source: "design weight: 0.17 deg per 5 ms tick, above the 20 deg/s rate limit (the limiter bounds it); tuned on the flagship with the heading scale (foma_control/MODEL_NOTES.md)"}
   observer_force_n: {value: 2000.0, source: "assumed: unmodelled lateral force per tick (tyre nonlinearity, load transfer), a few % of a 105 mm broadside's peak"}
   observer_moment_nm: {value: 2000.0, source: "assumed: unmodelled yaw moment per tick, the same share"}
   observer_correction_rad: {value: 0.002, source: "assumed: actuator model error per tick, about the identified model's RMS error (0.07 deg) for a 1 deg correction"}
   wheel_encoder_std_rad: {value: 0.0002, source: "assumed: road-wheel angle encoder noise, 0.01 deg"}
   waiting: {value: imminent, source: "design choice (foma_control/MODEL_NOTES.md): while the round may still be a hang-fire, keep it one tick ahead in the preview"}
+  misfire_weight: {value: 0.0, source: "design weight: 0, the on-time shot only (heading -90 %, yaw rate -62 % on the flagship); 1 trades on-time reduction for misfire cost (foma_control/MODEL_NOTES.md)"}

@@ -105,7 +105,7 @@ def acceptance(run: RunResult) -> dict[str, Any]:
     if not need <= set(v):
         return {}
     base = v["driver_only"].metrics
-    real = ["foma_pid", "foma_lqr", "foma_ff"]
+    real = [n for n in ("foma_pid", "foma_lqr", "foma_ff", "foma_mpc") if n in v]
     every = [*real, "ideal_actuator"]
     head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in every}
     lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in every}
@@ -247,6 +247,11 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     print(format_table(run))
     if capability is not None:
         print(format_capability_line(capability))
+    for v in run.variants:
+        if "preview" in v.design:
+            cost_us = v.design["preview"]["tick_cost_s"] * 1e6
+            print(f"{v.name}: re-planned every FOMA tick, compiled tick {cost_us:.2f} us "
+                  f"(wall {v.wall_time_s * 1e3:.0f} ms for {res.duration_s:g} s simulated)")
     acc = acceptance(run)
     if acc:
         print(format_acceptance(acc))

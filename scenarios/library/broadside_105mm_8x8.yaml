@@ -4,7 +4,8 @@ schema_version: 1
 name: broadside_105mm_8x8
 description: >
   Flagship: 8x8_boxer_like at 40 km/h straight, one 105 mm class round at 90 deg azimuth (gun to the
-  left) at t = 2 s, 10 s; compares driver only, FOMA PID, LQR, LQR + fire-control feedforward and the
+  left) at t = 2 s, 10 s; compares driver only, FOMA PID, LQR, LQR + fire-control feedforward, the
+  receding-horizon FOMA and the
   ideal-actuator bound.
 vehicle:
   preset: 8x8_boxer_like
@@ -38,7 +39,7 @@ sensors:
   heading_noise_deg: 0.01        # INS heading
   lateral_velocity_noise_m_s: 0.005
   position_noise_m: 0.01         # INS/GNSS position relative to the path
-variants: [driver_only, foma_pid, foma_lqr, foma_ff, ideal_actuator]
+variants: [driver_only, foma_pid, foma_lqr, foma_ff, foma_mpc, ideal_actuator]
 duration_s: 10
 base_step_s: 0.001
 seed: 1

@@ -43,7 +43,7 @@ sensors:
   heading_noise_deg: 0.01        # INS heading
   lateral_velocity_noise_m_s: 0.005
   position_noise_m: 0.01         # INS/GNSS position relative to the path
-variants: [driver_only, foma_pid, foma_lqr, foma_ff, ideal_actuator]
+variants: [driver_only, foma_pid, foma_lqr, foma_ff, foma_mpc, ideal_actuator]
 duration_s: 10
 base_step_s: 0.001
 seed: 1

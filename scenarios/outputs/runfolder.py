@@ -40,6 +40,7 @@ _KNOWN_COLOURS: dict[str, tuple[int, int, int]] = {
     "foma_pid": (31, 119, 180),
     "foma_lqr": (255, 127, 14),
     "foma_ff": (44, 160, 44),
+    "foma_mpc": (214, 39, 40),
     "ideal_actuator": (148, 103, 189),
 }
 _EXTRA_COLOURS: tuple[tuple[int, int, int], ...] = (

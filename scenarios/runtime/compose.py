@@ -28,7 +28,7 @@ from foma_control.actuator_model import identify_loaded_actuator, identify_time_
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
 from foma_control.preview import disturbance_increments, preview_design, preview_terms
-from foma_control.runtime import ControllerNumeric, PreviewNumeric, ReferenceNumeric, no_preview
+from foma_control.runtime import ControllerNumeric, PreviewNumeric, ReferenceNumeric, no_preview, tick_cost_s
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime import loop as L
@@ -364,7 +364,7 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
     arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
               dist_rest)
     pn = PreviewNumeric(1, *(np.ascontiguousarray(x, dtype=float) for x in arrays), announce,
-                        1 if foma.preview.waiting == "imminent" else 0)
+                        1 if foma.preview.waiting == "imminent" else 0, 1.0 / (1.0 + foma.preview.misfire_weight))
     info["preview"] = {
         "design_states": list(design.state_labels),
         "gain": design.gain.tolist(),
@@ -436,6 +436,8 @@ def _check_wiring(loop: L.LoopArgs) -> None:
         ("controller", loop.controller.d),
         ("feedforward profile", loop.controller.feedforward_rad),
         ("feedforward withdrawal", loop.controller.withdrawal_rad),
+        ("preview law", loop.controller.preview.gain),
+        ("preview terms", loop.controller.preview.term_first),
         ("sensor noise", loop.noise),
         ("steering plant", loop.plant_state0),
     ):
@@ -505,6 +507,8 @@ def build_closed_loop(
             noise=_sensor_noise(res),
         )
         _check_wiring(loop)
+        if variant.feedback == "preview":
+            info["preview"]["tick_cost_s"] = tick_cost_s(loop.controller)
     except WiringError as exc:
         raise WiringError(f"variant {variant.name}: {exc}") from None
     return ClosedLoop(variant=variant, loop=loop, design=info)

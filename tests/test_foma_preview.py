@@ -1,0 +1,194 @@
+"""The receding-horizon FOMA (:mod:`foma_control.preview`) against independent mathematics, and the
+identified loaded actuator (:func:`foma_control.actuator_model.identify_loaded_actuator`) against the SIL loop."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from foma_control import design as D
+from foma_control.actuator_model import identification_inputs, simulate_loaded_actuator
+from foma_control.preview import augmented, preview_design, preview_terms, state_weight
+from foma_control.runtime import ControllerNumeric, PreviewNumeric, no_preview, preview_shift, preview_step
+from scenarios.runtime.compose import aligning_stiffness, loaded_actuator
+from scenarios.runtime.resolve import resolve
+from scenarios.runtime.schema import load_scenario
+from steering import plant as SP
+from steering.capability import loaded_response
+
+FLAGSHIP = "broadside_105mm_8x8"
+PERIOD_S = 0.005
+STD = np.array([0.005, 1.7e-4, 1.7e-4, 0.01, 2e-4])
+
+
+@pytest.fixture(scope="module")
+def res():
+    sc, path = load_scenario(FLAGSHIP)
+    return resolve(sc, path)
+
+
+@pytest.fixture(scope="module")
+def design(res):
+    """The law on the first-order actuator model with relaxation and roll (the mathematics does not
+    depend on which actuator model the design carries; no identification needed)."""
+    model = D.nominal_model(res.vehicle, res.speed_m_s, 0.2, relaxation=True, roll=True)
+    return preview_design(model, PERIOD_S, res.foma.preview, wheel_measured=True, measurement_std=STD)
+
+
+def _matrix_sqrt(m: np.ndarray) -> np.ndarray:
+    w, v = np.linalg.eigh(0.5 * (m + m.T))
+    return (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
+
+
+def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, design):
+    """With the disturbance zero beyond N ticks, the infinite-horizon cost is the N-tick cost plus the
+    Riccati cost-to-go x_N' P x_N: the batch least squares over v_0..v_{N-1} (numpy lstsq, formed from the
+    augmented model alone) must give the law's first move and, in closed loop, every move. Tolerance 1e-7
+    of the largest move: the batch matrix's condition number is about 1e6 (Riccati weights of heading
+    and lateral offset span 10 decades)."""
+    rng = np.random.default_rng(3)
+    n = design.a.shape[0]
+    phi, gam, e = augmented(design.a, design.b)
+    q = np.zeros((n + 1, n + 1))
+    q[:n, :n] = state_weight(design.c, res.foma.preview)
+    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
+    r = 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+    horizon = 80
+    x0 = np.concatenate([rng.standard_normal(n) * 1e-3, [1e-3]])
+    d = np.zeros((horizon, n))
+    d[10:30] = rng.standard_normal((20, n)) * 1e-4
+    # x_k = Phi^k x0 + sum_i Phi^(k-1-i) (Gam v_i + E d_i): affine in v
+    free = np.zeros((horizon + 1, n + 1))
+    forced = np.zeros((horizon + 1, n + 1, horizon))
+    free[0] = x0
+    for k in range(horizon):
+        free[k + 1] = phi @ free[k] + e @ d[k]
+        forced[k + 1] = phi @ forced[k]
+        forced[k + 1][:, k] += gam
+    qs, ps = _matrix_sqrt(q), _matrix_sqrt(design.riccati)
+    rows = [qs @ forced[k] for k in range(horizon)] + [ps @ forced[horizon], math.sqrt(r) * np.eye(horizon)]
+    rhs = [-qs @ free[k] for k in range(horizon)] + [-ps @ free[horizon], np.zeros(horizon)]
+    v_batch = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+
+    terms = preview_terms(design, d)
+    x = x0.copy()
+    v_law = np.zeros(horizon)
+    for k in range(horizon):
+        v_law[k] = -design.gain @ x - terms[k]
+        x = phi @ x + gam * v_law[k] + e @ d[k]
+    scale = np.abs(v_batch).max()
+    assert abs(v_law[0] - v_batch[0]) <= 1e-7 * scale
+    np.testing.assert_allclose(v_law, v_batch, rtol=0, atol=1e-7 * scale)
+
+
+def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,
+                confirm: int = 0) -> ControllerNumeric:
+    return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
+                             feedforward_rad=np.zeros(n_t), withdrawal_rad=np.zeros(n_t), arm_tick=arm,
+                             fired_tick=fired, confirm_ticks=confirm, angle_limit_rad=limit_rad,
+                             rate_limit_rad_s=limit_rad / PERIOD_S, period_s=PERIOD_S, wheel_error_used=1.0,
+                             preview=pn)
+
+
+def test_the_compiled_law_with_its_observer_on_the_linear_model_is_python_controls_closed_loop(design):
+    """The compiled tick (observer + law, limits far away) on the design model against python-control's
+    simulation of the closed loop written as one discrete state space: plant z, observer prior, previous
+    correction; inputs the preview term and the disturbance increments. Agreement to 1e-9 of the peak
+    correction (round-off of two summation orders over 300 ticks)."""
+    rng = np.random.default_rng(5)
+    n = design.a.shape[0]
+    n_t = 300
+    d = np.zeros((n_t, n))
+    d[50:70] = rng.standard_normal((20, n)) * 1e-4
+    terms = preview_terms(design, d)
+    pn = PreviewNumeric(1, design.a, design.b, design.c, design.observer_gain, design.gain, np.zeros(n_t), terms,
+                        np.zeros((n_t, n)), d, -1, 1, 1.0)
+    cn = _controller(pn, n_t)
+    z = rng.standard_normal(n) * 1e-3
+    xc, scratch = np.zeros(n), np.zeros(n)
+    u_loop = np.zeros(n_t)
+    previous = 0.0
+    z_k = z.copy()
+    for j in range(n_t):
+        previous, _ = preview_step(xc, design.c @ z_k, j, previous, cn, scratch)
+        u_loop[j] = previous
+        z_k = design.a @ z_k + design.b * previous + d[j]
+
+    a, b, c, lgain = design.a, design.b.reshape(-1, 1), design.c, design.observer_gain
+    kz, ku = design.gain[:n].reshape(1, -1), design.gain[n]
+    lc = lgain @ c
+    eye = np.eye(n)
+    # u = (1 - ku) u_prev - kz (LC z + (I - LC) xhat) - p
+    u_row = np.hstack([-kz @ lc, -kz @ (eye - lc), [[1.0 - ku]]])
+    u_in = np.hstack([[[-1.0]], np.zeros((1, n))])
+    post = np.hstack([lc, eye - lc, np.zeros((n, 1))])  # corrected estimate
+    big_a = np.vstack([np.hstack([a, np.zeros((n, n)), np.zeros((n, 1))]) + b @ u_row,
+                       a @ post + b @ u_row, u_row])
+    big_b = np.vstack([np.hstack([np.zeros((n, 1)), eye]) + b @ u_in, np.hstack([np.zeros((n, 1)), eye]) + b @ u_in,
+                       u_in])
+    sys = control.ss(big_a, big_b, u_row, u_in, PERIOD_S)
+    resp = control.forced_response(sys, timepts=np.arange(n_t) * PERIOD_S, inputs=np.vstack([terms, d.T]),
+                                   initial_state=np.concatenate([z, np.zeros(n), [0.0]]))
+    u_pc = np.asarray(resp.outputs).ravel()
+    np.testing.assert_allclose(u_loop, u_pc, rtol=0, atol=1e-9 * np.abs(u_pc).max())
+
+
+def test_preview_shift_arms_moves_and_removes_the_first_event():
+    pn = no_preview(40)._replace(enabled=1, announce_tick=4, waiting_imminent=1)
+
+    def shifts(arm, fired, confirm, imminent=1):
+        cn = _controller(pn._replace(waiting_imminent=imminent), 40, arm=arm, fired=fired, confirm=confirm)
+        return [preview_shift(cn, j) for j in range(20)]
+
+    on_time = shifts(10, 10, 3)
+    assert on_time[:4] == [(0, 0)] * 4 and on_time[4:] == [(1, 0)] * 16
+    early = shifts(10, 8, 3)
+    assert early[4:8] == [(1, 0)] * 4 and early[8:] == [(1, -2)] * 12
+    late = shifts(10, 12, 3)  # waiting one tick ahead at 10 and 11, then at the fired tick
+    assert late[10:12] == [(1, 1), (1, 2)] and late[12:] == [(1, 2)] * 8
+    assert shifts(10, 12, 3, imminent=0)[10:12] == [(0, 0), (0, 0)]
+    misfire = shifts(10, -1, 3)
+    assert misfire[10:13] == [(1, 1), (1, 2), (1, 3)] and misfire[13:] == [(0, 0)] * 7
+    hang = shifts(10, 15, 3)  # after the window: removed, also once it fires
+    assert hang[13:] == [(0, 0)] * 7
+
+
+def test_the_identified_loaded_actuator_reproduces_the_sil_loop(res):
+    """Order 3 fitted to 0.5/1.5/2.5 deg steps and rate-limited ramps and a moment step: each fitted
+    response within 10 % of its amplitude RMS (the 2.5 deg step saturates the drive's voltage, which a
+    linear model cannot follow: 6.6 % measured), and a response it was not fitted to (a 2 deg ramp at
+    the rate limit, python-control's simulation of the model) within the same bound."""
+    model = loaded_actuator(res, {})
+    assert model.order == res.foma.actuator_model.loaded_model_order
+    k_al = aligning_stiffness(res)
+    for kind, amplitude, rms in model.experiments:
+        scale = amplitude if kind != "moment" else amplitude / k_al
+        assert rms <= 0.10 * scale, (kind, amplitude, rms)
+    assert 0.9 < model.command_dc_gain < 1.1
+    n = int(round(model.window_s / model.sample_time_s))
+    (_, amp, cmd, moment), = [ex for ex in identification_inputs((math.radians(2.0),), res.foma.limits.rate_rad_s,
+                                                                 0.0, n, model.sample_time_s) if ex[0] == "ramp"]
+    plant, cascade = res.plant.numeric(), res.cascade.numeric(res.plant)
+    sil = loaded_response(cmd, moment, k_al, plant, cascade, SP.neutral_state(plant),
+                          res.scenario.actuator.substeps * res.cascade_ticks)[0]
+    linear = simulate_loaded_actuator(model, cmd, moment)
+    assert np.sqrt(np.mean((sil - linear) ** 2)) <= 0.10 * amp
+
+
+def test_the_loaded_design_model_closes_the_moment_input_on_the_vehicle(res):
+    """Without relaxation the vehicle's aligning moment is ``-K_al delta + C_m x``: the actuator block of
+    the coupled model is the identified one (the spring is already inside it), in wheel-first
+    coordinates with the same poles."""
+    act = loaded_actuator(res, {})
+    model = D.loaded_nominal_model(res.vehicle, res.speed_m_s, act, "aligning_moment_nm", relaxation=False, roll=False)
+    n_act = act.order
+    block = np.asarray(model.A)[-n_act:, -n_act:]
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(block)), np.sort_complex(np.linalg.eigvals(act.a)),
+                               rtol=1e-9)
+    # the wheel angle is the first actuator state and the command's DC gain is the model's
+    wheel = list(model.state_labels).index("actuator_angle_rad")
+    static = np.linalg.solve(block, np.asarray(model.B)[-n_act:, 0])
+    assert abs(-static[wheel - (model.nstates - n_act)] - act.command_dc_gain) < 1e-9
