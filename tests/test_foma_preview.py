@@ -192,3 +192,48 @@ def test_the_loaded_design_model_closes_the_moment_input_on_the_vehicle(res):
     wheel = list(model.state_labels).index("actuator_angle_rad")
     static = np.linalg.solve(block, np.asarray(model.B)[-n_act:, 0])
     assert abs(-static[wheel - (model.nstates - n_act)] - act.command_dc_gain) < 1e-9
+
+
+def _flagship(variant: str = "foma_mpc", overrides: dict | None = None, **event):
+    from scenarios.apps.run import run_resolved
+
+    sc, path = load_scenario(FLAGSHIP)
+    ev = sc.firing.events[0].model_copy(update=event)
+    update = {"firing": sc.firing.model_copy(update={"events": [ev]}), "variants": ["driver_only", variant]}
+    if overrides:
+        update["controllers"] = sc.controllers.model_copy(update={"overrides": {**sc.controllers.overrides,
+                                                                                  **overrides}})
+    run = run_resolved(resolve(sc.model_copy(update=update), path)).by_name()
+    return {name: v.metrics["peak_heading_dev_rad"] for name, v in run.items()}
+
+
+@pytest.fixture(scope="module")
+def mpc_on_time():
+    return _flagship()
+
+
+def _reduction(run) -> float:
+    return 1.0 - run["foma_mpc"] / run["driver_only"]
+
+
+def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
+    """Flagship, default weights (measured: on time 90.2 %, 50 ms early 89.8 %, 50 ms late 78.7 %,
+    misfire 72 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
+    margin for the platform's round-off), early within the 5-point target, late within 15 points
+    (the shot, held one tick ahead while waiting, meets a plan that ran 50 ms too long), a misfire below
+    80 % of the shot's effect (the pre-shot turn stays: the misfire weight trades it)."""
+    on_time = _reduction(mpc_on_time)
+    assert on_time >= 0.88
+    assert _reduction(_flagship(fire_offset_s=-0.05)) >= on_time - 0.05
+    assert _reduction(_flagship(fire_offset_s=0.05)) >= on_time - 0.15
+    assert _flagship(misfire=True)["foma_mpc"] <= 0.80 * mpc_on_time["driver_only"]
+
+
+def test_the_misfire_weight_hedges_the_unconfirmed_preview(mpc_on_time):
+    """Misfire weight 1, waiting withdrawn (measured: on time 85.7 %, late 85.2 %, misfire 24.8 %): the
+    misfire costs at most 30 % of the shot's effect and the late round at most 5 points."""
+    hedged = {"preview.misfire_weight": 1.0, "preview.waiting": "withdrawn",
+              "preview.heading_scale_rad": 0.002, "preview.correction_step_scale_rad": 0.002}
+    on_time = _reduction(_flagship(overrides=hedged))
+    assert _flagship(overrides=hedged, misfire=True)["foma_mpc"] <= 0.30 * mpc_on_time["driver_only"]
+    assert _reduction(_flagship(overrides=hedged, fire_offset_s=0.05)) >= on_time - 0.05

@@ -102,6 +102,7 @@ def test_the_json_schema_refuses_what_pydantic_refuses(change, word):
 
 def test_factory_defaults_are_in_the_schema():
     props = R.json_schema("scenario")["properties"]
-    assert props["variants"]["default"] == ["driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"]
+    assert props["variants"]["default"] == ["driver_only", "foma_pid", "foma_lqr", "foma_ff", "foma_mpc",
+                                                "ideal_actuator"]
     assert props["sensors"]["default"]["heading_noise_deg"] == 0.0
     assert props["schema_version"]["const"] == 1
