@@ -12,7 +12,7 @@ import vehicle
 from foma_control import design as D
 from foma_control.driver import MODE_PATH, DriverNumeric, driver_reset, driver_step, project
 from foma_control.params import PidGains, load_foma_preset
-from foma_control.runtime import ControllerNumeric, controller_step
+from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 
 
 def test_pid_state_space_is_the_documented_law():
@@ -35,7 +35,8 @@ def _controller(ff, angle=0.01, rate=1.0):
                              feedforward_rad=np.asarray(ff, dtype=float),
                              withdrawal_rad=np.zeros(len(ff)), arm_tick=-1, fired_tick=-1, confirm_ticks=0,
                              angle_limit_rad=angle,
-                             rate_limit_rad_s=rate, period_s=0.005, wheel_error_used=1.0)
+                             rate_limit_rad_s=rate, period_s=0.005, wheel_error_used=1.0,
+                             preview=no_preview(len(ff)))
 
 
 def test_limiter_rate_then_angle_and_no_windup():

@@ -10,7 +10,8 @@ Every case must use the same controller preset and overrides (one preset comes o
 ``controllers.overrides``, e.g. ``pid.heading_gain``) with ``low``/``high`` bounds, ``initial``
 (default: the cases' value) and ``scale`` (default ``log`` when ``low > 0``, else ``linear``). Only
 the variant's design knobs can be tuned: ``pid.*`` for PID feedback, ``lqr.*`` (the Bryson maxima)
-for LQR, ``feedforward.*`` for a feedforward variant; not the limits, period or actuator model (they
+for LQR, ``feedforward.*`` for a feedforward variant, ``preview.*`` for the receding-horizon FOMA
+(default: its yaw-rate and heading scales and its correction-step scale); not the limits, period or actuator model (they
 are requirements and plant facts), nor ``feedforward.lead_s`` (announced by fire control; it also
 starts the metrics window). Without a list (:data:`DEFAULT_KNOBS`): every PID gain whose value is
 > 0; the LQR maxima of yaw rate, heading and lateral offset; the feedforward scales of yaw rate,
@@ -117,6 +118,7 @@ DEFAULT_KNOBS = {
             "lateral_integral_gain_rad_per_m_s"),
     "lqr": ("max_yaw_rate_rad_s", "max_heading_rad", "max_lateral_m"),
     "feedforward": ("yaw_rate_scale_rad_s", "heading_scale_rad", "lateral_scale_m"),
+    "preview": ("yaw_rate_scale_rad_s", "heading_scale_rad", "correction_step_scale_rad"),
 }
 DEFAULT_SPAN = 4.0
 #: preset fields that are not design knobs, with the reason
@@ -191,6 +193,8 @@ def _value_at(data: dict[str, Any], path: str) -> Any:
 
 def knob_groups(feedback: str, feedforward: bool) -> tuple[str, ...]:
     """Preset groups holding the design knobs of a variant with this feedback / feedforward."""
+    if feedback == "preview":  # the receding-horizon FOMA: its preview is not the feedforward plan
+        return ("preview",)
     return tuple(g for g, on in (("pid", feedback == "pid"), ("lqr", feedback == "lqr"),
                                  ("feedforward", feedforward)) if on)
 
