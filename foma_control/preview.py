@@ -30,9 +30,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from foma_control.design import E_HEADING, E_LATERAL, E_YAW_RATE, N_ERRORS
-
-#: smallest measurement standard deviation the observer assumes [SI]: keeps its covariance regular
-MIN_MEASUREMENT_STD = 1e-6
+from foma_control.observer import kalman_gain, process_noise
 
 
 @dataclass(frozen=True)
@@ -87,7 +85,7 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
 
     ``model``: continuous, inputs ``[correction, loads...]``, outputs in the order of the errors.
     ``weights``: :class:`foma_control.params.PreviewParams`. ``measurement_std``: per error, the
-    standard deviation of its measurement [SI] (floored at :data:`MIN_MEASUREMENT_STD` of the error's unit).
+    standard deviation of its measurement [SI] (:func:`foma_control.observer.kalman_gain`).
     """
     sampled = control.c2d(model, period_s, method="zoh")
     a = np.asarray(sampled.A)
@@ -106,18 +104,7 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     s = float(r[0, 0] + gam @ p @ gam)
     gain = (gam @ p @ phi) / s
     a_cl = phi - np.outer(gam, gain)
-    # observer: process noise from the loads and the correction channel, measurement noise of the sensors
-    loads = [weights.observer_force_n, weights.observer_moment_nm, weights.observer_moment_nm]
-    load_scale = np.diag(loads[: b_load.shape[1]])
-    g = np.hstack([b_load @ load_scale, (b * weights.observer_correction_rad).reshape(-1, 1)])
-    w = g @ g.T + np.eye(n) * 1e-14
-    rows = [i for i in range(N_ERRORS) if wheel_measured or i != 4]
-    cm = c[rows]
-    v = np.diag(np.square(np.maximum(np.asarray(measurement_std, dtype=float)[rows], MIN_MEASUREMENT_STD)))
-    sigma = solve_discrete_are(a.T, cm.T, w, v)  # prior covariance
-    l_rows = sigma @ cm.T @ np.linalg.inv(cm @ sigma @ cm.T + v)
-    l_full = np.zeros((n, N_ERRORS))
-    l_full[:, rows] = l_rows
+    l_full = kalman_gain(a, c, process_noise(b, b_load, weights), measurement_std, wheel_measured)
     return PreviewDesign(a=a, b=b, c=c, gain=gain, preview_row=gam / s, closed_loop=a_cl.T.copy(), riccati=p,
                          observer_gain=l_full, period_s=period_s, state_labels=tuple(model.state_labels))
 

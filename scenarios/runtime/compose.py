@@ -225,6 +225,13 @@ def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeri
     )
 
 
+def measurement_std(res: Resolved) -> np.ndarray:
+    """Standard deviation of each measured error [SI] (the scenario's sensor noise, the wheel encoder's)."""
+    sd = res.sensor_noise_si
+    return np.array([sd["lateral_velocity_m_s"], sd["yaw_rate_rad_s"], sd["heading_rad"], sd["position_m"],
+                     res.foma.preview.wheel_encoder_std_rad])
+
+
 def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, Any]) -> control.StateSpace:
     """The variant's discrete feedback controller on the FOMA errors; its design figures go into ``info``."""
     foma = res.foma
@@ -334,10 +341,8 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
     period = foma.period_s
     n, h, ticks = res.n_ticks, res.base_step_s, res.foma_ticks
     n_f = n // ticks + 1
-    sd = res.sensor_noise_si
-    std = np.array([sd["lateral_velocity_m_s"], sd["yaw_rate_rad_s"], sd["heading_rad"], sd["position_m"],
-                    foma.preview.wheel_encoder_std_rad])
-    design = preview_design(model, period, foma.preview, wheel_measured=wheel_used, measurement_std=std)
+    design = preview_design(model, period, foma.preview, wheel_measured=wheel_used,
+                            measurement_std=measurement_std(res))
     nz = design.a.shape[0]
     term_first, term_rest = np.zeros(n_f), np.zeros(n_f)
     dist_first, dist_rest = np.zeros((n_f, nz)), np.zeros((n_f, nz))
