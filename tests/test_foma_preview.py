@@ -220,7 +220,7 @@ def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
     """Flagship, default weights (measured: on time 90.2 %, 50 ms early 89.8 %, 50 ms late 78.7 %,
     misfire 72 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
     margin for the platform's round-off), early within the 5-point target, late within 15 points
-    (the shot, held one tick ahead while waiting, meets a plan that ran 50 ms too long), a misfire below
+    (the round meets a plan that unwound for 50 ms from the rate limit), a misfire below
     80 % of the shot's effect (the pre-shot turn stays: the misfire weight trades it)."""
     on_time = _reduction(mpc_on_time)
     assert on_time >= 0.88

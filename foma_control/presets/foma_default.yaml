@@ -46,5 +46,5 @@ preview:
   observer_moment_nm: {value: 2000.0, source: "assumed: unmodelled yaw moment per tick, the same share"}
   observer_correction_rad: {value: 0.002, source: "assumed: actuator model error per tick, about the identified model's RMS error (0.07 deg) for a 1 deg correction"}
   wheel_encoder_std_rad: {value: 0.0002, source: "assumed: road-wheel angle encoder noise, 0.01 deg"}
-  waiting: {value: imminent, source: "design choice (foma_control/MODEL_NOTES.md): while the round may still be a hang-fire, keep it one tick ahead in the preview"}
+  waiting: {value: withdrawn, source: "design choice (foma_control/MODEL_NOTES.md): an overdue round leaves the preview until it fires; at misfire weight 0 imminent measures the same on the flagship, with a misfire weight withdrawn costs less on a misfire"}
   misfire_weight: {value: 0.0, source: "design weight: 0, the on-time shot only (heading -90 %, yaw rate -62 % on the flagship); 1 trades on-time reduction for misfire cost (foma_control/MODEL_NOTES.md)"}
