@@ -225,6 +225,11 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     print(format_table(run))
     if capability is not None:
         print(capability_line(capability))
+    for v in run.variants:
+        if "preview" in v.design:
+            cost_us = v.design["preview"]["tick_cost_s"] * 1e6
+            print(f"{v.name}: re-planned every FOMA tick, compiled tick {cost_us:.2f} us "
+                  f"(wall {v.wall_time_s * 1e3:.0f} ms for {res.duration_s:g} s simulated)")
     acc = acceptance(run)
     if acc:
         print(format_acceptance(acc))

@@ -22,6 +22,8 @@ ACCEPT_REAL_VS_IDEAL = 0.70
 #: the variants :func:`acceptance` compares (it returns nothing for a run without all of them)
 REAL_VARIANTS = ("foma_pid", "foma_lqr", "foma_ff")
 ACCEPTANCE_VARIANTS = ("driver_only", *REAL_VARIANTS, "ideal_actuator")
+#: real-actuator variants that join the acceptance when the scenario runs them
+OPTIONAL_REAL_VARIANTS = ("foma_mpc",)
 
 #: a correction within ``limit * (1 + LIMIT_RTOL)`` is within the limit (round-off slack)
 LIMIT_RTOL = 1e-9
@@ -44,12 +46,13 @@ def acceptance(metrics: Mapping[str, Mapping[str, float]], corrections_within_li
     if not set(ACCEPTANCE_VARIANTS) <= set(metrics):
         return {}
     base = metrics["driver_only"]
-    every = [*REAL_VARIANTS, "ideal_actuator"]
+    real = [*REAL_VARIANTS, *(n for n in OPTIONAL_REAL_VARIANTS if n in metrics)]
+    every = [*real, "ideal_actuator"]
     head = {n: reduction(base["peak_heading_dev_rad"], metrics[n]["peak_heading_dev_rad"]) for n in every}
     lat = {n: reduction(base["lateral_dev_at_end_m"], metrics[n]["lateral_dev_at_end_m"]) for n in every}
-    best = max(REAL_VARIANTS, key=lambda n: head[n])
+    best = max(real, key=lambda n: head[n])
     ff_yaw = reduction(base["peak_yaw_rate_dev_rad_s"], metrics["foma_ff"]["peak_yaw_rate_dev_rad_s"])
-    ratio = {n: head[n] / head["ideal_actuator"] for n in REAL_VARIANTS}
+    ratio = {n: head[n] / head["ideal_actuator"] for n in real}
     return {
         "best_real_variant": best,
         "heading_dev_reduction": head,
