@@ -25,7 +25,7 @@ from scenarios.runtime.metrics import METRIC_NAMES
 CHROMIUM = Path("/usr/bin/chromium")
 FIGURES = ("deviations", "heading", "paths", "yaw_rate", "wheel_angle", "motor_voltage")
 SECTIONS = ("scenario", "verdict", "checks", "metrics-section", "figures", "files")
-FOMA = ("foma_pid", "foma_lqr", "foma_ff", "ideal_actuator")
+FOMA = ("foma_pid", "foma_lqr", "foma_ff", "foma_mpc", "ideal_actuator")
 ANGLE_LIMIT_RAD, RATE_LIMIT_RAD_S, SUPPLY_V = 0.0698, 0.349, 24.0
 
 
@@ -249,7 +249,7 @@ def test_flagship_run_then_recording_and_report(tmp_path: Path, capsys: pytest.C
     assert all(at_limit[v]["rate"] for v in FOMA) and not at_limit["driver_only"]["rate"]
     rows = re.findall(r'<tr><th scope="row">(.*?)</th>(.*?)</tr>', _section(text, "checks"))
     assert {n.replace("<wbr>", "") for n, cells in rows if "at the rate limit" in cells} == set(FOMA)
-    assert set(run.summary["checks"]["motor_rail"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff"}
+    assert set(run.summary["checks"]["motor_rail"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "foma_mpc"}
     rrd = write_recording(out)
     assert rrd.stat().st_size > 0
     assert write_report(out).is_file()  # again, from the files
