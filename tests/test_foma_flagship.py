@@ -23,7 +23,7 @@ def test_flagship_acceptance(flagship):
     acc = acceptance(flagship)
     best = acc["best_real_variant"]
     assert acc["heading_dev_reduction"][best] >= 0.70
-    assert acc["lateral_dev_at_end_reduction"][best] >= 0.80
+    assert acc["shot_path_error_reduction"][best] >= 0.60
     assert acc["foma_ff_yaw_rate_dev_reduction"] >= 0.30
     # the real-actuator counterpart of the ideal-actuator bound (same design: LQR + feedforward)
     assert acc["heading_reduction_vs_ideal"]["foma_ff"] >= 0.70

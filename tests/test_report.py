@@ -37,7 +37,8 @@ def test_html_embeds_every_figure_and_the_table(reported: Path) -> None:
     table = text[text.index('<table id="metrics">') : text.index("</table>")]
     for v in ("driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"):
         assert f">{v}<" in table
-    assert "peak heading dev. [deg]" in table and "lateral dev. at end [m]" in table and "[rad" not in table
+    assert "peak heading dev. from intended [deg]" in table and "lateral dev. from intended at end [m]" in table
+    assert "[rad" not in table
     assert table.count(" %)") == 4 * 3  # four variants x three metrics of the synthetic summary
 
 

@@ -9,7 +9,7 @@ import contextlib
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,23 +21,29 @@ from scenarios.outputs.files import check_output_location, write_outputs
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
 from scenarios.runtime.manoeuvres import build_path
 from scenarios.runtime.metrics import compute_metrics
-from scenarios.runtime.resolve import Resolved, check_run_memory, load_resolved, naming_file
+from scenarios.runtime.resolve import Resolved, VariantDef, check_run_memory, load_resolved, naming_file
 from scenarios.runtime.schema import list_library
 
-#: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one
+#: acceptance thresholds of the flagship: FOMA against driver_only, best real actuator against the ideal one.
+#: The lateral figure is the shot-induced peak road-path error (the ideal-actuator bound is 69 % on the flagship:
+#: the drift that builds up inside the pulse is not recoverable by steering)
 ACCEPT_HEADING_REDUCTION = 0.70
-ACCEPT_LATERAL_END_REDUCTION = 0.80
+ACCEPT_SHOT_PATH_REDUCTION = 0.60
 ACCEPT_FF_YAW_RATE_REDUCTION = 0.30
 ACCEPT_REAL_VS_IDEAL = 0.70
 
 
 @dataclass
 class VariantResult:
+    """One variant's run; ``shot_free_wall_time_s`` is the cost of its shot-free twin (0 when the twin
+    was shared with an earlier variant of the same feedback and actuator)."""
+
     name: str
     metrics: dict[str, Any]
     design: dict[str, Any]
     traces: np.ndarray
     wall_time_s: float
+    shot_free_wall_time_s: float = 0.0
 
 
 @dataclass
@@ -55,29 +61,55 @@ def _note(progress: Steps | None, text: str) -> None:
         progress.note(text)
 
 
-def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
-    """Build and run every variant (the actuator identification is shared between variants).
+def shot_free(res: Resolved) -> Resolved:
+    """``res`` without the rounds: no recoil (the misfire's empty recoil model), everything else the same."""
+    return replace(res, recoil=res.recoil._replace(shot_times_s=np.zeros(0)))
 
+
+def shot_free_variant(variant: VariantDef) -> VariantDef:
+    """The variant as it runs when no round is announced: its feedback and actuator, no fire-control plan."""
+    return replace(variant, feedforward=False)
+
+
+def _timed_run(res: Resolved, variant: VariantDef, cache: dict, progress: Steps | None, what: str):
+    _note(progress, f"{variant.name}: building{what}")
+    with naming_file(res.source_path):
+        closed = build_closed_loop(res, variant, cache)
+    _note(progress, f"{variant.name}: compiling (or loading the compiled loop)")
+    compile_loop(closed)  # outside the timing
+    _note(progress, f"{variant.name}: simulating {res.duration_s:g} s{what}")
+    t0 = time.perf_counter()
+    traces = simulate(closed)
+    return closed, traces, time.perf_counter() - t0
+
+
+def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
+    """Build and run every variant and its shot-free twin (the actuator identification is shared).
+
+    The twin (:func:`shot_free`, :func:`shot_free_variant`) gives the shot-induced metrics; variants
+    with the same feedback and actuator (``foma_lqr`` and ``foma_ff``) share one twin. The twins are
+    always run, on every manoeuvre: on a straight road they are nearly trivial, in a manoeuvre they
+    carry the driver's own tracking error, and one definition of the figures holds for every scenario
+    (cost: about one more run per variant, ``shot_free_wall_time_s``).
     ``progress``: a bar with one step per variant (``foma run``; a sweep's runs pass none).
     """
     cache: dict = {}
     length = res.speed_m_s * res.duration_s + PATH_MARGIN_M
     path = build_path(res.scenario.manoeuvre, length)
+    quiet = shot_free(res)
+    twins: dict[tuple[str, str], np.ndarray] = {}
     results = []
     for variant in res.variants:
         with progress.step(variant.name) if progress is not None else contextlib.nullcontext():
-            _note(progress, f"{variant.name}: building")
-            with naming_file(res.source_path):
-                closed = build_closed_loop(res, variant, cache)
-            _note(progress, f"{variant.name}: compiling (or loading the compiled loop)")
-            compile_loop(closed)  # outside the timing
-            _note(progress, f"{variant.name}: simulating {res.duration_s:g} s")
-            t0 = time.perf_counter()
-            traces = simulate(closed)
-            wall = time.perf_counter() - t0
+            closed, traces, wall = _timed_run(res, variant, cache, progress, "")
+            key = (variant.feedback, variant.actuator)
+            twin_wall = 0.0
+            if key not in twins:
+                _, twins[key], twin_wall = _timed_run(quiet, shot_free_variant(variant), cache, progress,
+                                                      " (shot-free twin)")
             m = compute_metrics(traces, float(res.shot_times_s[0]), res.foma.feedforward.lead_s, res.base_step_s,
-                                res.foma_ticks, res.settling_band_rad_s, path)
-        results.append(VariantResult(variant.name, m, closed.design, traces, wall))
+                                res.foma_ticks, res.settling_band_rad_s, path, twins[key])
+        results.append(VariantResult(variant.name, m, closed.design, traces, wall, twin_wall))
     out = RunResult(res, results)
     out.checks = limit_checks(out)
     out.checks["shimmy"] = shimmy_check(res)
@@ -108,19 +140,21 @@ def acceptance(run: RunResult) -> dict[str, Any]:
     real = ["foma_pid", "foma_lqr", "foma_ff"]
     every = [*real, "ideal_actuator"]
     head = {n: reduction(base["peak_heading_dev_rad"], v[n].metrics["peak_heading_dev_rad"]) for n in every}
-    lat = {n: reduction(base["lateral_dev_at_end_m"], v[n].metrics["lateral_dev_at_end_m"]) for n in every}
+    if base["shot_peak_path_error_m"] is None:
+        return {}  # an open-loop manoeuvre: no road
+    path = {n: reduction(base["shot_peak_path_error_m"], v[n].metrics["shot_peak_path_error_m"]) for n in every}
     best = max(real, key=lambda n: head[n])
     ff_yaw = reduction(base["peak_yaw_rate_dev_rad_s"], v["foma_ff"].metrics["peak_yaw_rate_dev_rad_s"])
     ratio = {n: head[n] / head["ideal_actuator"] for n in real}
     return {
         "best_real_variant": best,
         "heading_dev_reduction": head,
-        "lateral_dev_at_end_reduction": lat,
+        "shot_path_error_reduction": path,
         "foma_ff_yaw_rate_dev_reduction": ff_yaw,
         "heading_reduction_vs_ideal": ratio,
         "pass": {
             "best_heading_reduction_ge_70pct": head[best] >= ACCEPT_HEADING_REDUCTION,
-            "best_lateral_end_reduction_ge_80pct": lat[best] >= ACCEPT_LATERAL_END_REDUCTION,
+            "best_shot_path_error_reduction_ge_60pct": path[best] >= ACCEPT_SHOT_PATH_REDUCTION,
             "foma_ff_yaw_rate_reduction_ge_30pct": ff_yaw >= ACCEPT_FF_YAW_RATE_REDUCTION,
             "real_variants_ge_70pct_of_ideal": {n: r >= ACCEPT_REAL_VS_IDEAL for n, r in ratio.items()},
             "corrections_within_limits": all(run.checks["corrections_within_limits"].values()),
@@ -132,8 +166,14 @@ def summary_dict(run: RunResult) -> dict[str, Any]:
     res = run.resolved
     return {
         "scenario": res.as_dict(),
-        "variants": {v.name: {"metrics": v.metrics, "design": v.design, "wall_time_s": v.wall_time_s}
+        "variants": {v.name: {"metrics": v.metrics, "design": v.design, "wall_time_s": v.wall_time_s,
+                              "shot_free_wall_time_s": v.shot_free_wall_time_s}
                      for v in run.variants},
+        "metrics_note": "peak_path_error_m / path_error_at_end_m: distance of the CG from the road path (the primary "
+                        "lateral figure, the driver's own tracking error included); shot_*: the run minus its "
+                        "shot-free twin (same seed and variant, no rounds, no fire-control plan), the shot's own "
+                        "share; *_dev_*: deviations from the driver's intended motion (reference model)",
+        "road_path": road_path_summary(run.resolved),
         "checks": run.checks,
         "acceptance": acceptance(run),
         "trace_columns_note": "traces/<variant>.csv: column_angle_rad, motor_voltage_v, motor_current_a are empty "
@@ -147,17 +187,25 @@ def _fmt(value, scale: float = 1.0, digits: int = 3) -> str:
     return f"{value * scale:.{digits}f}"
 
 
-TABLE = (  # (metric, header, scale to human units, digits)
+TABLE = (  # (metric, header, scale to human units, digits): road path first, then the shot's share
+    ("peak_path_error_m", "path m", 1.0, 3),
+    ("path_error_at_end_m", "path end m", 1.0, 3),
+    ("shot_peak_path_error_m", "shot path m", 1.0, 3),
+    ("shot_peak_heading_change_rad", "shot psi deg", 180 / math.pi, 3),
+    ("shot_peak_yaw_rate_change_rad_s", "shot r deg/s", 180 / math.pi, 3),
     ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3),
     ("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
     ("peak_lateral_dev_m", "lat dev m", 1.0, 3),
-    ("lateral_dev_at_end_m", "lat end m", 1.0, 3),
     ("peak_sideslip_rad", "beta deg", 180 / math.pi, 3),
-    ("peak_lateral_accel_m_s2", "a_y m/s2", 1.0, 2),
     ("peak_correction_rad", "corr deg", 180 / math.pi, 2),
     ("peak_correction_rate_rad_s", "corr deg/s", 180 / math.pi, 1),
     ("yaw_rate_settling_time_s", "settle s", 1.0, 2),
-    ("peak_path_error_m", "path m", 1.0, 3),
+)
+#: the reductions printed under the table (metric, label)
+REDUCTIONS = (
+    ("peak_path_error_m", "path"), ("shot_peak_path_error_m", "shot path"),
+    ("shot_peak_heading_change_rad", "shot psi"), ("shot_peak_yaw_rate_change_rad_s", "shot r"),
+    ("peak_heading_dev_rad", "psi dev"), ("peak_yaw_rate_dev_rad_s", "r dev"),
 )
 
 
@@ -165,22 +213,37 @@ def format_table(run: RunResult) -> str:
     """The comparison table (human units) with the reduction against ``driver_only``."""
     names = [v.name for v in run.variants]
     width = max(14, max(len(n) for n in names) + 1)
-    head = f"{'variant':<{width}}" + "".join(f"{h:>12}" for _, h, _, _ in TABLE) + f"{'wall ms':>9}"
+    head = f"{'variant':<{width}}" + "".join(f"{h:>13}" for _, h, _, _ in TABLE) + f"{'wall ms':>9}{'twin ms':>9}"
     lines = [head, "-" * len(head)]
     base = run.by_name().get("driver_only")
     for v in run.variants:
-        lines.append(f"{v.name:<{width}}" + "".join(f"{_fmt(v.metrics[m], s, d):>12}" for m, _, s, d in TABLE)
-                     + f"{v.wall_time_s * 1e3:>9.0f}")
+        lines.append(f"{v.name:<{width}}" + "".join(f"{_fmt(v.metrics[m], s, d):>13}" for m, _, s, d in TABLE)
+                     + f"{v.wall_time_s * 1e3:>9.0f}{v.shot_free_wall_time_s * 1e3:>9.0f}")
+    lines.append("path: distance from the road (driver's tracking included); shot: the run minus its shot-free twin "
+                 "(twin ms: its cost, 0 when shared); dev: from the driver's intended motion")
     if base is not None:
         lines.append("")
-        lines.append("reduction against driver_only (peak r dev / peak psi dev / lat dev at end):")
+        lines.append("reduction against driver_only (" + " / ".join(label for _, label in REDUCTIONS) + "):")
         for v in run.variants:
             if v.name == "driver_only":
                 continue
-            r = [reduction(base.metrics[m], v.metrics[m]) for m in
-                 ("peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "lateral_dev_at_end_m")]
-            lines.append(f"  {v.name:<{width}} " + " / ".join(f"{100 * x:5.1f} %" for x in r))
+            r = [_reduction_or_none(base.metrics[m], v.metrics[m]) for m, _ in REDUCTIONS]
+            lines.append(f"  {v.name:<{width}} " + " / ".join(
+                "  n/a  " if x is None else f"{100 * x:5.1f} %" for x in r))
     return "\n".join(lines)
+
+
+def _reduction_or_none(base: float | None, value: float | None) -> float | None:
+    return None if base is None or value is None else reduction(base, value)
+
+
+def road_path_summary(res: Resolved) -> dict[str, list[float]] | None:
+    """The road path over the distance the run covers (x, y every 1 m), for the paths figure; None off-road."""
+    path = build_path(res.scenario.manoeuvre, res.speed_m_s * res.duration_s + PATH_MARGIN_M)
+    if path is None:
+        return None
+    step = max(1, int(round(1.0 / float(path[2][1] - path[2][0]))))
+    return {"x_m": [float(x) for x in path[0][::step]], "y_m": [float(y) for y in path[1][::step]]}
 
 
 def format_acceptance(acc: dict[str, Any]) -> str:
@@ -191,9 +254,9 @@ def format_acceptance(acc: dict[str, Any]) -> str:
     lines = [
         "acceptance:",
         f"  best real-actuator variant {best}: peak heading dev -{100 * acc['heading_dev_reduction'][best]:.1f} % "
-        f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), lateral dev at end "
-        f"-{100 * acc['lateral_dev_at_end_reduction'][best]:.1f} % "
-        f"(>= 80 %: {'yes' if p['best_lateral_end_reduction_ge_80pct'] else 'NO'})",
+        f"(>= 70 %: {'yes' if p['best_heading_reduction_ge_70pct'] else 'NO'}), shot-induced peak road-path "
+        f"error -{100 * acc['shot_path_error_reduction'][best]:.1f} % "
+        f"(>= 60 %: {'yes' if p['best_shot_path_error_reduction_ge_60pct'] else 'NO'})",
         f"  foma_ff peak yaw-rate dev -{100 * acc['foma_ff_yaw_rate_dev_reduction']:.1f} % "
         f"(>= 30 %: {'yes' if p['foma_ff_yaw_rate_reduction_ge_30pct'] else 'NO'})",
         "  heading-dev reduction relative to ideal_actuator: " + ", ".join(

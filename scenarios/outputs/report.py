@@ -44,17 +44,21 @@ FIGURES_DIR = "figures"
 DEG = 180.0 / math.pi
 
 _METRIC_LABELS = {
-    "peak_yaw_rate_dev_rad_s": "peak yaw-rate dev. [deg/s]",
-    "peak_heading_dev_rad": "peak heading dev. [deg]",
-    "peak_lateral_dev_m": "peak lateral dev. [m]",
-    "lateral_dev_at_end_m": "lateral dev. at end [m]",
+    "peak_path_error_m": "peak road-path error [m]",
+    "path_error_at_end_m": "road-path error at end [m]",
+    "shot_peak_path_error_m": "shot-induced peak road-path error [m]",
+    "shot_path_error_at_end_m": "shot-induced road-path error at end [m]",
+    "shot_peak_heading_change_rad": "shot-induced peak heading change [deg]",
+    "shot_peak_yaw_rate_change_rad_s": "shot-induced peak yaw-rate change [deg/s]",
+    "peak_yaw_rate_dev_rad_s": "peak yaw-rate dev. from intended [deg/s]",
+    "peak_heading_dev_rad": "peak heading dev. from intended [deg]",
+    "peak_lateral_dev_m": "peak lateral dev. from intended [m]",
+    "lateral_dev_at_end_m": "lateral dev. from intended at end [m]",
     "peak_sideslip_rad": "peak sideslip [deg]",
     "peak_lateral_accel_m_s2": "peak lateral accel. [m/s²]",
     "peak_correction_rad": "peak correction [deg]",
     "peak_correction_rate_rad_s": "peak correction rate [deg/s]",
     "yaw_rate_settling_time_s": "yaw-rate settling time [s]",
-    "peak_path_error_m": "peak path error [m]",
-    "path_error_at_end_m": "path error at end [m]",
 }
 
 
@@ -161,6 +165,13 @@ def build_figures(run: RunData) -> dict[str, Figure]:
     }  # fmt: skip
     fig, ax = _new_figure("Top-down paths (lateral axis exaggerated; markers: shots)", height=4.2)
     order = run.variants
+    road = run.summary.get("road_path")
+    if road:
+        xs = [cols["x_m"] for cols in run.traces.values()]
+        lo, hi = min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)
+        rx, ry = np.asarray(road["x_m"]), np.asarray(road["y_m"])
+        keep = (rx >= lo - 1.0) & (rx <= hi + 1.0)
+        ax.plot(rx[keep], ry[keep], color="grey", lw=3.0, alpha=0.5, label="road")
     for v, cols in run.traces.items():
         colour = variant_colour_mpl(v, order)
         ax.plot(cols["x_m"], cols["y_m"], color=colour, lw=1.6, label=v)
@@ -197,6 +208,11 @@ def _display_scale(metric: str) -> float:
     return DEG if metric.endswith(("_rad", "_rad_s")) else 1.0
 
 
+def _number(value: float | None) -> float:
+    """A metric for display: None (not defined for this run, e.g. no road) as NaN."""
+    return float("nan") if value is None else float(value)
+
+
 def _table_html(run: RunData) -> str:
     names, metrics, computed = metrics_table(run)
     base = metrics.get(BASELINE)
@@ -205,10 +221,10 @@ def _table_html(run: RunData) -> str:
     for v in run.variants:
         cells = []
         for m in names:
-            value = metrics[v].get(m, float("nan"))
+            value = _number(metrics[v].get(m))
             text = _fmt(value * _display_scale(m))
             if base is not None and v != BASELINE and m in base:
-                pct = improvement_pct(value, base[m])
+                pct = improvement_pct(value, _number(base[m]))
                 if pct is not None:
                     cls = "better" if pct > 0 else "worse"
                     text += f' <span class="{cls}">({pct:+.0f} %)</span>'

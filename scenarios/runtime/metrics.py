@@ -1,13 +1,18 @@
 """Metrics of one variant's run, computed from its traces (true states, not the noisy sensors).
 
-Deviations are actual minus the driver's intended motion (the reference model driven by the
-driver's road-wheel angle, :mod:`foma_control.runtime`): yaw rate ``r - r_ref``, heading
-``wrap(psi - psi_ref)``, lateral offset from the intended position in the intended path's frame.
-They are measured over the window that starts ``lead_s`` before the first shot (the feedforward's
-announced lead, the same for every variant, so a pre-emptive correction's own deviations count) and
-ends with the run. ``yaw_rate_settling_time_s`` is the time after the first shot at which
-``|r - r_ref|`` last leaves the settling band (0 if it never leaves it). Path errors are against the
-manoeuvre's road path (None for open-loop manoeuvres).
+The primary lateral figure is the **road-path error**: the signed distance of the vehicle's CG from
+the manoeuvre's road path (peak and at the end; None for open-loop manoeuvres). It contains the
+driver's own tracking error of the manoeuvre; the **shot-induced** figures isolate the shot's share:
+the variant's run minus its shot-free twin (the same scenario, seed and variant without rounds and
+without fire-control plan), tick by tick: road-path error, heading and yaw rate (None without a twin).
+
+Deviations from the driver's intended motion (secondary, labelled ``*_dev_*``) are actual minus the
+reference model driven by the driver's road-wheel angle (:mod:`foma_control.runtime`): yaw rate
+``r - r_ref``, heading ``wrap(psi - psi_ref)``, lateral offset from the intended position in the
+intended path's frame. Every metric is measured over the window that starts ``lead_s`` before the
+first shot (the feedforward's announced lead, the same for every variant, so a pre-emptive
+correction's own deviations count) and ends with the run. ``yaw_rate_settling_time_s`` is the time
+after the first shot at which ``|r - r_ref|`` last leaves the settling band (0 if it never leaves it).
 """
 
 from __future__ import annotations
@@ -22,10 +27,15 @@ from scenarios.runtime.columns import COL
 #: each): the source of the ``<variant>.<metric>`` columns of ``results.parquet``, of ``foma tune``'s
 #: per-case metrics and of the report's column order. The path errors are None for open-loop manoeuvres.
 METRIC_NAMES: tuple[str, ...] = (
+    "peak_path_error_m", "path_error_at_end_m",
+    "shot_peak_path_error_m", "shot_path_error_at_end_m", "shot_peak_heading_change_rad",
+    "shot_peak_yaw_rate_change_rad_s",
     "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_lateral_dev_m", "lateral_dev_at_end_m",
     "peak_sideslip_rad", "peak_lateral_accel_m_s2", "peak_correction_rad", "peak_correction_rate_rad_s",
-    "yaw_rate_settling_time_s", "peak_path_error_m", "path_error_at_end_m",
+    "yaw_rate_settling_time_s",
 )
+#: the shot-induced metrics (None when the run has no shot-free twin)
+SHOT_METRIC_NAMES: tuple[str, ...] = tuple(m for m in METRIC_NAMES if m.startswith("shot_"))
 #: path errors are evaluated every this many base ticks (10 ms at 1 ms): the path error changes on
 #: the time scale of the vehicle's lateral motion (seconds)
 PATH_ERROR_STRIDE = 10
@@ -35,9 +45,17 @@ def window_start_tick(first_shot_s: float, lead_s: float, base_step_s: float) ->
     return max(0, int(round((first_shot_s - lead_s) / base_step_s)))
 
 
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base_step_s: float,
-                    foma_period_ticks: int, settling_band_rad_s: float, path) -> dict[str, Any]:
+                    foma_period_ticks: int, settling_band_rad_s: float, path,
+                    shot_free_traces: np.ndarray | None = None) -> dict[str, Any]:
     """The metrics of :data:`METRIC_NAMES` (SI), keyed by name.
+
+    ``shot_free_traces``: the traces of the same variant without the rounds (same rows), for the
+    shot-induced metrics; without them those are None.
 
     The path errors are imported here, not with the module: run folders, reports and sweep tables read
     :data:`METRIC_NAMES` without loading compiled code.
@@ -54,7 +72,8 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
     after = np.abs(traces[k_shot:, COL["yaw_rate_rad_s"]] - traces[k_shot:, COL["yaw_rate_ref_rad_s"]])
     outside = np.nonzero(after > settling_band_rad_s)[0]
     settle = 0.0 if outside.size == 0 else float((outside[-1] + 1) * base_step_s)
-    out: dict[str, Any] = {
+    out: dict[str, Any] = dict.fromkeys(METRIC_NAMES)
+    out |= {
         "peak_yaw_rate_dev_rad_s": float(np.abs(dr).max()),
         "peak_heading_dev_rad": float(np.abs(w[:, COL["heading_dev_rad"]]).max()),
         "peak_lateral_dev_m": float(np.abs(w[:, COL["lateral_dev_m"]]).max()),
@@ -65,12 +84,25 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
         "peak_correction_rate_rad_s": float(rate.max()),
         "yaw_rate_settling_time_s": settle,
     }
+
+    def road_errors(tr: np.ndarray) -> tuple[np.ndarray, float]:
+        pe = path_errors(path, tr[k0::PATH_ERROR_STRIDE, COL["x_m"]], tr[k0::PATH_ERROR_STRIDE, COL["y_m"]])
+        return pe, float(path_errors(path, tr[-1:, COL["x_m"]], tr[-1:, COL["y_m"]])[0])
+
     if path is not None:
-        pe = path_errors(path, traces[k0::PATH_ERROR_STRIDE, COL["x_m"]], traces[k0::PATH_ERROR_STRIDE, COL["y_m"]])
-        end = path_errors(path, traces[-1:, COL["x_m"]], traces[-1:, COL["y_m"]])
+        pe, end = road_errors(traces)
         out["peak_path_error_m"] = float(np.abs(pe).max())
-        out["path_error_at_end_m"] = float(abs(end[0]))
-    else:
-        out["peak_path_error_m"] = None
-        out["path_error_at_end_m"] = None
+        out["path_error_at_end_m"] = abs(end)
+    if shot_free_traces is not None:
+        if shot_free_traces.shape != traces.shape:
+            raise ValueError("shot_free_traces: not the shape of traces")
+        q = shot_free_traces[k0:]
+        out["shot_peak_heading_change_rad"] = float(
+            np.abs(_wrap(w[:, COL["heading_rad"]] - q[:, COL["heading_rad"]])).max())
+        out["shot_peak_yaw_rate_change_rad_s"] = float(
+            np.abs(w[:, COL["yaw_rate_rad_s"]] - q[:, COL["yaw_rate_rad_s"]]).max())
+        if path is not None:
+            pe0, end0 = road_errors(shot_free_traces)
+            out["shot_peak_path_error_m"] = float(np.abs(pe - pe0).max())
+            out["shot_path_error_at_end_m"] = abs(end - end0)
     return out
