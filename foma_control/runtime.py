@@ -1,9 +1,11 @@
 """Compiled parts of the FOMA outer loop: reference model step, errors, controller step, limiter.
 
-The reference model is the discrete (zero-order-hold at the base step) nominal linear vehicle plus
-actuator model of :func:`foma_control.design.nominal_model`, driven by the driver's road-wheel angle;
-its position follows the exact planar kinematics (trapezoidal rule), so the intended path stays
-right on curved manoeuvres where a small-heading lateral offset would not.
+The reference model (the driver's intended motion) is the scenario's own nonlinear vehicle model
+(:mod:`vehicle.model`: Magic Formula tyres, load transfer, relaxation, roll, planar kinematics)
+without the firing loads, driven by the driver's road-wheel angle through the design's actuator model
+(the actuator block of :func:`foma_control.design.nominal_model`, exact for the held angle), the
+vehicle integrated by the loop's RK4 at the base step. Its heading and position are the reference
+vehicle's own states.
 """
 
 from __future__ import annotations
@@ -14,30 +16,56 @@ from typing import NamedTuple
 import numpy as np
 
 from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
-from scenarios.core.jit import kernel
+from scenarios.core.jit import kernel, njit
+from vehicle import model as VM
 
 # reference kinematic state slots
 R_X = 0
 R_Y = 1
 R_HEADING = 2
 N_REFERENCE_KINEMATICS = 3
+#: reference state: the vehicle model's state, then the actuator model's states
+R_ACTUATOR = VM.N_STATES
 
 
 class ReferenceNumeric(NamedTuple):
-    """Discrete reference model ``x <- A x + B delta_driver`` and where its outputs sit in ``x``.
+    """The reference model: ``x0`` its state at time zero (vehicle, then actuator model), the actuator
+    model sampled with a zero-order hold over half a base step (``x <- a x + b delta``, wheel angle
+    ``c x + d delta``; no states and ``d`` = 1 for the ideal actuator), the base step [s]."""
 
-    ``wheel_index`` is -1 for the ideal actuator (reference wheel angle = driver angle).
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    lateral_velocity_index: int
-    yaw_rate_index: int
-    heading_index: int
-    wheel_index: int
-    speed_m_s: float
+    x0: np.ndarray
+    actuator_a: np.ndarray
+    actuator_b: np.ndarray
+    actuator_c: np.ndarray
+    actuator_d: float
     step_s: float
 
+
+class ReferenceWork(NamedTuple):
+    """Working storage of :func:`reference_advance` (allocated once by :func:`reference_work`)."""
+
+    k1: np.ndarray
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    stage: np.ndarray
+    vehicle_input: np.ndarray
+    vehicle_output: np.ndarray
+    actuator: np.ndarray
+
+
+@njit
+def reference_work(n_actuator_states):
+    n = VM.N_STATES
+    return ReferenceWork(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(VM.N_INPUTS),
+                         np.zeros(VM.N_OUTPUTS), np.zeros(n_actuator_states))
+
+
+def reference_state0(speed_mps: float, n_actuator_states: int) -> np.ndarray:
+    """The reference state at time zero: straight running at ``speed_mps`` from the origin, actuator at rest."""
+    x = np.zeros(VM.N_STATES + n_actuator_states)
+    x[:VM.N_STATES] = VM.initial_state(speed_mps)
+    return x
 
 class ControllerNumeric(NamedTuple):
     """Discrete linear controller (errors -> correction), feedforward profile and limits.
@@ -65,34 +93,68 @@ class ControllerNumeric(NamedTuple):
 
 
 @kernel
-def reference_outputs(xr, rn, driver_angle):
-    """(lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]) of the reference at the current tick."""
-    v = xr[rn.lateral_velocity_index]
-    r = xr[rn.yaw_rate_index]
-    wheel = driver_angle if rn.wheel_index < 0 else xr[rn.wheel_index]
-    return v, r, wheel
+def _actuator_angle(xr, rn, driver_angle):
+    acc = rn.actuator_d * driver_angle
+    for i in range(rn.actuator_c.shape[0]):
+        acc += rn.actuator_c[i] * xr[R_ACTUATOR + i]
+    return acc
 
 
 @kernel
-def reference_advance(xr, kin, rn, driver_angle, scratch):
-    """Advance the reference by one base step with the driver angle held (in place)."""
-    n = xr.shape[0]
-    v0 = xr[rn.lateral_velocity_index]
-    psi0 = kin[R_HEADING]
-    for i in range(n):
-        acc = rn.b[i] * driver_angle
-        for j in range(n):
-            acc += rn.a[i, j] * xr[j]
+def _actuator_half_step(xr, rn, driver_angle, scratch):
+    m = rn.actuator_c.shape[0]
+    for i in range(m):
+        acc = rn.actuator_b[i] * driver_angle
+        for j in range(m):
+            acc += rn.actuator_a[i, j] * xr[R_ACTUATOR + j]
         scratch[i] = acc
-    for i in range(n):
-        xr[i] = scratch[i]
-    v1 = xr[rn.lateral_velocity_index]
-    psi1 = xr[rn.heading_index]
-    u = rn.speed_m_s
+    for i in range(m):
+        xr[R_ACTUATOR + i] = scratch[i]
+
+
+@kernel
+def reference_outputs(xr, rn, driver_angle):
+    """(lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]) of the reference at the current tick."""
+    return xr[VM.LATERAL_VELOCITY], xr[VM.YAW_RATE], _actuator_angle(xr, rn, driver_angle)
+
+
+@kernel
+def reference_advance(xr, kin, rn, p, driver_angle, work):
+    """Advance the reference by one base step with the driver angle held (in place; ``p`` the vehicle's
+    parameters of the current road segment).
+
+    The actuator model is exact for the held angle (its value at the RK4 stage times), the vehicle one
+    RK4 step without loads; ``kin`` receives the reference's heading and position.
+    """
     h = rn.step_s
-    kin[R_X] += 0.5 * h * ((u * math.cos(psi0) - v0 * math.sin(psi0)) + (u * math.cos(psi1) - v1 * math.sin(psi1)))
-    kin[R_Y] += 0.5 * h * ((u * math.sin(psi0) + v0 * math.cos(psi0)) + (u * math.sin(psi1) + v1 * math.cos(psi1)))
-    kin[R_HEADING] = psi1
+    n = VM.N_STATES
+    a0 = _actuator_angle(xr, rn, driver_angle)
+    _actuator_half_step(xr, rn, driver_angle, work.actuator)
+    a_mid = _actuator_angle(xr, rn, driver_angle)
+    _actuator_half_step(xr, rn, driver_angle, work.actuator)
+    a_end = _actuator_angle(xr, rn, driver_angle)
+    u, y, xt = work.vehicle_input, work.vehicle_output, work.stage
+    k1, k2, k3, k4 = work.k1, work.k2, work.k3, work.k4
+    for i in range(VM.N_INPUTS):
+        u[i] = 0.0
+    u[VM.ROAD_WHEEL_ANGLE] = a0
+    VM.derivatives_into(0.0, xr[:n], u, p, k1, y)
+    u[VM.ROAD_WHEEL_ANGLE] = a_mid
+    for i in range(n):
+        xt[i] = xr[i] + 0.5 * h * k1[i]
+    VM.derivatives_into(0.0, xt, u, p, k2, y)
+    for i in range(n):
+        xt[i] = xr[i] + 0.5 * h * k2[i]
+    VM.derivatives_into(0.0, xt, u, p, k3, y)
+    u[VM.ROAD_WHEEL_ANGLE] = a_end
+    for i in range(n):
+        xt[i] = xr[i] + h * k3[i]
+    VM.derivatives_into(0.0, xt, u, p, k4, y)
+    for i in range(n):
+        xr[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    kin[R_X] = xr[VM.WORLD_X]
+    kin[R_Y] = xr[VM.WORLD_Y]
+    kin[R_HEADING] = xr[VM.HEADING]
 
 
 @kernel

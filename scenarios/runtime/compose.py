@@ -26,7 +26,7 @@ from foma_control import design as D
 from foma_control.actuator_model import identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
-from foma_control.runtime import ControllerNumeric, ReferenceNumeric
+from foma_control.runtime import ControllerNumeric, ReferenceNumeric, reference_state0
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime import loop as L
@@ -178,18 +178,26 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
 
 
-def _reference_model(res: Resolved, full: control.StateSpace, tau: float) -> ReferenceNumeric:
-    """The driver's intended motion: the nominal model (with the actuator lag ``tau``) sampled at the base step."""
-    ref_d = control.c2d(full[:, 0], res.base_step_s, method="zoh")
-    labels = list(full.state_labels)
+def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeric:
+    """The driver's intended motion: the scenario's vehicle model without loads behind the actuator model of
+    the design model ``full`` (its states after the vehicle's, from the command to ``wheel_angle_rad``;
+    none for the ideal actuator), sampled with a zero-order hold at half the base step."""
+    n_vehicle = vehicle.linearize(res.vehicle, res.speed_m_s, tyre_relaxation=res.vehicle.tyre.relaxation_enabled,
+                                  roll=res.vehicle.roll.enabled, path=True).nstates
+    a, b = np.asarray(full.A), np.asarray(full.B)
+    row = list(full.output_labels).index("wheel_angle_rad")
+    c, d = np.asarray(full.C)[row], float(np.asarray(full.D)[row, 0])
+    if np.any(a[n_vehicle:, :n_vehicle]) or np.any(c[:n_vehicle]):
+        raise WiringError("reference model: the design's actuator model depends on the vehicle states")
+    act = control.ss(a[n_vehicle:, n_vehicle:], b[n_vehicle:, :1], c[n_vehicle:].reshape(1, -1), [[d]])
+    half = control.c2d(act, 0.5 * res.base_step_s, method="zoh") if act.nstates else act
+    m = act.nstates
     return ReferenceNumeric(
-        a=np.ascontiguousarray(ref_d.A),
-        b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
-        lateral_velocity_index=labels.index("lateral_velocity_m_s"),
-        yaw_rate_index=labels.index("yaw_rate_rad_s"),
-        heading_index=labels.index("heading_rad"),
-        wheel_index=labels.index("actuator_angle_rad") if tau > 0.0 else -1,
-        speed_m_s=res.speed_m_s,
+        x0=reference_state0(res.speed_m_s, m),
+        actuator_a=np.ascontiguousarray(np.asarray(half.A, dtype=float).reshape(m, m)),
+        actuator_b=np.ascontiguousarray(np.asarray(half.B, dtype=float).reshape(m)),
+        actuator_c=np.ascontiguousarray(np.asarray(half.C, dtype=float).reshape(m)),
+        actuator_d=d,
         step_s=res.base_step_s,
     )
 
@@ -329,10 +337,8 @@ def _sensor_noise(res: Resolved) -> np.ndarray:
 
 def _check_wiring(loop: L.LoopArgs) -> None:
     """Shapes, finiteness and periods of a built loop, before time zero."""
-    if loop.reference.a.shape[0] != loop.reference.b.shape[0]:
-        raise WiringError("reference model: A and B sizes differ")
     for name, arr in (
-        ("reference model", loop.reference.a),
+        ("reference model", loop.reference.x0),
         ("controller", loop.controller.d),
         ("feedforward profile", loop.controller.feedforward_rad),
         ("feedforward withdrawal", loop.controller.withdrawal_rad),
@@ -362,9 +368,9 @@ def build_closed_loop(
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     tau, tau_info = actuator_time_constant(res, variant.actuator, cache)
     dn, path = _driver(res)
-    # reference model: nominal vehicle (with the features the vehicle has) + actuator model
+    # design model of the feedforward: nominal linear vehicle (with the features the vehicle has) + actuator model
     full = D.nominal_model(veh, res.speed_m_s, tau, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
-    rn = _reference_model(res, full, tau)
+    rn = _reference_model(res, full)
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
         "actuator_model": tau_info,

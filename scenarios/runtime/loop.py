@@ -19,7 +19,8 @@ Step order of tick ``k`` (the only place it is written down)::
     6. vehicle evaluation at t_k with the road-wheel angle and the recoil loads at t_k (RK4 stage 1,
        and the outputs: lateral acceleration, sideslip, aligning moment);
     7. trace row k: the state at t_k and everything computed at t_k; after row n the loop ends;
-    8. reference model advance over [t_k, t_k+1] with the driver angle held;
+    8. reference model advance over [t_k, t_k+1] with the driver angle held (the vehicle model of
+       the current road segment without loads, one RK4 step, :func:`foma_control.runtime.reference_advance`);
     9. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
        extrapolated to mid-step (M_k + (M_k - M_k-1)/2, second order), RK4 sub-steps in two halves
        (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at t_k + h/2 and
@@ -55,6 +56,7 @@ from foma_control.runtime import (
     lateral_error,
     reference_advance,
     reference_outputs,
+    reference_work,
     wrap,
 )
 from scenarios.core.jit import kernel, njit
@@ -170,8 +172,8 @@ class LoopWorkspace(NamedTuple):
     actuator: ActuatorState          # steering plant, cascade and delay line (SIL; exact sensors, no dead time)
     driver_state: np.ndarray
     driver_delay: np.ndarray         # driver reaction-delay line
-    reference_state: np.ndarray      # discrete reference model state
-    reference_scratch: np.ndarray
+    reference_state: np.ndarray      # reference model state (foma_control.runtime R_* layout)
+    reference_scratch: tuple         # foma_control.runtime.ReferenceWork
     reference_kinematics: np.ndarray  # reference heading and position (R_* layout)
     controller_state: np.ndarray     # FOMA feedback controller state
     controller_scratch: np.ndarray
@@ -183,7 +185,6 @@ class LoopWorkspace(NamedTuple):
 @njit
 def loop_workspace(loop):
     """Every array a run of ``loop`` (:class:`LoopArgs`) needs, allocated once."""
-    n_ref = loop.reference.a.shape[0]
     n_ctrl = loop.controller.a.shape[0]
     return LoopWorkspace(
         loop.vehicle_state0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
@@ -191,7 +192,7 @@ def loop_workspace(loop):
         np.zeros(VM.N_STATES), np.zeros(6),
         new_actuator_state(loop.plant_state0, 0),
         np.zeros(N_DRIVER_STATES), np.zeros(max(loop.driver.delay_ticks, 1)),
-        np.zeros(n_ref), np.zeros(n_ref), np.zeros(N_REFERENCE_KINEMATICS),
+        loop.reference.x0.copy(), reference_work(loop.reference.actuator_c.shape[0]), np.zeros(N_REFERENCE_KINEMATICS),
         np.zeros(n_ctrl), np.zeros(n_ctrl), np.zeros(N_ERRORS),
         np.zeros(N_SV), np.zeros(N_IO),
     )
@@ -317,7 +318,7 @@ def loop_tick(k, loop, ws, traces):
     if k == loop.n_ticks:
         return
     # 8. reference model
-    reference_advance(ws.reference_state, kin, loop.reference, driver_angle, ws.reference_scratch)
+    reference_advance(ws.reference_state, kin, loop.reference, p, driver_angle, ws.reference_scratch)
     # 9. steering plant
     if sil:
         half_sub = loop.substeps // 2
