@@ -3,9 +3,12 @@
 The reference model (the driver's intended motion) is the scenario's own nonlinear vehicle model
 (:mod:`vehicle.model`: Magic Formula tyres, load transfer, relaxation, roll, planar kinematics)
 without the firing loads, driven by the driver's road-wheel angle through the design's actuator model
-(the actuator block of :func:`foma_control.design.nominal_model`, exact for the held angle), the
-vehicle integrated by the loop's RK4 at the base step. Its heading and position are the reference
-vehicle's own states.
+(the actuator block of :func:`foma_control.design.nominal_model`, exact for the held angle). The
+vehicle takes one RK4 step per reference step (``ticks`` base steps, a divisor of the driver's and
+the FOMA's periods, so the driver's angle is constant over it and every FOMA tick is a reference
+tick); the base ticks in between read the reference linearly interpolated (errors of order
+``h_ref^2/8`` times the second derivative: about 3e-6 rad/s of yaw rate at 5 ms). Its heading and
+position are the reference vehicle's own states.
 """
 
 from __future__ import annotations
@@ -19,19 +22,28 @@ from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEE
 from scenarios.core.jit import kernel, njit
 from vehicle import model as VM
 
-# reference kinematic state slots
+# reference kinematic state slots (at the current base tick)
 R_X = 0
 R_Y = 1
 R_HEADING = 2
 N_REFERENCE_KINEMATICS = 3
+# reference outputs at the start and the end of the current reference step (ReferenceWork.start/.end)
+O_LATERAL_VELOCITY = 0
+O_YAW_RATE = 1
+O_HEADING = 2
+O_X = 3
+O_Y = 4
+O_WHEEL = 5
+N_REFERENCE_OUTPUTS = 6
 #: reference state: the vehicle model's state, then the actuator model's states
 R_ACTUATOR = VM.N_STATES
 
 
 class ReferenceNumeric(NamedTuple):
     """The reference model: ``x0`` its state at time zero (vehicle, then actuator model), the actuator
-    model sampled with a zero-order hold over half a base step (``x <- a x + b delta``, wheel angle
-    ``c x + d delta``; no states and ``d`` = 1 for the ideal actuator), the base step [s]."""
+    model sampled with a zero-order hold over half a reference step (``x <- a x + b delta``, wheel angle
+    ``c x + d delta``; no states and ``d`` = 1 for the ideal actuator), the reference step [s] and in
+    base ticks."""
 
     x0: np.ndarray
     actuator_a: np.ndarray
@@ -39,6 +51,7 @@ class ReferenceNumeric(NamedTuple):
     actuator_c: np.ndarray
     actuator_d: float
     step_s: float
+    ticks: int
 
 
 class ReferenceWork(NamedTuple):
@@ -52,13 +65,16 @@ class ReferenceWork(NamedTuple):
     vehicle_input: np.ndarray
     vehicle_output: np.ndarray
     actuator: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
 
 
 @njit
 def reference_work(n_actuator_states):
     n = VM.N_STATES
     return ReferenceWork(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(VM.N_INPUTS),
-                         np.zeros(VM.N_OUTPUTS), np.zeros(n_actuator_states))
+                         np.zeros(VM.N_OUTPUTS), np.zeros(n_actuator_states), np.zeros(N_REFERENCE_OUTPUTS),
+                         np.zeros(N_REFERENCE_OUTPUTS))
 
 
 def reference_state0(speed_mps: float, n_actuator_states: int) -> np.ndarray:
@@ -113,18 +129,45 @@ def _actuator_half_step(xr, rn, driver_angle, scratch):
 
 
 @kernel
-def reference_outputs(xr, rn, driver_angle):
-    """(lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]) of the reference at the current tick."""
-    return xr[VM.LATERAL_VELOCITY], xr[VM.YAW_RATE], _actuator_angle(xr, rn, driver_angle)
+def _store_outputs(xr, rn, driver_angle, out):
+    out[O_LATERAL_VELOCITY] = xr[VM.LATERAL_VELOCITY]
+    out[O_YAW_RATE] = xr[VM.YAW_RATE]
+    out[O_HEADING] = xr[VM.HEADING]
+    out[O_X] = xr[VM.WORLD_X]
+    out[O_Y] = xr[VM.WORLD_Y]
+    out[O_WHEEL] = _actuator_angle(xr, rn, driver_angle)
 
 
 @kernel
-def reference_advance(xr, kin, rn, p, driver_angle, work):
-    """Advance the reference by one base step with the driver angle held (in place; ``p`` the vehicle's
-    parameters of the current road segment).
+def reference_tick(k, xr, kin, rn, p, driver_angle, work):
+    """The reference at base tick ``k``: (lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]);
+    ``kin`` receives its heading and position.
+
+    On a reference tick (``k % rn.ticks == 0``) the reference state is advanced over the whole reference
+    step with the driver's angle of tick ``k`` (:func:`reference_advance`); the ticks of the step read the
+    outputs interpolated between its two ends. ``p``: the vehicle's parameters of the current road segment.
+    """
+    j = k % rn.ticks
+    s, e = work.start, work.end
+    if j == 0:
+        _store_outputs(xr, rn, driver_angle, s)
+        reference_advance(xr, rn, p, driver_angle, work)
+        _store_outputs(xr, rn, driver_angle, e)
+    f = j / rn.ticks
+    kin[R_X] = s[O_X] + f * (e[O_X] - s[O_X])
+    kin[R_Y] = s[O_Y] + f * (e[O_Y] - s[O_Y])
+    kin[R_HEADING] = s[O_HEADING] + f * (e[O_HEADING] - s[O_HEADING])
+    return (s[O_LATERAL_VELOCITY] + f * (e[O_LATERAL_VELOCITY] - s[O_LATERAL_VELOCITY]),
+            s[O_YAW_RATE] + f * (e[O_YAW_RATE] - s[O_YAW_RATE]),
+            s[O_WHEEL] + f * (e[O_WHEEL] - s[O_WHEEL]))
+
+
+@kernel
+def reference_advance(xr, rn, p, driver_angle, work):
+    """Advance the reference state by one reference step with the driver angle held (in place).
 
     The actuator model is exact for the held angle (its value at the RK4 stage times), the vehicle one
-    RK4 step without loads; ``kin`` receives the reference's heading and position.
+    RK4 step without loads (``p``: its parameters).
     """
     h = rn.step_s
     n = VM.N_STATES
@@ -152,9 +195,6 @@ def reference_advance(xr, kin, rn, p, driver_angle, work):
     VM.derivatives_into(0.0, xt, u, p, k4, y)
     for i in range(n):
         xr[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    kin[R_X] = xr[VM.WORLD_X]
-    kin[R_Y] = xr[VM.WORLD_Y]
-    kin[R_HEADING] = xr[VM.HEADING]
 
 
 @kernel

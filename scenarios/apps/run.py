@@ -162,6 +162,24 @@ def acceptance(run: RunResult) -> dict[str, Any]:
     }
 
 
+#: the peak figures on which no FOMA variant may be worse than ``driver_only`` (tests/test_library_never_worse.py)
+NEVER_WORSE_METRICS = (
+    "peak_yaw_rate_dev_rad_s", "peak_heading_dev_rad", "peak_path_error_m",
+    "shot_peak_path_error_m", "shot_peak_heading_change_rad", "shot_peak_yaw_rate_change_rad_s",
+)
+
+
+def reductions_against_driver(run: RunResult) -> dict[str, dict[str, float | None]]:
+    """Per variant other than ``driver_only``: the reduction of each of :data:`NEVER_WORSE_METRICS` (None
+    where undefined: no road)."""
+    v = run.by_name()
+    if "driver_only" not in v:
+        return {}
+    base = v["driver_only"].metrics
+    return {n: {m: _reduction_or_none(base[m], r.metrics[m]) for m in NEVER_WORSE_METRICS}
+            for n, r in v.items() if n != "driver_only"}
+
+
 def summary_dict(run: RunResult) -> dict[str, Any]:
     res = run.resolved
     return {

@@ -178,10 +178,16 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
 
 
+def reference_step_ticks(res: Resolved) -> int:
+    """Base ticks of the reference model's step: the largest that divides the driver's and the FOMA's periods
+    (the driver's angle is constant over it, every FOMA tick is a reference tick)."""
+    return math.gcd(int(res.driver_ticks), int(res.foma_ticks))
+
+
 def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeric:
     """The driver's intended motion: the scenario's vehicle model without loads behind the actuator model of
     the design model ``full`` (its states after the vehicle's, from the command to ``wheel_angle_rad``;
-    none for the ideal actuator), sampled with a zero-order hold at half the base step."""
+    none for the ideal actuator), sampled with a zero-order hold at half the reference step."""
     n_vehicle = vehicle.linearize(res.vehicle, res.speed_m_s, tyre_relaxation=res.vehicle.tyre.relaxation_enabled,
                                   roll=res.vehicle.roll.enabled, path=True).nstates
     a, b = np.asarray(full.A), np.asarray(full.B)
@@ -189,8 +195,10 @@ def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeri
     c, d = np.asarray(full.C)[row], float(np.asarray(full.D)[row, 0])
     if np.any(a[n_vehicle:, :n_vehicle]) or np.any(c[:n_vehicle]):
         raise WiringError("reference model: the design's actuator model depends on the vehicle states")
+    ticks = reference_step_ticks(res)
+    step = ticks * res.base_step_s
     act = control.ss(a[n_vehicle:, n_vehicle:], b[n_vehicle:, :1], c[n_vehicle:].reshape(1, -1), [[d]])
-    half = control.c2d(act, 0.5 * res.base_step_s, method="zoh") if act.nstates else act
+    half = control.c2d(act, 0.5 * step, method="zoh") if act.nstates else act
     m = act.nstates
     return ReferenceNumeric(
         x0=reference_state0(res.speed_m_s, m),
@@ -198,7 +206,8 @@ def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeri
         actuator_b=np.ascontiguousarray(np.asarray(half.B, dtype=float).reshape(m)),
         actuator_c=np.ascontiguousarray(np.asarray(half.C, dtype=float).reshape(m)),
         actuator_d=d,
-        step_s=res.base_step_s,
+        step_s=step,
+        ticks=ticks,
     )
 
 

@@ -10,8 +10,11 @@ Step order of tick ``k`` (the only place it is written down)::
     2. sensors: sample the vehicle state at t_k (plus the pre-drawn noise of tick k) and the
        actuator's road-wheel angle at t_k (rig: the latest measured angle of the rig's feedback);
     3. driver tick (k % driver_ticks == 0): new driver road-wheel angle from the sensors;
-    4. FOMA tick (k % foma_ticks == 0): errors against the reference model's state at t_k, feedback
-       + feedforward sample, rate and angle limits -> correction; command = driver + correction;
+    4. reference model at t_k (:func:`foma_control.runtime.reference_tick`: on a reference tick its
+       vehicle, the current road segment's without loads, takes one RK4 step over the reference step
+       with the driver angle of tick k; in between, interpolated); FOMA tick (k % foma_ticks == 0):
+       errors against it, feedback + feedforward sample, rate and angle limits -> correction;
+       command = driver + correction;
     5. actuator tick: SIL: cascade tick (k % actuator_ticks == 0, :func:`steering.actuator.controller_tick`)
        from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel
        angle becomes the command at once; rig: the command is published for the host to send (the
@@ -19,13 +22,11 @@ Step order of tick ``k`` (the only place it is written down)::
     6. vehicle evaluation at t_k with the road-wheel angle and the recoil loads at t_k (RK4 stage 1,
        and the outputs: lateral acceleration, sideslip, aligning moment);
     7. trace row k: the state at t_k and everything computed at t_k; after row n the loop ends;
-    8. reference model advance over [t_k, t_k+1] with the driver angle held (the vehicle model of
-       the current road segment without loads, one RK4 step, :func:`foma_control.runtime.reference_advance`);
-    9. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
+    8. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
        extrapolated to mid-step (M_k + (M_k - M_k-1)/2, second order), RK4 sub-steps in two halves
        (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at t_k + h/2 and
        t_k+1 (rig: the measured angle held);
-   10. vehicle RK4 over [t_k, t_k+1] with the road-wheel angle and the recoil loads (exact shot
+    9. vehicle RK4 over [t_k, t_k+1] with the road-wheel angle and the recoil loads (exact shot
        times, stabilised turret at the stage's heading) evaluated at the stage times; stages 2-4
        compute derivatives only (:func:`vehicle.model.derivatives_into`: no aligning moments).
 
@@ -54,8 +55,7 @@ from foma_control.runtime import (
     controller_step,
     fill_errors,
     lateral_error,
-    reference_advance,
-    reference_outputs,
+    reference_tick,
     reference_work,
     wrap,
 )
@@ -211,11 +211,11 @@ def loop_start(loop, ws):
 
 @kernel
 def loop_tick(k, loop, ws, traces):
-    """Tick ``k`` (steps 1-10 of the module docstring); writes trace row k, advances to t_k+1 if k < n.
+    """Tick ``k`` (steps 1-9 of the module docstring); writes trace row k, advances to t_k+1 if k < n.
 
     ``ACTUATOR_RIG``: step 2 reads the road-wheel angle from ``io[IO_WHEEL_IN]`` (the rig's
     feedback), step 5 only publishes the command in ``io[IO_COMMAND]`` (and the aligning moment in
-    ``io[IO_ALIGNING]``), step 9 holds the measured angle over the step (no plant on the host).
+    ``io[IO_ALIGNING]``), step 8 holds the measured angle over the step (no plant on the host).
     """
     xv, uv, yv, k1, xs, loads, sv, io = (ws.vehicle_state, ws.vehicle_input, ws.vehicle_output, ws.k1,
                                          ws.actuator.x, ws.loads, ws.scalars, ws.io)
@@ -251,7 +251,8 @@ def loop_tick(k, loop, ws, traces):
         sv[SV_DRIVER_ANGLE] = driver_step(t, x_m, y_m, psi_m, speed, loop.driver, ws.driver_state, ws.driver_delay)
     driver_angle = sv[SV_DRIVER_ANGLE]
     # 4. FOMA
-    v_ref, r_ref, wheel_ref = reference_outputs(ws.reference_state, loop.reference, driver_angle)
+    v_ref, r_ref, wheel_ref = reference_tick(k, ws.reference_state, kin, loop.reference, p, driver_angle,
+                                             ws.reference_scratch)
     if k % loop.foma_ticks == 0:
         e = ws.errors
         fill_errors(e, v_m, r_m, psi_m, x_m, y_m, wheel_m, v_ref, r_ref, wheel_ref, kin)
@@ -317,9 +318,7 @@ def loop_tick(k, loop, ws, traces):
     row[C_FOMA_CORRECTION_RAW_RAD] = raw
     if k == loop.n_ticks:
         return
-    # 8. reference model
-    reference_advance(ws.reference_state, kin, loop.reference, p, driver_angle, ws.reference_scratch)
-    # 9. steering plant
+    # 8. steering plant
     if sil:
         half_sub = loop.substeps // 2
         aligning_prev = sv[SV_ALIGNING_PREV]
@@ -335,7 +334,7 @@ def loop_tick(k, loop, ws, traces):
         delta_mid = command
         delta_end = command
     sv[SV_ALIGNING_PREV] = aligning
-    # 10. vehicle RK4
+    # 9. vehicle RK4
     vehicle_rk4_rest(t, h, delta_mid, delta_end, loop.recoil, loop.turret, p, ws)
 
 
