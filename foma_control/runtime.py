@@ -139,17 +139,21 @@ def _store_outputs(xr, rn, driver_angle, out):
 
 
 @kernel
-def reference_tick(k, xr, kin, rn, p, driver_angle, work):
+def reference_tick(k, xr, kin, rn, p, driver_angle, speed, work):
     """The reference at base tick ``k``: (lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]);
     ``kin`` receives its heading and position.
 
-    On a reference tick (``k % rn.ticks == 0``) the reference state is advanced over the whole reference
-    step with the driver's angle of tick ``k`` (:func:`reference_advance`); the ticks of the step read the
-    outputs interpolated between its two ends. ``p``: the vehicle's parameters of the current road segment.
+    On a reference tick (``k % rn.ticks == 0``) the reference takes the vehicle's forward speed ``speed``
+    [m/s] (the FOMA steers, it does not drive: a recoil's loss of speed is not an error, and in a turn
+    a reference running ahead would be chased round the curve), then its state is advanced over the
+    whole reference step with the driver's angle of tick ``k`` (:func:`reference_advance`); the ticks of
+    the step read the outputs interpolated between its two ends. ``p``: the vehicle's parameters of the
+    current road segment.
     """
     j = k % rn.ticks
     s, e = work.start, work.end
     if j == 0:
+        xr[VM.FORWARD_SPEED] = speed
         _store_outputs(xr, rn, driver_angle, s)
         reference_advance(xr, rn, p, driver_angle, work)
         _store_outputs(xr, rn, driver_angle, e)

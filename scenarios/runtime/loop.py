@@ -11,10 +11,10 @@ Step order of tick ``k`` (the only place it is written down)::
        actuator's road-wheel angle at t_k (rig: the latest measured angle of the rig's feedback);
     3. driver tick (k % driver_ticks == 0): new driver road-wheel angle from the sensors;
     4. reference model at t_k (:func:`foma_control.runtime.reference_tick`: on a reference tick its
-       vehicle, the current road segment's without loads, takes one RK4 step over the reference step
-       with the driver angle of tick k; in between, interpolated); FOMA tick (k % foma_ticks == 0):
-       errors against it, feedback + feedforward sample, rate and angle limits -> correction;
-       command = driver + correction;
+       vehicle, the current road segment's without loads at the vehicle's forward speed, takes one RK4
+       step over the reference step with the driver angle of tick k; in between, interpolated);
+       FOMA tick (k % foma_ticks == 0): errors against it, feedback + feedforward sample, rate and
+       angle limits -> correction; command = driver + correction;
     5. actuator tick: SIL: cascade tick (k % actuator_ticks == 0, :func:`steering.actuator.controller_tick`)
        from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel
        angle becomes the command at once; rig: the command is published for the host to send (the
@@ -251,7 +251,7 @@ def loop_tick(k, loop, ws, traces):
         sv[SV_DRIVER_ANGLE] = driver_step(t, x_m, y_m, psi_m, speed, loop.driver, ws.driver_state, ws.driver_delay)
     driver_angle = sv[SV_DRIVER_ANGLE]
     # 4. FOMA
-    v_ref, r_ref, wheel_ref = reference_tick(k, ws.reference_state, kin, loop.reference, p, driver_angle,
+    v_ref, r_ref, wheel_ref = reference_tick(k, ws.reference_state, kin, loop.reference, p, driver_angle, speed,
                                              ws.reference_scratch)
     if k % loop.foma_ticks == 0:
         e = ws.errors

@@ -72,21 +72,31 @@ def path_errors(path, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     399 after the previous point's nearest segment (points in order along the path; the nearest
     wins, the first on a tie).
     """
-    px, py, _ = path
+    return path_projection(path, xs, ys)[0]
+
+
+def path_projection(path, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(signed lateral distance [m], road heading [rad, unwrapped along the path]) at each point's projection
+    on its nearest segment, as :func:`path_errors`; the heading is interpolated along the path between
+    segment midpoints (:func:`path_heading_at`: a segment's own heading would step by curvature x spacing,
+    0.4 deg in the bundled double lane change)."""
+    px, py, arc = path
     out = np.empty(xs.shape[0])
+    where = np.empty(xs.shape[0])
     _path_errors_into(np.ascontiguousarray(px, dtype=float), np.ascontiguousarray(py, dtype=float),
-                      np.ascontiguousarray(xs, dtype=float), np.ascontiguousarray(ys, dtype=float), out)
-    return out
+                      np.ascontiguousarray(xs, dtype=float), np.ascontiguousarray(ys, dtype=float), out, where)
+    return out, path_heading_at(path, np.interp(where, np.arange(arc.size), arc))
 
 
 @kernel
-def _path_errors_into(px, py, xs, ys, out):
+def _path_errors_into(px, py, xs, ys, out, where):
     j = 0
     n = px.shape[0]
     for i in range(xs.shape[0]):
         lo, hi = (0, n - 1) if i == 0 else (max(j - 40, 0), min(j + 400, n - 1))
         best = np.inf
         m = lo
+        w_best = 0.0
         for q in range(lo, hi):
             dx, dy = px[q + 1] - px[q], py[q + 1] - py[q]
             w = ((xs[i] - px[q]) * dx + (ys[i] - py[q]) * dy) / (dx * dx + dy * dy)
@@ -96,6 +106,8 @@ def _path_errors_into(px, py, xs, ys, out):
             if d2 < best:
                 best = d2
                 m = q
+                w_best = w
         j = m
+        where[i] = m + w_best
         dx, dy = px[m + 1] - px[m], py[m + 1] - py[m]
         out[i] = ((ys[i] - py[m]) * dx - (xs[i] - px[m]) * dy) / math.hypot(dx, dy)

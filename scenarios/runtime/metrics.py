@@ -4,7 +4,9 @@ The primary lateral figure is the **road-path error**: the signed distance of th
 the manoeuvre's road path (peak and at the end; None for open-loop manoeuvres). It contains the
 driver's own tracking error of the manoeuvre; the **shot-induced** figures isolate the shot's share:
 the variant's run minus its shot-free twin (the same scenario, seed and variant without rounds and
-without fire-control plan), tick by tick: road-path error, heading and yaw rate (None without a twin).
+without fire-control plan), sample by sample: road-path error, heading (on a road: relative to the
+road's tangent at the nearest point, so that a turn's along-track lag, the recoil's loss of speed
+that no steering can undo, is not read as a heading change) and yaw rate (None without a twin).
 
 Deviations from the driver's intended motion (secondary, labelled ``*_dev_*``) are actual minus the
 reference model driven by the driver's road-wheel angle (:mod:`foma_control.runtime`): yaw rate
@@ -60,7 +62,7 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
     The path errors are imported here, not with the module: run folders, reports and sweep tables read
     :data:`METRIC_NAMES` without loading compiled code.
     """
-    from scenarios.runtime.manoeuvres import path_errors
+    from scenarios.runtime.manoeuvres import path_errors, path_projection
 
     k0 = window_start_tick(first_shot_s, lead_s, base_step_s)
     w = traces[k0:]
@@ -85,24 +87,29 @@ def compute_metrics(traces: np.ndarray, first_shot_s: float, lead_s: float, base
         "yaw_rate_settling_time_s": settle,
     }
 
-    def road_errors(tr: np.ndarray) -> tuple[np.ndarray, float]:
-        pe = path_errors(path, tr[k0::PATH_ERROR_STRIDE, COL["x_m"]], tr[k0::PATH_ERROR_STRIDE, COL["y_m"]])
-        return pe, float(path_errors(path, tr[-1:, COL["x_m"]], tr[-1:, COL["y_m"]])[0])
+    def road_errors(tr: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Path errors and heading relative to the road every PATH_ERROR_STRIDE ticks, path error at the end."""
+        sub = tr[k0::PATH_ERROR_STRIDE]
+        pe, road_heading = path_projection(path, sub[:, COL["x_m"]], sub[:, COL["y_m"]])
+        end = float(path_errors(path, tr[-1:, COL["x_m"]], tr[-1:, COL["y_m"]])[0])
+        return pe, sub[:, COL["heading_rad"]] - road_heading, end
 
     if path is not None:
-        pe, end = road_errors(traces)
+        pe, rel_heading, end = road_errors(traces)
         out["peak_path_error_m"] = float(np.abs(pe).max())
         out["path_error_at_end_m"] = abs(end)
     if shot_free_traces is not None:
         if shot_free_traces.shape != traces.shape:
             raise ValueError("shot_free_traces: not the shape of traces")
         q = shot_free_traces[k0:]
-        out["shot_peak_heading_change_rad"] = float(
-            np.abs(_wrap(w[:, COL["heading_rad"]] - q[:, COL["heading_rad"]])).max())
         out["shot_peak_yaw_rate_change_rad_s"] = float(
             np.abs(w[:, COL["yaw_rate_rad_s"]] - q[:, COL["yaw_rate_rad_s"]]).max())
-        if path is not None:
-            pe0, end0 = road_errors(shot_free_traces)
+        if path is None:
+            out["shot_peak_heading_change_rad"] = float(
+                np.abs(_wrap(w[:, COL["heading_rad"]] - q[:, COL["heading_rad"]])).max())
+        else:
+            pe0, rel_heading0, end0 = road_errors(shot_free_traces)
+            out["shot_peak_heading_change_rad"] = float(np.abs(_wrap(rel_heading - rel_heading0)).max())
             out["shot_peak_path_error_m"] = float(np.abs(pe - pe0).max())
             out["shot_path_error_at_end_m"] = abs(end - end0)
     return out
