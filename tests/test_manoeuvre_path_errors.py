@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenarios.runtime.manoeuvres import build_path, path_errors
+from scenarios.runtime.manoeuvres import build_path, path_errors, path_projection
 from scenarios.runtime.schema import ConstantRadius, DoubleLaneChange, Straight
 
 
@@ -57,3 +57,19 @@ def test_a_single_point_far_along_a_curved_path():
         x, y = np.array([x0 - np.sin(heading)]), np.array([y0 + np.cos(heading)])  # 1 m to the left
         assert path_errors(path, x, y)[0] == pytest.approx(1.0, abs=0.01)
         np.testing.assert_allclose(path_errors(path, x, y), _brute_force(path, x, y), rtol=0, atol=1e-12)
+
+
+def test_road_heading_at_the_projection_is_the_circle_tangent():
+    """On the constant-radius arc the road heading at a point's projection is the tangent s/R of the exact
+    circle; interpolated between segment midpoints its error is the polyline's (spacing^2 / (8 R^2)-order
+    chord effects and the 0.125 m half-segment at most: 2e-3 rad x 0.125/60); tolerance 1e-4 rad."""
+    radius = 60.0
+    path = build_path(ConstantRadius(kind="constant_radius", entry_length_m=10.0, radius_m=radius, direction="left"),
+                      200.0)
+    theta = np.linspace(0.1, 2.0, 400)
+    offset = np.linspace(-1.5, 1.5, theta.size)
+    xs = 10.0 + (radius - offset) * np.sin(theta)
+    ys = radius - (radius - offset) * np.cos(theta)
+    errors, heading = path_projection(path, xs, ys)
+    np.testing.assert_allclose(heading, theta, rtol=0, atol=1e-4)
+    np.testing.assert_allclose(errors, path_errors(path, xs, ys), rtol=0, atol=0)

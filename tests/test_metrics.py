@@ -20,7 +20,7 @@ from scenarios.apps.sweep import load_plan, table_schema
 from scenarios.outputs.runfolder import RunData
 from scenarios.runtime.columns import COL, N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path
-from scenarios.runtime.metrics import METRIC_NAMES, compute_metrics
+from scenarios.runtime.metrics import METRIC_NAMES, SHOT_METRIC_NAMES, compute_metrics
 from scenarios.runtime.schema import Straight
 
 LIBRARY = Path(__file__).resolve().parent.parent / "scenarios" / "library"
@@ -96,3 +96,24 @@ def test_reading_the_names_does_not_load_the_loop():
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out.stderr
+
+
+def test_shot_induced_metrics_are_the_run_minus_its_shot_free_twin():
+    """A twin that stays on the road and has no yaw-rate pulse: the shot's share is the whole offset and
+    pulse; a twin equal to the run: zero; without a twin: None."""
+    path = build_path(Straight(kind="straight"), 40.0)
+    run = _traces()
+    twin = _traces()
+    twin[:, COL["y_m"]] = 0.0
+    twin[:, COL["yaw_rate_rad_s"]] = 0.0
+    twin[:, COL["heading_rad"]] = -0.01
+    args = dict(first_shot_s=0.5, lead_s=0.1, base_step_s=1e-3, foma_period_ticks=5, settling_band_rad_s=1e-3,
+                path=path)
+    m = compute_metrics(run, shot_free_traces=twin, **args)
+    assert m["shot_peak_path_error_m"] == pytest.approx(OFFSET_M, abs=1e-12)
+    assert m["shot_path_error_at_end_m"] == pytest.approx(OFFSET_M, abs=1e-12)
+    assert m["shot_peak_yaw_rate_change_rad_s"] == pytest.approx(0.02, rel=1e-9)
+    assert m["shot_peak_heading_change_rad"] == pytest.approx(0.01, abs=1e-12)
+    same = compute_metrics(run, shot_free_traces=run.copy(), **args)
+    assert all(same[k] == 0.0 for k in SHOT_METRIC_NAMES)
+    assert all(compute_metrics(run, **args)[k] is None for k in SHOT_METRIC_NAMES)
