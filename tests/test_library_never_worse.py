@@ -8,7 +8,7 @@ through an ideal actuator too, so its tracking of a manoeuvre differs (``scenari
 Margins (deterministic, seeded runs; every margin is far above round-off, 1e-9 relative):
 
 - peak heading deviation from the intended motion, shot-induced peak heading change and shot-induced
-  peak road-path error: at least 1 % better (measured: 28 % or more);
+  peak road-path error: at least 1 % better (measured: 23 % or more);
 - peak yaw-rate deviation, shot-induced peak yaw-rate change and peak road-path error (total): at most
   0.5 % above driver_only. Equal is allowed because no steering can act there: a broadside's yaw-rate
   peak comes 45 ms after the shot, inside the recoil pulse, when the loaded sized actuator has moved
