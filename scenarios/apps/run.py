@@ -71,6 +71,11 @@ def shot_free_variant(variant: VariantDef) -> VariantDef:
     return replace(variant, feedforward=False)
 
 
+def n_shot_free_twins(res: Resolved) -> int:
+    """How many shot-free twins :func:`run_resolved` runs (one per feedback and actuator), for the memory check."""
+    return len({(v.feedback, v.actuator) for v in res.variants})
+
+
 def _timed_run(res: Resolved, variant: VariantDef, cache: dict, progress: Steps | None, what: str):
     _note(progress, f"{variant.name}: building{what}")
     with naming_file(res.source_path):
@@ -306,7 +311,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     out_dir = Path(out) if out else Path("out") / res.scenario.name
     check_output_location(out_dir)  # before the simulation: a bad --out costs nothing
     with naming_file(res.source_path):
-        check_run_memory(res.n_ticks, len(res.variants), recording=rrd or view)
+        check_run_memory(res.n_ticks, len(res.variants) + n_shot_free_twins(res), recording=rrd or view)
     with Steps(len(res.variants), f"foma run {res.scenario.name}", unit="variant") as progress:
         run = run_resolved(res, progress)
     shim = run.checks["shimmy"]

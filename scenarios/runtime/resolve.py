@@ -373,7 +373,7 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
 
     h = sc.base_step_s
     n_ticks = positive_multiple("duration_s", sc.duration_s, h, "base_step_s")
-    check_run_memory(n_ticks, len(sc.variants))
+    check_run_memory(n_ticks, 2 * len(sc.variants))  # every variant and (at most) one shot-free twin each
     with _section("vehicle.preset"):
         base, vsources = vehicle.load_preset_with_sources(sc.vehicle.preset)
     veh = with_overrides(base, dict(sc.vehicle.overrides), "vehicle.overrides") if sc.vehicle.overrides else base
