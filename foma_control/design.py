@@ -101,7 +101,6 @@ def pid_controller(gains: PidGains, period_s: float) -> control.StateSpace:
     d[0, E_YAW_RATE] = -gains.yaw_rate_gain_s
     d[0, E_HEADING] = -gains.heading_gain
     d[0, E_LATERAL] = -gains.lateral_gain_rad_per_m
-    d[0, E_WHEEL] = -gains.wheel_gain
     return control.ss(a, b, c, d, period_s, states=["heading_error_sum_rad_s", "lateral_error_sum_m_s"],
                       inputs=list(ERROR_NAMES), outputs=["correction_rad"], name="foma_pid")
 

@@ -62,12 +62,10 @@ class ActuatorModelParams(FrozenParams):
 
 
 class PidGains(FrozenParams):
-    """PID on heading (P, I; the D term is the measured yaw-rate error) plus P and I on the lateral path,
-    and P on the road-wheel angle error (the wheel against the reference's actuator angle: the deflection
-    a shot's aligning moment forces on a compliant steering; SIL actuators only).
+    """PID on heading (P, I; the D term is the measured yaw-rate error) plus P and I on the lateral path.
 
-    ``correction = -(k_r e_r + k_psi e_psi + k_psi_i int e_psi + k_y e_y + k_y_i int e_y + k_w e_w)``;
-    the integrals are forward-Euler sums at the controller period, frozen while the output is limited.
+    ``correction = -(k_r e_r + k_psi e_psi + k_psi_i int e_psi + k_y e_y + k_y_i int e_y)``; the
+    integrals are forward-Euler sums at the controller period, frozen while the output is limited.
     """
 
     yaw_rate_gain_s: float = Field(ge=0, description="rad of wheel per rad/s of yaw-rate error")
@@ -75,7 +73,6 @@ class PidGains(FrozenParams):
     heading_integral_gain_per_s: float = Field(ge=0)
     lateral_gain_rad_per_m: float = Field(ge=0)
     lateral_integral_gain_rad_per_m_s: float = Field(ge=0)
-    wheel_gain: float = Field(default=0.0, ge=0, description="rad of correction per rad of road-wheel angle error")
 
 
 class LqrWeights(FrozenParams):

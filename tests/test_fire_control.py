@@ -97,21 +97,20 @@ def _reduction(run) -> float:
 
 
 def test_the_withdrawal_undoes_part_of_a_misfired_plan(on_time):
-    """Default plan (misfire weight 0): withdrawn at the announced time, the misfire costs 56 % of the shot's
-    heading effect on the driver alone (measured; 74 % with the LQR before its yaw-rate weight was raised);
-    held at its last pre-shot value for the 100 ms window instead it cost 94 %, so the bound is the
-    shot's own effect with a margin of a fifth."""
+    """Default plan (misfire weight 0): withdrawn at the announced time, the misfire costs 74 % of the shot's
+    heading effect on the driver alone (measured); held at its last pre-shot value for the 100 ms window
+    instead it cost 94 %, so the bound is the shot's own effect with a margin of a fifth."""
     withdrawn = _run(misfire=True)
     assert withdrawn["foma_ff"].design["feedforward_plan"]["withdrawn"]
     assert _heading(withdrawn, "foma_ff") < 0.8 * _heading(on_time, "driver_only")
 
 
 def test_the_misfire_weight_trades_on_time_reduction_for_misfire_cost(on_time):
-    """Weight 1 (the misfire's errors as costly as the shot's): the misfire costs at most a quarter of the
-    shot's heading effect (measured 21 %), paid with on-time reduction (measured 84 % -> 81 %)."""
+    """Weight 1 (the misfire's errors as costly as the shot's): the misfire costs at most a fifth of the
+    shot's heading effect (measured 16 %), paid with on-time reduction (measured 84 % -> 75 %)."""
     weighted_misfire = _run(misfire=True, misfire_weight=1.0)
     weighted = _run(misfire_weight=1.0)
-    assert _heading(weighted_misfire, "foma_ff") <= 0.25 * _heading(on_time, "driver_only")
+    assert _heading(weighted_misfire, "foma_ff") <= 0.20 * _heading(on_time, "driver_only")
     assert _reduction(weighted) < _reduction(on_time)
 
 

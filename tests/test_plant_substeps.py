@@ -1,13 +1,10 @@
 """The plant's RK4 sub-step: bound from the linearised plant, and the default's accuracy on the flagship.
 
 Tolerances: the flagship metrics (rad, rad/s, m, s) at the default 4 sub-steps agree with 10 and 40
-sub-steps to 2e-7 absolute (measured 8e-8: foma_pid's road-path error at the end, whose P term on the
-road-wheel angle error feeds the plant's integration error straight into the correction, 4.9e-9 at 8
-sub-steps, the RK4 order; every other metric within 5e-9; a metric resolution is 1e-3 in the notes); the
-road-wheel angle and yaw-rate traces to 2e-7 rad, rad/s (measured 7.3e-8 for foma_pid, 4.7e-8 for foma_ff:
-the feedback's wheel-angle and yaw-rate gains; 8e-10 with the earlier, softer gains). Halving the
-sub-step (4 -> 8) divides the trace error against 40 sub-steps by about 2**4 (classical RK4): the
-observed order is checked in [3.5, 5].
+sub-steps to 1e-8 absolute (measured 4e-9; a metric resolution is 1e-3 in the notes); the road-wheel
+angle and yaw-rate traces to 1e-8 rad, rad/s (measured 8e-10). Halving the sub-step (4 -> 8) divides
+the trace error against 40 sub-steps by about 2**4 (classical RK4): the observed order is checked in
+[3.5, 5].
 """
 
 from __future__ import annotations
@@ -25,11 +22,10 @@ from scenarios.runtime.schema import ActuatorSection, load_scenario
 from steering.numerics import SAFETY, plant_eigenvalues, plant_substep_bound, rk4_amplification
 
 FLAGSHIP = "broadside_105mm_8x8"
-#: relative to the metric's size (at least 1): foma_pid's road-path error at the end differs by 7.9e-8 m at the
-#: default 4 sub-steps against 40 on the sized flagship (4.9e-9 at 8: converging as RK4), every other metric by
-#: less than 5e-9
-METRIC_TOL = 2e-7
-TRACE_TOL = 2e-7
+#: relative to the metric's size (at least 1): the peak lateral acceleration (5 m/s^2) differs by 1.5e-8 at the
+#: default 4 sub-steps against 40 on the sized flagship (3e-9 relative), every other metric by less than 1e-8
+METRIC_TOL = 1e-8
+TRACE_TOL = 1e-8
 
 
 def _with_substeps(n: int | None):

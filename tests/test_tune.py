@@ -251,7 +251,7 @@ def test_a_missing_preset_file_is_named(tmp_path, capsys):
 def test_the_bundled_example_is_a_valid_tuning():
     problem = load_problem("pid_tune")
     assert problem.variant == "foma_pid" and len(problem.plan.runs) == 4
-    assert [k.initial for k in problem.knobs] == [1.0, 1.2, 0.02, 0.005, 1.0]
+    assert [k.initial for k in problem.knobs] == [0.25, 1.2, 0.02, 0.005]
     assert problem.knobs[1].high == 4.8  # the file's bounds, not the defaults
     other = load_problem("pid_tune", variant="foma_ff", method="powell")  # its defaults, not the file's pid knobs
     assert [k.path for k in other.knobs] == ["feedforward.yaw_rate_scale_rad_s", "feedforward.heading_scale_rad",

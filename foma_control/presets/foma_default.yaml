@@ -11,15 +11,14 @@ actuator_model:
   identification_step_rad: {value: 0.01745, source: "assumed: 1 deg step, the size of the corrections a 105 mm broadside needs"}
   identification_window_s: {value: 1.5, source: "assumed: covers rise and overshoot of the loaded response"}
 pid:
-  yaw_rate_gain_s: {value: 1.0, source: "tuned on the library (foma_control/MODEL_NOTES.md): damping of the heading loop through the lagging actuator; with wheel_gain 1: 0.75 / 1.0 / 1.5 give paper-steering peak shot yaw-rate change 0.3 % better / 0.3 % better / 2.5 % worse than driver-only, flagship peak heading -46.4 / -49.2 / -52.2 %; 0.25 (before the wheel term): paper steering 75 % worse"}
+  yaw_rate_gain_s: {value: 0.25, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md): damping of the heading loop"}
   heading_gain: {value: 1.2, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
   heading_integral_gain_per_s: {value: 0.0, source: "tuned on the flagship: not needed against impulsive disturbances, the lateral integral removes the residual drift"}
   lateral_gain_rad_per_m: {value: 0.02, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
   lateral_integral_gain_rad_per_m_s: {value: 0.005, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
-  wheel_gain: {value: 1.0, source: "tuned on the library (foma_control/MODEL_NOTES.md): P on the road-wheel angle error, the deflection the shot's aligning moment forces on the steering (1 deg on the paper's linkage); 0.5 leaves paper steering's peak shot yaw-rate change 19 % worse than driver-only, 1.0 and 1.5 0.3 % better"}
 lqr:
   max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: lateral-velocity error tolerated (the shot itself gives about 0.45 m/s)"}
-  max_yaw_rate_rad_s: {value: 0.0015, source: "Bryson's rule: 0.086 deg/s of yaw-rate error; tuned on the library (foma_control/MODEL_NOTES.md): the yaw-rate weight damps the return through the lagging actuator. 0.01 (0.6 deg/s): flagship peak heading -38.7 %, paper steering peak yaw rate +25 % worse than driver-only; 0.0015: -51.0 % and 0.2 % better; 0.001: -53.0 %, 0.3 %; 0.0007: paper steering 33 % worse"}
+  max_yaw_rate_rad_s: {value: 0.01, source: "Bryson's rule: 0.6 deg/s of yaw-rate error"}
   max_heading_rad: {value: 0.003, source: "Bryson's rule: 0.17 deg of heading error, the aiming-relevant quantity"}
   max_lateral_m: {value: 0.05, source: "Bryson's rule: 5 cm of path error"}
   max_actuator_rad: {value: 0.05, source: "Bryson's rule: actuator angle error state, loose"}
@@ -33,5 +32,5 @@ feedforward:
   lateral_scale_m: {value: 0.05, source: "design weight: 5 cm"}
   correction_scale_rad: {value: 0.05, source: "design weight: a loose penalty on the correction itself (the limit bounds it)"}
   confirm_window_s: {value: 0.1, source: "assumed: a round that leaves within 100 ms of the announced time is the announced shot (hang-fire); the fired signal (recoil or breech sensor) reaches the FOMA within one 5 ms tick"}
-  misfire_weight: {value: 0.0, source: "design weight: 0, the plan as without fire confirmation. Flagship, peak heading reduction on time / a misfire's heading as a share of the shot's: weight 0: 84 % / 56 %; 1: 81 % / 21 % (foma_control/MODEL_NOTES.md)"}
+  misfire_weight: {value: 0.0, source: "design weight: 0, the plan as without fire confirmation. Flagship, peak heading reduction on time / a misfire's heading as a share of the shot's: weight 0: 84 % / 74 %; 1: 75 % / 16 % (foma_control/MODEL_NOTES.md)"}
   correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, i.e. about 23 deg/s, at the rate limit"}

@@ -23,11 +23,10 @@ tune:
   # the PID's non-zero gains, a quarter to four times the default preset's value (log scale);
   # the heading integral (0 in the preset) stays off
   parameters:
-    - {path: pid.yaw_rate_gain_s, low: 0.25, high: 4.0}
+    - {path: pid.yaw_rate_gain_s, low: 0.0625, high: 1.0}
     - {path: pid.heading_gain, low: 0.3, high: 4.8}
     - {path: pid.lateral_gain_rad_per_m, low: 0.005, high: 0.08}
     - {path: pid.lateral_integral_gain_rad_per_m_s, low: 0.00125, high: 0.02}
-    - {path: pid.wheel_gain, low: 0.25, high: 4.0}
   cost: {heading: 1.0, lateral: 1.0, yaw_rate: 1.0, road_path: 1.0, correction: 0.2, correction_rate: 0.0}
   method: nelder-mead
   maxiter: 30
