@@ -282,9 +282,10 @@ ACCEPTS = ("a run folder (summary.json and traces/, from foma run or foma hil) o
            "(results.parquet, from foma sweep)")
 SWEEP_RESULTS = "results.parquet"
 #: per-variant columns of the sweep report's table: (metric, header, scale, digits)
-_SWEEP_COLUMNS = (("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
-                  ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3),
-                  ("lateral_dev_at_end_m", "lat end m", 1.0, 3))
+_SWEEP_COLUMNS = (("peak_path_error_m", "path m", 1.0, 3),
+                  ("shot_peak_path_error_m", "shot path m", 1.0, 3),
+                  ("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
+                  ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3))
 _SWEEP_META = ("run_id", "run_index", "error", "wall_time_s", "source_digest")
 
 
