@@ -55,11 +55,20 @@ _ENTRIES: dict[str, tuple[str, str, bool]] = {
                             "comparison)", False),
     "peak_correction_rate_rad_s": ("peak correction rate", "largest rate of the correction between FOMA ticks (an "
                                    "effort: no comparison)", False),
-    "yaw_rate_settling_time_s": ("yaw-rate settling time", "time after the first shot at which |r - r_ref| last "
-                                 "leaves the settling band (0: it never leaves it)", True),
+    "yaw_rate_settling_time_s": ("yaw-rate settling time", "time after the first shot from which |r - r_ref| stays "
+                                 "within the settling band to the end, for at least 0.5 s (0: it never leaves it; "
+                                 "none: not settled within the run)", True),
     "peak_path_error_m": ("peak road-path error", f"largest distance from the road (the manoeuvre's path), {_WINDOW}",
                           True),
     "path_error_at_end_m": ("road-path error at end", "distance from the road at the end of the run", True),
+    "shot_peak_path_error_m": ("shot-induced peak road-path error", "largest difference of the distance from the road "
+                               "between the run and its shot-free twin (same seed and variant, no rounds, no plan)",
+                               True),
+    "shot_path_error_at_end_m": ("shot-induced road-path error at end", "that difference at the end of the run", True),
+    "shot_peak_heading_change_rad": ("shot-induced peak heading change", "largest heading difference (against the "
+                                     "road's tangent) between the run and its shot-free twin", True),
+    "shot_peak_yaw_rate_change_rad_s": ("shot-induced peak yaw-rate change", "largest yaw-rate difference between the "
+                                        "run and its shot-free twin", True),
 }  # fmt: skip
 
 

@@ -291,6 +291,11 @@ def _change_html(change: float | str | None) -> str:
     return f'<span class="pct {cls}">{text}</span>'
 
 
+def _number(value: float | None) -> float:
+    """A metric for display: None (not defined for this run, e.g. no road) as NaN."""
+    return float("nan") if value is None else float(value)
+
+
 def _table_html(run: RunData) -> str:
     names, metrics, computed = metrics_table(run)
     base = metrics.get(BASELINE)
@@ -395,9 +400,10 @@ ACCEPTS = ("a run folder (summary.json and traces/, from foma run or foma hil) o
            "(results.parquet, from foma sweep)")
 SWEEP_RESULTS = "results.parquet"
 #: per-variant columns of the sweep report's table: (metric, header, scale, digits)
-_SWEEP_COLUMNS = (("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
-                  ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3),
-                  ("lateral_dev_at_end_m", "lat end m", 1.0, 3))
+_SWEEP_COLUMNS = (("peak_path_error_m", "path m", 1.0, 3),
+                  ("shot_peak_path_error_m", "shot path m", 1.0, 3),
+                  ("peak_heading_dev_rad", "psi dev deg", 180 / math.pi, 3),
+                  ("peak_yaw_rate_dev_rad_s", "r dev deg/s", 180 / math.pi, 3))
 _SWEEP_META = ("run_id", "run_index", "error", "wall_time_s", "source_digest")
 
 

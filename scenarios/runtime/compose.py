@@ -28,7 +28,14 @@ from foma_control.actuator_model import identify_loaded_actuator, identify_time_
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
 from foma_control.preview import disturbance_increments, preview_design, preview_terms
-from foma_control.runtime import ControllerNumeric, PreviewNumeric, ReferenceNumeric, no_preview, tick_cost_s
+from foma_control.runtime import (
+    ControllerNumeric,
+    PreviewNumeric,
+    ReferenceNumeric,
+    no_preview,
+    reference_state0,
+    tick_cost_s,
+)
 from scenarios.core.jit import njit
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime import loop as L
@@ -134,6 +141,18 @@ def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[contr
     return D.nominal_model(veh, res.speed_m_s, tau, **options), tau_info
 
 
+def _reference_design(res: Resolved, variant: VariantDef, full: control.StateSpace, cache: dict
+                      ) -> control.StateSpace:
+    """The design model whose actuator block the reference runs: the variant's own, except the receding-horizon
+    FOMA's loaded model on the SIL actuator (its aligning-moment input ties it to the vehicle states), for which
+    the first-order model of the same actuator stands, as for every other variant on it."""
+    if not (variant.feedback == "preview" and variant.actuator == "sil"):
+        return full
+    tau, _ = actuator_time_constant(res, variant.actuator, cache)
+    dv = res.design_vehicle
+    return D.nominal_model(dv, res.speed_m_s, tau, relaxation=dv.tyre.relaxation_enabled, roll=dv.roll.enabled)
+
+
 def _driver(res: Resolved) -> tuple[DriverNumeric, Any]:
     d = res.driver
     sc = res.scenario
@@ -212,19 +231,37 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
 
 
+def reference_step_ticks(res: Resolved) -> int:
+    """Base ticks of the reference model's step: the largest that divides the driver's and the FOMA's periods
+    (the driver's angle is constant over it, every FOMA tick is a reference tick)."""
+    return math.gcd(int(res.driver_ticks), int(res.foma_ticks))
+
+
 def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeric:
-    """The driver's intended motion: the nominal model (with its actuator model) sampled at the base step."""
-    ref_d = control.c2d(full[:, 0], res.base_step_s, method="zoh")
-    labels = list(full.state_labels)
+    """The driver's intended motion: the scenario's vehicle model without loads behind the actuator model of
+    the design model ``full`` (its states after the vehicle's, from the command to ``wheel_angle_rad``;
+    none for the ideal actuator), sampled with a zero-order hold at half the reference step."""
+    dv = res.design_vehicle  # what ``full`` was built on
+    n_vehicle = vehicle.linearize(dv, res.speed_m_s, tyre_relaxation=dv.tyre.relaxation_enabled,
+                                  roll=dv.roll.enabled, path=True).nstates
+    a, b = np.asarray(full.A), np.asarray(full.B)
+    row = list(full.output_labels).index("wheel_angle_rad")
+    c, d = np.asarray(full.C)[row], float(np.asarray(full.D)[row, 0])
+    if np.any(a[n_vehicle:, :n_vehicle]) or np.any(c[:n_vehicle]):
+        raise WiringError("reference model: the design's actuator model depends on the vehicle states")
+    ticks = reference_step_ticks(res)
+    step = ticks * res.base_step_s
+    act = control.ss(a[n_vehicle:, n_vehicle:], b[n_vehicle:, :1], c[n_vehicle:].reshape(1, -1), [[d]])
+    half = control.c2d(act, 0.5 * step, method="zoh") if act.nstates else act
+    m = act.nstates
     return ReferenceNumeric(
-        a=np.ascontiguousarray(ref_d.A),
-        b=np.ascontiguousarray(np.asarray(ref_d.B)[:, 0]),
-        lateral_velocity_index=labels.index("lateral_velocity_m_s"),
-        yaw_rate_index=labels.index("yaw_rate_rad_s"),
-        heading_index=labels.index("heading_rad"),
-        wheel_index=labels.index("actuator_angle_rad") if "actuator_angle_rad" in labels else -1,
-        speed_m_s=res.speed_m_s,
-        step_s=res.base_step_s,
+        x0=reference_state0(res.speed_m_s, m),
+        actuator_a=np.ascontiguousarray(np.asarray(half.A, dtype=float).reshape(m, m)),
+        actuator_b=np.ascontiguousarray(np.asarray(half.B, dtype=float).reshape(m)),
+        actuator_c=np.ascontiguousarray(np.asarray(half.C, dtype=float).reshape(m)),
+        actuator_d=d,
+        step_s=step,
+        ticks=ticks,
     )
 
 
@@ -437,10 +474,8 @@ def _sensor_noise(res: Resolved) -> np.ndarray:
 
 def _check_wiring(loop: L.LoopArgs) -> None:
     """Shapes, finiteness and periods of a built loop, before time zero."""
-    if loop.reference.a.shape[0] != loop.reference.b.shape[0]:
-        raise WiringError("reference model: A and B sizes differ")
     for name, arr in (
-        ("reference model", loop.reference.a),
+        ("reference model", loop.reference.x0),
         ("controller", loop.controller.d),
         ("feedforward profile", loop.controller.feedforward_rad),
         ("feedforward withdrawal", loop.controller.withdrawal_rad),
@@ -471,10 +506,9 @@ def build_closed_loop(
     sp = res.plant.numeric()
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     dn, path = _driver(res)
-    # reference model: the design vehicle's nominal model (with the features it has) + actuator model
     full, tau_info = design_model(res, variant, cache)
     tau = tau_info.get("time_constant_s", 0.0)
-    rn = _reference_model(res, full)
+    rn = _reference_model(res, _reference_design(res, variant, full, cache))
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
         "actuator_model": tau_info,
