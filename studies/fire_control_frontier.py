@@ -1,0 +1,172 @@
+"""Fire-control frontier of the receding-horizon FOMA (``foma_mpc``) on the flagship broadside.
+
+Run ``python -m studies.fire_control_frontier`` (a few minutes; the first run compiles the loop and
+identifies the loaded actuator). For each setting of the knobs that plausibly move the frontier
+(correction rate limit, confirmation window, waiting mode, misfire weight, preview weights, arming
+time) it runs the flagship four times, as ``tests/test_foma_preview.py`` measures fire control:
+the round on time, 50 ms late, 50 ms early and misfired, each against ``driver_only`` of the same
+firing. Columns: peak heading and yaw-rate reduction on time, the late and early rounds' heading
+reduction, a misfire's peak heading as a share of the on-time shot's driver-only peak, the
+heading already turned at the announced tick (the pre-turn, the same in both runs until then), the
+correction and the road-wheel angle it has moved at the announced tick on time (the pre-position),
+and in the misfire run the most negative correction (the opposite pulse) and the time from the announced tick until the
+correction first returns to zero.
+
+The last column is a lower bound on the misfire share for that pre-position (:func:`misfire_bound`):
+the heading of the linear vehicle under the fastest possible excursion of the road wheel through the
+pre-position at the announced tick, ramping up and then down (and on, negative) at the rate limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from foma_control import design as D
+from scenarios.runtime.columns import COL
+from scenarios.runtime.resolve import resolve
+from scenarios.runtime.schema import load_scenario
+
+FLAGSHIP = "broadside_105mm_8x8"
+OFFSET_S = 0.05
+DEG = math.pi / 180.0
+ACTUATOR_LOADED_SLEW_RAD_S = 26.0 * DEG  # the sized SIL actuator's loaded slew (1 deg step, 92 ms rise)
+
+#: (label, overrides of the FOMA preset)
+SETTINGS: tuple[tuple[str, dict], ...] = (
+    ("default (20 deg/s, w 0, withdrawn)", {}),
+    ("rate 26 deg/s", {"limits.rate_rad_s": 26.0 * DEG}),
+    ("rate 26, step 0.004", {"limits.rate_rad_s": 26.0 * DEG, "preview.correction_step_scale_rad": 0.004}),
+    ("rate 26, w 0.5", {"limits.rate_rad_s": 26.0 * DEG, "preview.misfire_weight": 0.5}),
+    ("rate 26, w 1", {"limits.rate_rad_s": 26.0 * DEG, "preview.misfire_weight": 1.0}),
+    ("rate 26, w 2", {"limits.rate_rad_s": 26.0 * DEG, "preview.misfire_weight": 2.0}),
+    ("w 0.5", {"preview.misfire_weight": 0.5}),
+    ("w 1", {"preview.misfire_weight": 1.0}),
+    ("w 2", {"preview.misfire_weight": 2.0}),
+    ("imminent, window 0.1", {"preview.waiting": "imminent"}),
+    ("imminent, window 0.05", {"preview.waiting": "imminent", "feedforward.confirm_window_s": 0.05}),
+    ("imminent, w 1", {"preview.waiting": "imminent", "preview.misfire_weight": 1.0}),
+    ("window 0.05", {"feedforward.confirm_window_s": 0.05}),
+    ("heading 0.002, step 0.002", {"preview.heading_scale_rad": 0.002, "preview.correction_step_scale_rad": 0.002}),
+    ("rate 26, yaw 0.01", {"limits.rate_rad_s": 26.0 * DEG, "preview.yaw_rate_scale_rad_s": 0.01}),
+    ("rate 26, yaw 0.01, w 0.5", {"limits.rate_rad_s": 26.0 * DEG, "preview.yaw_rate_scale_rad_s": 0.01,
+                                  "preview.misfire_weight": 0.5}),
+    ("yaw 0.0025", {"preview.yaw_rate_scale_rad_s": 0.0025}),
+    ("yaw 0.01", {"preview.yaw_rate_scale_rad_s": 0.01}),
+    ("w 1, yaw 0.0025", {"preview.misfire_weight": 1.0, "preview.yaw_rate_scale_rad_s": 0.0025}),
+    ("lead 0.5 s", {"feedforward.lead_s": 0.5}),
+    ("lead 0.25 s", {"feedforward.lead_s": 0.25}),
+    ("lead 0.1 s", {"feedforward.lead_s": 0.1}),
+)
+
+
+def flagship_run(overrides: dict, **event):
+    """``driver_only`` and ``foma_mpc`` on the flagship with the first event updated (``fire_offset_s``,
+    ``misfire``) and the FOMA preset overridden; returns (resolved scenario, variant results by name)."""
+    from scenarios.apps.run import run_resolved
+
+    sc, path = load_scenario(FLAGSHIP)
+    ev = sc.firing.events[0].model_copy(update=event)
+    update = {"firing": sc.firing.model_copy(update={"events": [ev]}), "variants": ["driver_only", "foma_mpc"]}
+    if overrides:
+        update["controllers"] = sc.controllers.model_copy(update={"overrides": {**sc.controllers.overrides,
+                                                                                  **overrides}})
+    res = resolve(sc.model_copy(update=update), path)
+    return res, run_resolved(res).by_name()
+
+
+def _reduction(run, metric: str) -> float:
+    return 1.0 - run["foma_mpc"].metrics[metric] / run["driver_only"].metrics[metric]
+
+
+def _at(traces: np.ndarray, column: str, time_s: float) -> float:
+    return float(np.interp(time_s, traces[:, COL["time_s"]], traces[:, COL[column]]))
+
+
+def heading_from_wheel(res):
+    """The linear vehicle of ``res`` (relaxation and roll) from the road-wheel angle to the heading (SISO)."""
+    return D.nominal_model(res.vehicle, res.speed_m_s, 0.0, relaxation=True, roll=True)[D.E_HEADING, 0]
+
+
+def misfire_bound(heading_model, wheel_at_shot_rad: float, rate_rad_s: float, window_s: float = 3.0) -> float:
+    """Peak heading [rad] of ``heading_model`` (wheel angle in) under the road-wheel excursion
+    ``max(0, wheel_at_shot - rate (t_shot - t))`` up to the shot and ``wheel_at_shot - rate (t - t_shot)``
+    after it: the pointwise-smallest wheel angle a rate-limited actuator can have when it must be at
+    ``wheel_at_shot_rad`` at the announced time. Where the heading's impulse response is non-negative
+    (checked; raises otherwise) every feasible excursion gives at least this heading at every instant,
+    so its positive peak bounds a misfire's (from a straight, unturned start)."""
+    import control
+
+    step_s = 1e-3
+    t = np.arange(0.0, window_s, step_s)
+    impulse = np.asarray(control.impulse_response(heading_model, t).outputs).ravel()
+    if impulse.min() < -1e-6 * impulse.max():
+        raise ValueError("heading impulse response changes sign: the pointwise bound does not hold")
+    t_shot = wheel_at_shot_rad / rate_rad_s
+    wheel = np.where(t <= t_shot, np.maximum(0.0, wheel_at_shot_rad - rate_rad_s * (t_shot - t)),
+                     wheel_at_shot_rad - rate_rad_s * (t - t_shot))
+    heading = np.asarray(control.forced_response(heading_model, t, wheel).outputs).ravel()
+    return float(heading.max())
+
+
+def measure(overrides: dict) -> dict:
+    """The frontier figures of one setting (see the module docstring)."""
+    res, on_time = flagship_run(overrides)
+    _, late = flagship_run(overrides, fire_offset_s=OFFSET_S)
+    _, early = flagship_run(overrides, fire_offset_s=-OFFSET_S)
+    _, misfire = flagship_run(overrides, misfire=True)
+    shot_s = float(res.shot_times_s[0])
+    shot_peak = on_time["driver_only"].metrics["peak_heading_dev_rad"]
+    tr_on = on_time["foma_mpc"].traces
+    tr_mis = misfire["foma_mpc"].traces
+    time_s = tr_mis[:, COL["time_s"]]
+    after = time_s >= shot_s
+    correction = tr_mis[:, COL["foma_correction_rad"]]
+    crossing = np.flatnonzero(after & (correction <= 0.0))
+    wheel_at_shot = _at(tr_on, "wheel_angle_rad", shot_s) - _at(tr_on, "driver_wheel_angle_rad", shot_s)
+    rate = res.foma.limits.rate_rad_s
+    return {
+        "on_time": _reduction(on_time, "peak_heading_dev_rad"),
+        "yaw": _reduction(on_time, "peak_yaw_rate_dev_rad_s"),
+        "late": _reduction(late, "peak_heading_dev_rad"),
+        "early": _reduction(early, "peak_heading_dev_rad"),
+        "misfire": misfire["foma_mpc"].metrics["peak_heading_dev_rad"] / shot_peak,
+        "heading_at_shot": abs(_at(tr_on, "heading_dev_rad", shot_s)) / shot_peak,
+        "correction_at_shot_deg": _at(tr_on, "foma_correction_rad", shot_s) / DEG,
+        "wheel_at_shot_deg": wheel_at_shot / DEG,
+        "opposite_pulse_deg": float(correction[after].min()) / DEG,
+        "unwind_s": float(time_s[crossing[0]] - shot_s) if crossing.size else math.nan,
+        "bound_rate": misfire_bound(heading_from_wheel(res), max(wheel_at_shot, 0.0), rate) / shot_peak,
+        "bound_slew": misfire_bound(heading_from_wheel(res), max(wheel_at_shot, 0.0),
+                                    ACTUATOR_LOADED_SLEW_RAD_S) / shot_peak,
+    }
+
+
+def meets_targets(m: dict) -> bool:
+    """On time >= 90 % heading and >= 50 % yaw rate, misfire <= 10 %, late and early within 5 points."""
+    return (m["on_time"] >= 0.90 and m["yaw"] >= 0.50 and m["misfire"] <= 0.10
+            and m["late"] >= m["on_time"] - 0.05 and m["early"] >= m["on_time"] - 0.05)
+
+
+def main() -> None:
+    header = (f"{'setting':38s} {'on time':>8s} {'yaw':>6s} {'late':>7s} {'early':>7s} {'misfire':>8s} "
+              f"{'h@shot':>7s} {'u@shot':>7s} "
+              f"{'wheel':>6s} {'min u':>6s} {'unwind':>7s} {'bound':>6s} {'b@26':>6s}  all")
+    print("flagship foma_mpc: heading reduction on time / 50 ms late / 50 ms early, yaw-rate reduction on")
+    print("time; misfire: peak heading / the shot's driver-only peak; h@shot: the heading already turned at the")
+    print("shot; u@shot, wheel: correction and its road-wheel angle [deg] at the announced tick; min u [deg],")
+    print("unwind [s]: the misfire's opposite pulse and the time to zero correction; bound: misfire share for")
+    print("that wheel at the correction rate limit (b@26: at the actuator's 26 deg/s loaded slew)")
+    print(header)
+    for label, overrides in SETTINGS:
+        m = measure(overrides)
+        print(f"{label:38s} {m['on_time']:8.1%} {m['yaw']:6.1%} {m['late']:7.1%} {m['early']:7.1%} "
+              f"{m['misfire']:8.1%} {m['heading_at_shot']:7.1%} {m['correction_at_shot_deg']:7.2f} "
+              f"{m['wheel_at_shot_deg']:6.2f} "
+              f"{m['opposite_pulse_deg']:6.2f} {m['unwind_s']:7.3f} {m['bound_rate']:6.1%} {m['bound_slew']:6.1%}"
+              f"  {'yes' if meets_targets(m) else 'no'}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
