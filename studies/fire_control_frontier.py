@@ -12,9 +12,14 @@ correction and the road-wheel angle it has moved at the announced tick on time (
 and in the misfire run the most negative correction (the opposite pulse) and the time from the announced tick until the
 correction first returns to zero.
 
-The last column is a lower bound on the misfire share for that pre-position (:func:`misfire_bound`):
+The last columns are a lower bound on the misfire share for that pre-position (:func:`misfire_bound`):
 the heading of the linear vehicle under the fastest possible excursion of the road wheel through the
 pre-position at the announced tick, ramping up and then down (and on, negative) at the rate limit.
+
+The second table is the frontier of any law on the design model (:func:`frontier_bound`): a linear
+program over the correction of both outcomes, the same before the announced tick, each within the rate
+and angle limits, that minimises a misfire's peak heading while the on-time shot's heading stays
+within a given residual of the driver-only peak.
 """
 
 from __future__ import annotations
@@ -22,8 +27,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import toeplitz
+from scipy.optimize import linprog
 
 from foma_control import design as D
+from foma_control import feedforward as FF
+from scenarios.runtime import compose as C
 from scenarios.runtime.columns import COL
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import load_scenario
@@ -143,6 +152,72 @@ def measure(overrides: dict) -> dict:
     }
 
 
+def command_pulse_response(model, period_s: float, n_ticks: int, output: int) -> np.ndarray:
+    """Output ``output`` of ``model`` (input 0: the correction command) at ticks 0.. after a unit command
+    held over tick 0 (zero-order hold at ``period_s``)."""
+    import control
+
+    sampled = control.c2d(model[:, 0], period_s, method="zoh")
+    pulse = np.zeros(n_ticks)
+    pulse[0] = 1.0
+    resp = control.forced_response(sampled, timepts=np.arange(n_ticks) * period_s, inputs=pulse)
+    return np.asarray(resp.outputs)[output]
+
+
+def frontier_lp(shot_heading_rad: np.ndarray, pulse_response: np.ndarray, shared_ticks: int, step_rad: float,
+                angle_rad: float, on_time_limit_rad: float) -> float:
+    """Smallest peak misfire heading [rad] over correction sequences ``u_on``, ``u_mis`` (ticks of the
+    window, zero before it) equal over the first ``shared_ticks``, each changing at most ``step_rad`` a
+    tick and within ``+-angle_rad``, with the on-time heading ``|shot_heading + G u_on|`` at most
+    ``on_time_limit_rad`` at every tick (``G``: the lower-triangular Toeplitz matrix of
+    ``pulse_response``); misfire heading ``G u_mis``. ``inf`` if the on-time limit cannot be met."""
+    n = shot_heading_rad.size
+    post = n - shared_ticks
+    n_var = shared_ticks + 2 * post + 1
+    g = toeplitz(pulse_response[:n], np.zeros(n))
+    pick_on, pick_mis = np.zeros((n, n_var)), np.zeros((n, n_var))
+    for pick, first in ((pick_on, shared_ticks), (pick_mis, shared_ticks + post)):
+        pick[:shared_ticks, :shared_ticks] = np.eye(shared_ticks)
+        pick[shared_ticks:, first:first + post] = np.eye(post)
+    peak = np.zeros((n, n_var))
+    peak[:, -1] = -1.0
+    diff = np.eye(n) - np.eye(n, k=-1)
+    on, mis = g @ pick_on, g @ pick_mis
+    rows = [on, -on, mis + peak, -mis + peak, diff @ pick_on, -diff @ pick_on, diff @ pick_mis, -diff @ pick_mis]
+    rhs = [on_time_limit_rad - shot_heading_rad, on_time_limit_rad + shot_heading_rad, np.zeros(n), np.zeros(n)]
+    rhs += [np.full(n, step_rad)] * 4
+    cost = np.zeros(n_var)
+    cost[-1] = 1.0
+    bounds = [(-angle_rad, angle_rad)] * (n_var - 1) + [(0.0, None)]
+    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
+    return float(out.x[-1]) if out.status == 0 else math.inf
+
+
+def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float = 1.0,
+                   post_s: float = 0.3) -> tuple[list[float], float]:
+    """Per on-time residual (share of the shot's driver-only peak heading), the smallest misfire share any
+    correction reaches on ``foma_mpc``'s design model (loaded actuator, relaxation, roll) at ``rate_rad_s``
+    (:func:`frontier_lp`), with the heading constrained from ``pre_s`` before the announced round to
+    ``post_s`` after it: the driver is left out, so ``post_s`` stays within its reaction (0.2 s delay,
+    0.1 s lag). Also returns the design model's shot heading at ``post_s`` as a share of the SIL
+    driver-only peak (a check of the linear model against the run)."""
+    res, run = flagship_run({"limits.rate_rad_s": rate_rad_s})
+    variant = next(v for v in res.variants if v.name == "foma_mpc")
+    model, _ = C.design_model(res, variant, {})
+    _, path = C._driver(res)
+    period = res.foma.period_s
+    times = np.arange(res.n_ticks + 1) * res.base_step_s
+    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, path, model, times))
+    heading = states[::res.foma_ticks] @ np.asarray(model.C)[D.E_HEADING]
+    shot = int(round(float(res.shot_times_s[0]) / period))
+    first, last = shot - int(round(pre_s / period)), shot + int(round(post_s / period))
+    pulse = command_pulse_response(model, period, last - first, D.E_HEADING)
+    peak = run["driver_only"].metrics["peak_heading_dev_rad"]
+    shares = [frontier_lp(heading[first:last], pulse, shot - first, rate_rad_s * period, res.foma.limits.angle_rad,
+                          residual * peak) / peak for residual in residuals]
+    return shares, float(abs(heading[last - 1])) / peak
+
+
 def meets_targets(m: dict) -> bool:
     """On time >= 90 % heading and >= 50 % yaw rate, misfire <= 10 %, late and early within 5 points."""
     return (m["on_time"] >= 0.90 and m["yaw"] >= 0.50 and m["misfire"] <= 0.10
@@ -166,6 +241,17 @@ def main() -> None:
               f"{m['wheel_at_shot_deg']:6.2f} "
               f"{m['opposite_pulse_deg']:6.2f} {m['unwind_s']:7.3f} {m['bound_rate']:6.1%} {m['bound_slew']:6.1%}"
               f"  {'yes' if meets_targets(m) else 'no'}", flush=True)
+    residuals = (0.10, 0.15, 0.20, 0.25)
+    print()
+    print("frontier of any correction on the design model: least misfire share for an on-time heading residual")
+    print("(1 - reduction) of ..., heading constrained until 0.3 s after the shot (0.2 s: in brackets)")
+    print(f"{'rate limit':22s}" + "".join(f"{r:>16.0%}" for r in residuals) + "   linear shot at 0.3 s")
+    for label, rate in (("20 deg/s (preset)", 20.0), ("26 deg/s (loaded slew)", 26.0),
+                        ("40 deg/s (beyond it)", 40.0)):
+        shares, check = frontier_bound(rate * DEG, residuals)
+        short, _ = frontier_bound(rate * DEG, residuals, post_s=0.2)
+        cells = "".join(f"{a:>9.1%} ({b:4.1%})" for a, b in zip(shares, short, strict=True))
+        print(f"{label:22s}{cells}   {check:8.1%}", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,33 @@
+"""The bounds of ``studies.fire_control_frontier`` against closed forms on a heading that integrates the wheel."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from studies.fire_control_frontier import frontier_lp, misfire_bound
+
+
+def test_the_misfire_bound_of_an_integrating_heading_is_the_wheel_excursions_area():
+    """Heading = G * integral of the wheel angle: the positive lobe of the fastest excursion through
+    ``w0`` at rate ``R`` is a triangle of area ``w0^2 / R``, so the bound is ``G w0^2 / R``. Tolerance
+    1 % : the excursion is sampled at 1 ms over a 0.2 s lobe."""
+    gain, w0, rate = 2.0, math.radians(1.9), math.radians(20.0)
+    bound = misfire_bound(control.tf([gain], [1.0, 0.0]), w0, rate, window_s=1.0)
+    assert abs(bound - gain * w0 ** 2 / rate) <= 0.01 * gain * w0 ** 2 / rate
+
+
+def test_the_frontier_of_an_integrating_heading_against_a_heading_step():
+    """Heading = T * sum of the corrections, the shot a heading step ``a`` at the announced tick, limits
+    generous: the shared corrections turn the vehicle by ``H`` by the announced tick, the on-time heading
+    there is ``a + H`` and the misfire's ``H``, so ``|a + H| <= eps`` leaves a misfire at least ``a - eps``
+    (reached: the corrections after the tick hold either heading). Tolerance 1e-9 of ``a``: a linear
+    program solved to the solver's default feasibility tolerance."""
+    period_s, n, shared, a = 0.005, 60, 40, 1e-3
+    pulse = np.r_[0.0, np.full(n - 1, period_s)]
+    shot = np.where(np.arange(n) >= shared, a, 0.0)
+    for eps in (0.3 * a, 0.6 * a):
+        least = frontier_lp(shot, pulse, shared, step_rad=1.0, angle_rad=10.0, on_time_limit_rad=eps)
+        assert abs(least - (a - eps)) <= 1e-9 * a
