@@ -165,41 +165,64 @@ def command_pulse_response(model, period_s: float, n_ticks: int, output: int) ->
 
 
 def frontier_lp(shot_heading_rad: np.ndarray, pulse_response: np.ndarray, shared_ticks: int, step_rad: float,
-                angle_rad: float, on_time_limit_rad: float) -> float:
+                angle_rad: float, on_time_limit_rad: float,
+                late: tuple[np.ndarray, int, float] | None = None) -> float:
     """Smallest peak misfire heading [rad] over correction sequences ``u_on``, ``u_mis`` (ticks of the
     window, zero before it) equal over the first ``shared_ticks``, each changing at most ``step_rad`` a
     tick and within ``+-angle_rad``, with the on-time heading ``|shot_heading + G u_on|`` at most
     ``on_time_limit_rad`` at every tick (``G``: the lower-triangular Toeplitz matrix of
-    ``pulse_response``); misfire heading ``G u_mis``. ``inf`` if the on-time limit cannot be met."""
+    ``pulse_response``); misfire heading ``G u_mis``. ``late``: (its shot heading, its delay in ticks,
+    its limit): a third sequence, equal to ``u_mis`` until the late round fires, with its heading within
+    its limit. ``inf`` if the limits cannot be met."""
     n = shot_heading_rad.size
-    post = n - shared_ticks
-    n_var = shared_ticks + 2 * post + 1
     g = toeplitz(pulse_response[:n], np.zeros(n))
-    pick_on, pick_mis = np.zeros((n, n_var)), np.zeros((n, n_var))
-    for pick, first in ((pick_on, shared_ticks), (pick_mis, shared_ticks + post)):
-        pick[:shared_ticks, :shared_ticks] = np.eye(shared_ticks)
-        pick[shared_ticks:, first:first + post] = np.eye(post)
+    shared = list(range(shared_ticks))
+    post = n - shared_ticks
+    on = shared + list(range(shared_ticks, n))
+    mis = shared + list(range(n, n + post))
+    branches = [(on, shot_heading_rad, on_time_limit_rad)]
+    n_u = n + post
+    if late is not None:
+        late_heading, delay, late_limit = late
+        own = n - shared_ticks - delay
+        branches.append((mis[:shared_ticks + delay] + list(range(n_u, n_u + own)), late_heading, late_limit))
+        n_u += own
+    n_var = n_u + 1
+
+    def pick(index: list[int]) -> np.ndarray:
+        m = np.zeros((n, n_var))
+        m[np.arange(n), index] = 1.0
+        return m
+
+    diff = np.eye(n) - np.eye(n, k=-1)
     peak = np.zeros((n, n_var))
     peak[:, -1] = -1.0
-    diff = np.eye(n) - np.eye(n, k=-1)
-    on, mis = g @ pick_on, g @ pick_mis
-    rows = [on, -on, mis + peak, -mis + peak, diff @ pick_on, -diff @ pick_on, diff @ pick_mis, -diff @ pick_mis]
-    rhs = [on_time_limit_rad - shot_heading_rad, on_time_limit_rad + shot_heading_rad, np.zeros(n), np.zeros(n)]
-    rhs += [np.full(n, step_rad)] * 4
+    heading_mis = g @ pick(mis)
+    rows = [heading_mis + peak, -heading_mis + peak]
+    rhs = [np.zeros(n), np.zeros(n)]
+    for index, shot, limit_rad in branches:
+        heading = g @ pick(index)
+        rows += [heading, -heading]
+        rhs += [limit_rad - shot, limit_rad + shot]
+    for index in [mis] + [branch[0] for branch in branches]:
+        rate = diff @ pick(index)
+        rows += [rate, -rate]
+        rhs += [np.full(n, step_rad)] * 2
     cost = np.zeros(n_var)
     cost[-1] = 1.0
-    bounds = [(-angle_rad, angle_rad)] * (n_var - 1) + [(0.0, None)]
+    bounds = [(-angle_rad, angle_rad)] * n_u + [(0.0, None)]
     out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
     return float(out.x[-1]) if out.status == 0 else math.inf
 
 
-def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float = 1.0,
-                   post_s: float = 0.3) -> tuple[list[float], float]:
+def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float = 1.0, post_s: float = 0.3,
+                   late_points: float | None = None) -> tuple[list[float], float]:
     """Per on-time residual (share of the shot's driver-only peak heading), the smallest misfire share any
     correction reaches on ``foma_mpc``'s design model (loaded actuator, relaxation, roll) at ``rate_rad_s``
     (:func:`frontier_lp`), with the heading constrained from ``pre_s`` before the announced round to
     ``post_s`` after it: the driver is left out, so ``post_s`` stays within its reaction (0.2 s delay,
-    0.1 s lag). Also returns the design model's shot heading at ``post_s`` as a share of the SIL
+    0.1 s lag). ``late_points``: also a round ``OFFSET_S`` late (the same loads later) within that many
+    points of the on-time residual. Also returns the design model's shot heading at ``post_s`` as a share of the SIL
     driver-only peak (a check of the linear model against the run)."""
     res, run = flagship_run({"limits.rate_rad_s": rate_rad_s})
     variant = next(v for v in res.variants if v.name == "foma_mpc")
@@ -213,8 +236,13 @@ def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float
     first, last = shot - int(round(pre_s / period)), shot + int(round(post_s / period))
     pulse = command_pulse_response(model, period, last - first, D.E_HEADING)
     peak = run["driver_only"].metrics["peak_heading_dev_rad"]
-    shares = [frontier_lp(heading[first:last], pulse, shot - first, rate_rad_s * period, res.foma.limits.angle_rad,
-                          residual * peak) / peak for residual in residuals]
+    delay = int(round(OFFSET_S / period))
+    late_heading = np.r_[np.zeros(delay), heading[first:last - delay]]
+    shares = []
+    for residual in residuals:
+        late = None if late_points is None else (late_heading, delay, (residual + late_points) * peak)
+        shares.append(frontier_lp(heading[first:last], pulse, shot - first, rate_rad_s * period,
+                                  res.foma.limits.angle_rad, residual * peak, late) / peak)
     return shares, float(abs(heading[last - 1])) / peak
 
 
@@ -252,6 +280,12 @@ def main() -> None:
         short, _ = frontier_bound(rate * DEG, residuals, post_s=0.2)
         cells = "".join(f"{a:>9.1%} ({b:4.1%})" for a, b in zip(shares, short, strict=True))
         print(f"{label:22s}{cells}   {check:8.1%}", flush=True)
+    print()
+    print("the same with a 50 ms late round within 5 points of the on-time residual (0.3 s after the shot)")
+    print(f"{'rate limit':22s}" + "".join(f"{r:>16.0%}" for r in residuals))
+    for label, rate in (("20 deg/s (preset)", 20.0), ("26 deg/s (loaded slew)", 26.0)):
+        shares, _ = frontier_bound(rate * DEG, residuals, late_points=0.05)
+        print(f"{label:22s}" + "".join(f"{a:>16.1%}" for a in shares), flush=True)
 
 
 if __name__ == "__main__":

@@ -31,3 +31,23 @@ def test_the_frontier_of_an_integrating_heading_against_a_heading_step():
     for eps in (0.3 * a, 0.6 * a):
         least = frontier_lp(shot, pulse, shared, step_rad=1.0, angle_rad=10.0, on_time_limit_rad=eps)
         assert abs(least - (a - eps)) <= 1e-9 * a
+
+
+def test_a_late_round_shares_the_misfires_corrections_until_it_fires():
+    """As above with a round ``d`` ticks late: its corrections are the misfire's until it fires, so its
+    limit ``eps_late`` leaves a misfire at least ``a - eps_late`` as well: the least misfire is
+    ``a - min(eps, eps_late)``; and until it fires it is a misfire, so it meets the on-time pre-turn
+    ``H`` unopposed: ``|H| <= eps_late`` and ``|a + H| <= eps`` have no solution when
+    ``eps + eps_late < a``. Tolerance as above."""
+    period_s, n, shared, a, delay = 0.005, 60, 40, 1e-3, 10
+    pulse = np.r_[0.0, np.full(n - 1, period_s)]
+    ticks = np.arange(n)
+    shot = np.where(ticks >= shared, a, 0.0)
+    late_shot = np.where(ticks >= shared + delay, a, 0.0)
+    def least(eps: float, eps_late: float) -> float:
+        return frontier_lp(shot, pulse, shared, step_rad=1.0, angle_rad=10.0, on_time_limit_rad=eps,
+                           late=(late_shot, delay, eps_late))
+
+    for eps, eps_late in ((0.8 * a, 0.4 * a), (0.5 * a, 0.7 * a)):
+        assert abs(least(eps, eps_late) - (a - min(eps, eps_late))) <= 1e-9 * a
+    assert least(0.6 * a, 0.3 * a) == math.inf
