@@ -143,3 +143,14 @@ def test_tune_names_its_default_preset_after_the_sweep_and_variant():
 
     problem = load_problem("pid_tune", None, None, None, None, None)
     assert default_out(problem) == Path("out") / "pid_tune_foma_pid.yaml"
+
+
+def test_explain_gives_one_legend_line_per_table_column():
+    from scenarios.apps.run import TABLE, table_legend
+    from scenarios.outputs.metric_legend import has_entry
+
+    lines = table_legend()
+    assert len(lines) == 1 + len(TABLE) + 2  # title, the metric columns, wall and twin time
+    for (metric, head, _, _), line in zip(TABLE, lines[1:], strict=False):
+        assert has_entry(metric) and line.strip().startswith(head)
+    assert build_parser().parse_args(["run", "x.yaml", "--explain"]).explain

@@ -100,7 +100,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from scenarios.apps.run import cmd_run
 
-    return cmd_run(args.scenario, args.out, rrd=not args.no_rrd, view=args.view, report=args.report)
+    return cmd_run(args.scenario, args.out, rrd=not args.no_rrd, view=args.view, report=args.report,
+                   explain=args.explain)
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -155,6 +156,7 @@ def _add_scenario_commands(sub) -> None:
     run.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording DIR/run.rrd")
     run.add_argument("--view", action="store_true", help="open the recording in the Rerun viewer afterwards")
     run.add_argument("--report", action="store_true", help="also write DIR/report.html and DIR/figures/*.png")
+    run.add_argument("--explain", action="store_true", help="print a legend line for every column of the table")
     _add_quiet(run)
     run.set_defaults(func=_cmd_run)
     lst = sub.add_parser("list", help="list the bundled scenarios and sweeps with their files")

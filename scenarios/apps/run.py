@@ -283,8 +283,25 @@ def complete_checks(run: RunResult) -> list[str]:
 
 # --- sub-commands ---------------------------------------------------------------------------------
 
-def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False) -> int:
-    """``foma run``: run every variant, write summary and traces, then the recording and report.
+def table_legend() -> list[str]:
+    """One line per column of :func:`format_table` (``foma run --explain``): header, unit, meaning
+    (:mod:`scenarios.outputs.metric_legend`, the report's legend)."""
+    from scenarios.outputs.metric_legend import legend
+
+    width = max(len(h) for _, h, _, _ in TABLE)
+    lines = ["columns:"]
+    for metric, head, _, _ in TABLE:
+        lg = legend(metric)
+        lines.append(f"  {head:<{width}}  {lg.label}: {lg.description}")
+    lines += [f"  {'wall ms':<{width}}  wall time of the variant's run", f"  {'twin ms':<{width}}  wall time of its "
+              "shot-free twin (0: shared with another variant)"]
+    return lines
+
+
+def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False, report: bool = False,
+            explain: bool = False) -> int:
+    """``foma run``: run every variant, write summary and traces, then the recording and report
+    (``explain``: a legend line per table column after the table).
 
     The recording (``run.rrd``) and the report are written after the traces, each
     atomically, from the in-memory traces (so they hold the exact deviation columns).
@@ -305,6 +322,8 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
           f"{len(res.shot_times_s)} round(s) of {res.gun.name} from {res.shot_times_s[0]:g} s, "
           f"{res.duration_s:g} s at {res.base_step_s * 1e3:g} ms")
     print(format_table(run))
+    if explain:
+        print("\n".join(table_legend()))
     if capability is not None:
         print(capability_line(capability))
     for v in run.variants:
