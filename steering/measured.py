@@ -6,7 +6,9 @@ The CSV has a header row naming each column with its unit:
 - the input, one of ``steering_wheel_angle_deg|rad`` (open loop, paper section 3: the
   angle is imposed on the model) or ``wheel_angle_cmd_deg|rad`` (closed loop: the SILS
   cascade tracks the command on the model);
-- the measurement: ``wheel_angle_deg|rad``.
+- the measurement: ``wheel_angle_deg|rad``;
+- optional further measurements (``foma identify`` fits them too): ``column_angle_deg|rad``,
+  ``motor_current_a`` and ``motor_voltage_v``.
 
 Blank lines are skipped; every other row holds one finite number per column. Refused, one
 line each naming the file (and the line): fewer than :data:`MIN_SAMPLES` samples, times that
@@ -32,6 +34,12 @@ TIME_UNITS = {"time_s": 1.0, "time_ms": 1e-3}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 INPUTS = ("steering_wheel_angle", "wheel_angle_cmd")
 MEASURED = "wheel_angle"
+#: optional measured columns: stem -> (trace name of the simulation, unit suffixes -> scale to SI)
+OPTIONAL_CHANNELS = {
+    "column_angle": ANGLE_UNITS,
+    "motor_current": {"a": 1.0},
+    "motor_voltage": {"v": 1.0},
+}
 #: fewest samples of a log: Table 2's maximum and RMS errors over fewer describe no manoeuvre (the
 #: paper's records are 10 s at 1 ms, 10 000 samples)
 MIN_SAMPLES = 10
@@ -46,7 +54,8 @@ MAX_WHEEL_ANGLE_RAD = math.radians(60.0)
 MAX_STEERING_WHEEL_ANGLE_RAD = math.radians(1200.0)
 
 
-def _angle_column(header: list[str], stem: str, path: Path) -> tuple[int, float] | None:
+def _angle_column(header: list[str], stem: str, path: Path,
+                  units: dict[str, float] = ANGLE_UNITS) -> tuple[int, float] | None:
     found = [(i, name) for i, name in enumerate(header) if name.rsplit("_", 1)[0] == stem]
     if not found:
         return None
@@ -54,13 +63,14 @@ def _angle_column(header: list[str], stem: str, path: Path) -> tuple[int, float]
         raise ParameterError(f"{path}: more than one {stem}_* column")
     index, name = found[0]
     unit = name.rsplit("_", 1)[1]
-    if unit not in ANGLE_UNITS:
-        raise ParameterError(f"{path}: column {name!r}: unit must be deg or rad")
-    return index, ANGLE_UNITS[unit]
+    if unit not in units:
+        raise ParameterError(f"{path}: column {name!r}: unit must be {' or '.join(units)}")
+    return index, units[unit]
 
 
 def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
-    """Parse and check a rig log; returns time_s, input_rad, input_kind, wheel_angle_rad."""
+    """Parse and check a rig log; returns time_s, input_rad, input_kind, wheel_angle_rad and, when the log has
+    them, column_angle_rad, motor_current_a, motor_voltage_v (SI)."""
     path = Path(path)
     rows = read_csv_rows(path)
     if not rows or not any(cell.strip() for cell in rows[0]):
@@ -78,6 +88,7 @@ def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
     measured = _angle_column(header, MEASURED, path)
     if measured is None:
         raise ParameterError(f"{path}: missing measured column wheel_angle_deg or wheel_angle_rad")
+    optional = {stem: _angle_column(header, stem, path, units) for stem, units in OPTIONAL_CHANNELS.items()}
     columns = ", ".join(header)
     samples = []
     for line, row in enumerate(rows[1:], start=2):
@@ -116,38 +127,71 @@ def read_measured_csv(path: Path) -> dict[str, np.ndarray | str]:
                                  f"{math.degrees(limits[stem]):g} deg; expected a {stem.replace('_', ' ')} "
                                  f"in {header[index].rsplit('_', 1)[1]} (a unit or scaling error?)")
     in_index, in_scale = inputs[present[0]]
-    return {
+    log = {
         "time_s": time_s - time_s[0],
         "input_kind": present[0],
         "input_rad": data[:, in_index] * in_scale,
         "wheel_angle_rad": data[:, measured[0]] * measured[1],
     }
+    for stem, col in optional.items():
+        if col is not None:
+            log[channel_name(stem)] = data[:, col[0]] * col[1]
+    return log
 
 
-def compare_with_measurement(path: Path) -> tuple[dict[str, float | str], dict[str, np.ndarray]]:
-    """Simulate the model on the log's input; returns (metrics, traces on the measured instants)."""
-    log = read_measured_csv(path)
-    setup = mode_setup("sils")
+def channel_name(stem: str) -> str:
+    """The SI name of a measured channel (and of its simulated trace): ``column_angle`` -> ``column_angle_rad``."""
+    return stem + {"column_angle": "_rad", "motor_current": "_a", "motor_voltage": "_v"}.get(stem, "_rad")
+
+
+def simulate_log(log: dict, setup) -> dict[str, np.ndarray]:
+    """The model's response to a log's input on the log's instants: wheel_angle_rad, column_angle_rad and,
+    in closed loop, motor_current_a and motor_voltage_v.
+
+    ``setup`` is a :class:`steering.experiments.ModeSetup`: the open-loop input is imposed on its plant
+    (motor at 0 V); a closed-loop command is tracked by its cascade (its compensation switch) through its
+    sensors and dead time, on the 1 ms controller grid.
+    """
     dt = setup.control.sample_time_s
     grid = np.arange(0.0, float(log["time_s"][-1]) + 0.5 * dt, dt)
     drive = np.interp(grid, log["time_s"], log["input_rad"])
     plant = setup.plant.numeric()
     if log["input_kind"] == "steering_wheel_angle":
-        model_wheel = simulate_open_loop(drive, plant, dt)["wheel_angle_rad"]
+        traces = simulate_open_loop(drive, plant, dt)
+        names = ("wheel_angle_rad", "column_angle_rad")
     else:
-        cascade = setup.control.numeric(setup.plant, compensate=False)
-        model_wheel = simulate_tracking(drive, plant, cascade)["wheel_angle_rad"]
-    simulated = np.interp(log["time_s"], grid, model_wheel)
-    metrics = table2_metrics(log["wheel_angle_rad"], simulated)
-    result: dict[str, float | str] = {
-        "file": str(path),
-        "input": str(log["input_kind"]),
-        "samples": int(log["time_s"].shape[0]),
+        cascade = setup.control.numeric(setup.plant, compensate=setup.compensate)
+        traces = simulate_tracking(drive, plant, cascade, setup.sensors)
+        names = ("wheel_angle_rad", "column_angle_rad", "motor_current_a", "motor_voltage_v")
+    return {name: np.interp(log["time_s"], grid, traces[name]) for name in names}
+
+
+def measured_metrics(log: dict, simulated_wheel_rad: np.ndarray) -> dict[str, float]:
+    """Paper Table 2's metrics of the model's wheel angle against the log's, and the RMS error [rad]."""
+    metrics = table2_metrics(log["wheel_angle_rad"], simulated_wheel_rad)
+    return {
         "max_error_pct": metrics["max_error_pct"],
         "rms_measured_rad": metrics["rms_reference"],
         "rms_model_rad": metrics["rms_other"],
         "rms_difference_pct": metrics["rms_difference_pct"],
-        "rms_error_rad": math.sqrt(float(np.mean((simulated - log["wheel_angle_rad"]) ** 2))),
+        "rms_error_rad": math.sqrt(float(np.mean((simulated_wheel_rad - log["wheel_angle_rad"]) ** 2))),
+    }
+
+
+def compare_with_measurement(path: Path, setup=None) -> tuple[dict[str, float | str], dict[str, np.ndarray]]:
+    """Simulate the model on the log's input; returns (metrics, traces on the measured instants).
+
+    ``setup`` (a :class:`steering.experiments.ModeSetup`) defaults to ``sils``: the paper's plant, the SILS
+    cascade without compensation, exact sensors.
+    """
+    log = read_measured_csv(path)
+    setup = mode_setup("sils") if setup is None else setup
+    simulated = simulate_log(log, setup)["wheel_angle_rad"]
+    result: dict[str, float | str] = {
+        "file": str(path),
+        "input": str(log["input_kind"]),
+        "samples": int(log["time_s"].shape[0]),
+        **measured_metrics(log, simulated),
     }
     traces = {
         "time_s": log["time_s"],

@@ -231,6 +231,12 @@ def list_plant_presets() -> list[str]:
 
 
 def _preset_path(kind: str, name: str, available: list[str]) -> Path:
+    """The bundled preset ``name``, or the file ``name`` when it ends in .yaml/.yml (one ``foma identify`` wrote)."""
+    if name.endswith((".yaml", ".yml")):
+        path = Path(name)
+        if not path.is_file():
+            raise ParameterError(f"{kind} preset file {name!r} not found")
+        return path
     path = PRESET_DIR / f"{kind}_{name}.yaml"
     if not path.is_file():
         raise ParameterError(f"{kind} preset {name!r} not found (available: {', '.join(available)})")

@@ -240,6 +240,44 @@ def _add_sweep_bench_commands(sub) -> None:
     bench.set_defaults(func=_cmd_bench)
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from scenarios.apps.identify import cmd_identify
+
+    return cmd_identify(args.logs, args.out, plant_preset=args.plant_preset, rig_preset=args.rig_preset,
+                        control_preset=args.control_preset, compensate=args.compensate, free=args.free,
+                        starts=args.starts, seed=args.seed, design_input=args.design_input)
+
+
+def _add_identify_command(sub) -> None:
+    ident = sub.add_parser("identify", help="fit plant and rig parameters to rig logs (validate --measured format) "
+                                            "and write presets, or design an identification input")
+    ident.add_argument("logs", nargs="*", metavar="LOG.csv", help="rig logs (time, command, wheel angle; optional "
+                                                                 "column angle, motor current and voltage)")
+    ident.add_argument("--plant-preset", default="paper", metavar="NAME",
+                       help="plant preset (or a .yaml file) the fit starts from (default: %(default)s)")
+    ident.add_argument("--rig-preset", default=None, metavar="NAME",
+                       help="rig preset (or a .yaml file): overrides, encoders and dead time of the rig that "
+                            "logged (default: the model alone)")
+    ident.add_argument("--control-preset", default=None, metavar="NAME",
+                       help="cascade of a closed-loop log (default: hils with a rig, else sils)")
+    ident.add_argument("--compensate", action="store_true", help="the log was taken with friction compensation on")
+    ident.add_argument("--free", nargs="+", default=None, metavar="PARAM",
+                       help="parameters to fit (default: link friction, linkage stiffness and dead time on a rig; "
+                            "kingpin friction, linkage stiffness and wheel damping on the model)")
+    ident.add_argument("--starts", type=_count, default=3, metavar="N", help="least-squares starts (default: "
+                                                                              "%(default)s)")
+    ident.add_argument("--seed", type=_count, default=0, metavar="N", help="seed of the starts (default: %(default)s)")
+    ident.add_argument("--design-input", action="store_true",
+                       help="write a command that makes the free parameters identifiable (CSV) and its predicted "
+                            "intervals (JSON beside it) instead of fitting")
+    ident.add_argument("--out", default=None, metavar="PRESET.yaml",
+                       help="plant preset (PRESET.rig.yaml and PRESET.identify.json beside it; default "
+                            "out/identified.yaml); with --design-input the command CSV (default "
+                            "out/identify_input.csv)")
+    _add_quiet(ident)
+    ident.set_defaults(func=_cmd_identify)
+
+
 def _cmd_hil(args: argparse.Namespace) -> int:
     from scenarios.apps.hil import HilOptions, run_hil
 
@@ -349,6 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_commands(sub)
     _add_schema_command(sub)
     _add_sweep_bench_commands(sub)
+    _add_identify_command(sub)
     _add_rig_command(sub)
     _add_hil_command(sub)
     for command in sub.choices.values():  # --debug after the sub-command too

@@ -1,0 +1,93 @@
+"""foma identify: bad input, the designed command's limits, and the round trip on the bundled example log.
+
+The example log (steering/data/identify_example.csv, studies/identify_example.py) is the emulated paper rig
+with link friction +30 %, linkage stiffness -30 % and dead time +30 % (26 ms), encoder quantisation and
+logging noise on. The coverage of the intervals over 20 seeded trials is a study
+(python -m studies.identify_coverage), not a test: it takes about 20 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scenarios.apps.cli import main
+from steering.excitation import MAX_COMMAND_RAD, MAX_RATE_RAD_S, candidate_designs
+from steering.identification import DEFAULT_FREE_RIG, check_free, profile_bound
+from steering.parameters import load_plant_preset, load_rig_preset
+from steering.synthetic_cases import EXAMPLE_SCALES, true_rig
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "steering" / "data" / "identify_example.csv"
+
+
+def _one_line_error(capsys, argv: list[str], needle: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+
+
+def test_bad_log_gets_the_validate_measured_error(tmp_path, capsys):
+    log = tmp_path / "bad.csv"
+    log.write_text("time_s,wheel_angle_cmd_deg\n0,1\n", encoding="utf-8")
+    _one_line_error(capsys, ["identify", str(log), "--out", str(tmp_path / "p.yaml")], "missing measured column")
+    assert not (tmp_path / "p.yaml").exists()
+
+
+def test_unknown_free_parameter_and_dead_time_without_rig(tmp_path, capsys):
+    _one_line_error(capsys, ["identify", str(EXAMPLE), "--free", "bogus", "--out", str(tmp_path / "p.yaml")],
+                    "--free: 'bogus'")
+    _one_line_error(capsys, ["identify", str(EXAMPLE), "--free", "actuation_dead_time_s", "--out",
+                             str(tmp_path / "p.yaml")], "needs --rig-preset")
+    _one_line_error(capsys, ["identify", str(EXAMPLE), "--out", str(tmp_path / "p.txt")], "--out")
+
+
+def test_defaults_and_bounds_inside_the_plausibility_ranges():
+    assert check_free([], rig=True) == DEFAULT_FREE_RIG
+    # the F bound exceeds the best cost by F(1, n - p)/(n - p): about 3.84/n for a large n
+    assert profile_bound(1000.0, 100_000, 3, 1.0) == pytest.approx(1000.0 * (1 + 3.84 / 100_000), rel=1e-3)
+
+
+def test_designed_commands_stay_within_the_rig_limits():
+    for design in candidate_designs(10.0):
+        command = design.command(1e-3)
+        # the bound holds by construction; 1e-9 rad is round-off of the sum of two sines
+        assert np.max(np.abs(command)) <= MAX_COMMAND_RAD + 1e-9
+        # 0.5 % over the analytic peak rate: the finite difference of the fade-in's product
+        assert np.max(np.abs(np.diff(command))) / 1e-3 <= MAX_RATE_RAD_S * 1.005
+
+
+def test_example_log_documents_its_truth():
+    rig = true_rig(EXAMPLE_SCALES)
+    assert rig.plant.link_coulomb_friction_n == pytest.approx(2210.0)
+    assert rig.plant.linkage_stiffness_nm_per_rad == pytest.approx(10850.0)
+    assert rig.sensors.dead_ticks == 26
+
+
+@pytest.mark.slow
+def test_round_trip_on_the_example_log(tmp_path, capsys):
+    out = tmp_path / "identified.yaml"
+    assert main(["identify", str(EXAMPLE), "--rig-preset", "paper_rig", "--out", str(out), "--quiet"]) == 0
+    report = json.loads((tmp_path / "identified.identify.json").read_text(encoding="utf-8"))
+    est = report["estimates"]
+    # tolerances: 10 % for friction and stiffness (the fit's error on this log is 1-2 %; the encoder's stick-slip
+    # roughness of the response makes the optimum move by a few % between seeds), 2 ticks for the dead time
+    # (its profile is flat within the 720-count wheel encoder's resolution)
+    assert est["link_coulomb_friction_n"]["value"] == pytest.approx(2210.0, rel=0.10)
+    assert est["linkage_stiffness_nm_per_rad"]["value"] == pytest.approx(10850.0, rel=0.10)
+    assert abs(est["actuation_dead_time_s"]["value"] - 0.026) <= 0.002 + 1e-12
+    # the written presets load and give the identified model
+    plant, _ = load_plant_preset(str(out))
+    rig_plant, imp, sources = load_rig_preset(str(tmp_path / "identified.rig.yaml"), plant=plant)
+    assert "identified from identify_example.csv" in sources["plant_overrides.link_coulomb_friction_n"]
+    assert imp.actuation_dead_time_s == pytest.approx(est["actuation_dead_time_s"]["value"])
+    # validate --measured's RMS error with the identified model at most 1.2 times the true parameters'
+    from steering.measured import compare_with_measurement
+
+    after = report["table2_metrics"][0]["after"]["rms_error_rad"]
+    truth, _ = compare_with_measurement(EXAMPLE, true_rig(EXAMPLE_SCALES))
+    assert after <= 1.2 * truth["rms_error_rad"]
+    assert math.isfinite(after)
