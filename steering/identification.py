@@ -11,18 +11,22 @@ The continuous parameters are fitted in z = ln(value / start) with ``scipy.optim
 from several starts (the preset's values and seeded draws); its Jacobian is a forward difference of
 :data:`DIFF_STEP` in z, wider than the small-scale roughness of a friction rig's response (stick-slip
 and encoder counts make the response jump at parameter changes of 1 %, which a fine difference would
-read as slope). The actuation dead time is whole controller ticks in the simulation: it is profiled
-(every tick refitted, warm-started) and its interval is the ticks whose residual stays within the
-F-test bound of the best.
+read as slope). The actuation dead time is whole controller ticks in the simulation: it is scanned over
+its range, at the start values and again at the fitted ones (then refitted).
 
-Confidence intervals (95 %) come from the Jacobian at the optimum (central differences): a sandwich
-covariance with the residuals' autocorrelation (Newey-West, Bartlett weights), because encoder and
-stick-slip residuals are correlated over many samples and the plain ``s^2 (J^T J)^-1`` would be too
-narrow. A parameter is **not identifiable** from the logs when its relative half-width exceeds
-:data:`MAX_RELATIVE_CI`, its correlation with another exceeds :data:`MAX_CORRELATION` in magnitude, it
-lies in a direction of the scaled Jacobian whose singular value is below :data:`MIN_SINGULAR_RATIO` of
-the largest, or it ends at a bound; such parameters are refitted fixed at the preset's value and
-reported with their interval only, never as a fitted value.
+Estimates and 95 % intervals come from a **response surface** around that optimum: rounds of seeded
+Latin-hypercube points (continuous z and dead-time ticks), a least-squares quadratic of the cost through
+them, re-centred on its minimum and narrowed. The estimate is the quadratic's minimum (the rough
+optimum's smoothed version); its covariance is the sum of the minimum's from the quadratic's coefficient
+covariance (the roughness: the costs' scatter about the quadratic, delta method) and the measurement
+noise's s^2 kappa H^-1, where H is the quadratic's Hessian (the Gauss-Newton J^T J of the Jacobian) and
+kappa the residuals' autocorrelation inflation (Bartlett weights up to the lag where it falls below
+:data:`AUTOCORRELATION_CUTOFF`: encoder residuals are correlated over many samples). A parameter is
+**not identifiable** from the logs when its relative half-width exceeds :data:`MAX_RELATIVE_CI`, its
+correlation with another exceeds :data:`MAX_CORRELATION` in magnitude, it lies in a direction of H whose
+singular value is below :data:`MIN_SINGULAR_RATIO` of the largest, the surface is not convex, or it ends
+at a bound; such parameters are refitted fixed at the preset's value and reported with their interval
+only, never as a fitted value.
 """
 
 from __future__ import annotations
@@ -72,9 +76,21 @@ MAX_RELATIVE_CI = 0.5
 MAX_CORRELATION = 0.95
 MIN_SINGULAR_RATIO = 1.0e-3
 CONFIDENCE = 0.95
-#: fit iterations (residual evaluations) per start and per profiled dead-time tick
+#: fit iterations (residual evaluations) per start and per refit
 MAX_EVALUATIONS_START = 40
-MAX_EVALUATIONS_PROFILE = 12
+MAX_EVALUATIONS_REFIT = 12
+#: dead-time scans after the continuous fit (each at the fitted values, then a refit at its best tick)
+DEAD_TIME_RESCANS = 2
+#: response surface (the intervals): points per round, rounds, first half-widths (z: +-15 % of the value;
+#: dead time: 3 ticks or a quarter of it), smallest half-widths (the roughness scale of :data:`DIFF_STEP`,
+#: 2 ticks), and the next box in standard deviations of the minimum
+SURFACE_POINTS = 30
+SURFACE_ROUNDS = 3
+SURFACE_HALF_WIDTH_Z = 0.15
+SURFACE_HALF_WIDTH_TICKS = 4
+MIN_HALF_WIDTH_Z = 0.05
+MIN_HALF_WIDTH_TICKS = 3
+SURFACE_WIDTH_SD = 3.0
 #: residual autocorrelation below which the Newey-West window ends (and the window at most a fifth of a log)
 AUTOCORRELATION_CUTOFF = 0.05
 
@@ -205,30 +221,6 @@ def start_points(problem: Problem, n_starts: int, seed: int) -> list[np.ndarray]
     return points
 
 
-def newey_west(jacobians: list[np.ndarray], residuals: list[np.ndarray], n_channels: list[int]) -> tuple:
-    """Sandwich covariance of z: (J^T J)^-1 Omega (J^T J)^-1, Omega with Bartlett weights over the lags.
-
-    Per log, the rows are channel-major (channel c, sample t); the scores g_t = sum_c J_ct r_ct are
-    summed over channels at each instant. Returns (covariance, largest window in samples).
-    """
-    p = jacobians[0].shape[1]
-    bread = sum(j.T @ j for j in jacobians)
-    omega = np.zeros((p, p))
-    window = 0
-    for jac, res, k in zip(jacobians, residuals, n_channels, strict=True):
-        n = res.size // k
-        r = res.reshape(k, n)
-        scores = (jac.reshape(k, n, p) * r[:, :, None]).sum(axis=0)
-        lags = _window(r)
-        window = max(window, lags)
-        omega += scores.T @ scores
-        for lag in range(1, lags + 1):
-            gamma = scores[lag:].T @ scores[:-lag]
-            omega += (1.0 - lag / (lags + 1.0)) * (gamma + gamma.T)
-    inv = np.linalg.pinv(bread)
-    return inv @ omega @ inv, window
-
-
 def _window(r: np.ndarray) -> int:
     """Newey-West window: first lag where the channels' mean residual autocorrelation falls below the cutoff."""
     n = r.shape[1]
@@ -274,7 +266,7 @@ def _fit_starts(problem: Problem, setup: ModeSetup, start: dict[str, float], n_s
         if best is None or res.cost < best.cost:
             best = res
     problem.set_scales(with_values(setup, problem.values(best.x, start)))
-    res = _fit(problem, setup, start, best.x, MAX_EVALUATIONS_PROFILE)
+    res = _fit(problem, setup, start, best.x, MAX_EVALUATIONS_REFIT)
     return Fit(problem.values(res.x, start), float(res.cost), res.x)
 
 
@@ -284,161 +276,232 @@ def _cost(problem: Problem, setup: ModeSetup) -> float:
 
 def _scan_dead_time(problem: Problem, base: ModeSetup, start: dict[str, float], tick_range: tuple[int, int],
                     step: Step) -> int:
-    """The dead-time tick of least cost over the range (every other tick) at the start values."""
+    """The dead-time tick of least cost over the range at the values ``start``."""
     dt = base.control.sample_time_s
-    stride = max(1, (tick_range[1] - tick_range[0]) // 30)
+    stride = 1
     with step("dead-time scan"):
         costs = {k: _cost(problem, with_values(base, {**start, DEAD_TIME: k * dt}))
                  for k in range(tick_range[0], tick_range[1] + 1, stride)}
     return min(costs, key=costs.get)
 
 
-def _profile_dead_time(problem: Problem, base: ModeSetup, start: dict[str, float], fit: Fit, ticks: int,
-                       tick_range: tuple[int, int], inflation: float, step: Step) -> tuple[dict[int, Fit], int, float]:
-    """Refit at neighbouring dead-time ticks (warm-started) down to a local minimum of the profile, then on
-    both sides until the cost leaves the F-test bound. Returns (fit per tick, best tick, cost bound)."""
+def _features(u: np.ndarray) -> np.ndarray:
+    """Quadratic regressors of points ``u`` (M, p): 1, u_i, u_i u_j (i <= j)."""
+    p = u.shape[1]
+    cols = [np.ones(u.shape[0])] + [u[:, i] for i in range(p)]
+    cols += [u[:, i] * u[:, j] for i in range(p) for j in range(i, p)]
+    return np.column_stack(cols)
+
+
+def _gradient_hessian(coef: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
+    g = coef[1:p + 1]
+    h = np.zeros((p, p))
+    k = p + 1
+    for i in range(p):
+        for j in range(i, p):
+            h[i, j] = h[j, i] = 2.0 * coef[k] if i == j else coef[k]
+            k += 1
+    return g, h
+
+
+def _argmin(coef: np.ndarray, p: int) -> np.ndarray:
+    g, h = _gradient_hessian(coef, p)
+    return -np.linalg.solve(h, g)
+
+
+@dataclass
+class Surface:
+    """Quadratic fit of the cost over a box: centre and half-widths (coordinates x: z per continuous
+    parameter, ticks for the dead time), coefficients over u = (x - centre)/half-width, their covariance and
+    the scatter of the costs about the quadratic (the response's roughness)."""
+
+    center: np.ndarray
+    half_width: np.ndarray
+    coef: np.ndarray
+    coef_cov: np.ndarray
+    roughness: float
+    best_x: np.ndarray
+    best_cost: float
+
+    @property
+    def hessian_u(self) -> np.ndarray:
+        return _gradient_hessian(self.coef, self.center.size)[1]
+
+    def positive(self) -> bool:
+        return bool(np.all(np.linalg.eigvalsh(self.hessian_u) > 0.0))
+
+    def minimum_x(self) -> np.ndarray:
+        return self.center + self.half_width * _argmin(self.coef, self.center.size)
+
+    def rough_cov_x(self) -> np.ndarray:
+        """Covariance of the quadratic's minimum from the coefficients' (delta method), in x."""
+        p = self.center.size
+        base = _argmin(self.coef, p)
+        jac = np.zeros((p, self.coef.size))
+        for k in range(self.coef.size):
+            step = 1e-6 * max(1.0, abs(self.coef[k]))
+            c = self.coef.copy()
+            c[k] += step
+            jac[:, k] = (_argmin(c, p) - base) / step
+        scale = np.diag(self.half_width)
+        return scale @ jac @ self.coef_cov @ jac.T @ scale
+
+
+def _surface(points: list[tuple[np.ndarray, float]], center: np.ndarray, half_width: np.ndarray) -> Surface:
+    """Least-squares quadratic through the evaluated points inside the box."""
+    x = np.array([pt for pt, _ in points])
+    y = np.array([c for _, c in points])
+    u = (x - center) / half_width
+    inside = np.all(np.abs(u) <= 1.0 + 1e-9, axis=1)
+    u, y, x = u[inside], y[inside], x[inside]
+    a = _features(u)
+    coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+    dof = max(y.size - coef.size, 1)
+    roughness = math.sqrt(float(np.sum((a @ coef - y) ** 2)) / dof)
+    coef_cov = roughness**2 * np.linalg.pinv(a.T @ a)
+    k = int(np.argmin(y))
+    return Surface(center, half_width, coef, coef_cov, roughness, x[k], float(y[k]))
+
+
+def _response_surface(problem: Problem, base: ModeSetup, start: dict[str, float], x0: np.ndarray, dead: bool,
+                      tick_range: tuple[int, int], seed: int, step: Step) -> tuple[Surface, list]:
+    """Rounds of :data:`SURFACE_POINTS` seeded Latin-hypercube points around the current estimate; each round
+    re-centres on the quadratic's minimum and narrows the box to :data:`SURFACE_WIDTH_SD` of its standard
+    deviations (at least the roughness scale). Returns the last round's surface and every point."""
     dt = base.control.sample_time_s
-    profile = {ticks: fit}
+    n_cont = len(problem.free)
+    bounds = [(math.log(parameter_bounds(n)[0] / start[n]), math.log(parameter_bounds(n)[1] / start[n]))
+              for n in problem.free] + ([tick_range] if dead else [])
+    center = x0.astype(float)
+    half = np.array([SURFACE_HALF_WIDTH_Z] * n_cont + ([max(SURFACE_HALF_WIDTH_TICKS, 0.25 * x0[-1])] if dead
+                                                       else []))
+    floor = np.array([MIN_HALF_WIDTH_Z] * n_cont + ([MIN_HALF_WIDTH_TICKS] if dead else []))
+    sampler = stats.qmc.LatinHypercube(d=center.size, seed=seed)
+    points: list[tuple[np.ndarray, float]] = []
 
-    def refit(k: int) -> Fit:
-        setup = with_values(base, {DEAD_TIME: k * dt})
-        if not problem.free:
-            return Fit({}, _cost(problem, setup), np.zeros(0))
-        nearest = min(profile, key=lambda j: abs(j - k))
-        res = _fit(problem, setup, start, profile[nearest].z, MAX_EVALUATIONS_PROFILE)
-        return Fit(problem.values(res.x, start), float(res.cost), res.x)
+    def evaluate(x: np.ndarray) -> None:
+        x = np.array([min(max(xi, lo), hi) for xi, (lo, hi) in zip(x, bounds, strict=True)])
+        if dead:
+            x[-1] = round(x[-1])
+        values = problem.values(x[:n_cont], start)
+        if dead:
+            values[DEAD_TIME] = x[-1] * dt
+        points.append((x, _cost(problem, with_values(base, values))))
 
-    with step("dead-time profile"):
-        best, moved = ticks, True
-        while moved:
-            moved = False
-            for k in (best - 1, best + 1):
-                if tick_range[0] <= k <= tick_range[1] and k not in profile:
-                    profile[k] = refit(k)
-                if k in profile and profile[k].cost < profile[best].cost:
-                    best, moved = k, True
-        bound = profile_bound(profile[best].cost, problem.n_residuals(), len(problem.free) + 1, inflation)
-        for direction in (-1, 1):
-            k = best
-            while tick_range[0] <= k + direction <= tick_range[1]:
-                k += direction
-                if k not in profile:
-                    profile[k] = refit(k)
-                if profile[k].cost > bound:
-                    break
-    return profile, best, bound
-
-
-def profile_bound(cost: float, n_residuals: int, n_parameters: int, inflation: float) -> float:
-    """Cost up to which a profiled value stays in the interval: cost (1 + F(1, n - p) / (n - p)), n the
-    residual count divided by the autocorrelation's variance inflation (the effective sample count)."""
-    n_eff = max(n_residuals / inflation, n_parameters + 2.0)
-    return cost * (1.0 + stats.f.ppf(CONFIDENCE, 1, n_eff - n_parameters) / (n_eff - n_parameters))
-
-
-def _jacobian(problem: Problem, setup: ModeSetup, start: dict[str, float], z: np.ndarray) -> list[np.ndarray]:
-    """Central-difference Jacobian of the residuals in z at ``z`` (step :data:`DIFF_STEP`), split per log."""
-    sizes = [len(problem.channels(log)) * log["time_s"].size for log in problem.logs]
-    cols = []
-    for i in range(z.size):
-        up, down = z.copy(), z.copy()
-        up[i] += DIFF_STEP
-        down[i] -= DIFF_STEP
-        r_up = problem.residual(with_values(setup, problem.values(up, start)))
-        r_down = problem.residual(with_values(setup, problem.values(down, start)))
-        cols.append((r_up - r_down) / (2.0 * DIFF_STEP))
-    jac = np.column_stack(cols) if cols else np.zeros((sum(sizes), 0))
-    return np.split(jac, np.cumsum(sizes)[:-1])
+    surface = None
+    for r in range(SURFACE_ROUNDS):
+        with step(f"response surface {r + 1}/{SURFACE_ROUNDS}"):
+            evaluate(center)
+            for u in sampler.random(SURFACE_POINTS):
+                evaluate(center + half * (2.0 * u - 1.0))
+            surface = _surface(points, center, half)
+        if r == SURFACE_ROUNDS - 1:
+            break
+        x_min = surface.minimum_x() if surface.positive() else surface.best_x
+        if not np.all(np.abs((x_min - center) / half) <= 1.0):
+            x_min = surface.best_x
+        sd = np.sqrt(np.maximum(np.diag(surface.rough_cov_x()), 0.0)) if surface.positive() else half
+        center = x_min
+        half = np.maximum(np.maximum(floor, 0.5 * half), np.minimum(half, SURFACE_WIDTH_SD * sd))
+    return surface, points
 
 
-def _continuous_estimates(problem: Problem, setup: ModeSetup, start: dict[str, float], fit: Fit,
-                          step: Step) -> tuple[dict[str, dict], list[list[float]], list[float], float]:
-    """Estimates with intervals, correlation matrix, normalised singular values, variance inflation."""
-    names = problem.free
-    residuals = np.split(problem.residual(with_values(setup, fit.values)),
-                         np.cumsum([len(problem.channels(g)) * g["time_s"].size for g in problem.logs])[:-1])
-    n_channels = [len(problem.channels(log)) for log in problem.logs]
-    inflation = _correlated_inflation(residuals, n_channels)
-    if not names:
-        return {}, [], [], inflation
-    with step("confidence intervals"):
-        jacobians = _jacobian(problem, setup, start, fit.z)
-    cov, window = newey_west(jacobians, residuals, n_channels)
+def _estimates(problem: Problem, start: dict[str, float], surface: Surface, dead: bool, dt: float,
+               tick_range: tuple[int, int], inflation: float, preset_dead_s: float) -> tuple[dict, dict, dict]:
+    """Estimates with intervals from the surface: the minimum's covariance from the roughness (delta method)
+    plus the noise's s^2 kappa H^-1 (H the cost's Hessian, kappa the residual autocorrelation's inflation)."""
+    names = list(problem.free) + ([DEAD_TIME] if dead else [])
+    p = len(names)
+    positive = surface.positive()
+    x_hat = surface.minimum_x() if positive else surface.best_x
+    hess_x = surface.hessian_u / np.outer(surface.half_width, surface.half_width)
+    n = problem.n_residuals()
+    s2 = 2.0 * surface.best_cost / max(n - p, 1)
+    cov = surface.rough_cov_x() + s2 * inflation * np.linalg.pinv(hess_x) if positive else np.full((p, p), np.inf)
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    corr = cov / np.maximum(np.outer(sd, sd), 1e-300)
-    jac = np.vstack(jacobians)
-    _, sv, vt = np.linalg.svd(jac, full_matrices=False)
-    ratio = sv / sv[0] if sv[0] > 0 else np.zeros_like(sv)
-    z_crit = stats.norm.ppf(0.5 + CONFIDENCE / 2.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    rel_units = np.array([1.0] * len(problem.free) + ([max(x_hat[-1], 1.0)] if dead else []))
+    eig, vec = np.linalg.eigh(hess_x * np.outer(rel_units, rel_units))
+    ratio = np.sqrt(np.maximum(eig, 0.0) / eig.max()) if eig.max() > 0 else np.zeros(p)
+    zc = stats.norm.ppf(0.5 + CONFIDENCE / 2.0)
     out = {}
     for i, name in enumerate(names):
-        value = fit.values[name]
-        low, high = value * math.exp(-z_crit * sd[i]), value * math.exp(z_crit * sd[i])
-        rel = (high - low) / (2.0 * value)
         reasons = []
+        if name == DEAD_TIME:
+            ticks = int(round(min(max(x_hat[i], tick_range[0]), tick_range[1])))
+            value = ticks * dt
+            lo_t = max(tick_range[0], math.floor(x_hat[i] - zc * sd[i])) if math.isfinite(sd[i]) else tick_range[0]
+            hi_t = min(tick_range[1], math.ceil(x_hat[i] + zc * sd[i])) if math.isfinite(sd[i]) else tick_range[1]
+            low, high = lo_t * dt, hi_t * dt
+            rel = (high - low) / (2.0 * value) if value > 0 else math.inf
+            entry = {"resolution_s": dt, "start": preset_dead_s}
+        else:
+            value = start[name] * math.exp(float(x_hat[i]))
+            low, high = value * math.exp(-zc * sd[i]), value * math.exp(zc * sd[i])
+            rel = math.sinh(zc * sd[i]) if math.isfinite(sd[i]) else math.inf
+            entry = {"start": start[name]}
+        if not positive:
+            reasons.append("the cost does not curve upwards around the optimum (indefinite response surface)")
         if rel > MAX_RELATIVE_CI:
             reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
         for j, other in enumerate(names):
-            if j != i and abs(corr[i, j]) > MAX_CORRELATION:
+            if j != i and math.isfinite(corr[i, j]) and abs(corr[i, j]) > MAX_CORRELATION:
                 reasons.append(f"correlation {corr[i, j]:+.3f} with {other}")
-        weak = [k for k in range(len(ratio)) if ratio[k] < MIN_SINGULAR_RATIO and abs(vt[k, i]) > 0.5]
+        weak = [k for k in range(p) if ratio[k] < MIN_SINGULAR_RATIO and abs(vec[i, k]) > 0.5]
         if weak:
-            reasons.append(f"in the Jacobian's direction of singular value {ratio[weak[0]]:.1e} of the largest")
+            reasons.append(f"in the cost's direction of singular value {ratio[weak[0]]:.1e} of the largest")
         lo_b, hi_b = parameter_bounds(name)
-        if value <= lo_b * 1.001 or value >= hi_b * 0.999:
+        if value <= lo_b * 1.001 + 1e-15 or value >= hi_b * 0.999:
             reasons.append(f"at its bound [{lo_b:g}, {hi_b:g}]")
         out[name] = {"value": value, "ci_low": low, "ci_high": high, "relative_half_width": rel,
-                     "identifiable": not reasons, "reasons": reasons, "start": start[name],
-                     "bounds": [lo_b, hi_b], "newey_west_window_samples": window}
-    return out, corr.tolist(), ratio.tolist(), inflation
-
-
-def _dead_time_estimate(profile: dict[int, Fit], best: int, bound: float, tick_range: tuple[int, int],
-                        dt: float, preset_value: float) -> dict:
-    inside = [k for k in profile if profile[k].cost <= bound]
-    low, high = min(inside), max(inside)
-    value = best * dt
-    rel = (high - low) * dt / (2.0 * value) if value > 0 else (0.0 if high == low else math.inf)
-    reasons = []
-    if rel > MAX_RELATIVE_CI:
-        reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
-    if (low == tick_range[0] and tick_range[0] > 0) or high == tick_range[1]:
-        reasons.append(f"interval reaches the bound [{tick_range[0] * dt:g}, {tick_range[1] * dt:g}] s")
-    return {"value": value, "ci_low": low * dt, "ci_high": high * dt, "relative_half_width": rel,
-            "identifiable": not reasons, "reasons": reasons, "start": preset_value,
-            "bounds": list(parameter_bounds(DEAD_TIME)), "resolution_s": dt,
-            "profile_cost": {str(k * dt): profile[k].cost for k in sorted(profile)}, "profile_bound": bound}
+                     "identifiable": not reasons, "reasons": reasons, "bounds": [lo_b, hi_b], **entry}
+    values = {n: e["value"] for n, e in out.items()}
+    details = {"correlation": {"parameters": names, "matrix": corr.tolist()},
+               "singular_value_ratios": sorted(ratio.tolist(), reverse=True),
+               "response_surface": {"roughness_cost": surface.roughness, "best_cost": surface.best_cost,
+                                    "half_widths": surface.half_width.tolist(), "noise_variance": s2}}
+    return out, values, details
 
 
 def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_starts: int, seed: int,
                    step: Step) -> dict:
     continuous = tuple(n for n in free if n != DEAD_TIME)
+    dead = DEAD_TIME in free
     start = {n: min(max(current_value(base, n), parameter_bounds(n)[0]), parameter_bounds(n)[1]) for n in continuous}
     problem = Problem(logs, base, continuous)
     problem.set_scales(with_values(base, start))
     dt = base.control.sample_time_s
     setup = base
     tick_range = (0, 0)
-    if DEAD_TIME in free:
+    if dead:
         lo, hi = parameter_bounds(DEAD_TIME)
         tick_range = (int(math.ceil(lo / dt - 1e-9)), int(math.floor(hi / dt + 1e-9)))
         setup = with_values(base, {DEAD_TIME: _scan_dead_time(problem, base, start, tick_range, step) * dt})
-    if continuous:
-        fit = _fit_starts(problem, setup, start, n_starts, seed, step)
-    else:
-        fit = Fit({}, _cost(problem, setup), np.zeros(0))
-    estimates, corr, singular, inflation = _continuous_estimates(problem, setup, start, fit, step)
-    if DEAD_TIME in free:
-        ticks = setup.sensors.dead_ticks
-        profile, best, bound = _profile_dead_time(problem, base, start, fit, ticks, tick_range, inflation, step)
-        if best != ticks:  # the intervals belong to the best tick
-            setup, fit = with_values(base, {DEAD_TIME: best * dt}), profile[best]
-            estimates, corr, singular, inflation = _continuous_estimates(problem, setup, start, fit, step)
-        estimates[DEAD_TIME] = _dead_time_estimate(profile, best, bound, tick_range, dt, current_value(base, DEAD_TIME))
-    return {"estimates": estimates, "correlation": {"parameters": list(continuous), "matrix": corr},
-            "singular_value_ratios": singular, "variance_inflation": inflation,
-            "setup": with_values(setup, fit.values), "scales": problem.scales, "cost": fit.cost,
-            "evaluations": problem.evaluations, "n_residuals": problem.n_residuals()}
+    fit = _fit_starts(problem, setup, start, n_starts, seed, step) if continuous else Fit({}, 0.0, np.zeros(0))
+    for _ in range(DEAD_TIME_RESCANS if dead and continuous else 0):  # the first scan ran at the start values
+        ticks = _scan_dead_time(problem, base, fit.values, tick_range, step)
+        if ticks == setup.sensors.dead_ticks:
+            break
+        setup = with_values(base, {DEAD_TIME: ticks * dt})
+        with step("refit at the rescanned dead time"):
+            res = _fit(problem, setup, start, fit.z, MAX_EVALUATIONS_REFIT)
+        fit = Fit(problem.values(res.x, start), float(res.cost), res.x)
+    residuals = [problem.residual(with_values(setup, fit.values))]
+    inflation = _correlated_inflation(residuals, [sum(len(problem.channels(g)) for g in logs)]) \
+        if len(logs) == 1 else _correlated_inflation(
+            np.split(residuals[0], np.cumsum([len(problem.channels(g)) * g["time_s"].size for g in logs])[:-1]),
+            [len(problem.channels(g)) for g in logs])
+    x0 = np.concatenate([fit.z, [setup.sensors.dead_ticks] if dead else []])
+    surface, points = _response_surface(problem, base, start, x0, dead, tick_range, seed, step)
+    estimates, values, details = _estimates(problem, start, surface, dead, dt, tick_range, inflation,
+                                            current_value(base, DEAD_TIME))
+    final = with_values(base, values)
+    errors = problem.channel_errors(final)
+    return {"estimates": estimates, **details, "variance_inflation": inflation, "setup": final,
+            "fit_rms": [{c: float(np.sqrt(np.mean(v**2))) for c, v in e.items()} for e in errors],
+            "evaluations": problem.evaluations, "n_residuals": problem.n_residuals(),
+            "surface_points": len(points)}
 
 
 def identify(logs: list[dict], base: ModeSetup, free: Sequence[str], n_starts: int = 3, seed: int = 0,
@@ -467,7 +530,6 @@ def identify(logs: list[dict], base: ModeSetup, free: Sequence[str], n_starts: i
         result["metrics"] = [{"before": measured_metrics(log, simulate_log(log, base)["wheel_angle_rad"]),
                               "after": measured_metrics(log, simulate_log(log, result["setup"])["wheel_angle_rad"])}
                              for log in logs]
-    result["fit_rms"] = [dict(s) for s in result["scales"]]
     result["evaluations"] = evaluations
     result["wall_time_s"] = time.perf_counter() - t0
     result["free"] = list(free)

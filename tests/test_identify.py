@@ -17,7 +17,7 @@ import pytest
 
 from scenarios.apps.cli import main
 from steering.excitation import MAX_COMMAND_RAD, MAX_RATE_RAD_S, candidate_designs
-from steering.identification import DEFAULT_FREE_RIG, check_free, profile_bound
+from steering.identification import DEFAULT_FREE_RIG, _features, _gradient_hessian, _surface, check_free
 from steering.parameters import load_plant_preset, load_rig_preset
 from steering.synthetic_cases import EXAMPLE_SCALES, true_rig
 
@@ -47,8 +47,19 @@ def test_unknown_free_parameter_and_dead_time_without_rig(tmp_path, capsys):
 
 def test_defaults_and_bounds_inside_the_plausibility_ranges():
     assert check_free([], rig=True) == DEFAULT_FREE_RIG
-    # the F bound exceeds the best cost by F(1, n - p)/(n - p): about 3.84/n for a large n
-    assert profile_bound(1000.0, 100_000, 3, 1.0) == pytest.approx(1000.0 * (1 + 3.84 / 100_000), rel=1e-3)
+
+
+def test_response_surface_recovers_a_quadratic():
+    # an exact quadratic: minimum and Hessian back to round-off (1e-9), zero roughness
+    rng = np.random.default_rng(0)
+    h = np.array([[4.0, 1.0], [1.0, 2.0]])
+    x_min = np.array([0.3, -0.2])
+    points = [(x, 7.0 + 0.5 * (x - x_min) @ h @ (x - x_min)) for x in rng.uniform(-1.0, 1.0, (20, 2))]
+    surface = _surface(points, np.zeros(2), np.ones(2))
+    assert surface.minimum_x() == pytest.approx(x_min, abs=1e-9)
+    assert _gradient_hessian(surface.coef, 2)[1] == pytest.approx(h, abs=1e-9)
+    assert surface.roughness < 1e-9
+    assert _features(np.zeros((1, 2))).shape == (1, 6)
 
 
 def test_designed_commands_stay_within_the_rig_limits():
@@ -75,7 +86,7 @@ def test_round_trip_on_the_example_log(tmp_path, capsys):
     est = report["estimates"]
     # tolerances: 10 % for friction and stiffness (the fit's error on this log is 1-2 %; the encoder's stick-slip
     # roughness of the response makes the optimum move by a few % between seeds), 2 ticks for the dead time
-    # (its profile is flat within the 720-count wheel encoder's resolution)
+    # (the cost is flat within the 720-count wheel encoder's resolution)
     assert est["link_coulomb_friction_n"]["value"] == pytest.approx(2210.0, rel=0.10)
     assert est["linkage_stiffness_nm_per_rad"]["value"] == pytest.approx(10850.0, rel=0.10)
     assert abs(est["actuation_dead_time_s"]["value"] - 0.026) <= 0.002 + 1e-12

@@ -151,13 +151,14 @@ def report_document(result: dict, logs: list[str], options: dict, today: str) ->
         "estimates": estimates,
         "correlation": result["correlation"],
         "singular_value_ratios": result["singular_value_ratios"],
+        "response_surface": result["response_surface"],
         "residual_variance_inflation": result["variance_inflation"],
         "fit_rms": result["fit_rms"],
         "table2_metrics": [{"log": name, **m} for name, m in zip(logs, result["metrics"], strict=True)],
         "evaluations": result["evaluations"], "wall_time_s": result["wall_time_s"],
         "method": "scipy.optimize.least_squares on the simulated response (output error), multi-start; dead time "
-                  "profiled over whole ticks; 95 % intervals from the Jacobian with a Newey-West covariance "
-                  "(steering/identification.py)",
+                  "scanned over whole ticks; estimates and 95 % intervals from a quadratic response surface of the "
+                  "cost (roughness) plus the noise's s^2 kappa (J^T J)^-1 (steering/identification.py)",
     })
 
 
@@ -199,7 +200,7 @@ def cmd_identify(logs: list[str], out: str | None, plant_preset: str = "paper", 
     setup, plant, plant_sources, rig_sources = build_setup(plant_preset, rig_preset, control_preset, compensate)
     names = check_free(free or [], rig_preset is not None)
     data = [read_measured_csv(Path(p)) for p in logs]
-    n_steps = 2 + starts + 2 * (1 + 2 * int("actuation_dead_time_s" in names)) + 1
+    n_steps = None  # the dead-time rescans and refits run only when they move
     with Steps(n_steps, "foma identify", unit="stage") as progress:
         result = identify(data, setup, names, n_starts=starts, seed=seed, step=progress.step)
     today = datetime.date.today().isoformat()
