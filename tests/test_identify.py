@@ -102,3 +102,20 @@ def test_round_trip_on_the_example_log(tmp_path, capsys):
     truth, _ = compare_with_measurement(EXAMPLE, true_rig(EXAMPLE_SCALES))
     assert after <= 1.2 * truth["rms_error_rad"]
     assert math.isfinite(after)
+
+
+@pytest.mark.slow
+def test_a_parameter_the_log_cannot_pin_down_is_named_and_kept(tmp_path):
+    # the column's 0.3 N m Coulomb friction beside the link's 2210 N (about 20 N m at the column): its interval
+    # on the first 3 s of the example log is +-266 %, far over the 50 % rule, so the outcome is not marginal
+    short = tmp_path / "short.csv"
+    short.write_text("".join(EXAMPLE.read_text(encoding="utf-8").splitlines(keepends=True)[:3001]), encoding="utf-8")
+    out = tmp_path / "short.yaml"
+    assert main(["identify", str(short), "--rig-preset", "paper_rig", "--free", "link_coulomb_friction_n",
+                 "column_coulomb_friction_nm", "--starts", "2", "--out", str(out), "--quiet"]) == 0
+    report = json.loads((tmp_path / "short.identify.json").read_text(encoding="utf-8"))
+    assert "column_coulomb_friction_nm" in report["not_identifiable"]
+    assert report["estimates"]["column_coulomb_friction_nm"]["value"] is None
+    plant, sources = load_plant_preset(str(out))
+    assert plant.column_coulomb_friction_nm == pytest.approx(0.3)
+    assert "not identifiable" in sources["column_coulomb_friction_nm"]
