@@ -22,8 +22,9 @@ covariance (the roughness: the costs' scatter about the quadratic, delta method)
 noise's s^2 kappa H^-1, where H is the quadratic's Hessian (the Gauss-Newton J^T J of the Jacobian) and
 kappa the residuals' autocorrelation inflation (Bartlett weights up to the lag where it falls below
 :data:`AUTOCORRELATION_CUTOFF`: encoder residuals are correlated over many samples). A parameter is
-**not identifiable** from the logs when its relative half-width exceeds :data:`MAX_RELATIVE_CI`, its
-correlation with another exceeds :data:`MAX_CORRELATION` in magnitude, it lies in a direction of H whose
+**not identifiable** from the logs when its relative half-width exceeds :data:`MAX_RELATIVE_CI`, or
+:data:`MAX_RELATIVE_CI_CORRELATED` while its correlation with another exceeds :data:`MAX_CORRELATION` in
+magnitude (such pairs are listed as hardly told apart either way), it lies in a direction of H whose
 singular value is below :data:`MIN_SINGULAR_RATIO` of the largest, the surface is not convex, or it ends
 at a bound; such parameters are refitted fixed at the preset's value and reported with their interval
 only, never as a fitted value.
@@ -74,6 +75,10 @@ CHANNELS = ("wheel_angle_rad", "column_angle_rad")
 DIFF_STEP = 0.03
 MAX_RELATIVE_CI = 0.5
 MAX_CORRELATION = 0.95
+#: a parameter correlated beyond MAX_CORRELATION is not identifiable when its interval is also wider than
+#: this: the marginal interval already holds the correlation, and in a seeded trial (studies/identify_coverage.py,
+#: seed 3) friction and stiffness correlated at 0.985 had +-1.7 % and +-1 % intervals that held the truth
+MAX_RELATIVE_CI_CORRELATED = 0.1
 MIN_SINGULAR_RATIO = 1.0e-3
 CONFIDENCE = 0.95
 #: fit iterations (residual evaluations) per start and per refit
@@ -445,9 +450,11 @@ def _estimates(problem: Problem, start: dict[str, float], surface: Surface, dead
             reasons.append("the cost does not curve upwards around the optimum (indefinite response surface)")
         if rel > MAX_RELATIVE_CI:
             reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
-        for j, other in enumerate(names):
-            if j != i and math.isfinite(corr[i, j]) and abs(corr[i, j]) > MAX_CORRELATION:
-                reasons.append(f"correlation {corr[i, j]:+.3f} with {other}")
+        correlated = [f"{other} ({corr[i, j]:+.3f})" for j, other in enumerate(names)
+                      if j != i and math.isfinite(corr[i, j]) and abs(corr[i, j]) > MAX_CORRELATION]
+        entry["hardly_told_apart_from"] = correlated
+        if correlated and rel > MAX_RELATIVE_CI_CORRELATED:
+            reasons.append(f"correlated with {', '.join(correlated)} and its 95 % interval +-{100 * rel:.0f} %")
         weak = [k for k in range(p) if ratio[k] < MIN_SINGULAR_RATIO and abs(vec[i, k]) > 0.5]
         if weak:
             reasons.append(f"in the cost's direction of singular value {ratio[weak[0]]:.1e} of the largest")

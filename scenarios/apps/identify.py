@@ -148,6 +148,8 @@ def report_document(result: dict, logs: list[str], options: dict, today: str) ->
         "written_by": WRITTEN_BY, "date": today, "logs": logs, "options": options,
         "free": result["free"],
         "not_identifiable": {n: e["reasons"] for n, e in estimates.items() if e["value"] is None},
+        "hardly_told_apart": {n: e["hardly_told_apart_from"] for n, e in estimates.items()
+                              if e.get("hardly_told_apart_from")},
         "estimates": estimates,
         "correlation": result["correlation"],
         "singular_value_ratios": result["singular_value_ratios"],
