@@ -18,12 +18,12 @@ from steering.identification import (
     DEAD_TIME,
     Problem,
     Step,
-    _correlated_inflation,
-    _estimates,
-    _no_step,
-    _response_surface,
+    correlated_inflation,
     current_value,
+    no_step,
     parameter_bounds,
+    response_surface,
+    surface_estimates,
 )
 from steering.synthetic_log import synthesise_log
 
@@ -39,15 +39,15 @@ def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: 
     problem = Problem([log], setup, continuous)
     problem.set_scales(setup)
     residual = problem.residual(setup)
-    inflation = _correlated_inflation([residual], [len(problem.channels(log))])
+    inflation = correlated_inflation([residual], [len(problem.channels(log))])
     dt = setup.control.sample_time_s
     tick_range = (0, 0)
     if dead:
         lo, hi = parameter_bounds(DEAD_TIME)
         tick_range = (int(math.ceil(lo / dt - 1e-9)), int(math.floor(hi / dt + 1e-9)))
     x0 = np.array([0.0] * len(continuous) + ([setup.sensors.dead_ticks] if dead else []), dtype=float)
-    surface, _ = _response_surface(problem, setup, start, x0, dead, tick_range, seed, _no_step)
-    estimates, _, details = _estimates(problem, start, surface, dead, dt, tick_range, inflation,
+    surface, _ = response_surface(problem, setup, start, x0, dead, tick_range, seed, no_step)
+    estimates, _, details = surface_estimates(problem, start, surface, dead, dt, tick_range, inflation,
                                        current_value(setup, DEAD_TIME))
     worst = max((e["relative_half_width"] for e in estimates.values()), default=0.0)
     return {"parameters": estimates, **details, "variance_inflation": inflation,
@@ -55,7 +55,7 @@ def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: 
 
 
 def design_input(setup, names: tuple[str, ...], duration_s: float,
-                 step: Step = _no_step) -> tuple[ExcitationDesign, np.ndarray, dict]:
+                 step: Step = no_step) -> tuple[ExcitationDesign, np.ndarray, dict]:
     """The candidate whose largest predicted relative interval is smallest: (design, command, prediction)."""
     best = None
     dt = setup.control.sample_time_s

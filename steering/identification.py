@@ -45,7 +45,7 @@ from scipy.optimize import least_squares
 from scenarios.core.parameters import ParameterError
 from steering.experiments import ModeSetup
 from steering.measured import measured_metrics, simulate_log
-from steering.parameters import STEERING_RANGES, SteeringParams
+from steering.parameters import STEERING_RANGES
 
 DEAD_TIME = "actuation_dead_time_s"
 #: parameters that ``foma identify`` can fit: (lower, upper bound, why) in SI; each inside STEERING_RANGES
@@ -102,7 +102,7 @@ AUTOCORRELATION_CUTOFF = 0.05
 Step = Callable[[str], AbstractContextManager[None]]
 
 
-def _no_step(name: str) -> AbstractContextManager[None]:
+def no_step(name: str) -> AbstractContextManager[None]:
     return nullcontext()
 
 
@@ -237,7 +237,7 @@ def _window(r: np.ndarray) -> int:
     return int(min(below[0] if below.size else n, n // 5))
 
 
-def _correlated_inflation(residuals: list[np.ndarray], n_channels: list[int]) -> float:
+def correlated_inflation(residuals: list[np.ndarray], n_channels: list[int]) -> float:
     """Variance inflation of a sum of the residuals by their autocorrelation (Bartlett-weighted, >= 1)."""
     num = den = 0.0
     for res, k in zip(residuals, n_channels, strict=True):
@@ -368,7 +368,7 @@ def _surface(points: list[tuple[np.ndarray, float]], center: np.ndarray, half_wi
     return Surface(center, half_width, coef, coef_cov, roughness, x[k], float(y[k]))
 
 
-def _response_surface(problem: Problem, base: ModeSetup, start: dict[str, float], x0: np.ndarray, dead: bool,
+def response_surface(problem: Problem, base: ModeSetup, start: dict[str, float], x0: np.ndarray, dead: bool,
                       tick_range: tuple[int, int], seed: int, step: Step) -> tuple[Surface, list]:
     """Rounds of :data:`SURFACE_POINTS` seeded Latin-hypercube points around the current estimate; each round
     re-centres on the quadratic's minimum and narrows the box to :data:`SURFACE_WIDTH_SD` of its standard
@@ -411,7 +411,7 @@ def _response_surface(problem: Problem, base: ModeSetup, start: dict[str, float]
     return surface, points
 
 
-def _estimates(problem: Problem, start: dict[str, float], surface: Surface, dead: bool, dt: float,
+def surface_estimates(problem: Problem, start: dict[str, float], surface: Surface, dead: bool, dt: float,
                tick_range: tuple[int, int], inflation: float, preset_dead_s: float) -> tuple[dict, dict, dict]:
     """Estimates with intervals from the surface: the minimum's covariance from the roughness (delta method)
     plus the noise's s^2 kappa H^-1 (H the cost's Hessian, kappa the residual autocorrelation's inflation)."""
@@ -495,13 +495,12 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
             res = _fit(problem, setup, start, fit.z, MAX_EVALUATIONS_REFIT)
         fit = Fit(problem.values(res.x, start), float(res.cost), res.x)
     residuals = [problem.residual(with_values(setup, fit.values))]
-    inflation = _correlated_inflation(residuals, [sum(len(problem.channels(g)) for g in logs)]) \
-        if len(logs) == 1 else _correlated_inflation(
-            np.split(residuals[0], np.cumsum([len(problem.channels(g)) * g["time_s"].size for g in logs])[:-1]),
-            [len(problem.channels(g)) for g in logs])
+    sizes = [len(problem.channels(g)) * g["time_s"].size for g in logs]
+    inflation = correlated_inflation(np.split(residuals[0], np.cumsum(sizes)[:-1]),
+                                     [len(problem.channels(g)) for g in logs])
     x0 = np.concatenate([fit.z, [setup.sensors.dead_ticks] if dead else []])
-    surface, points = _response_surface(problem, base, start, x0, dead, tick_range, seed, step)
-    estimates, values, details = _estimates(problem, start, surface, dead, dt, tick_range, inflation,
+    surface, points = response_surface(problem, base, start, x0, dead, tick_range, seed, step)
+    estimates, values, details = surface_estimates(problem, start, surface, dead, dt, tick_range, inflation,
                                             current_value(base, DEAD_TIME))
     final = with_values(base, values)
     errors = problem.channel_errors(final)
@@ -512,7 +511,7 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
 
 
 def identify(logs: list[dict], base: ModeSetup, free: Sequence[str], n_starts: int = 3, seed: int = 0,
-             step: Step = _no_step) -> dict:
+             step: Step = no_step) -> dict:
     """Fit ``free`` to ``logs`` (from :func:`steering.measured.read_measured_csv`) on the model ``base``.
 
     Parameters found not identifiable are fixed at ``base``'s value and the rest refitted (once); the
@@ -541,13 +540,3 @@ def identify(logs: list[dict], base: ModeSetup, free: Sequence[str], n_starts: i
     result["wall_time_s"] = time.perf_counter() - t0
     result["free"] = list(free)
     return result
-
-
-def identified_values(result: dict) -> dict[str, float]:
-    """The fitted values of the identifiable parameters."""
-    return {n: e["value"] for n, e in result["estimates"].items() if e["value"] is not None}
-
-
-def plant_field(name: str) -> bool:
-    """True when ``name`` is a plant parameter (the dead time belongs to the rig's imperfections)."""
-    return name in SteeringParams.model_fields
