@@ -18,9 +18,10 @@ Estimates and 95 % intervals come from a **response surface** around that optimu
 Latin-hypercube points (continuous z and dead-time ticks), a least-squares quadratic of the cost through
 them, re-centred on its minimum and narrowed. The estimate is the quadratic's minimum (the rough
 optimum's smoothed version); its covariance is the sum of the minimum's from the quadratic's coefficient
-covariance (the roughness: the costs' scatter about the quadratic, delta method) and the measurement
-noise's s^2 kappa H^-1, where H is the quadratic's Hessian (the Gauss-Newton J^T J of the Jacobian) and
-kappa the residuals' autocorrelation inflation (Bartlett weights up to the lag where it falls below
+covariance (delta method), the roughness tolerance (the costs' scatter sigma_r about the quadratic: every
+point whose smooth cost is within 1.96 sqrt(2) sigma_r of the minimum is as good, (2 Delta / 1.96^2) H^-1)
+and the measurement noise's s^2 kappa H^-1, where H is the quadratic's Hessian (the Gauss-Newton J^T J
+of the Jacobian) and kappa the residuals' autocorrelation inflation (Bartlett weights up to the lag where it falls below
 :data:`AUTOCORRELATION_CUTOFF`: encoder residuals are correlated over many samples). A parameter is
 **not identifiable** from the logs when its relative half-width exceeds :data:`MAX_RELATIVE_CI`, or
 :data:`MAX_RELATIVE_CI_CORRELATED` while its correlation with another exceeds :data:`MAX_CORRELATION` in
@@ -422,14 +423,18 @@ def surface_estimates(problem: Problem, start: dict[str, float], surface: Surfac
     hess_x = surface.hessian_u / np.outer(surface.half_width, surface.half_width)
     n = problem.n_residuals()
     s2 = 2.0 * surface.best_cost / max(n - p, 1)
-    cov = surface.rough_cov_x() + s2 * inflation * np.linalg.pinv(hess_x) if positive else np.full((p, p), np.inf)
+    zc = stats.norm.ppf(0.5 + CONFIDENCE / 2.0)
+    # roughness tolerance: the rough part of two costs differs by up to zc sqrt(2) sigma_r, so every point
+    # whose smooth cost is within that of the minimum is as good; as a covariance (2 Delta / zc^2) H^-1
+    tolerance = 2.0 * math.sqrt(2.0) * surface.roughness / zc
+    cov = surface.rough_cov_x() + (s2 * inflation + tolerance) * np.linalg.pinv(hess_x) if positive \
+        else np.full((p, p), np.inf)
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
     rel_units = np.array([1.0] * len(problem.free) + ([max(x_hat[-1], 1.0)] if dead else []))
     eig, vec = np.linalg.eigh(hess_x * np.outer(rel_units, rel_units))
     ratio = np.sqrt(np.maximum(eig, 0.0) / eig.max()) if eig.max() > 0 else np.zeros(p)
-    zc = stats.norm.ppf(0.5 + CONFIDENCE / 2.0)
     out = {}
     for i, name in enumerate(names):
         reasons = []
