@@ -3,7 +3,8 @@
 Each trial draws the link Coulomb friction, linkage stiffness and actuation dead time uniformly within
 +-30 % of the paper rig's (seeded), synthesises a log of the designed command with encoder quantisation
 and logging noise (seed of the trial), identifies the default free set and counts the trials whose
-intervals contain every true value (target: at least 18 of 20). About 1-1.5 min per trial on 2 cores.
+intervals contain every true value (target: at least 18 of 20; a parameter named not identifiable counts by
+its interval) and those where every parameter was identifiable. About 0.5-1.5 min per trial on 2 cores.
 Run: ``python -m studies.identify_coverage [N_TRIALS]``.
 """
 
@@ -41,18 +42,20 @@ def trial(seed: int, command: np.ndarray) -> dict:
 
 def main(n_trials: int = 20) -> None:
     _, command, _ = design_input(mode_setup(BASE_MODE), DEFAULT_FREE_RIG, 10.0)
-    all_covered = 0
+    all_covered = all_identified = 0
     per_parameter = dict.fromkeys(DEFAULT_FREE_RIG, 0)
     for seed in range(n_trials):
         row = trial(seed, command)
         all_covered += all(row["covered"].values())
+        all_identified += all(v is not None for v in row["estimates"].values())
         for name, hit in row["covered"].items():
             per_parameter[name] += hit
         errors = ", ".join(f"{n} {100 * ((row['estimates'][n] or float('nan')) / row['truth'][n] - 1):+.1f} %"
                            f"{'' if row['covered'][n] else ' (missed)'}" for n in DEFAULT_FREE_RIG)
         print(f"seed {seed}: {errors}; RMS error ratio {row['rms_ratio']:.3f}; {row['wall_time_s']:.0f} s", flush=True)
     print(f"intervals containing every true value: {all_covered} of {n_trials}; per parameter: "
-          + ", ".join(f"{n} {k}/{n_trials}" for n, k in per_parameter.items()))
+          + ", ".join(f"{n} {k}/{n_trials}" for n, k in per_parameter.items())
+          + f"; every parameter identifiable (none named not identifiable): {all_identified} of {n_trials}")
 
 
 if __name__ == "__main__":
