@@ -249,8 +249,10 @@ def identify_loaded_actuator(plant, cascade, aligning_stiffness_nm_per_rad: floa
     upper = [hi_r] * (order - 1) + [DAMPING_BOUNDS[1]]
     # start: the pair at the rise (about 10 Hz), the real poles spread over the creep
     start = [math.log(v) for v in np.geomspace(1.0, 30.0, order - 2)] + [math.log(60.0), 0.7]
+    # converged to the round-off floor: the minimum is flat, and a looser stop lands wherever the math
+    # backend's last bits put it (poles 1e-3 apart between libm and libmvec at 1e-8; 1e-6 here)
     theta = least_squares(lambda th: residues(th)[1], start, bounds=(lower, upper), method="trf",
-                          xtol=1e-8, ftol=1e-8, max_nfev=60).x
+                          xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400).x
     coef, _ = residues(theta)
     a, b, c = _realise(theta, order, coef)
     phi = _basis_responses(theta, order, experiments, dt)

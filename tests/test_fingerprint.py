@@ -9,6 +9,12 @@ differently by a few ulp, which the closed loops carry to at most 1e-11 of a col
 model's behaviour shows at 1e-6 or more. Cases whose traces pass through encoder quantisation
 (the HILS tracking runs, the imperfect emulated rig) are left out: there a few ulp flip a count,
 and they are checked for bit identity on one machine with ``python -m studies.fingerprint hash``.
+
+The receding-horizon FOMA (``foma_mpc``) is designed on an actuator model fitted by least squares to
+the SIL loop's step and ramp responses; their stick-slip instants move with those ulps, and with them
+the fitted poles (1e-6 relative), the law's gains and the traces: measured under ``FOMA_VECMATH=libm``
+5e-7 of scale on the flagship and up to 4e-3 (motor current, the paper steering's loop at the
+rail). Its traces are held to 1e-2 of scale: a changed model or law moves them by more.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from studies import fingerprint as F
 
 GOLDEN = np.load(Path(__file__).with_name("data") / "fingerprint.npz")
 RTOL_OF_SCALE = 1e-9
+RTOL_OF_SCALE_FITTED_DESIGN = 1e-2
+FITTED_DESIGN_VARIANTS = ("foma_mpc",)
 
 
 def _compare(key: str, traces: np.ndarray) -> None:
@@ -33,7 +41,8 @@ def _compare(key: str, traces: np.ndarray) -> None:
     scale[scale == 0.0] = 1.0
     err = np.nanmax(np.abs(got - want), axis=0, initial=0.0) / scale
     worst = int(np.argmax(err))
-    assert err[worst] <= RTOL_OF_SCALE, f"{key}: column {worst} differs by {err[worst]:.2e} of its scale"
+    rtol = RTOL_OF_SCALE_FITTED_DESIGN if key.rsplit("/", 1)[-1] in FITTED_DESIGN_VARIANTS else RTOL_OF_SCALE
+    assert err[worst] <= rtol, f"{key}: column {worst} differs by {err[worst]:.2e} of its scale"
 
 
 SCENARIOS = sorted({key.split("/")[1] for key in GOLDEN.files if key.startswith("run/")})
