@@ -25,7 +25,8 @@ from scenarios.runtime.metrics import METRIC_NAMES
 CHROMIUM = Path("/usr/bin/chromium")
 FIGURES = ("deviations", "heading", "paths", "yaw_rate", "wheel_angle", "motor_voltage")
 SECTIONS = ("scenario", "verdict", "checks", "metrics-section", "figures", "files")
-FOMA = ("foma_pid", "foma_lqr", "foma_ff", "foma_mpc", "ideal_actuator")
+FOMA = ("foma_pid", "foma_lqr", "foma_ff", "ideal_actuator")  # the synthetic run's
+FLAGSHIP_FOMA = (*FOMA, "foma_mpc")
 ANGLE_LIMIT_RAD, RATE_LIMIT_RAD_S, SUPPLY_V = 0.0698, 0.349, 24.0
 
 
@@ -49,6 +50,9 @@ def _flagship_like(run: RunData) -> RunData:
             "peak_correction_rate_rad_s": RATE_LIMIT_RAD_S if foma else 0.0, "yaw_rate_settling_time_s": 1.0,
             "peak_path_error_m": float(np.abs(cols["y_m"]).max()),
             "path_error_at_end_m": 0.001 if v == "driver_only" else 0.0005,  # a baseline below the floor
+            "shot_peak_path_error_m": float(np.abs(cols["y_m"]).max()), "shot_path_error_at_end_m": 0.0,
+            "shot_peak_heading_change_rad": float(np.abs(cols["heading_rad"]).max()),
+            "shot_peak_yaw_rate_change_rad_s": float(np.abs(cols["yaw_rate_rad_s"]).max()),
         }  # fmt: skip
     summary["checks"] = {
         "shimmy": {"stable": True, "growth_rate_per_s": -4.8, "frequency_hz": 14.2},
@@ -246,9 +250,9 @@ def test_flagship_run_then_recording_and_report(tmp_path: Path, capsys: pytest.C
     for line in block:  # the lines foma run prints, each with its verdict in the report
         assert html.escape(line.strip()) in _section(text, "verdict")
     at_limit = run.summary["checks"]["corrections_at_limit"]
-    assert all(at_limit[v]["rate"] for v in FOMA) and not at_limit["driver_only"]["rate"]
+    assert all(at_limit[v]["rate"] for v in FLAGSHIP_FOMA) and not at_limit["driver_only"]["rate"]
     rows = re.findall(r'<tr><th scope="row">(.*?)</th>(.*?)</tr>', _section(text, "checks"))
-    assert {n.replace("<wbr>", "") for n, cells in rows if "at the rate limit" in cells} == set(FOMA)
+    assert {n.replace("<wbr>", "") for n, cells in rows if "at the rate limit" in cells} == set(FLAGSHIP_FOMA)
     assert set(run.summary["checks"]["motor_rail"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "foma_mpc"}
     rrd = write_recording(out)
     assert rrd.stat().st_size > 0
@@ -281,3 +285,14 @@ def test_the_road_of_every_manoeuvre_kind(manoeuvre: dict) -> None:
     assert deviations.axes[1].get_ylabel() == expected
     paths = report_figures.paths_figure(ctx)
     assert ("road (the driver's path)" in [t.get_text() for t in paths.legends[0].get_texts()]) == road
+
+
+
+def test_a_run_that_has_not_settled_says_so(tmp_path: Path) -> None:
+    run = _flagship_like(synthetic_run(duration_s=6.0, step_s=2e-3))
+    run.summary["variants"]["foma_pid"]["metrics"]["yaw_rate_settling_time_s"] = None
+    save_run(run, tmp_path)
+    assert cli.main(["report", str(tmp_path)]) == 0
+    table = _section(_text(tmp_path), "metrics-section")
+    row = re.search(r"yaw-rate settling time \[s\]</th>(.*?)</tr>", table).group(1)
+    assert row.count("not settled") == 1

@@ -210,10 +210,9 @@ REDUCTIONS = (
 
 
 #: what a table cell says for a metric that is None (any other None or NaN: "n/a")
-NONE_TEXT = {"yaw_rate_settling_time_s": "not settled"}
-
-
 def _cell(metric: str, value, scale: float, digits: int) -> str:
+    from scenarios.outputs.metric_legend import NONE_TEXT
+
     return NONE_TEXT[metric] if value is None and metric in NONE_TEXT else _fmt(value, scale, digits)
 
 

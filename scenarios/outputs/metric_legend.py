@@ -72,6 +72,10 @@ _ENTRIES: dict[str, tuple[str, str, bool]] = {
 }  # fmt: skip
 
 
+#: what a metric's None means, where it is not "not applicable" (console table and report)
+NONE_TEXT = {"yaw_rate_settling_time_s": "not settled"}
+
+
 def _unit_of(name: str) -> tuple[str, str, float]:
     """(name without its unit suffix, display unit, factor from SI)."""
     for suffix, unit, scale in _UNITS:

@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 
 from scenarios.core.parameters import ParameterError
 from scenarios.outputs import report_figures as RF
-from scenarios.outputs.metric_legend import BASELINE_FLOOR, change_vs_baseline, legend
+from scenarios.outputs.metric_legend import BASELINE_FLOOR, NONE_TEXT, change_vs_baseline, legend
 from scenarios.outputs.runfolder import (
     BASELINE,
     OUTPUT_MARKER,
@@ -291,11 +291,6 @@ def _change_html(change: float | str | None) -> str:
     return f'<span class="pct {cls}">{text}</span>'
 
 
-def _number(value: float | None) -> float:
-    """A metric for display: None (not defined for this run, e.g. no road) as NaN."""
-    return float("nan") if value is None else float(value)
-
-
 def _table_html(run: RunData) -> str:
     names, metrics, computed = metrics_table(run)
     base = metrics.get(BASELINE)
@@ -306,8 +301,9 @@ def _table_html(run: RunData) -> str:
         cells = []
         for v in run.variants:
             value = metrics[v].get(m)
+            shown = NONE_TEXT.get(m) if value is None else None
             value = float("nan") if value is None else float(value)
-            text = f'<span class="val">{_fmt(value * lg.scale)}</span>'
+            text = f'<span class="val">{_e(shown) if shown else _fmt(value * lg.scale)}</span>'
             if base is not None and v != BASELINE and base.get(m) is not None:
                 text += _change_html(change_vs_baseline(lg, value, float(base[m])))
             cells.append(f"<td>{text}</td>")
