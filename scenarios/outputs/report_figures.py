@@ -163,6 +163,18 @@ def deviations_figure(ctx: Context) -> Figure:
     return _finish(fig, "Heading deviation from the driver's intended heading, distance from the road (left +)", top)
 
 
+def _label_panels(axes: np.ndarray, n_used: int, ncols: int, ylabel: str) -> None:
+    """A grid of per-variant panels: the unused ones hidden, ``ylabel`` on the first column, time on the
+    bottom panel of each column."""
+    for ax in axes[n_used:]:
+        ax.set_visible(False)
+    for ax in axes[::ncols]:
+        ax.set_ylabel(ylabel)
+    for ax in axes[max(0, n_used - ncols): n_used]:
+        ax.set_xlabel("time [s]")
+        ax.xaxis.set_tick_params(labelbottom=True)
+
+
 def yaw_rate_figure(ctx: Context) -> Figure:
     """One panel per variant: yaw rate against the driver's intended yaw rate."""
     names = ctx.run.variants
@@ -179,13 +191,7 @@ def yaw_rate_figure(ctx: Context) -> Figure:
         _shots(ax, ctx)
         ax.set_title(v, fontsize=9)
         ax.grid(True, alpha=0.3)
-    for ax in axes[len(names):]:
-        ax.set_visible(False)
-    for ax in axes[::ncols]:
-        ax.set_ylabel("yaw rate [deg/s]")
-    for ax in axes[max(0, len(names) - ncols): len(names)]:
-        ax.set_xlabel("time [s]")
-        ax.xaxis.set_tick_params(labelbottom=True)
+    _label_panels(axes, len(names), ncols, "yaw rate [deg/s]")
     return _finish(fig, "Yaw rate per variant (solid: actual, dashed: driver's intended)", axes[0], panel_titles=True)
 
 
@@ -242,13 +248,7 @@ def motor_voltage_figure(ctx: Context) -> Figure | None:
         if rail_shown:
             for sign in (1, -1):
                 ax.axhline(sign * supply, color="black", lw=1.0, ls="--", label="supply rail" if sign > 0 else None)
-    for ax in axes[len(names):]:
-        ax.set_visible(False)
-    for ax in axes[::ncols]:
-        ax.set_ylabel("motor voltage [V]")
-    for ax in axes[max(0, len(names) - ncols): len(names)]:
-        ax.set_xlabel("time [s]")
-        ax.xaxis.set_tick_params(labelbottom=True)
+    _label_panels(axes, len(names), ncols, "motor voltage [V]")
     rail = "" if supply is None else (f", rail ±{supply:g} V" + ("" if rail_shown else " (off the scale)"))
     return _finish(fig, f"Steering motor voltage around the shots (band: range, line: mean{rail})", axes[0],
                    panel_titles=True)
