@@ -142,7 +142,7 @@ VALUE_CASES = {
                         "azimuth_rate_deg_s": 40, "elevation_rate_deg_s": 20}),
         ["turret: schedule", "increase strictly"]),
     "variant_bad_feedback": (_set("variants", ["driver_only", {"name": "x", "feedback": "bogus"}]),
-                             ["variants.1.feedback", "'none', 'pid' or 'lqr'", "bogus"]),
+                             ["variants.1.feedback", "'none', 'pid', 'lqr' or 'preview'", "bogus"]),
     "variant_not_a_name": (_set("variants", ["driver_only", 7]), ["variants.1", "built-in variant name"]),
     "step_1e-9_memory": (_set("base_step_s", 1e-9), ["duration_s/base_step_s", "GiB", "expected a shorter"]),
     "600s_at_1e-5_memory": (lambda d: d.update(duration_s=600, base_step_s=1e-5),

@@ -92,7 +92,8 @@ def test_sized_sil_loop_does_not_chatter(flagship_run):
     """Motor voltage of every SIL variant in straight driving: RMS <= 2 V, <= 1 % of ticks at the rail.
 
     Straight driving: outside the second after the shot, and for a feedforward variant also outside its
-    planned manoeuvre before the shot (from the plan's start). The scenario's seeded sensor noise reaches
+    planned manoeuvre before the shot (from the plan's start; for the receding-horizon FOMA from the tick
+    the shot enters its preview). The scenario's seeded sensor noise reaches
     the actuator through the driver's and the FOMA's commands (200 Hz).
     """
     res = flagship_run.resolved
@@ -106,6 +107,8 @@ def test_sized_sil_loop_does_not_chatter(flagship_run):
         t = v.traces[:, COL["time_s"]]
         volts = v.traces[:, COL["motor_voltage_v"]]
         start = v.design.get("feedforward_plan", {}).get("start_s", shot)
+        if "preview" in v.design:
+            start = v.design["preview"]["announce_tick"] * res.foma.period_s
         outside = ~((t >= min(start, shot)) & (t < shot + 1.0))
         assert np.sqrt(np.mean(volts[outside] ** 2)) <= 2.0, v.name
         assert np.mean(np.abs(volts[outside]) >= (1.0 - 1e-9) * limit) <= 0.01, v.name

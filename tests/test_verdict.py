@@ -15,10 +15,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _metrics(heading: dict[str, float]) -> dict[str, dict[str, float]]:
-    """driver_only with unit deviations; the others' heading as given, lateral end 0.1, yaw rate 0.5."""
-    out = {"driver_only": {"peak_heading_dev_rad": 1.0, "lateral_dev_at_end_m": 1.0, "peak_yaw_rate_dev_rad_s": 1.0}}
+    """driver_only with unit deviations; the others' heading as given, shot-induced road-path error 0.25,
+    yaw rate 0.5."""
+    out = {"driver_only": {"peak_heading_dev_rad": 1.0, "shot_peak_path_error_m": 1.0, "peak_yaw_rate_dev_rad_s": 1.0}}
     for name, value in heading.items():
-        out[name] = {"peak_heading_dev_rad": value, "lateral_dev_at_end_m": 0.1, "peak_yaw_rate_dev_rad_s": 0.5}
+        out[name] = {"peak_heading_dev_rad": value, "shot_peak_path_error_m": 0.25, "peak_yaw_rate_dev_rad_s": 0.5}
     return out
 
 
@@ -30,8 +31,8 @@ def test_acceptance_figures_and_the_printed_block() -> None:
     assert acc["heading_reduction_vs_ideal"]["foma_pid"] == pytest.approx(0.5)
     assert verdict.format_acceptance(acc) == "\n".join([
         "acceptance:",
-        "  best real-actuator variant foma_ff: peak heading dev -87.5 % (>= 70 %: yes), lateral dev at end -90.0 % "
-        "(>= 80 %: yes)",
+        "  best real-actuator variant foma_ff: peak heading dev -87.5 % (>= 70 %: yes), shot-induced peak road-path "
+        "error -75.0 % (>= 60 %: yes)",
         "  foma_ff peak yaw-rate dev -50.0 % (>= 30 %: yes)",
         "  heading-dev reduction relative to ideal_actuator: foma_pid 50 % (<70 %), foma_lqr 40 % (<70 %), "
         "foma_ff 88 %",
@@ -50,6 +51,8 @@ def test_a_failed_criterion_fails_its_line() -> None:
     assert [ok for _, ok in lines] == [False, True, False, False]
     assert "(>= 70 %: NO)" in lines[0][0] and lines[3][0].endswith(": NO")
     assert verdict.acceptance({"driver_only": metrics["driver_only"]}, {}) == {}
+    off_road = {v: {**m, "shot_peak_path_error_m": None} for v, m in metrics.items()}
+    assert verdict.acceptance(off_road, {v: True for v in metrics}) == {}  # an open-loop manoeuvre: no road
     assert verdict.format_acceptance({}) == ""
 
 
