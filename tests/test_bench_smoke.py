@@ -13,7 +13,7 @@ def test_bench_smoke_json(tmp_path, capsys):
     assert main(["bench", "--smoke", "--json", str(target), "--workers", "1"]) == 0
     b = json.loads(target.read_text(encoding="utf-8"))
     assert b["smoke"] is True and b["scenario"]["duration_s"] == 1.0
-    assert set(b["variants"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "ideal_actuator"}
+    assert set(b["variants"]) == {"driver_only", "foma_pid", "foma_lqr", "foma_ff", "foma_mpc", "ideal_actuator"}
     for v in b["variants"].values():
         assert v["wall_time_s"] > 0 and math.isfinite(v["real_time_factor"]) and v["build_s"] >= 0
         assert v["ticks"] == 1000
