@@ -1,0 +1,36 @@
+"""Wall time of the compiled loop per variant of one scenario: best of 5 runs in one process, after compiling.
+
+``python -m studies.variant_speed [SCENARIO]`` (default the flagship) prints ms per simulated run and the
+real-time factor; the closed loops are built once (identification and plans are not timed). ``foma bench``
+measures the same and more, round-robin over the variants (about 10 min).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from scenarios.runtime.compose import build_closed_loop, compile_loop, simulate
+from scenarios.runtime.resolve import load_resolved
+
+ROUNDS = 5
+
+
+def main(argv: list[str]) -> int:
+    res = load_resolved(argv[0] if argv else "broadside_105mm_8x8")
+    cache: dict = {}
+    for variant in res.variants:
+        closed = build_closed_loop(res, variant, cache)
+        compile_loop(closed)
+        best = float("inf")
+        for _ in range(ROUNDS):
+            t0 = time.perf_counter()
+            simulate(closed)
+            best = min(best, time.perf_counter() - t0)
+        print(f"{variant.name:16s} {best * 1e3:6.1f} ms per {res.duration_s:g} s "
+              f"({res.duration_s / best:.0f}x real time)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
