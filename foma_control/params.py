@@ -15,7 +15,14 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from scenarios.core.parameters import FrozenParams, ParameterError, load_sourced_yaml, validate_model
+from scenarios.core.parameters import (
+    FrozenParams,
+    ParameterError,
+    load_sourced_yaml,
+    mutable_dump,
+    set_dotted,
+    validate_model,
+)
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 #: a preset name with one of these endings is a file path, not a bundled preset's name
@@ -196,43 +203,8 @@ def load_foma_preset(name: str, relative_to: Path | None = None) -> tuple[FomaPa
 
 def with_overrides(params: FrozenParams, overrides: dict[str, Any], context: str) -> FrozenParams:
     """A re-validated copy with dotted fields replaced (an integer segment indexes a list: ``axles.0.x_m``);
-    unknown paths raise :class:`ParameterError`."""
-    data = _mutable(params.model_dump())
+    unknown paths and groups raise :class:`ParameterError` (:func:`scenarios.core.parameters.set_dotted`)."""
+    data = mutable_dump(params)
     for dotted, value in overrides.items():
-        target = data
-        parts = dotted.split(".")
-        for part in parts[:-1]:
-            target = _member(target, part)
-            if target is None:
-                raise ParameterError(f"{context}.{dotted}: unknown field")
-        last = parts[-1]
-        if isinstance(target, list):
-            if not (last.isdigit() and int(last) < len(target)):
-                raise ParameterError(f"{context}.{dotted}: unknown field")
-            last = int(last)
-        elif not isinstance(target, dict) or last not in target:
-            close = difflib.get_close_matches(last, list(target) if isinstance(target, dict) else [], n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ParameterError(f"{context}.{dotted}: unknown field{hint}")
-        if isinstance(target[last], (dict, list)):
-            raise ParameterError(f"{context}.{dotted}: is a group; override its fields one by one")
-        target[last] = value
+        set_dotted(data, dotted, value, prefix=f"{context}.")
     return validate_model(type(params), data, context)
-
-
-def _mutable(node: Any) -> Any:
-    """A model dump with its tuples turned into lists, so that their items can be replaced."""
-    if isinstance(node, dict):
-        return {k: _mutable(v) for k, v in node.items()}
-    if isinstance(node, (list, tuple)):
-        return [_mutable(v) for v in node]
-    return node
-
-
-def _member(node: Any, key: str) -> Any:
-    """``node[key]`` of a dumped model (a list takes an integer key), or None if there is none."""
-    if isinstance(node, dict):
-        return node.get(key)
-    if isinstance(node, list) and key.isdigit() and int(key) < len(node):
-        return node[int(key)]
-    return None

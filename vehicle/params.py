@@ -26,6 +26,8 @@ from scenarios.core.parameters import (
     Range,
     check_ranges,
     load_sourced_yaml,
+    mutable_dump,
+    set_dotted,
     validate_model,
 )
 from vehicle import tyre as _tyre
@@ -435,22 +437,10 @@ def with_options(params: VehicleParams, **changes: Any) -> VehicleParams:
     Example: ``with_options(p, **{"tyre.model": "linear", "roll.enabled": True})``.
     Unknown fields and bad values raise :class:`ParameterError` naming the field.
     """
-    return validate_model(VehicleParams, _with_dotted(params.model_dump(), changes), params.name)
-
-
-def _with_dotted(data: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    """``data`` (a model dump, changed in place) with the dotted fields of ``changes`` set; unknown ones raise."""
+    data = mutable_dump(params)
     for dotted, value in changes.items():
-        target = data
-        parts = dotted.split(".")
-        for part in parts[:-1]:
-            if not isinstance(target, dict) or part not in target:
-                raise ParameterError(f"{dotted}: unknown field")
-            target = target[part]
-        if not isinstance(target, dict) or parts[-1] not in target:
-            raise ParameterError(f"{dotted}: unknown field")
-        target[parts[-1]] = value
-    return data
+        set_dotted(data, dotted, value, whole_groups=True)
+    return validate_model(VehicleParams, data, params.name)
 
 
 #: override keys after which the linear axle stiffnesses no longer match the Magic Formula tyre
@@ -489,7 +479,10 @@ def consistent_overrides(params: VehicleParams, overrides: dict[str, Any]) -> di
         return out
     tyre_changes = {k[len("tyre."):]: v for k, v in out.items() if k.startswith("tyre.")}
     try:
-        tyre = TyreParams.model_validate(_with_dotted(params.tyre.model_dump(), tyre_changes))
+        data = mutable_dump(params.tyre)
+        for dotted, value in tyre_changes.items():
+            set_dotted(data, dotted, value)
+        tyre = TyreParams.model_validate(data)
         x = np.array([float(out.get(f"axles.{i}.x_m", a.x_m)) for i, a in enumerate(params.axles)])
         loads = axle_loads_n(float(mass), x)
     except (ParameterError, ValidationError, TypeError, ValueError):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import difflib
 import functools
 import io
 import stat
@@ -231,6 +232,53 @@ def split_sourced(data: dict[str, Any], context: str) -> tuple[dict[str, Any], d
         else:
             raise ParameterError(f"{where}: expected {{value: ..., source: ...}}")
     return values, sources
+
+
+def mutable_dump(model: BaseModel) -> dict[str, Any]:
+    """``model.model_dump()`` with its tuples turned into lists, so that :func:`set_dotted` can replace items."""
+
+    def lists(node: Any) -> Any:
+        if isinstance(node, dict):
+            return {k: lists(v) for k, v in node.items()}
+        if isinstance(node, (list, tuple)):
+            return [lists(v) for v in node]
+        return node
+
+    return lists(model.model_dump())
+
+
+def set_dotted(data: dict[str, Any], dotted: str, value: Any, prefix: str = "", whole_groups: bool = False) -> None:
+    """Set field ``dotted`` of a model dump in place (an integer segment indexes a list: ``axles.0.x_m``).
+
+    An unknown field raises :class:`ParameterError` ``{prefix}{dotted}: unknown field`` (with a close match);
+    a group (mapping or list) is replaced whole only with ``whole_groups``.
+    """
+
+    def member(node: Any, key: str) -> Any:
+        if isinstance(node, dict):
+            return node.get(key)
+        if isinstance(node, list) and key.isdigit() and int(key) < len(node):
+            return node[int(key)]
+        return None
+
+    target: Any = data
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        target = member(target, part)
+        if target is None:
+            raise ParameterError(f"{prefix}{dotted}: unknown field")
+    last: Any = parts[-1]
+    if isinstance(target, list):
+        if not (last.isdigit() and int(last) < len(target)):
+            raise ParameterError(f"{prefix}{dotted}: unknown field")
+        last = int(last)
+    elif not isinstance(target, dict) or last not in target:
+        close = difflib.get_close_matches(last, list(target) if isinstance(target, dict) else [], n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ParameterError(f"{prefix}{dotted}: unknown field{hint}")
+    if not whole_groups and isinstance(target[last], (dict, list)):
+        raise ParameterError(f"{prefix}{dotted}: is a group; override its fields one by one")
+    target[last] = value
 
 
 def validate_model(model: type[ModelT], values: dict[str, Any], context: str) -> ModelT:
