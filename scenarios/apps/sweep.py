@@ -63,7 +63,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from scenarios.apps.progress import Steps
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
-from scenarios.outputs.reductions import format_reduction_table, reduction_figure, reduction_table
+from scenarios.outputs.reductions import column_values, format_reduction_table, reduction_figure, reduction_table
 from scenarios.outputs.runfolder import is_foma_output, write_marker
 from scenarios.runtime.metrics import METRIC_NAMES
 from scenarios.runtime.schema import field_vocabulary
@@ -741,6 +741,7 @@ class SweepOutcome:
     failed: int
     wall_time_s: float
     figures: list[Path]
+    reductions: dict[str, Any]  # scenarios.outputs.reductions.reduction_table of the finished runs
 
     @property
     def runs_per_s(self) -> float:
@@ -877,8 +878,9 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
             table.flush_pending()
             progress.close()
     wall = time.perf_counter() - t0
-    figs = write_figures(plan, rows, out / "figures") if figures and rows else []
-    return SweepOutcome(out, len(plan.runs), computed, len(done), failed, wall, figs)
+    reductions = reduction_table(rows, list(plan.variants))
+    figs = write_figures(plan, rows, out / "figures", reductions) if figures and rows else []
+    return SweepOutcome(out, len(plan.runs), computed, len(done), failed, wall, figs, reductions)
 
 
 # ------------------------------------------------------------------------------- figures
@@ -886,22 +888,18 @@ def run_sweep(plan: Plan, out_dir: str | Path, *, workers: int | None = None, ex
 _AZIMUTH_SUFFIXES = ("azimuth_deg", "bearing_deg")
 
 
-def _numeric(rows: list[dict[str, Any]], key: str) -> np.ndarray:
-    return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=float)
-
-
 def _heading_polar(plt, ok: list[dict[str, Any]], p: str, variants: list[str], others: bool):
     """Polar figure: peak heading deviation [deg] over azimuth parameter ``p`` per variant, the worst over the
     other parameters (``others``: there are some, said in the title)."""
     from scenarios.outputs.runfolder import variant_colour_mpl
 
-    az = _numeric(ok, p)
+    az = column_values(ok, p)
     order = np.unique(az)
     fig = plt.figure(figsize=(6.4, 6.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     for v in variants:
-        val = np.degrees(_numeric(ok, f"{v}.peak_heading_dev_rad"))
+        val = np.degrees(column_values(ok, f"{v}.peak_heading_dev_rad"))
         worst = np.array([np.nanmax(val[az == a]) for a in order])
         th = np.radians(np.append(order, order[0]))
         ax.plot(th, np.append(worst, worst[0]), marker="o", ms=3, label=v,
@@ -917,13 +915,13 @@ def _metrics_over(plt, ok: list[dict[str, Any]], p: str, variants: list[str]):
     """Peak heading deviation [deg] and lateral deviation at the end [m] over parameter ``p``, per variant."""
     from scenarios.outputs.runfolder import variant_colour_mpl
 
-    x = _numeric(ok, p)
+    x = column_values(ok, p)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (key, scale, label) in zip(axes, (
             ("peak_heading_dev_rad", 180 / math.pi, "peak heading deviation (deg)"),
             ("lateral_dev_at_end_m", 1.0, "lateral deviation at the end (m)")), strict=False):
         for v in variants:
-            ax.plot(x, _numeric(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
+            ax.plot(x, column_values(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
                     color=variant_colour_mpl(v, variants))
         ax.set_xlabel(p)
         ax.set_ylabel(label)
@@ -934,7 +932,7 @@ def _metrics_over(plt, ok: list[dict[str, Any]], p: str, variants: list[str]):
     return fig
 
 
-def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list[Path]:
+def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path, reductions: dict[str, Any]) -> list[Path]:
     """Summary figures (matplotlib Agg), rewritten as one folder atomically.
 
     - ``heading_dev_polar.png``: peak heading deviation (deg) over turret azimuth, one curve per
@@ -967,7 +965,7 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
             fig.savefig(tmp / name, dpi=110)
             plt.close(fig)
             names.append(name)
-        fig = reduction_figure(plt, ok, variants)
+        fig = reduction_figure(plt, ok, variants, reductions)
         if fig is not None:
             fig.savefig(tmp / "reductions.png", dpi=110)
             plt.close(fig)
@@ -975,13 +973,10 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path) -> list
     return [fig_dir / n for n in names]
 
 
-def write_reductions(plan: Plan, out_dir: Path) -> list[str]:
-    """``out_dir/reductions.json`` (:func:`scenarios.outputs.reductions.reduction_table` of the finished runs)
-    and its console lines."""
+def write_reductions(table: dict[str, Any], out_dir: Path) -> list[str]:
+    """``out_dir/reductions.json`` (``table``: :attr:`SweepOutcome.reductions`) and its console lines."""
     from scenarios.outputs.runfolder import atomic_output
 
-    rows = read_rows(out_dir / RESULTS_FILE)
-    table = reduction_table(rows, list(plan.variants))
     if not table["metrics"]:
         return []
     with atomic_output(out_dir / REDUCTIONS_FILE) as tmp:
@@ -1069,7 +1064,7 @@ def cmd_sweep(sweep_file: str, out: str | None, workers: int | None, executor: s
                         on_start=lambda: print(line, file=sys.stderr))
     print(f"{outcome.computed} run(s) computed, {outcome.skipped} already in the table, {outcome.failed} failed; "
           f"{outcome.wall_time_s:.1f} s ({outcome.runs_per_s:.2f} runs/s)")
-    for line in write_reductions(plan, outcome.out_dir):
+    for line in write_reductions(outcome.reductions, outcome.out_dir):
         print(line)
     print(f"wrote {outcome.out_dir / RESULTS_FILE}" + (f" and {len(outcome.figures)} figure(s) in "
                                                         f"{outcome.out_dir / 'figures'}" if outcome.figures else ""))

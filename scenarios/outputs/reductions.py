@@ -30,7 +30,8 @@ HEADLINE_METRICS: tuple[tuple[str, str, float, str], ...] = (
 BASELINE_FLOOR_SHARE = 0.1
 
 
-def _values(rows: list[dict[str, Any]], key: str) -> np.ndarray:
+def column_values(rows: list[dict[str, Any]], key: str) -> np.ndarray:
+    """Column ``key`` of the table rows as floats (NaN where a row has none)."""
     return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows], dtype=float)
 
 
@@ -41,29 +42,39 @@ def _stats(x: np.ndarray) -> dict[str, float | int]:
     return {"runs": int(x.size), "min": float(x.min()), "median": float(np.median(x)), "max": float(x.max())}
 
 
+def _finished(rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], np.ndarray]:
+    """The rows of the runs that finished, and which of them misfired."""
+    ok = [r for r in rows if r.get("error") is None]
+    return ok, np.array([bool(r.get(MISFIRE_PATH)) for r in ok], dtype=bool)
+
+
+def _with_effect(base: np.ndarray, misfire: np.ndarray, typical: float) -> np.ndarray:
+    """The fired runs whose driver-only value is a baseline for a ratio (:data:`BASELINE_FLOOR_SHARE`)."""
+    return ~misfire & (base >= BASELINE_FLOOR_SHARE * typical)
+
+
 def reduction_table(rows: list[dict[str, Any]], variants: list[str]) -> dict[str, Any]:
     """Per variant and headline metric: reduction statistics (fractions; ``min`` is the worst case) over the
     runs with a real driver-only effect, the excess over driver-only of the others (metric unit; ``max`` is
     the worst), and the misfire runs' value as a share of the median shot effect (``max`` is the worst)."""
-    ok = [r for r in rows if r.get("error") is None]
-    misfire = np.array([bool(r.get(MISFIRE_PATH)) for r in ok], dtype=bool)
+    ok, misfire = _finished(rows)
     out: dict[str, Any] = {"runs": len(ok), "misfire_runs": int(misfire.sum()), "metrics": {}}
     if BASELINE not in variants or not ok:
         return out
     for metric, label, scale, unit in HEADLINE_METRICS:
-        base = _values(ok, f"{BASELINE}.{metric}")
+        base = column_values(ok, f"{BASELINE}.{metric}")
         if not np.isfinite(base).any():
             continue
         fired = base[~misfire & np.isfinite(base)]
         typical = float(np.median(fired)) if fired.size else math.nan
-        real = ~misfire & (base >= BASELINE_FLOOR_SHARE * typical)
+        real = _with_effect(base, misfire, typical)
         small = ~misfire & ~real
         entry: dict[str, Any] = {"label": label, "unit": unit, "scale": scale,
                                  "median_driver_only": typical, "runs_with_effect": int(real.sum()), "variants": {}}
         for v in variants:
             if v == BASELINE:
                 continue
-            val = _values(ok, f"{v}.{metric}")
+            val = column_values(ok, f"{v}.{metric}")
             entry["variants"][v] = {
                 "reduction": _stats(1.0 - val[real] / base[real]),
                 "excess_where_small": _stats(val[small] - base[small]),
@@ -107,22 +118,21 @@ def _pct(stats: dict[str, Any], key: str) -> str:
     return f"{100 * stats[key]:6.1f} %" if stats.get("runs") else "     n/a"
 
 
-def reduction_figure(plt, rows: list[dict[str, Any]], variants: list[str]):
-    """Per headline metric, every run's reduction (%) per variant as points over a box (worst case visible)."""
+def reduction_figure(plt, rows: list[dict[str, Any]], variants: list[str], table: dict[str, Any]):
+    """Per headline metric of ``table`` (:func:`reduction_table` of ``rows``), every run's reduction (%) per
+    variant as points over a box (worst case visible); None without metrics."""
     from scenarios.outputs.runfolder import variant_colour_mpl
 
-    table = reduction_table(rows, variants)
     metrics = table["metrics"]
     if not metrics:
         return None
-    ok = [r for r in rows if r.get("error") is None]
-    misfire = np.array([bool(r.get(MISFIRE_PATH)) for r in ok], dtype=bool)
+    ok, misfire = _finished(rows)
     others = [v for v in variants if v != BASELINE]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 4.2), squeeze=False)
     for ax, (metric, m) in zip(axes[0], metrics.items(), strict=True):
-        base = _values(ok, f"{BASELINE}.{metric}")
-        real = ~misfire & (base >= BASELINE_FLOOR_SHARE * m["median_driver_only"])
-        data = [100.0 * (1.0 - _values(ok, f"{v}.{metric}")[real] / base[real]) for v in others]
+        base = column_values(ok, f"{BASELINE}.{metric}")
+        real = _with_effect(base, misfire, m["median_driver_only"])
+        data = [100.0 * (1.0 - column_values(ok, f"{v}.{metric}")[real] / base[real]) for v in others]
         ax.boxplot(data, showfliers=False)
         rng = np.random.default_rng(0)
         for i, (v, d) in enumerate(zip(others, data, strict=True)):
