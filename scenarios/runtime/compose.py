@@ -141,18 +141,6 @@ def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[contr
     return D.nominal_model(veh, res.speed_m_s, tau, **options), tau_info
 
 
-def _reference_design(res: Resolved, variant: VariantDef, full: control.StateSpace, cache: dict
-                      ) -> control.StateSpace:
-    """The design model whose actuator block the reference runs: the variant's own, except the receding-horizon
-    FOMA's loaded model on the SIL actuator (its aligning-moment input ties it to the vehicle states), for which
-    the first-order model of the same actuator stands, as for every other variant on it."""
-    if not (variant.feedback == "preview" and variant.actuator == "sil"):
-        return full
-    tau, _ = actuator_time_constant(res, variant.actuator, cache)
-    dv = res.design_vehicle
-    return D.nominal_model(dv, res.speed_m_s, tau, relaxation=dv.tyre.relaxation_enabled, roll=dv.roll.enabled)
-
-
 def _driver(res: Resolved) -> tuple[DriverNumeric, Any]:
     d = res.driver
     sc = res.scenario
@@ -237,29 +225,24 @@ def reference_step_ticks(res: Resolved) -> int:
     return math.gcd(int(res.driver_ticks), int(res.foma_ticks))
 
 
-def _reference_model(res: Resolved, full: control.StateSpace) -> ReferenceNumeric:
-    """The driver's intended motion: the scenario's vehicle model without loads behind the actuator model of
-    the design model ``full`` (its states after the vehicle's, from the command to ``wheel_angle_rad``;
-    none for the ideal actuator), sampled with a zero-order hold at half the reference step."""
-    dv = res.design_vehicle  # what ``full`` was built on
-    n_vehicle = vehicle.linearize(dv, res.speed_m_s, tyre_relaxation=dv.tyre.relaxation_enabled,
-                                  roll=dv.roll.enabled, path=True).nstates
-    a, b = np.asarray(full.A), np.asarray(full.B)
-    row = list(full.output_labels).index("wheel_angle_rad")
-    c, d = np.asarray(full.C)[row], float(np.asarray(full.D)[row, 0])
-    if np.any(a[n_vehicle:, :n_vehicle]) or np.any(c[:n_vehicle]):
-        raise WiringError("reference model: the design's actuator model depends on the vehicle states")
+def _reference_model(res: Resolved, tau_s: float) -> ReferenceNumeric:
+    """The driver's intended motion: the scenario's vehicle model without loads behind the first-order
+    actuator model ``1/(tau_s s + 1)`` of the variant's actuator (none for the ideal actuator, ``tau_s`` 0; the
+    same for every variant on one actuator, the receding-horizon FOMA's included), sampled with a zero-order
+    hold at half the reference step."""
     ticks = reference_step_ticks(res)
     step = ticks * res.base_step_s
-    act = control.ss(a[n_vehicle:, n_vehicle:], b[n_vehicle:, :1], c[n_vehicle:].reshape(1, -1), [[d]])
-    half = control.c2d(act, 0.5 * step, method="zoh") if act.nstates else act
-    m = act.nstates
+    m = 1 if tau_s > 0.0 else 0
+    a, b, c = np.zeros((m, m)), np.zeros(m), np.ones(m)
+    if m:
+        half = control.c2d(control.ss([[-1.0 / tau_s]], [[1.0 / tau_s]], [[1.0]], [[0.0]]), 0.5 * step, method="zoh")
+        a, b = np.asarray(half.A, dtype=float).reshape(1, 1), np.asarray(half.B, dtype=float).reshape(1)
     return ReferenceNumeric(
         x0=reference_state0(res.speed_m_s, m),
-        actuator_a=np.ascontiguousarray(np.asarray(half.A, dtype=float).reshape(m, m)),
-        actuator_b=np.ascontiguousarray(np.asarray(half.B, dtype=float).reshape(m)),
-        actuator_c=np.ascontiguousarray(np.asarray(half.C, dtype=float).reshape(m)),
-        actuator_d=d,
+        actuator_a=np.ascontiguousarray(a),
+        actuator_b=np.ascontiguousarray(b),
+        actuator_c=np.ascontiguousarray(c),
+        actuator_d=0.0 if m else 1.0,
         step_s=step,
         ticks=ticks,
     )
@@ -302,15 +285,21 @@ class FireControl(NamedTuple):
     confirm_ticks: int           # FOMA ticks the plan waits for the fired signal
 
 
+def _fired_and_confirm(res: Resolved) -> tuple[int, int]:
+    """The FOMA tick at or after the first round's fired time (-1: a misfire), and the ticks the fire control
+    waits for it (``feedforward.confirm_window_s``)."""
+    period = res.foma.period_s
+    first = res.scenario.firing.events[0]
+    fired = -1 if first.misfire else tick_at_or_after(float(res.shot_times_s[0]) + first.fire_offset_s, period)
+    return fired, int(round(res.foma.feedforward.confirm_window_s / period))
+
+
 def _fire_control(res: Resolved, plan, n_f: int) -> FireControl:
     """Arm at the announced first round, confirm by its fired signal, withdraw without one (first event)."""
     ff = np.zeros(n_f)
     ff[: min(n_f, plan.profile_rad.size)] = plan.profile_rad[:n_f]
     arm = plan.arm_tick
-    first = res.scenario.firing.events[0]
-    fired = -1 if first.misfire else tick_at_or_after(float(res.shot_times_s[0]) + first.fire_offset_s,
-                                                       res.foma.period_s)
-    confirm = int(round(res.foma.feedforward.confirm_window_s / res.foma.period_s))
+    fired, confirm = _fired_and_confirm(res)
     if fired == arm:
         withdrawal = np.zeros(n_f)
     else:
@@ -329,7 +318,6 @@ def _feedforward(
     """The fire-control feedforward, one value per FOMA tick, with its arming and withdrawal."""
     n, h = res.n_ticks, res.base_step_s
     n_f = n // res.foma_ticks + 1
-    ff = np.zeros(n_f)
     times = np.arange(n + 1) * h
     plan = plan_feedforward(
         full,
@@ -343,12 +331,11 @@ def _feedforward(
         wheel_error_used=wheel_used,
     )
     fc = _fire_control(res, plan, n_f)
-    ff = fc.profile_rad
     info["feedforward_plan"] = {
         "first_tick": plan.first_tick,
         "last_tick": plan.last_tick,
         "start_s": plan.first_tick * res.foma.period_s,
-        "peak_profile_rad": float(np.abs(ff).max()),
+        "peak_profile_rad": float(np.abs(fc.profile_rad).max()),
         "predicted_peaks_feedback_only": plan.predicted_peak_without,
         "predicted_peaks_with_feedforward": plan.predicted_peak_with,
         "armed_tick": fc.arm_tick,
@@ -399,12 +386,8 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
             term = preview_terms(design, d)
             term[: max(tick_at_or_after(t_event - foma.feedforward.lead_s, period), 0)] = 0.0
             term_rest += term
-        first_event = res.scenario.firing.events[0]
         arm = tick_at_or_after(float(res.shot_times_s[0]), period)
-        fired = -1 if first_event.misfire else tick_at_or_after(float(res.shot_times_s[0]) + first_event.fire_offset_s,
-                                                                 period)
-        confirm = int(round(foma.feedforward.confirm_window_s / period))
-        fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, fired, confirm)
+        fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, *_fired_and_confirm(res))
         announce = max(tick_at_or_after(float(res.shot_times_s[0]) - foma.feedforward.lead_s, period), 0)
     arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
               dist_rest)
@@ -508,7 +491,7 @@ def build_closed_loop(
     dn, path = _driver(res)
     full, tau_info = design_model(res, variant, cache)
     tau = tau_info.get("time_constant_s", 0.0)
-    rn = _reference_model(res, _reference_design(res, variant, full, cache))
+    rn = _reference_model(res, actuator_time_constant(res, variant.actuator, cache)[0])
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
         "actuator_model": tau_info,
