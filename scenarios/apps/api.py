@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 from scenarios.apps.run import RunResult, complete_checks, format_table, run_resolved, summary_dict
 from scenarios.core.parameters import ParameterError
-from scenarios.runtime.resolve import Resolved, check_run_memory, naming_file
+from scenarios.runtime.resolve import Resolved, naming_file
 
 if TYPE_CHECKING:
     import control
@@ -76,10 +76,7 @@ def load(scenario: str | Path | Mapping[str, Any], overrides: Mapping[str, Any] 
     for key, value in (overrides or {}).items():
         set_path(data, str(key), copy.deepcopy(value), f"{path}: overrides")
     sc = parse_scenario(data, str(path))
-    res = resolve(sc, path)
-    with naming_file(res.source_path):
-        check_run_memory(res.n_ticks, len(res.variants))
-    return res
+    return resolve(sc, path)  # which also checks the run's memory
 
 
 def run_scenario(scenario: str | Path | Mapping[str, Any], overrides: Mapping[str, Any] | None = None, *,

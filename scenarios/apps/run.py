@@ -315,7 +315,8 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     for line in complete_checks(run):
         print(f"foma run: warning: {line}", file=sys.stderr)
     capability = run.checks.get("actuator_capability")
-    target = write_outputs(out_dir, summary_dict(run), {v.name: v.traces for v in run.variants})
+    written = summary_dict(run)
+    target = write_outputs(out_dir, written, {v.name: v.traces for v in run.variants})
     sc = res.scenario
     print(f"{sc.name}: {sc.vehicle.preset}, {sc.speed_km_h:g} km/h, {sc.manoeuvre.kind}, "
           f"{len(res.shot_times_s)} round(s) of {res.gun.name} from {res.shot_times_s[0]:g} s, "
@@ -338,7 +339,7 @@ def cmd_run(scenario: str, out: str | None, rrd: bool = True, view: bool = False
     if rrd or view:
         from scenarios.outputs.recording import write_recording
 
-        write_recording(traces=traces, summary=summary_dict(run), out=target / "run.rrd")
+        write_recording(traces=traces, summary=written, out=target / "run.rrd")
         print(f"wrote {target}/run.rrd")
     if report:
         from scenarios.outputs.report import write_report

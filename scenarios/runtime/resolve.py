@@ -120,16 +120,8 @@ def naming_file(path: Path | str):
         raise ParameterError(f"{path}: {text}") from None
 
 
-@contextlib.contextmanager
-def _section(name: str):
-    """Prefix every :class:`ParameterError` raised inside with the scenario section ``name``."""
-    try:
-        yield
-    except ParameterError as exc:
-        text = str(exc)
-        if text.startswith(name):
-            raise
-        raise ParameterError(f"{name}: {text}") from None
+#: prefix every :class:`ParameterError` raised inside with the scenario section's name (as a file's)
+_section = naming_file
 
 
 @dataclass(frozen=True)
