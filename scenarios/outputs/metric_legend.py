@@ -104,6 +104,6 @@ def change_vs_baseline(legend_: MetricLegend, value: float, baseline: float) -> 
     below :data:`BASELINE_FLOOR` in display units, None when not compared (an effort, or no finite value)."""
     if not legend_.outcome or not (math.isfinite(value) and math.isfinite(baseline)):
         return None
-    if abs(baseline) * legend_.scale < BASELINE_FLOOR.get(legend_.unit, 1e-12) or baseline == 0:
+    if abs(baseline) * legend_.scale < BASELINE_FLOOR.get(legend_.unit, 1e-12):
         return "baseline ≈ 0"
     return abs(value) / abs(baseline) - 1.0

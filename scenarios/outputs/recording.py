@@ -32,10 +32,11 @@ from scenarios.outputs.recording_layout import (
     WHEEL_SERIES,
     entity_name,
     path_chunk_entity,
+    series_by_key,
     variant_root,
 )
 from scenarios.outputs.recording_text import scenario_markdown, shot_message
-from scenarios.outputs.road_frame import RoadFrame, nice_exaggeration, road_polyline
+from scenarios.outputs.road_frame import RoadFrame, nice_125, nice_exaggeration, road_polyline
 from scenarios.outputs.runfolder import (
     TRACE_COLUMNS,
     ReferenceTracker,
@@ -229,7 +230,7 @@ def send_topdown_statics(rec: rr.RecordingStream, variants: Sequence[str], layou
     label = "road centre line" if has_road else "initial heading line (no road)"
     rec.log(f"{TOPDOWN_PATH}/road", rr.LineStrips2D([[[x0, 0.0], [length_m, 0.0]]], colors=[[200, 200, 200]],
                                                     radii=[0.08], labels=[label], draw_order=10.0), static=True)
-    lateral_m = _nice_length(0.25 * (y1 - y0) / layout.exaggeration)
+    lateral_m = nice_125(0.25 * (y1 - y0) / layout.exaggeration)
     bx, by = x0 + 0.1 * (x1 - x0), y0 + 0.15 * (y1 - y0)
     bars = [[[bx, by], [bx + SCALE_ALONG_M, by]], [[bx, by], [bx, by + lateral_m * layout.exaggeration]]]
     rec.log(f"{TOPDOWN_PATH}/scale", rr.LineStrips2D(_flip(np.array(bars)), colors=[[240, 240, 240]], radii=[0.12],
@@ -246,12 +247,6 @@ def send_topdown_statics(rec: rr.RecordingStream, variants: Sequence[str], layou
         rec.log(f"{TOPDOWN_PATH}/shots", rr.Points2D(_flip(marks), radii=[0.5], colors=[[230, 40, 40]],
                                                      labels=[f"shot {i + 1} ({t:.2f} s)" for i, (t, _s) in
                                                              enumerate(shots)], draw_order=40.0), static=True)
-
-
-def _nice_length(limit: float) -> float:
-    """The largest 1, 2 or 5 x 10^k not above ``limit`` (> 0)."""
-    decade = 10.0 ** math.floor(math.log10(limit))
-    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= limit * (1 + 1e-12))
 
 
 # ---------------------------------------------------------------- whole run
@@ -291,7 +286,7 @@ class _RunGeometry:
     def legend_ranges(self, run: RunData) -> dict[str, tuple[float, float]]:
         """Data range of the views that carry a legend (the first of each tab)."""
         keys = [keys[0] for _tab, keys in TAB_SERIES]
-        by_key = {s.key: s for s in SERIES}
+        by_key = series_by_key()
         out: dict[str, tuple[float, float]] = {}
         for key in keys:
             s = by_key[key]

@@ -37,12 +37,12 @@ from scenarios.outputs.runfolder import (
     load_run,
     trace_metrics,
 )
+from scenarios.outputs.viewer import RRD_NAME
 from scenarios.runtime import verdict
 from scenarios.runtime.metrics import METRIC_NAMES
 
 REPORT_NAME = "report.html"
 FIGURES_DIR = "figures"
-RRD_NAME = "run.rrd"
 DEG = 180.0 / math.pi
 
 

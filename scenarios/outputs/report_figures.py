@@ -18,6 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from scenarios.outputs.runfolder import BASELINE, RunData, Traces, derived_signals, shot_indices, variant_colour_mpl
+from scenarios.runtime.metrics import PATH_ERROR_STRIDE
 
 DEG = 180.0 / math.pi
 #: points drawn per line (a 10 s run at 1 ms has 10 001 samples; drawing cost is linear in them)
@@ -291,7 +292,7 @@ def build_figures(ctx: Context) -> dict[str, Figure]:
 #: the road's length beyond the farthest point driven [m]
 ROAD_MARGIN_M = 20.0
 #: the distance from the road is evaluated every this many samples (the metrics' stride)
-ROAD_STRIDE = 10
+ROAD_STRIDE = PATH_ERROR_STRIDE
 
 
 def road_of(summary: dict[str, Any], run: RunData) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, str]:

@@ -47,10 +47,13 @@ def nice_exaggeration(largest_offset_m: float, length_m: float, share: float = 0
     if not (largest_offset_m > 0 and math.isfinite(largest_offset_m)):
         return 1.0
     target = share * max(length_m, 1.0) / largest_offset_m
-    if target <= 1.0:
-        return 1.0
-    decade = 10.0 ** math.floor(math.log10(target))
-    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= target)
+    return 1.0 if target <= 1.0 else nice_125(target)
+
+
+def nice_125(limit: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above ``limit`` (> 0; a value within round-off of one counts as it)."""
+    decade = 10.0 ** math.floor(math.log10(limit))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= limit * (1 + 1e-12))
 
 
 class RoadFrame:
