@@ -13,6 +13,8 @@ Modes (paper section 4):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from functools import cache
 
@@ -24,6 +26,14 @@ from steering.metrics import error_metrics, periodic_metrics, step_metrics
 from steering.parameters import SteeringParams, load_plant_preset, load_rig_preset
 from steering.simulate import simulate_tracking
 from steering.tracking_config import TrackingConfig, load_control_preset
+
+#: a context manager around each named step of a long computation (a progress bar's), or none
+Step = Callable[[str], AbstractContextManager[None]]
+
+
+def no_step(name: str) -> AbstractContextManager[None]:
+    """The :data:`Step` that does nothing."""
+    return nullcontext()
 
 MODES = ("sils", "hils_nofc", "hils_fc", "hils_table3_nofc", "hils_table3_fc")
 #: mode -> (cascade preset, friction compensation on) of the modes on the emulated rig

@@ -35,8 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
-from contextlib import AbstractContextManager, nullcontext
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,7 +43,7 @@ from scipy import stats
 from scipy.optimize import least_squares
 
 from scenarios.core.parameters import ParameterError
-from steering.experiments import ModeSetup
+from steering.experiments import ModeSetup, Step, no_step
 from steering.measured import measured_metrics, simulate_log
 from steering.parameters import STEERING_RANGES
 
@@ -99,13 +98,6 @@ MIN_HALF_WIDTH_TICKS = 3
 SURFACE_WIDTH_SD = 3.0
 #: residual autocorrelation below which the Newey-West window ends (and the window at most a fifth of a log)
 AUTOCORRELATION_CUTOFF = 0.05
-
-Step = Callable[[str], AbstractContextManager[None]]
-
-
-def no_step(name: str) -> AbstractContextManager[None]:
-    return nullcontext()
-
 
 def parameter_bounds(name: str) -> tuple[float, float]:
     """Fit bounds of ``name``: :data:`FREE_PARAMETERS`'s range within the plant's plausibility range."""
@@ -165,8 +157,7 @@ class Problem:
     evaluations: int = 0
 
     def channels(self, log: dict) -> list[str]:
-        closed = log["input_kind"] != "steering_wheel_angle"
-        return [c for c in CHANNELS if c in log and (closed or c in ("wheel_angle_rad", "column_angle_rad"))]
+        return [c for c in CHANNELS if c in log]
 
     def n_residuals(self) -> int:
         return sum(len(self.channels(log)) * log["time_s"].size for log in self.logs)
@@ -284,10 +275,9 @@ def _scan_dead_time(problem: Problem, base: ModeSetup, start: dict[str, float], 
                     step: Step) -> int:
     """The dead-time tick of least cost over the range at the values ``start``."""
     dt = base.control.sample_time_s
-    stride = 1
     with step("dead-time scan"):
         costs = {k: _cost(problem, with_values(base, {**start, DEAD_TIME: k * dt}))
-                 for k in range(tick_range[0], tick_range[1] + 1, stride)}
+                 for k in range(tick_range[0], tick_range[1] + 1)}
     return min(costs, key=costs.get)
 
 

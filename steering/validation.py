@@ -7,13 +7,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 
 from steering import figures
 from steering.convergence import convergence_study
-from steering.experiments import MODES, PAPER_CASES, case_metrics, mode_setup, rail_share, run_case
+from steering.experiments import MODES, PAPER_CASES, Step, case_metrics, mode_setup, no_step, rail_share, run_case
 from steering.open_loop import run_open_loop_validation
 from steering.tuning import ziegler_nichols
 
@@ -55,20 +53,12 @@ def _fmt(value, digits: int = 3) -> str:
     return f"{value:.{digits}f}"
 
 
-#: a context manager around each named step of the validation (a progress bar's), or none
-Step = Callable[[str], AbstractContextManager[None]]
-
-
-def _no_step(name: str) -> AbstractContextManager[None]:
-    return nullcontext()
-
-
 def step_count() -> int:
     """Steps that :func:`build_validation` reports: one per tracking case, open loop, convergence, tuning."""
     return len(PAPER_CASES) + 3
 
 
-def run_tracking_validation(figure_dir: Path | None, step: Step = _no_step) -> list[dict]:
+def run_tracking_validation(figure_dir: Path | None, step: Step = no_step) -> list[dict]:
     """Every paper case in every mode; one figure per case when ``figure_dir`` is given."""
     rows = []
     setups = {mode: mode_setup(mode) for mode in MODES}
@@ -104,7 +94,7 @@ def _tracking_case(case, setups: dict, figure_dir: Path | None) -> list[dict]:
     return rows
 
 
-def build_validation(figure_dir: Path | None, step: Step = _no_step) -> dict:
+def build_validation(figure_dir: Path | None, step: Step = no_step) -> dict:
     """The whole validation document (and figures into ``figure_dir`` when given).
 
     ``step`` is entered around each of the :func:`step_count` steps, with its name (progress).

@@ -21,7 +21,6 @@ from __future__ import annotations
 import datetime
 import json
 import math
-import sys
 from pathlib import Path
 
 import yaml
@@ -202,8 +201,8 @@ def cmd_identify(logs: list[str], out: str | None, plant_preset: str = "paper", 
     setup, plant, plant_sources, rig_sources = build_setup(plant_preset, rig_preset, control_preset, compensate)
     names = check_free(free or [], rig_preset is not None)
     data = [read_measured_csv(Path(p)) for p in logs]
-    n_steps = None  # the dead-time rescans and refits run only when they move
-    with Steps(n_steps, "foma identify", unit="stage") as progress:
+    # no total: the dead-time rescans and refits run only when they move
+    with Steps(None, "foma identify", unit="stage") as progress:
         result = identify(data, setup, names, n_starts=starts, seed=seed, step=progress.step)
     today = datetime.date.today().isoformat()
     samples = sum(int(d["time_s"].size) for d in data)
@@ -255,7 +254,7 @@ def cmd_design_input(out: str, plant_preset: str, rig_preset: str | None, contro
         tmp_json.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     for name, p in prediction["parameters"].items():
         print(f"{name}: predicted 95 % interval +-{100 * p['relative_half_width']:.1f} % "
-              f"({'identifiable' if p['identifiable'] else 'NOT identifiable'})", file=sys.stdout)
+              f"({'identifiable' if p['identifiable'] else 'NOT identifiable'})")
     print(f"designed input: sine {math.degrees(design.sine_amplitude_rad):.2f} deg at {design.sine_freq_hz:.3f} Hz "
           f"plus a {math.degrees(design.chirp_amplitude_rad):.3f} deg chirp; wrote {csv_path} and {json_path}")
     return 0
