@@ -65,6 +65,7 @@ from hil.realtime import (
     run_paced,
 )
 from hil.transport import BusSpec, LinkUnavailable, Port, open_bus, parse_bus_spec
+from scenarios.apps.progress import note
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.columns import COL, TRACE_COLUMNS
 
@@ -388,11 +389,6 @@ def timing_block(setup: HilSetup, opts: VariantOptions, timing: TimingReport | N
     return block
 
 
-def _note(progress: Steps | None, text: str) -> None:
-    if progress is not None:
-        progress.note(text)
-
-
 def run_variant(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, rig=None, *, sink=None,
                 stop: dict | None = None, progress: Steps | None = None) -> tuple[HilHost, dict[str, Any]]:
     """One variant over the link: :func:`build_setup`, :func:`run_cycles`, :func:`timing_block`.
@@ -401,10 +397,10 @@ def run_variant(res: Resolved, closed, cfg: LinkConfig, opts: VariantOptions, ri
     Returns the host (traces, link) and its timing block.
     """
     name = closed.variant.name
-    _note(progress, f"{name}: compiling")
+    note(progress, f"{name}: compiling")
     setup = build_setup(res, closed, cfg, opts, rig, sink=sink, stop=stop)
     mode = "lock-step" if opts.lockstep else "real time"
-    _note(progress, f"{name}: {(setup.n_cycles - 1) * setup.cycle_s:g} s {mode}")
+    note(progress, f"{name}: {(setup.n_cycles - 1) * setup.cycle_s:g} s {mode}")
     with progress.still() if progress is not None else contextlib.nullcontext():
         timing, unpaced = run_cycles(setup, opts)
     return setup.host, timing_block(setup, opts, timing, unpaced)
@@ -464,7 +460,7 @@ def compare_variant(res: Resolved, variant, cache: dict, cfg: LinkConfig, opts: 
     from scenarios.runtime.compose import build_closed_loop, simulate
 
     with progress.step(f"{variant.name} SIL") if progress is not None else contextlib.nullcontext():
-        _note(progress, f"{variant.name}: SIL")
+        note(progress, f"{variant.name}: SIL")
         sil_closed = build_closed_loop(res, variant, cache)
         sil_tr = simulate(sil_closed)
     with progress.step(f"{variant.name} rig") if progress is not None else contextlib.nullcontext():

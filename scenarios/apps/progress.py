@@ -144,3 +144,9 @@ class Steps:
         if self.bar is not None:
             self._stop_ticker()
             self.bar.close()
+
+
+def note(progress: Steps | None, text: str) -> None:
+    """``progress.note(text)``; nothing without a progress bar."""
+    if progress is not None:
+        progress.note(text)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from scenarios.apps.progress import Steps
+from scenarios.apps.progress import Steps, note
 from scenarios.outputs.files import check_output_location, write_outputs
 from scenarios.runtime.columns import ALL_COLUMNS, COL
 from scenarios.runtime.compose import PATH_MARGIN_M, build_closed_loop, compile_loop, shimmy_check, simulate
@@ -58,11 +58,6 @@ class RunResult:
         return {v.name: v for v in self.variants}
 
 
-def _note(progress: Steps | None, text: str) -> None:
-    if progress is not None:
-        progress.note(text)
-
-
 def shot_free(res: Resolved) -> Resolved:
     """``res`` without the rounds: no recoil (the misfire's empty recoil model), everything else the same."""
     return replace(res, recoil=res.recoil._replace(shot_times_s=np.zeros(0)))
@@ -79,12 +74,12 @@ def n_shot_free_twins(res: Resolved) -> int:
 
 
 def _timed_run(res: Resolved, variant: VariantDef, cache: dict, progress: Steps | None, what: str):
-    _note(progress, f"{variant.name}: building{what}")
+    note(progress, f"{variant.name}: building{what}")
     with naming_file(res.source_path):
         closed = build_closed_loop(res, variant, cache)
-    _note(progress, f"{variant.name}: compiling (or loading the compiled loop)")
+    note(progress, f"{variant.name}: compiling (or loading the compiled loop)")
     compile_loop(closed)  # outside the timing
-    _note(progress, f"{variant.name}: simulating {res.duration_s:g} s{what}")
+    note(progress, f"{variant.name}: simulating {res.duration_s:g} s{what}")
     t0 = time.perf_counter()
     traces = simulate(closed)
     return closed, traces, time.perf_counter() - t0
