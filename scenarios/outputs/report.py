@@ -20,6 +20,7 @@ import io
 import math
 import os
 import shlex
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -85,10 +86,9 @@ def metrics_table(run: RunData) -> tuple[list[str], dict[str, dict[str, float]],
     return names, {v: metrics[v] for v in run.variants}, computed
 
 
-def run_checks(run: RunData) -> dict[str, Any]:
+def _checks(run: RunData, metrics: dict[str, dict[str, float]]) -> dict[str, Any]:
     """The summary's checks, with the correction and rail checks computed (same functions) where it lacks them."""
     checks = dict(run.summary.get("checks") or {})
-    _, metrics, _ = metrics_table(run)
     limits = _dig(_scenario(run), "foma", "limits") or {}
     angle, rate = _number(limits.get("angle_rad")), _number(limits.get("rate_rad_s"))
     have = {v: m for v, m in metrics.items() if "peak_correction_rad" in m and "peak_correction_rate_rad_s" in m}
@@ -103,13 +103,13 @@ def run_checks(run: RunData) -> dict[str, Any]:
     return checks
 
 
-def run_acceptance(run: RunData) -> dict[str, Any]:
+def _acceptance(run: RunData, metrics: dict[str, dict[str, float]], computed: set[str], checks: dict[str, Any]
+                ) -> dict[str, Any]:
     """The summary's acceptance figures, else :func:`scenarios.runtime.verdict.acceptance` of its metrics."""
     acc = run.summary.get("acceptance")
     if isinstance(acc, dict):
         return acc
-    within = run_checks(run).get("corrections_within_limits")
-    _, metrics, computed = metrics_table(run)
+    within = checks.get("corrections_within_limits")
     if not isinstance(within, dict) or computed:
         return {}
     try:
@@ -118,22 +118,47 @@ def run_acceptance(run: RunData) -> dict[str, Any]:
         return {}
 
 
-def chosen_variant(run: RunData) -> str:
+@dataclass(frozen=True)
+class ReportFacts:
+    """What the report derives from a run, once (:func:`report_facts`): the metric table
+    (:func:`metrics_table`), the checks and the acceptance figures."""
+
+    names: list[str]
+    metrics: dict[str, dict[str, float]]
+    computed: set[str]
+    checks: dict[str, Any]
+    acceptance: dict[str, Any]
+
+
+def report_facts(run: RunData) -> ReportFacts:
+    names, metrics, computed = metrics_table(run)
+    checks = _checks(run, metrics)
+    return ReportFacts(names, metrics, computed, checks, _acceptance(run, metrics, computed, checks))
+
+
+def run_acceptance(run: RunData) -> dict[str, Any]:
+    """The summary's acceptance figures, else :func:`scenarios.runtime.verdict.acceptance` of its metrics."""
+    return report_facts(run).acceptance
+
+
+def chosen_variant(run: RunData, acceptance: dict[str, Any]) -> str:
     """The variant the single-variant figures show: the best real actuator, else the first FOMA variant."""
-    best = run_acceptance(run).get("best_real_variant")
+    best = acceptance.get("best_real_variant")
     if best in run.traces:
         return best
     others = [v for v in run.variants if v not in (BASELINE, "ideal_actuator")]
     return (others or run.variants)[0]
 
 
-def figure_context(run: RunData) -> RF.Context:
+def figure_context(run: RunData, facts: ReportFacts | None = None) -> RF.Context:
+    """The figures' context of ``run`` (``facts``: its :func:`report_facts`, derived when not given)."""
+    facts = report_facts(run) if facts is None else facts
     lead = _number(_dig(_scenario(run), "foma", "feedforward", "lead_s")) or 0.0
     supply = _number(_dig(_scenario(run), "actuator", "plant", "supply_voltage_v"))
     path, _ = RF.road_of(run.summary, run)
     road_xy = None if path is None else (path[0], path[1])
     errors = None if path is None else RF.road_errors(path, run)
-    return RF.Context(run, chosen_variant(run), lead, supply, road_xy, errors)
+    return RF.Context(run, chosen_variant(run, facts.acceptance), lead, supply, road_xy, errors)
 
 
 def build_figures(run: RunData) -> dict[str, Figure]:
@@ -201,8 +226,8 @@ def _scenario_html(run: RunData) -> str:
     return "".join(parts)
 
 
-def _verdict_html(run: RunData) -> str:
-    lines = verdict.acceptance_lines(run_acceptance(run))
+def _verdict_html(facts: ReportFacts) -> str:
+    lines = verdict.acceptance_lines(facts.acceptance)
     out = []
     if lines:
         failed = sum(1 for _, ok in lines if not ok)
@@ -215,16 +240,15 @@ def _verdict_html(run: RunData) -> str:
     else:
         out.append(f'<p class="overall none">No acceptance criteria: the run does not have every one of the variants '
                    f'{", ".join(verdict.ACCEPTANCE_VARIANTS)}.</p>')
-    cap = run_checks(run).get("actuator_capability")
+    cap = facts.checks.get("actuator_capability")
     if isinstance(cap, dict):
         with contextlib.suppress(KeyError, TypeError):  # a capability block of another version: no line
             out.append(f'<p class="capability">{_e(verdict.capability_line(cap))}</p>')
     return "".join(out)
 
 
-def _checks_html(run: RunData) -> str:
-    checks = run_checks(run)
-    _, metrics, _ = metrics_table(run)
+def _checks_html(run: RunData, facts: ReportFacts) -> str:
+    checks, metrics = facts.checks, facts.metrics
     limits = _dig(_scenario(run), "foma", "limits") or {}
     angle, rate = _number(limits.get("angle_rad")), _number(limits.get("rate_rad_s"))
     within = checks.get("corrections_within_limits") or {}
@@ -291,8 +315,8 @@ def _change_html(change: float | str | None) -> str:
     return f'<span class="pct {cls}">{text}</span>'
 
 
-def _table_html(run: RunData) -> str:
-    names, metrics, computed = metrics_table(run)
+def _table_html(run: RunData, facts: ReportFacts) -> str:
+    names, metrics, computed = facts.names, facts.metrics, facts.computed
     base = metrics.get(BASELINE)
     head = "".join(f'<th scope="col">{_breakable(v)}{" *" if v in computed else ""}</th>' for v in run.variants)
     rows = []
@@ -380,10 +404,11 @@ ul.legend{font-size:0.85rem;color:#333;padding-left:1.2rem}ul.legend li{margin:0
 """
 
 
-def render_html(run: RunData, pngs: dict[str, bytes], captions: dict[str, str], title: str) -> str:
+def render_html(run: RunData, facts: ReportFacts, pngs: dict[str, bytes], captions: dict[str, str], title: str
+                ) -> str:
     """The page (sections ``scenario``, ``verdict``, ``checks``, ``metrics-section``, ``figures``, ``files``)."""
-    sections = (("scenario", "Scenario", _scenario_html(run)), ("verdict", "Verdict", _verdict_html(run)),
-                ("checks", "Checks", _checks_html(run)), ("metrics-section", "Metrics", _table_html(run)),
+    sections = (("scenario", "Scenario", _scenario_html(run)), ("verdict", "Verdict", _verdict_html(facts)),
+                ("checks", "Checks", _checks_html(run, facts)), ("metrics-section", "Metrics", _table_html(run, facts)),
                 ("figures", "Figures", _figures_html(pngs, captions)), ("files", "Files", _files_html(run)))
     body = "".join(f'<section id="{sid}"><h2>{name}</h2>{content}</section>' for sid, name, content in sections)
     return (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
@@ -472,10 +497,11 @@ def write_report(folder: str | os.PathLike[str] | RunData) -> Path:
             raise ParameterError(f"{exc}; foma report reads {ACCEPTS}") from None
     if run.folder is None:
         raise ParameterError("write_report: the run has no folder to write into")
-    ctx = figure_context(run)
+    facts = report_facts(run)
+    ctx = figure_context(run, facts)
     pngs = {name: _png(fig) for name, fig in RF.build_figures(ctx).items()}
     title = f"FOMA run report: {run.folder.resolve().name}"
-    text = render_html(run, pngs, RF.captions(ctx), title)
+    text = render_html(run, facts, pngs, RF.captions(ctx), title)
     fig_dir = run.folder / FIGURES_DIR
     with atomic_output(fig_dir, directory=True) as tmp_dir, atomic_output(run.folder / REPORT_NAME) as tmp_html:
         for name, data in pngs.items():
