@@ -26,6 +26,7 @@ from pathlib import Path
 import yaml
 
 from scenarios.core.parameters import ParameterError
+from scenarios.outputs.files import _clean
 
 WRITTEN_BY = "foma identify"
 #: duration of the designed command [s]: two periods of the slowest candidate sine and the chirp's sweep
@@ -128,22 +129,10 @@ def _paths(out: str) -> tuple[Path, Path, Path]:
     return path, path.with_name(stem + ".rig.yaml"), path.with_name(stem + ".identify.json")
 
 
-def _json_ready(obj):
-    if isinstance(obj, dict):
-        return {str(k): _json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_ready(v) for v in obj]
-    if hasattr(obj, "item"):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def report_document(result: dict, logs: list[str], options: dict, today: str) -> dict:
     """``PRESET.identify.json``: options, metrics before/after, estimates, correlations, identifiability."""
     estimates = result["estimates"]
-    return _json_ready({
+    return _clean({
         "written_by": WRITTEN_BY, "date": today, "logs": logs, "options": options,
         "free": result["free"],
         "not_identifiable": {n: e["reasons"] for n, e in estimates.items() if e["value"] is None},
@@ -243,7 +232,7 @@ def cmd_design_input(out: str, plant_preset: str, rig_preset: str | None, contro
     names = check_free(free, rig_preset is not None)
     with Steps(None, "foma identify --design-input", unit="design") as progress:
         design, command, prediction = design_input(setup, names, DESIGN_DURATION_S, progress.step)
-    doc = _json_ready({"written_by": WRITTEN_BY, "date": datetime.date.today().isoformat(),
+    doc = _clean({"written_by": WRITTEN_BY, "date": datetime.date.today().isoformat(),
                        "design": design.as_dict(), "predicted": prediction,
                        "options": {"plant_preset": plant_preset, "rig_preset": rig_preset,
                                    "control_preset": control_preset, "compensate": compensate, "free": list(names)}})

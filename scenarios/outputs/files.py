@@ -25,7 +25,7 @@ from scenarios.runtime.columns import TRACE_COLUMNS
 
 
 def _clean(obj: Any) -> Any:
-    """JSON-safe copy: numpy scalars and arrays to Python, NaN/inf to None."""
+    """JSON-safe copy: numpy scalars (booleans too) and arrays to Python, NaN/inf to None."""
     if isinstance(obj, dict):
         return {str(k): _clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -37,6 +37,8 @@ def _clean(obj: Any) -> Any:
         return value if math.isfinite(value) else None
     if isinstance(obj, np.integer):
         return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
     return obj
 
 
