@@ -445,11 +445,9 @@ def format_bench(b: dict[str, Any]) -> str:
 
 def _written_by_bench(path: Path) -> bool:
     """True when ``path`` is a JSON file ``foma bench`` wrote (the only kind ``--json`` replaces)."""
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(doc, dict) and doc.get("written_by") == "foma bench"
+    from scenarios.outputs.runfolder import json_written_by
+
+    return json_written_by(path, "foma bench")
 
 
 def cmd_bench(json_path: str | None = None, smoke: bool = False, workers: int = 2) -> int:

@@ -40,14 +40,9 @@ def _owned(path: Path) -> bool:
         if stem.endswith(suffix):
             stem = stem[: -len(suffix)]
             break
-    for report in (path.with_name(stem + ".identify.json"), path.with_name(stem + ".json")):
-        try:
-            doc = json.loads(report.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if isinstance(doc, dict) and doc.get("written_by") == WRITTEN_BY:
-            return True
-    return False
+    from scenarios.outputs.runfolder import json_written_by
+
+    return any(json_written_by(path.with_name(stem + suffix), WRITTEN_BY) for suffix in (".identify.json", ".json"))
 
 
 def build_setup(plant_preset: str, rig_preset: str | None, control_preset: str | None, compensate: bool):

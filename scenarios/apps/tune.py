@@ -592,11 +592,9 @@ def _written_by_tune(path: Path) -> bool:
     """True when ``path`` (a preset or its report) is one ``foma tune`` wrote: its report beside it says so."""
     preset = path.with_name(path.name.removesuffix(".tune.json") + ".yaml") if path.name.endswith(".tune.json") \
         else path
-    try:
-        report = json.loads(report_path(preset).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(report, dict) and report.get("written_by") == WRITTEN_BY
+    from scenarios.outputs.runfolder import json_written_by
+
+    return json_written_by(report_path(preset), WRITTEN_BY)
 
 
 def _check_writable(out_path: Path) -> None:

@@ -382,6 +382,15 @@ def is_foma_output(folder: Path) -> bool:
     return Path(folder).is_dir() and (Path(folder) / OUTPUT_MARKER).is_file()
 
 
+def json_written_by(path: Path, who: str) -> bool:
+    """True when ``path`` is a JSON object whose ``written_by`` is ``who`` (a report a command wrote)."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("written_by") == who
+
+
 def _replaceable_folder(folder: Path) -> bool:
     """An existing folder foma may replace: marked, inside a marked folder (a run's ``figures``), or empty."""
     return is_foma_output(folder) or is_foma_output(folder.parent) or not any(folder.iterdir())
