@@ -17,10 +17,12 @@ from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 from scipy import signal as sp_signal
 
+from scenarios.core.parameters import ParameterError
 from steering.actuator import EXACT_SENSORS, SensorNumeric
 from steering.metrics import error_metrics, periodic_metrics, step_metrics
 from steering.parameters import SteeringParams, load_plant_preset, load_rig_preset
@@ -106,6 +108,33 @@ def mode_setup(mode: str) -> ModeSetup:
         )
         return ModeSetup(plant, control, compensate, sensors)
     raise ValueError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
+
+
+class PresetSetup(NamedTuple):
+    """A model set-up built from presets, with what a preset writer needs: the plant before the rig's
+    overrides and the sources of the plant's and the rig's fields (None without a rig)."""
+
+    setup: ModeSetup
+    plant: SteeringParams
+    plant_sources: dict
+    rig_sources: dict | None
+
+
+def preset_setup(plant_preset: str, rig_preset: str | None = None, control_preset: str | None = None,
+                 compensate: bool = False) -> PresetSetup:
+    """The model of a rig log from presets (names or .yaml files): ``plant_preset`` with ``rig_preset``'s
+    overrides, encoders and dead time (exact sensors without a rig) and ``control_preset``'s cascade
+    (default ``hils`` with a rig, else ``sils``). Raises :class:`ParameterError` naming the option."""
+    plant, plant_sources = load_plant_preset(plant_preset)
+    control, _ = load_control_preset(control_preset or ("hils" if rig_preset else "sils"))
+    if compensate and control.friction_compensation is None:
+        raise ParameterError("--compensate: the control preset has no friction_compensation block")
+    if rig_preset is None:
+        return PresetSetup(ModeSetup(plant, control, compensate, EXACT_SENSORS), plant, plant_sources, None)
+    rig_plant, imp, rig_sources = load_rig_preset(rig_preset, plant=plant)
+    sensors = SensorNumeric(float(imp.column_encoder_counts_per_rev), float(imp.wheel_encoder_counts_per_rev),
+                            round(imp.actuation_dead_time_s / control.sample_time_s))
+    return PresetSetup(ModeSetup(rig_plant, control, compensate, sensors), plant, plant_sources, rig_sources)
 
 
 def perturbed_rig(setup: ModeSetup, friction_scale: float, backlash_scale: float, dead_time_scale: float) -> ModeSetup:

@@ -4,8 +4,9 @@ The CSV has a header row naming each column with its unit:
 
 - time: ``time_s`` or ``time_ms``;
 - the input, one of ``steering_wheel_angle_deg|rad`` (open loop, paper section 3: the
-  angle is imposed on the model) or ``wheel_angle_cmd_deg|rad`` (closed loop: the SILS
-  cascade tracks the command on the model);
+  angle is imposed on the model) or ``wheel_angle_cmd_deg|rad`` (closed loop: the model's
+  cascade, by default the SILS one, tracks the command; ``foma validate --measured`` builds the
+  model from presets with :func:`steering.experiments.preset_setup`);
 - the measurement: ``wheel_angle_deg|rad``;
 - optional further measurements (``foma identify`` fits them too): ``column_angle_deg|rad``,
   ``motor_current_a`` and ``motor_voltage_v``.

@@ -95,13 +95,18 @@ def test_round_trip_on_the_example_log(tmp_path, capsys):
     rig_plant, imp, sources = load_rig_preset(str(tmp_path / "identified.rig.yaml"), plant=plant)
     assert "identified from identify_example.csv" in sources["plant_overrides.link_coulomb_friction_n"]
     assert imp.actuation_dead_time_s == pytest.approx(est["actuation_dead_time_s"]["value"])
-    # validate --measured's RMS error with the identified model at most 1.2 times the true parameters'
+    # validate --measured on the written presets: its RMS error at most 1.2 times the true parameters', and
+    # the same as identify's own "after" figure (one model, one simulation)
     from steering.measured import compare_with_measurement
 
-    after = report["table2_metrics"][0]["after"]["rms_error_rad"]
+    check = tmp_path / "check"
+    assert main(["validate", "--measured", str(EXAMPLE), "--plant-preset", str(out), "--rig-preset",
+                 str(tmp_path / "identified.rig.yaml"), "--out", str(check)]) == 0
+    validated = json.loads((check / "measured_comparison.json").read_text(encoding="utf-8"))
+    after = validated["rms_error_rad"]
+    assert after == pytest.approx(report["table2_metrics"][0]["after"]["rms_error_rad"], rel=1e-12)
     truth, _ = compare_with_measurement(EXAMPLE, true_rig(EXAMPLE_SCALES))
-    assert after <= 1.2 * truth["rms_error_rad"]
-    assert math.isfinite(after)
+    assert math.isfinite(after) and after <= 1.2 * truth["rms_error_rad"]
 
 
 @pytest.mark.slow

@@ -169,3 +169,47 @@ def test_missing_measured_file_exits_2(tmp_path, capsys):
     assert main(["validate", "--measured", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "o")]) == 2
     assert "cannot read file" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_measured_against_a_rig_preset_finds_the_rig_again(tmp_path):
+    # a noiseless log of the emulated rig (hils_nofc: paper_rig with the hils cascade) at the CSV's 9 significant
+    # digits: validated on --rig-preset paper_rig it is the same model, so its error is that of the log's wheel
+    # encoder reading against the true angle the model reports. Within 25 %, not to round-off: the rig's loop is
+    # chaotic at one encoder count (steering/MODEL_NOTES I1), and the CSV's rounding of the command moves the
+    # counts' instants (measured 4 % off). The default model (the paper plant, SILS cascade, no link friction)
+    # is farther off than that
+    from scenarios.apps.cli import main
+    from steering.synthetic_log import LogNoise, synthesise_log, write_log_csv
+
+    setup = mode_setup("hils_nofc")
+    command = np.radians(4.5) * np.sin(2 * math.pi * 0.5 * np.arange(3000) * 1e-3)
+    log = synthesise_log(setup, command, seed=0, noise=LogNoise(0.0, 0.0, 0.0))
+    path = tmp_path / "rig.csv"
+    write_log_csv(path, log)
+    traces = simulate_tracking(command, setup.plant.numeric(), setup.control.numeric(setup.plant), setup.sensors)
+    quantisation = math.sqrt(float(np.mean((traces["wheel_angle_rad"] - traces["wheel_angle_meas_rad"]) ** 2)))
+    assert main(["validate", "--measured", str(path), "--rig-preset", "paper_rig", "--out", str(tmp_path / "a")]) == 0
+    on_rig = json.loads((tmp_path / "a" / "measured_comparison.json").read_text())
+    assert on_rig["model"]["rig_preset"] == "paper_rig"
+    assert on_rig["rms_error_rad"] == pytest.approx(quantisation, rel=0.25)
+    assert main(["validate", "--measured", str(path), "--out", str(tmp_path / "b")]) == 0
+    on_model = json.loads((tmp_path / "b" / "measured_comparison.json").read_text())
+    assert on_model["rms_error_rad"] > 1.5 * quantisation
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--rig-preset", "paper_rig"], "--rig-preset: applies to --measured only"),
+    (["--measured", "LOG", "--plant-preset", "no_such_plant"], "no_such_plant"),
+    (["--measured", "LOG", "--control-preset", "sils", "--compensate"], "--compensate"),
+])
+def test_bad_model_options_exit_2_with_one_line(tmp_path, capsys, argv, message):
+    from scenarios.apps.cli import main
+
+    log = tmp_path / "rig.csv"
+    write_log(log, ["time_s", "wheel_angle_cmd_rad", "wheel_angle_rad"], _rows((0, 0, 0), (1, 0, 0)))
+    out = tmp_path / "never"
+    argv = [str(log) if a == "LOG" else a for a in argv]
+    assert main(["validate", *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+    assert not out.exists()

@@ -81,7 +81,9 @@ def _count(text: str) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from scenarios.apps.validate import run_validation_command
 
-    return run_validation_command(out_dir=args.out, measured_csv=args.measured, quiet=args.quiet)
+    presets = {"plant_preset": args.plant_preset, "rig_preset": args.rig_preset,
+               "control_preset": args.control_preset, "compensate": args.compensate}
+    return run_validation_command(out_dir=args.out, measured_csv=args.measured, quiet=args.quiet, presets=presets)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -376,6 +378,16 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.csv",
         help="compare the model with a measured rig log instead (time, command and wheel-angle columns)",
     )
+    validate.add_argument("--plant-preset", default=None, metavar="NAME",
+                          help="with --measured: plant preset or .yaml file, e.g. one foma identify wrote "
+                               "(default: paper)")
+    validate.add_argument("--rig-preset", default=None, metavar="NAME",
+                          help="with --measured: rig preset or .yaml file (overrides, encoders, dead time; "
+                               "default: the model alone)")
+    validate.add_argument("--control-preset", default=None, metavar="NAME",
+                          help="with --measured: cascade of a closed-loop log (default: hils with a rig, else sils)")
+    validate.add_argument("--compensate", action="store_true",
+                          help="with --measured: the log was taken with friction compensation on")
     validate.add_argument("--quiet", action="store_true", help="print only the summary line, no progress")
     validate.set_defaults(func=_cmd_validate)
 

@@ -2,7 +2,8 @@
 
 Reads each log as ``foma validate --measured`` does (the same one-line errors), builds the model of
 ``--plant-preset`` (with ``--rig-preset``'s overrides, encoders and dead time, and ``--control-preset``'s
-cascade for a closed-loop log) and fits ``--free`` (:mod:`steering.identification`). Writes, once the fit
+cascade for a closed-loop log: :func:`steering.experiments.preset_setup`) and fits ``--free``
+(:mod:`steering.identification`). Writes, once the fit
 has finished and atomically:
 
 - ``PRESET.yaml``: a complete plant preset, every field ``{value, source}``; an identified value's
@@ -43,26 +44,6 @@ def _owned(path: Path) -> bool:
     from scenarios.outputs.runfolder import json_written_by
 
     return any(json_written_by(path.with_name(stem + suffix), WRITTEN_BY) for suffix in (".identify.json", ".json"))
-
-
-def build_setup(plant_preset: str, rig_preset: str | None, control_preset: str | None, compensate: bool):
-    """(model :class:`~steering.experiments.ModeSetup`, plant without the rig's overrides, plant sources,
-    rig sources or None)."""
-    from steering.actuator import EXACT_SENSORS, SensorNumeric
-    from steering.experiments import ModeSetup
-    from steering.parameters import load_plant_preset, load_rig_preset
-    from steering.tracking_config import load_control_preset
-
-    plant, plant_sources = load_plant_preset(plant_preset)
-    control, _ = load_control_preset(control_preset or ("hils" if rig_preset else "sils"))
-    if compensate and control.friction_compensation is None:
-        raise ParameterError("--compensate: the control preset has no friction_compensation block")
-    if rig_preset is None:
-        return ModeSetup(plant, control, compensate, EXACT_SENSORS), plant, plant_sources, None
-    rig_plant, imp, rig_sources = load_rig_preset(rig_preset, plant=plant)
-    sensors = SensorNumeric(float(imp.column_encoder_counts_per_rev), float(imp.wheel_encoder_counts_per_rev),
-                            round(imp.actuation_dead_time_s / control.sample_time_s))
-    return ModeSetup(rig_plant, control, compensate, sensors), plant, plant_sources, rig_sources
 
 
 def _sourced(value, source: str) -> dict:
@@ -168,6 +149,7 @@ def cmd_identify(logs: list[str], out: str | None, plant_preset: str = "paper", 
     """``foma identify``: fit, print the estimates and metrics, write the presets and the report."""
     from scenarios.apps.progress import Steps
     from scenarios.outputs.runfolder import atomic_output, check_output_location
+    from steering.experiments import preset_setup
     from steering.identification import check_free, identify
     from steering.measured import read_measured_csv
 
@@ -182,7 +164,7 @@ def cmd_identify(logs: list[str], out: str | None, plant_preset: str = "paper", 
     targets = [preset_path, report_path] + ([rig_path] if rig_preset else [])
     for target in targets:
         check_output_location(target, directory=False, owned=_owned)
-    setup, plant, plant_sources, rig_sources = build_setup(plant_preset, rig_preset, control_preset, compensate)
+    setup, plant, plant_sources, rig_sources = preset_setup(plant_preset, rig_preset, control_preset, compensate)
     names = check_free(free or [], rig_preset is not None)
     data = [read_measured_csv(Path(p)) for p in logs]
     # no total: the dead-time rescans and refits run only when they move
@@ -215,6 +197,7 @@ def cmd_design_input(out: str, plant_preset: str, rig_preset: str | None, contro
     from scenarios.apps.progress import Steps
     from scenarios.outputs.runfolder import atomic_output, check_output_location
     from steering.design import design_input
+    from steering.experiments import preset_setup
     from steering.identification import check_free
 
     csv_path = Path(out)
@@ -223,7 +206,7 @@ def cmd_design_input(out: str, plant_preset: str, rig_preset: str | None, contro
     json_path = csv_path.with_suffix(".json")
     for target in (csv_path, json_path):
         check_output_location(target, directory=False, owned=_owned)
-    setup, _, _, _ = build_setup(plant_preset, rig_preset, control_preset, compensate)
+    setup, _, _, _ = preset_setup(plant_preset, rig_preset, control_preset, compensate)
     names = check_free(free, rig_preset is not None)
     with Steps(None, "foma identify --design-input", unit="design") as progress:
         design, command, prediction = design_input(setup, names, DESIGN_DURATION_S, progress.step)
