@@ -20,8 +20,9 @@ from steering.identification import (
     Step,
     correlated_inflation,
     current_value,
+    dead_time_from_voltage,
+    dead_time_ticks,
     no_step,
-    parameter_bounds,
     response_surface,
     surface_estimates,
 )
@@ -30,39 +31,50 @@ from steering.synthetic_log import synthesise_log
 
 def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: int = 0) -> dict:
     """Predicted 95 % intervals of ``names`` for a log of ``command`` on ``setup``: a log synthesised on
-    ``setup`` (encoders, dead time, default logging noise, ``seed``) and the response-surface intervals of
-    :mod:`steering.identification` around the true values (no fit: the prediction of a converged one)."""
+    ``setup`` (encoders, dead time, default logging noise, ``seed``), the dead time read from its voltage
+    (:func:`steering.identification.dead_time_from_voltage`) and the response-surface intervals of the other
+    parameters around the true values (no fit: the prediction of a converged one)."""
     log = synthesise_log(setup, command, seed)
     continuous = tuple(n for n in names if n != DEAD_TIME)
-    dead = DEAD_TIME in names
+    dt = setup.control.sample_time_s
+    tick_range = dead_time_ticks(dt) if DEAD_TIME in names else (0, 0)
+    from_voltage = dead_time_from_voltage([log], setup, tick_range) if DEAD_TIME in names else None
+    scanned = DEAD_TIME in names and from_voltage is None
     start = {n: current_value(setup, n) for n in continuous}
     problem = Problem([log], setup, continuous)
     problem.set_scales(setup)
     residual = problem.residual(setup)
     inflation = correlated_inflation([residual], [len(problem.channels(log))])
-    dt = setup.control.sample_time_s
-    tick_range = (0, 0)
-    if dead:
-        lo, hi = parameter_bounds(DEAD_TIME)
-        tick_range = (int(math.ceil(lo / dt - 1e-9)), int(math.floor(hi / dt + 1e-9)))
-    x0 = np.array([0.0] * len(continuous) + ([setup.sensors.dead_ticks] if dead else []), dtype=float)
-    surface, _ = response_surface(problem, setup, start, x0, dead, tick_range, seed, no_step)
-    estimates, _, details = surface_estimates(problem, start, surface, dead, dt, tick_range, inflation,
-                                       current_value(setup, DEAD_TIME))
+    x0 = np.array([0.0] * len(continuous) + ([setup.sensors.dead_ticks] if scanned else []), dtype=float)
+    estimates, details = {}, {}
+    if x0.size:
+        surface, _ = response_surface(problem, setup, start, x0, scanned, tick_range, seed, no_step)
+        estimates, _, details = surface_estimates(problem, start, surface, scanned, dt, tick_range, inflation,
+                                                  current_value(setup, DEAD_TIME))
+    if from_voltage is not None:
+        estimates[DEAD_TIME] = from_voltage
     worst = max((e["relative_half_width"] for e in estimates.values()), default=0.0)
     return {"parameters": estimates, **details, "variance_inflation": inflation,
             "worst_relative_half_width": worst}
 
 
+#: predictions within this share of the best are a tie: a prediction is local (around the true values)
+#: and moves by a few % with the synthesised noise. A tie goes to the largest sine (more sliding: friction
+#: and stiffness are read over more of the log); on a 6 deg sine, predicted +-3.5 % like 7.2 deg's, one of
+#: ten seeded +-30 % trials fitted friction 30 % off at the same RMS error, which 7.2 deg's log resolved
+PREDICTION_TIE = 0.10
+
+
 def design_input(setup, names: tuple[str, ...], duration_s: float,
                  step: Step = no_step) -> tuple[ExcitationDesign, np.ndarray, dict]:
-    """The candidate whose largest predicted relative interval is smallest: (design, command, prediction)."""
-    best = None
+    """The candidate whose largest predicted relative interval is smallest, ties (:data:`PREDICTION_TIE`)
+    going to the largest sine: (design, command, prediction)."""
     dt = setup.control.sample_time_s
+    candidates = []
     for design in candidate_designs(duration_s):
         with step(f"sine {math.degrees(design.sine_amplitude_rad):.1f} deg at {design.sine_freq_hz:.3f} Hz"):
             command = design.command(dt)
-            prediction = predict_intervals(setup, names, command)
-        if best is None or prediction["worst_relative_half_width"] < best[2]["worst_relative_half_width"]:
-            best = (design, command, prediction)
-    return best
+            candidates.append((design, command, predict_intervals(setup, names, command)))
+    least = min(c[2]["worst_relative_half_width"] for c in candidates)
+    tied = [c for c in candidates if c[2]["worst_relative_half_width"] <= (1.0 + PREDICTION_TIE) * least]
+    return max(tied, key=lambda c: c[0].sine_amplitude_rad)

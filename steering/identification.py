@@ -11,8 +11,11 @@ The continuous parameters are fitted in z = ln(value / start) with ``scipy.optim
 from several starts (the preset's values and seeded draws); its Jacobian is a forward difference of
 :data:`DIFF_STEP` in z, wider than the small-scale roughness of a friction rig's response (stick-slip
 and encoder counts make the response jump at parameter changes of 1 %, which a fine difference would
-read as slope). The actuation dead time is whole controller ticks in the simulation: it is scanned over
-its range, at the start values and again at the fitted ones (then refitted).
+read as slope). The actuation dead time is whole controller ticks in the simulation. When every log is
+closed loop with column angle and voltage on the controller ticks, it is read from the voltage with the
+cascade replayed on the logged readings (:mod:`steering.dead_time`: no plant in the loop, exact to the tick
+on the example logs) and held there while the rest is fitted; otherwise it is scanned over its range, at
+the start values and again at the fitted ones (then refitted), and joins the response surface below.
 
 Estimates and 95 % intervals come from a **response surface** around that optimum: rounds of seeded
 Latin-hypercube points (continuous z and dead-time ticks), a least-squares quadratic of the cost through
@@ -43,6 +46,7 @@ from scipy import stats
 from scipy.optimize import least_squares
 
 from scenarios.core.parameters import ParameterError
+from steering.dead_time import estimate_dead_time, replayable
 from steering.experiments import ModeSetup, Step, no_step
 from steering.measured import measured_metrics, simulate_log
 from steering.parameters import STEERING_RANGES
@@ -66,9 +70,10 @@ FREE_PARAMETERS: dict[str, tuple[float, float, str]] = {
 DEFAULT_FREE_RIG = ("link_coulomb_friction_n", "linkage_stiffness_nm_per_rad", DEAD_TIME)
 #: default free set on the model alone (no rig preset): kingpin friction, linkage stiffness, wheel damping
 DEFAULT_FREE_PLANT = ("wheel_coulomb_friction_nm", "linkage_stiffness_nm_per_rad", "wheel_damping_nm_s_per_rad")
-#: channels fitted when the log has them. A log's motor current and voltage are read but not fitted: the
-#: ECU's voltage jumps with every encoder count, so on the paper rig (example log, README) fitting them
-#: moved the linkage stiffness 28 % off the truth, the angles alone 1 %
+#: channels of the output-error fit when the log has them. A log's motor current and voltage are not in it:
+#: the ECU's voltage jumps with every encoder count, so on the paper rig (example log, README) fitting them
+#: moved the linkage stiffness 28 % off the truth, the angles alone 1 %. The voltage gives the dead time
+#: instead (:func:`dead_time_from_voltage`); the current is read and left unused
 CHANNELS = ("wheel_angle_rad", "column_angle_rad")
 #: forward-difference step of the fit's Jacobian in z = ln(value/start): 3 % of the value, above the 1 %
 #: scale on which stick-slip and encoder counts make a friction rig's response rough
@@ -443,8 +448,6 @@ def surface_estimates(problem: Problem, start: dict[str, float], surface: Surfac
             entry = {"start": start[name]}
         if not positive:
             reasons.append("the cost does not curve upwards around the optimum (indefinite response surface)")
-        if rel > MAX_RELATIVE_CI:
-            reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
         correlated = [f"{other} ({corr[i, j]:+.3f})" for j, other in enumerate(names)
                       if j != i and math.isfinite(corr[i, j]) and abs(corr[i, j]) > MAX_CORRELATION]
         entry["hardly_told_apart_from"] = correlated
@@ -453,17 +456,56 @@ def surface_estimates(problem: Problem, start: dict[str, float], surface: Surfac
         weak = [k for k in range(p) if ratio[k] < MIN_SINGULAR_RATIO and abs(vec[i, k]) > 0.5]
         if weak:
             reasons.append(f"in the cost's direction of singular value {ratio[weak[0]]:.1e} of the largest")
-        lo_b, hi_b = parameter_bounds(name)
-        if value <= lo_b * 1.001 + 1e-15 or value >= hi_b * 0.999:
-            reasons.append(f"at its bound [{lo_b:g}, {hi_b:g}]")
+        reasons += _reasons(name, value, rel)
         out[name] = {"value": value, "ci_low": low, "ci_high": high, "relative_half_width": rel,
-                     "identifiable": not reasons, "reasons": reasons, "bounds": [lo_b, hi_b], **entry}
+                     "identifiable": not reasons, "reasons": reasons, "bounds": list(parameter_bounds(name)),
+                     **entry}
     values = {n: e["value"] for n, e in out.items()}
     details = {"correlation": {"parameters": names, "matrix": corr.tolist()},
                "singular_value_ratios": sorted(ratio.tolist(), reverse=True),
                "response_surface": {"roughness_cost": surface.roughness, "best_cost": surface.best_cost,
                                     "half_widths": surface.half_width.tolist(), "noise_variance": s2}}
     return out, values, details
+
+
+def _reasons(name: str, value: float, rel: float, bounds: bool = True) -> list[str]:
+    """Why an estimate is not identifiable by its interval's width and (``bounds``) at a bound (empty: it is)."""
+    reasons = []
+    if rel > MAX_RELATIVE_CI:
+        reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
+    lo_b, hi_b = parameter_bounds(name)
+    if bounds and (value <= lo_b * 1.001 + 1e-15 or value >= hi_b * 0.999):
+        reasons.append(f"at its bound [{lo_b:g}, {hi_b:g}]")
+    return reasons
+
+
+def dead_time_from_voltage(logs: list[dict], base: ModeSetup, tick_range: tuple[int, int]) -> dict | None:
+    """The dead time's estimate entry read from the logs' voltage (:mod:`steering.dead_time`), or None when
+    a log cannot be replayed (open loop, no column angle or voltage, not sampled on the controller ticks).
+    Its 95 % interval is the profile likelihood's set of ticks widened by half a tick each side."""
+    dt = base.control.sample_time_s
+    if not all(replayable(log, dt) for log in logs):
+        return None
+    est = estimate_dead_time(logs, base, tick_range, correlated_inflation)
+    value = est["ticks"] * dt
+    # the interval holds the tick's resolution: a rig's delay between whole ticks reads as the nearest one
+    low = max(est["low_ticks"] - 0.5, tick_range[0]) * dt
+    high = min(est["high_ticks"] + 0.5, tick_range[1]) * dt
+    # relative to at least one tick; a bound is no sign of a stuck fit here (every tick is tried), so
+    # only the width rule applies: a rig without delay reads 0 ticks, identifiably
+    rel = (high - low) / (2.0 * max(value, dt))
+    reasons = _reasons(DEAD_TIME, value, rel, bounds=False)
+    return {"value": value, "ci_low": low, "ci_high": high, "relative_half_width": rel,
+            "identifiable": not reasons, "reasons": reasons, "bounds": list(parameter_bounds(DEAD_TIME)),
+            "resolution_s": dt, "start": current_value(base, DEAD_TIME), "hardly_told_apart_from": [],
+            "method": "the cascade replayed on the logged readings against the logged voltage (steering/dead_time.py)",
+            "noise_variance_v2": est["noise_variance"], "variance_inflation": est["variance_inflation"]}
+
+
+def dead_time_ticks(dt_s: float) -> tuple[int, int]:
+    """The dead time's range in whole controller ticks of ``dt_s``."""
+    lo, hi = parameter_bounds(DEAD_TIME)
+    return int(math.ceil(lo / dt_s - 1e-9)), int(math.floor(hi / dt_s + 1e-9))
 
 
 def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_starts: int, seed: int,
@@ -475,13 +517,18 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
     problem.set_scales(with_values(base, start))
     dt = base.control.sample_time_s
     setup = base
-    tick_range = (0, 0)
+    tick_range = dead_time_ticks(dt) if dead else (0, 0)
+    from_voltage = None
     if dead:
-        lo, hi = parameter_bounds(DEAD_TIME)
-        tick_range = (int(math.ceil(lo / dt - 1e-9)), int(math.floor(hi / dt + 1e-9)))
+        with step("dead time from the voltage"):
+            from_voltage = dead_time_from_voltage(logs, base, tick_range)
+    scanned = dead and from_voltage is None  # else the dead time is fixed at the voltage's estimate
+    if from_voltage is not None:
+        setup = with_values(base, {DEAD_TIME: from_voltage["value"]})
+    elif dead:
         setup = with_values(base, {DEAD_TIME: _scan_dead_time(problem, base, start, tick_range, step) * dt})
     fit = _fit_starts(problem, setup, start, n_starts, seed, step) if continuous else Fit({}, 0.0, np.zeros(0))
-    for _ in range(DEAD_TIME_RESCANS if dead and continuous else 0):  # the first scan ran at the start values
+    for _ in range(DEAD_TIME_RESCANS if scanned and continuous else 0):  # the first scan ran at the start values
         ticks = _scan_dead_time(problem, base, fit.values, tick_range, step)
         if ticks == setup.sensors.dead_ticks:
             break
@@ -493,10 +540,17 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
     sizes = [len(problem.channels(g)) * g["time_s"].size for g in logs]
     inflation = correlated_inflation(np.split(residuals[0], np.cumsum(sizes)[:-1]),
                                      [len(problem.channels(g)) for g in logs])
-    x0 = np.concatenate([fit.z, [setup.sensors.dead_ticks] if dead else []])
-    surface, points = response_surface(problem, base, start, x0, dead, tick_range, seed, step)
-    estimates, values, details = surface_estimates(problem, start, surface, dead, dt, tick_range, inflation,
-                                            current_value(base, DEAD_TIME))
+    x0 = np.concatenate([fit.z, [setup.sensors.dead_ticks] if scanned else []])
+    estimates, values, points = {}, {}, []
+    details = {"correlation": {"parameters": [], "matrix": []}, "singular_value_ratios": [], "response_surface": None}
+    if x0.size:
+        surface_base = base if from_voltage is None else setup
+        surface, points = response_surface(problem, surface_base, start, x0, scanned, tick_range, seed, step)
+        estimates, values, details = surface_estimates(problem, start, surface, scanned, dt, tick_range, inflation,
+                                                       current_value(base, DEAD_TIME))
+    if from_voltage is not None:
+        estimates[DEAD_TIME] = from_voltage
+        values[DEAD_TIME] = from_voltage["value"]
     final = with_values(base, values)
     errors = problem.channel_errors(final)
     return {"estimates": estimates, **details, "variance_inflation": inflation, "setup": final,

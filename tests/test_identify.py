@@ -84,12 +84,15 @@ def test_round_trip_on_the_example_log(tmp_path, capsys):
     assert main(["identify", str(EXAMPLE), "--rig-preset", "paper_rig", "--out", str(out), "--quiet"]) == 0
     report = json.loads((tmp_path / "identified.identify.json").read_text(encoding="utf-8"))
     est = report["estimates"]
-    # tolerances: 10 % for friction and stiffness (the fit's error on this log is 1-2 %; the encoder's stick-slip
-    # roughness of the response makes the optimum move by a few % between seeds), 2 ticks for the dead time
-    # (the cost is flat within the 720-count wheel encoder's resolution)
+    # tolerances: 10 % for friction and stiffness (the fit's error on this log is under 1 %; the encoder's
+    # stick-slip roughness of the response makes the optimum move by a few % between seeds); the dead time to
+    # the tick: it is read from the log's voltage, where one tick off costs 30 times the minimum
+    # (tests/test_dead_time.py)
     assert est["link_coulomb_friction_n"]["value"] == pytest.approx(2210.0, rel=0.10)
     assert est["linkage_stiffness_nm_per_rad"]["value"] == pytest.approx(10850.0, rel=0.10)
-    assert abs(est["actuation_dead_time_s"]["value"] - 0.026) <= 0.002 + 1e-12
+    assert est["actuation_dead_time_s"]["value"] == pytest.approx(0.026, abs=1e-12)
+    assert "voltage" in est["actuation_dead_time_s"]["method"]
+    assert not report["not_identifiable"]
     # the written presets load and give the identified model
     plant, _ = load_plant_preset(str(out))
     rig_plant, imp, sources = load_rig_preset(str(tmp_path / "identified.rig.yaml"), plant=plant)
@@ -124,3 +127,32 @@ def test_a_parameter_the_log_cannot_pin_down_is_named_and_kept(tmp_path):
     plant, sources = load_plant_preset(str(out))
     assert plant.column_coulomb_friction_nm == pytest.approx(0.3)
     assert "not identifiable" in sources["column_coulomb_friction_nm"]
+
+
+@pytest.mark.slow
+def test_open_loop_log_on_the_model_alone():
+    # an open-loop log (steering-wheel angle imposed: paper section 3) of the paper plant with kingpin friction
+    # +30 %, linkage stiffness -25 %, wheel damping +25 %, exact sensors, 0.2 mrad logging noise, a 90 deg
+    # sine plus a 5 deg chirp: the default model-alone set is identified, each interval holding the truth, and
+    # the values within 3 % (measured: 0.2 %, 0.01 %, 0.001 %; the smooth model without a rig's stick-slip)
+    from steering.experiments import preset_setup
+    from steering.identification import DEFAULT_FREE_PLANT, identify, with_values
+    from steering.simulate import simulate_open_loop
+
+    base = preset_setup("paper").setup
+    truth = {"wheel_coulomb_friction_nm": 8.0 * 1.3, "linkage_stiffness_nm_per_rad": 15500.0 * 0.75,
+             "wheel_damping_nm_s_per_rad": 150.0 * 1.25}
+    t = np.arange(6000) * 1e-3
+    chirp = np.sin(2 * math.pi * (2 * t + 0.5 * t**2))
+    sw = math.radians(90.0) * np.sin(2 * math.pi * 0.5 * t) + math.radians(5.0) * chirp
+    traces = simulate_open_loop(sw, with_values(base, truth).plant.numeric(), 1e-3)
+    rng = np.random.default_rng(0)
+    log = {"time_s": t, "input_kind": "steering_wheel_angle", "input_rad": sw,
+           "wheel_angle_rad": traces["wheel_angle_rad"] + rng.normal(0.0, 2e-4, t.size),
+           "column_angle_rad": traces["column_angle_rad"] + rng.normal(0.0, 2e-4, t.size)}
+    result = identify([log], base, DEFAULT_FREE_PLANT)
+    for name, value in truth.items():
+        est = result["estimates"][name]
+        assert est["identifiable"], (name, est["reasons"])
+        assert est["ci_low"] <= value <= est["ci_high"]
+        assert est["value"] == pytest.approx(value, rel=0.03)

@@ -123,7 +123,8 @@ def report_document(result: dict, logs: list[str], options: dict, today: str) ->
         "table2_metrics": [{"log": name, **m} for name, m in zip(logs, result["metrics"], strict=True)],
         "evaluations": result["evaluations"], "wall_time_s": result["wall_time_s"],
         "method": "scipy.optimize.least_squares on the simulated response (output error), multi-start; dead time "
-                  "scanned over whole ticks; estimates and 95 % intervals from a quadratic response surface of the "
+                  "read from the logged voltage with the cascade replayed (else scanned over whole ticks); "
+                  "estimates and 95 % intervals from a quadratic response surface of the "
                   "cost (roughness) plus the noise's s^2 kappa (J^T J)^-1 (steering/identification.py)",
     })
 
