@@ -233,3 +233,23 @@ def test_cli_sweep_writes_table_and_polar_figure(tmp_path, capsys):
 def test_bundled_example_expands():
     plan = load_plan(LIBRARY / "sweeps" / "azimuth_sweep.yaml")
     assert len(plan.runs) == 24 and plan.variants == ("driver_only", "foma_ff")
+
+
+def test_metrics_over_plots_the_road_path_error_where_runs_have_one():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from scenarios.apps.sweep import _metrics_over
+
+    rows = [{"speed_km_h": v, "a.peak_heading_dev_rad": 0.01, "a.shot_peak_path_error_m": 0.1 * v,
+             "a.lateral_dev_at_end_m": 0.2} for v in (30, 50)]
+    fig = _metrics_over(plt, rows, "speed_km_h", ["a"])
+    assert fig.axes[1].get_ylabel() == "shot-induced peak road-path error (m)"
+    np.testing.assert_allclose(fig.axes[1].lines[0].get_ydata(), [3.0, 5.0])
+    plt.close(fig)
+    open_loop = [{**r, "a.shot_peak_path_error_m": None} for r in rows]  # no road path: the intended motion
+    fig = _metrics_over(plt, open_loop, "speed_km_h", ["a"])
+    assert fig.axes[1].get_ylabel().startswith("lateral deviation from the intended motion")
+    plt.close(fig)

@@ -911,15 +911,25 @@ def _heading_polar(plt, ok: list[dict[str, Any]], p: str, variants: list[str], o
     return fig
 
 
+#: the lateral panel of ``metrics_over_*``: the shot-induced peak road-path error (the primary lateral
+#: metric), or where no run has a road path (open-loop manoeuvres) the deviation from the intended motion
+_LATERAL_PANELS = (("shot_peak_path_error_m", "shot-induced peak road-path error (m)"),
+                   ("lateral_dev_at_end_m", "lateral deviation from the intended motion at the end (m)"))
+
+
 def _metrics_over(plt, ok: list[dict[str, Any]], p: str, variants: list[str]):
-    """Peak heading deviation [deg] and lateral deviation at the end [m] over parameter ``p``, per variant."""
+    """Peak heading deviation [deg] and the lateral metric of :data:`_LATERAL_PANELS` [m] over parameter
+    ``p``, per variant."""
     from scenarios.outputs.runfolder import variant_colour_mpl
 
     x = column_values(ok, p)
+    lateral = next((panel for panel in _LATERAL_PANELS
+                    if any(np.isfinite(column_values(ok, f"{v}.{panel[0]}")).any() for v in variants)),
+                   _LATERAL_PANELS[-1])
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (key, scale, label) in zip(axes, (
             ("peak_heading_dev_rad", 180 / math.pi, "peak heading deviation (deg)"),
-            ("lateral_dev_at_end_m", 1.0, "lateral deviation at the end (m)")), strict=False):
+            (lateral[0], 1.0, lateral[1])), strict=True):
         for v in variants:
             ax.plot(x, column_values(ok, f"{v}.{key}") * scale, "o", ms=4, alpha=0.7, label=v,
                     color=variant_colour_mpl(v, variants))
@@ -937,8 +947,9 @@ def write_figures(plan: Plan, rows: list[dict[str, Any]], fig_dir: Path, reducti
 
     - ``heading_dev_polar.png``: peak heading deviation (deg) over turret azimuth, one curve per
       variant (driver_only = FOMA off), the worst case over the other parameters;
-    - ``metrics_over_<path>.png``: peak heading deviation and lateral deviation at the end over every
-      other numeric parameter, one marker set per variant.
+    - ``metrics_over_<path>.png``: peak heading deviation and the shot-induced peak road-path error (the
+      lateral deviation at the end where no run has a road path) over every other numeric parameter, one
+      marker set per variant.
     """
     import matplotlib
 
