@@ -13,17 +13,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from scenarios.outputs.files import atomic_output, check_output_location
-
-
-def _json_default(value):
-    if hasattr(value, "item"):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+from scenarios.outputs.files import _clean, atomic_output, check_output_location
 
 
 def _write_json(path: Path, doc: dict) -> None:
-    path.write_text(json.dumps(doc, indent=2, default=_json_default) + "\n", encoding="utf-8")
+    """``doc`` as strict JSON (the outputs' one cleaner: numpy values to Python, NaN and inf to null)."""
+    path.write_text(json.dumps(_clean(doc), indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool = False,
