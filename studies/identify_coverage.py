@@ -4,7 +4,7 @@ Each trial draws the link Coulomb friction, linkage stiffness and actuation dead
 +-30 % of the paper rig's (seeded), synthesises a log of the designed command with encoder quantisation
 and logging noise (seed of the trial), identifies the default free set and counts the trials whose
 intervals contain every true value (target: at least 18 of 20; a parameter named not identifiable counts by
-its interval) and those where every parameter was identifiable. About 0.5-1.5 min per trial on 2 cores.
+its interval) and those where every parameter was identifiable. About 20-55 s per trial on 2 shared cores.
 Run: ``python -m studies.identify_coverage [N_TRIALS]``.
 """
 

@@ -3,7 +3,7 @@
 The example log (steering/data/identify_example.csv, studies/identify_example.py) is the emulated paper rig
 with link friction +30 %, linkage stiffness -30 % and dead time +30 % (26 ms), encoder quantisation and
 logging noise on. The coverage of the intervals over 20 seeded trials is a study
-(python -m studies.identify_coverage), not a test: it takes about 20 minutes on 2 cores.
+(python -m studies.identify_coverage), not a test: it takes about 10 minutes on 2 cores.
 """
 
 from __future__ import annotations
