@@ -9,7 +9,7 @@ J(d) = sum_k (v_k - u_{k-d})^2 over the ticks every candidate covers. Unlike the
 not pass through the rig's stick-slip, whose response to a tick more or less of delay is chaotic at one
 encoder count.
 
-Logged readings within a quarter count (RMS) of whole counts are snapped to them first: logging noise
+Logged readings within a tenth of a count (RMS) of whole counts are snapped to them first: logging noise
 on an encoder reading is not what the ECU saw. The 95 % set of ticks is the profile likelihood's,
 J(d) - J(d_hat) <= chi2_1(0.95) s^2 kappa with s^2 = J(d_hat) / n and kappa the residuals' autocorrelation
 inflation (:func:`steering.identification.correlated_inflation`).
@@ -25,8 +25,14 @@ from scipy import stats
 from scenarios.core.jit import njit
 from steering.control import N_CONTROLLER_STATES, cascade_reset, cascade_step
 
-#: a log's readings are taken as encoder counts when their RMS distance to whole counts is below this share
-SNAP_RMS_COUNTS = 0.25
+#: a log's readings are taken as encoder counts when their RMS distance to whole counts is below this share:
+#: unquantised readings give 0.29 (uniform), the default logging noise 0.02-0.06, a log at rest for 60 %
+#: and moving smoothly after about 0.18
+SNAP_RMS_COUNTS = 0.1
+#: a log's instants are the controller ticks k dt when within this share of dt (timestamp rounding, jitter)
+GRID_TOLERANCE = 1e-3
+#: samples each candidate lag must leave compared, beyond the largest lag
+MIN_COMPARED_SAMPLES = 500
 CONFIDENCE = 0.95
 
 
@@ -53,12 +59,21 @@ def snapped(reading_rad: np.ndarray, counts_per_rev: float) -> np.ndarray:
     return counts * step
 
 
-def replayable(log: dict, dt_s: float) -> bool:
-    """True when ``log`` is closed loop, has column angle and voltage, and is sampled on the ticks k dt_s."""
-    if log["input_kind"] != "wheel_angle_cmd" or "column_angle_rad" not in log or "motor_voltage_v" not in log:
-        return False
+def replayable(log: dict, dt_s: float, max_ticks: int) -> str | None:
+    """Why ``log`` cannot give the dead time for lags up to ``max_ticks`` (None: it can): it must be closed
+    loop, have column angle and voltage, lie on the ticks k dt_s and be long enough to compare every lag."""
+    if log["input_kind"] != "wheel_angle_cmd":
+        return "an open-loop log"
+    missing = [c for c in ("column_angle_rad", "motor_voltage_v") if c not in log]
+    if missing:
+        return f"no {' or '.join(missing)} column"
     t = log["time_s"]
-    return bool(np.allclose(t, np.arange(t.size) * dt_s, rtol=0.0, atol=1e-6 * dt_s))
+    if not np.allclose(t, np.arange(t.size) * dt_s, rtol=0.0, atol=GRID_TOLERANCE * dt_s):
+        return f"not sampled on the {dt_s * 1e3:g} ms controller ticks"
+    if t.size < max_ticks + MIN_COMPARED_SAMPLES:
+        need = max_ticks + MIN_COMPARED_SAMPLES
+        return f"{t.size} samples, under {need} (the longest lag and {MIN_COMPARED_SAMPLES})"
+    return None
 
 
 def commanded_voltage(log: dict, setup) -> np.ndarray:
@@ -71,36 +86,25 @@ def commanded_voltage(log: dict, setup) -> np.ndarray:
                           cascade)
 
 
-def dead_time_costs(logs: list[dict], setup, tick_range: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, int]:
-    """(ticks, J per tick summed over the logs, residual count) on the ticks each log covers for every candidate."""
-    lo, hi = tick_range
-    ticks = np.arange(lo, hi + 1)
-    costs = np.zeros(ticks.size)
-    n = 0
-    for log in logs:
-        u = commanded_voltage(log, setup)
-        v = np.asarray(log["motor_voltage_v"], dtype=float)
-        for i, d in enumerate(ticks):
-            costs[i] += float(np.sum((v[hi:] - u[hi - d:u.size - d]) ** 2))
-        n += v.size - hi
-    return ticks, costs, n
+def _lag_residual(v: np.ndarray, u: np.ndarray, d: int, max_ticks: int) -> np.ndarray:
+    """v_k - u_{k-d} over the ticks k >= max_ticks (the same ticks for every lag d <= max_ticks)."""
+    return v[max_ticks:] - u[max_ticks - d:u.size - d]
 
 
 def estimate_dead_time(logs: list[dict], setup, tick_range: tuple[int, int], inflation) -> dict:
-    """The dead time's estimate and 95 % interval (whole ticks) from the logs' voltage (every log replayable).
-
-    ``inflation(residuals, n_channels)`` is the autocorrelation inflation of a residual sum. Returns
-    ``ticks``, ``low_ticks``, ``high_ticks``, ``cost`` (J per tick) and ``noise_variance``."""
-    ticks, costs, n = dead_time_costs(logs, setup, tick_range)
+    """The dead time's least-squares lag and its 95 % set of ticks from the logs' voltage (each replayable:
+    :func:`replayable`). ``inflation(residuals, n_channels)`` is the autocorrelation inflation of a residual
+    sum. Returns ``ticks``, ``low_ticks``, ``high_ticks``, ``cost`` (J per tick), ``noise_variance`` and
+    ``variance_inflation``."""
+    lo, hi = tick_range
+    ticks = np.arange(lo, hi + 1)
+    pairs = [(np.asarray(log["motor_voltage_v"], dtype=float), commanded_voltage(log, setup)) for log in logs]
+    costs = np.array([sum(float(np.sum(_lag_residual(v, u, int(d), hi) ** 2)) for v, u in pairs) for d in ticks])
+    n = sum(v.size - hi for v, _ in pairs)
     best = int(np.argmin(costs))
     d = int(ticks[best])
-    residuals = []
-    for log in logs:
-        u = commanded_voltage(log, setup)
-        v = np.asarray(log["motor_voltage_v"], dtype=float)
-        residuals.append(v[tick_range[1]:] - u[tick_range[1] - d:u.size - d])
     s2 = float(costs[best]) / max(n - 1, 1)
-    kappa = inflation(residuals, [1] * len(residuals))
+    kappa = inflation([_lag_residual(v, u, d, hi) for v, u in pairs], [1] * len(pairs))
     inside = ticks[costs - costs[best] <= stats.chi2.ppf(CONFIDENCE, 1) * s2 * kappa]
     return {"ticks": d, "low_ticks": int(inside.min()), "high_ticks": int(inside.max()),
             "cost": dict(zip(ticks.tolist(), costs.tolist(), strict=True)), "noise_variance": s2,

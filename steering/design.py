@@ -33,12 +33,13 @@ def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: 
     """Predicted 95 % intervals of ``names`` for a log of ``command`` on ``setup``: a log synthesised on
     ``setup`` (encoders, dead time, default logging noise, ``seed``), the dead time read from its voltage
     (:func:`steering.identification.dead_time_from_voltage`) and the response-surface intervals of the other
-    parameters around the true values (no fit: the prediction of a converged one)."""
+    parameters around the true values (no fit: the prediction of a converged one). ``worst_relative_half_width``
+    is over the response surface's parameters."""
     log = synthesise_log(setup, command, seed)
     continuous = tuple(n for n in names if n != DEAD_TIME)
     dt = setup.control.sample_time_s
     tick_range = dead_time_ticks(dt) if DEAD_TIME in names else (0, 0)
-    from_voltage = dead_time_from_voltage([log], setup, tick_range) if DEAD_TIME in names else None
+    from_voltage = dead_time_from_voltage([log], setup, tick_range)[0] if DEAD_TIME in names else None
     scanned = DEAD_TIME in names and from_voltage is None
     start = {n: current_value(setup, n) for n in continuous}
     problem = Problem([log], setup, continuous)
@@ -51,9 +52,11 @@ def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: 
         surface, _ = response_surface(problem, setup, start, x0, scanned, tick_range, seed, no_step)
         estimates, _, details = surface_estimates(problem, start, surface, scanned, dt, tick_range, inflation,
                                                   current_value(setup, DEAD_TIME))
+    # the design's objective: the intervals the command shapes (a dead time read from the voltage is to the
+    # tick whatever the command)
+    worst = max((e["relative_half_width"] for e in estimates.values()), default=0.0)
     if from_voltage is not None:
         estimates[DEAD_TIME] = from_voltage
-    worst = max((e["relative_half_width"] for e in estimates.values()), default=0.0)
     return {"parameters": estimates, **details, "variance_inflation": inflation,
             "worst_relative_half_width": worst}
 

@@ -93,20 +93,10 @@ class ModeSetup:
 def mode_setup(mode: str) -> ModeSetup:
     """Build the bundled configuration of ``mode`` (one of :data:`MODES`)."""
     if mode == "sils":
-        plant, _ = load_plant_preset("paper")
-        control, _ = load_control_preset("sils")
-        return ModeSetup(plant, control, False, EXACT_SENSORS)
+        return preset_setup("paper").setup
     if mode in RIG_MODES:
         preset, compensate = RIG_MODES[mode]
-        plant, imperfections, _ = load_rig_preset("paper_rig")
-        control, _ = load_control_preset(preset)
-        dead_ticks = round(imperfections.actuation_dead_time_s / control.sample_time_s)
-        sensors = SensorNumeric(
-            float(imperfections.column_encoder_counts_per_rev),
-            float(imperfections.wheel_encoder_counts_per_rev),
-            int(dead_ticks),
-        )
-        return ModeSetup(plant, control, compensate, sensors)
+        return preset_setup("paper", "paper_rig", preset, compensate).setup
     raise ValueError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
 
 
@@ -122,9 +112,10 @@ class PresetSetup(NamedTuple):
 
 def preset_setup(plant_preset: str, rig_preset: str | None = None, control_preset: str | None = None,
                  compensate: bool = False) -> PresetSetup:
-    """The model of a rig log from presets (names or .yaml files): ``plant_preset`` with ``rig_preset``'s
-    overrides, encoders and dead time (exact sensors without a rig) and ``control_preset``'s cascade
-    (default ``hils`` with a rig, else ``sils``). Raises :class:`ParameterError` naming the option."""
+    """The model of a rig log from presets (plant and rig: names or .yaml files; control: a name):
+    ``plant_preset`` with ``rig_preset``'s overrides, encoders and dead time (exact sensors without a rig)
+    and ``control_preset``'s cascade (default ``hils`` with a rig, else ``sils``). Raises
+    :class:`ParameterError` naming the option."""
     plant, plant_sources = load_plant_preset(plant_preset)
     control, _ = load_control_preset(control_preset or ("hils" if rig_preset else "sils"))
     if compensate and control.friction_compensation is None:

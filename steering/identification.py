@@ -468,38 +468,42 @@ def surface_estimates(problem: Problem, start: dict[str, float], surface: Surfac
     return out, values, details
 
 
-def _reasons(name: str, value: float, rel: float, bounds: bool = True) -> list[str]:
-    """Why an estimate is not identifiable by its interval's width and (``bounds``) at a bound (empty: it is)."""
+def _reasons(name: str, value: float, rel: float) -> list[str]:
+    """Why an estimate is not identifiable by its interval's width and at a bound (empty: it is)."""
     reasons = []
     if rel > MAX_RELATIVE_CI:
         reasons.append(f"95 % interval +-{100 * rel:.0f} % of the value (over {100 * MAX_RELATIVE_CI:.0f} %)")
     lo_b, hi_b = parameter_bounds(name)
-    if bounds and (value <= lo_b * 1.001 + 1e-15 or value >= hi_b * 0.999):
+    if value <= lo_b * 1.001 + 1e-15 or value >= hi_b * 0.999:
         reasons.append(f"at its bound [{lo_b:g}, {hi_b:g}]")
     return reasons
 
 
-def dead_time_from_voltage(logs: list[dict], base: ModeSetup, tick_range: tuple[int, int]) -> dict | None:
-    """The dead time's estimate entry read from the logs' voltage (:mod:`steering.dead_time`), or None when
-    a log cannot be replayed (open loop, no column angle or voltage, not sampled on the controller ticks).
-    Its 95 % interval is the profile likelihood's set of ticks widened by half a tick each side."""
+def dead_time_from_voltage(logs: list[dict], base: ModeSetup,
+                           tick_range: tuple[int, int]) -> tuple[dict | None, str | None]:
+    """(the dead time's estimate entry read from the logs' voltage, None) by :mod:`steering.dead_time`, or
+    (None, why not): a log that cannot be replayed, or a 95 % set of more than one tick (the replayed
+    cascade does not explain the logged voltage). The entry's interval is the tick widened by half a tick
+    each side (a rig's delay between whole ticks reads as the nearest one)."""
     dt = base.control.sample_time_s
-    if not all(replayable(log, dt) for log in logs):
-        return None
+    for i, log in enumerate(logs):
+        why = replayable(log, dt, tick_range[1])
+        if why is not None:
+            return None, f"log {i + 1} cannot be replayed ({why})"
     est = estimate_dead_time(logs, base, tick_range, correlated_inflation)
+    if est["high_ticks"] > est["low_ticks"]:
+        return None, (f"the voltage read leaves {est['low_ticks'] * dt * 1e3:g}-{est['high_ticks'] * dt * 1e3:g} ms "
+                      "(the replayed cascade does not explain the logged voltage: check --control-preset and "
+                      "--compensate)")
     value = est["ticks"] * dt
-    # the interval holds the tick's resolution: a rig's delay between whole ticks reads as the nearest one
-    low = max(est["low_ticks"] - 0.5, tick_range[0]) * dt
-    high = min(est["high_ticks"] + 0.5, tick_range[1]) * dt
-    # relative to at least one tick; a bound is no sign of a stuck fit here (every tick is tried), so
-    # only the width rule applies: a rig without delay reads 0 ticks, identifiably
+    low = max(est["ticks"] - 0.5, tick_range[0]) * dt
+    high = min(est["ticks"] + 0.5, tick_range[1]) * dt
     rel = (high - low) / (2.0 * max(value, dt))
-    reasons = _reasons(DEAD_TIME, value, rel, bounds=False)
-    return {"value": value, "ci_low": low, "ci_high": high, "relative_half_width": rel,
-            "identifiable": not reasons, "reasons": reasons, "bounds": list(parameter_bounds(DEAD_TIME)),
+    return {"value": value, "ci_low": low, "ci_high": high, "relative_half_width": rel, "identifiable": True,
+            "reasons": [], "bounds": list(parameter_bounds(DEAD_TIME)),
             "resolution_s": dt, "start": current_value(base, DEAD_TIME), "hardly_told_apart_from": [],
             "method": "the cascade replayed on the logged readings against the logged voltage (steering/dead_time.py)",
-            "noise_variance_v2": est["noise_variance"], "variance_inflation": est["variance_inflation"]}
+            "noise_variance_v2": est["noise_variance"], "variance_inflation": est["variance_inflation"]}, None
 
 
 def dead_time_ticks(dt_s: float) -> tuple[int, int]:
@@ -518,10 +522,10 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
     dt = base.control.sample_time_s
     setup = base
     tick_range = dead_time_ticks(dt) if dead else (0, 0)
-    from_voltage = None
+    from_voltage, why_scanned = None, None
     if dead:
         with step("dead time from the voltage"):
-            from_voltage = dead_time_from_voltage(logs, base, tick_range)
+            from_voltage, why_scanned = dead_time_from_voltage(logs, base, tick_range)
     scanned = dead and from_voltage is None  # else the dead time is fixed at the voltage's estimate
     if from_voltage is not None:
         setup = with_values(base, {DEAD_TIME: from_voltage["value"]})
@@ -553,7 +557,10 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
         values[DEAD_TIME] = from_voltage["value"]
     final = with_values(base, values)
     errors = problem.channel_errors(final)
+    dead_time = None if not dead else {"method": "voltage" if from_voltage is not None else "scan",
+                                       "why_scanned": why_scanned}
     return {"estimates": estimates, **details, "variance_inflation": inflation, "setup": final,
+            "dead_time": dead_time,
             "fit_rms": [{c: float(np.sqrt(np.mean(v**2))) for c, v in e.items()} for e in errors],
             "evaluations": problem.evaluations, "n_residuals": problem.n_residuals(),
             "surface_points": len(points)}

@@ -8,8 +8,8 @@ The CSV has a header row naming each column with its unit:
   cascade, by default the SILS one, tracks the command; ``foma validate --measured`` builds the
   model from presets with :func:`steering.experiments.preset_setup`);
 - the measurement: ``wheel_angle_deg|rad``;
-- optional further measurements (``foma identify`` fits them too): ``column_angle_deg|rad``,
-  ``motor_current_a`` and ``motor_voltage_v``.
+- optional further measurements: ``column_angle_deg|rad`` (``foma identify`` fits it with the wheel
+  angle), ``motor_voltage_v`` (it gives ``foma identify`` the dead time) and ``motor_current_a`` (read).
 
 Blank lines are skipped; every other row holds one finite number per column. Refused, one
 line each naming the file (and the line): fewer than :data:`MIN_SAMPLES` samples, times that

@@ -119,6 +119,7 @@ def report_document(result: dict, logs: list[str], options: dict, today: str) ->
         "singular_value_ratios": result["singular_value_ratios"],
         "response_surface": result["response_surface"],
         "residual_variance_inflation": result["variance_inflation"],
+        "dead_time": result.get("dead_time"),
         "fit_rms": result["fit_rms"],
         "table2_metrics": [{"log": name, **m} for name, m in zip(logs, result["metrics"], strict=True)],
         "evaluations": result["evaluations"], "wall_time_s": result["wall_time_s"],
@@ -136,6 +137,10 @@ def _print_summary(result: dict, paths: list[Path]) -> None:
                   f"{e['ci_high']:.3g}], preset value kept")
         else:
             print(f"{name}: {e['value']:.5g} (95 % [{e['ci_low']:.4g}, {e['ci_high']:.4g}], start {e['start']:.5g})")
+    dead_time = result.get("dead_time")
+    if dead_time is not None:
+        print("dead time: read from the logged voltage (the cascade replayed)" if dead_time["method"] == "voltage"
+              else f"dead time: scanned with the fit, as {dead_time['why_scanned']}")
     for i, m in enumerate(result["metrics"]):
         b, a = m["before"], m["after"]
         print(f"log {i + 1}: Table 2 max error {b['max_error_pct']:.2f} % -> {a['max_error_pct']:.2f} %, RMS "

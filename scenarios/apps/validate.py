@@ -30,7 +30,7 @@ def run_validation_command(out_dir: str, measured_csv: str | None, quiet: bool =
     from scenarios.core.parameters import ParameterError
     from steering import figures
 
-    chosen = {k: v for k, v in (presets or {}).items() if v}
+    chosen = {k: v for k, v in (presets or {}).items() if v is not None and v is not False}
     if chosen and measured_csv is None:
         raise ParameterError(f"--{next(iter(chosen)).replace('_', '-')}: applies to --measured only")
     out = check_output_location(Path(out_dir))
