@@ -14,11 +14,12 @@ import pytest
 
 from scenarios.core import vecmath
 from scenarios.core.jit import compiled_digest
-from scenarios.core.vecmath import exp4, log1p4, tanh4
+from scenarios.core.vecmath import atan4, cos4, exp4, log1p4, sin4, tanh4
 
 ROOT = Path(__file__).resolve().parent.parent
 #: glibc states libmvec's results within 4 ulp of the exact value; libm's are within 1 ulp, so the
-#: two may differ by up to 5 ulp. Measured on this machine: tanh 2, exp 3, log1p 2 (ulp of libm's result).
+#: two may differ by up to 5 ulp. Measured on this machine: tanh 2, exp 3, log1p 2, atan 1, sin 3, cos 3 (ulp of
+#: libm's result).
 ULP_BOUND = 5
 _OVERFLOW = [np.inf, -np.inf, 800.0, 0.0]
 CASES = [
@@ -27,8 +28,13 @@ CASES = [
     (exp4, np.exp, np.linspace(-745.0, 709.0, 80_000), _OVERFLOW),
     (log1p4, np.log1p, np.concatenate([np.linspace(-0.999, 10.0, 40_000), 10.0 ** np.linspace(-300.0, 300.0, 40_000)]),
      [np.inf, 0.0, -0.0, 1e-300]),
+    (atan4, np.arctan, np.concatenate([np.linspace(-50.0, 50.0, 40_000), 10.0 ** np.linspace(-300.0, 300.0, 40_000)]),
+     [np.inf, -np.inf, 0.0, 1e-300]),
+    (sin4, np.sin, np.concatenate([np.linspace(-3.0, 3.0, 40_000), 10.0 ** np.linspace(-300.0, 0.0, 40_000)]),
+     [0.0, -0.0, 1e-300, 1e-20]),
+    (cos4, np.cos, np.linspace(-1.5, 1.5, 80_000), [0.0, -0.0, 1e-300, 1e-20]),
 ]
-IDS = ["tanh", "exp", "log1p"]
+IDS = ["tanh", "exp", "log1p", "atan", "sin", "cos"]
 
 
 def _lanes(function):
@@ -97,7 +103,8 @@ def scalar_backend(tmp_path_factory) -> dict[str, np.ndarray]:
 def test_forcing_the_scalar_backend_gives_libm_bit_for_bit_and_its_own_cache(scalar_backend):
     assert str(scalar_backend["backend"]) == "libm"
     for name, (_, _, xs, _) in zip(IDS, CASES, strict=True):
-        scalar = {"tanh": math.tanh, "exp": math.exp, "log1p": math.log1p}[name]
+        scalar = {"tanh": math.tanh, "exp": math.exp, "log1p": math.log1p, "atan": math.atan, "sin": math.sin,
+                  "cos": math.cos}[name]
         np.testing.assert_array_equal(scalar_backend[name], [scalar(x) for x in xs])
     if vecmath.backend() == "libmvec":
         assert str(scalar_backend["digest"]) != compiled_digest()

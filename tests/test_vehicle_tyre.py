@@ -6,6 +6,7 @@ import numba
 import numpy as np
 import pytest
 
+from scenarios.core import vecmath
 from vehicle import tyre
 from vehicle.params import TyreParams, load_tyre_coefficients
 
@@ -62,26 +63,68 @@ def test_matches_hand_evaluation(fz, alpha):
 
 
 @numba.njit
-def _four_lane_and_scalar(alpha, fz, c, mu):
+def _eight_lane_and_scalar(alpha, fz, c, mu):
     lanes = np.empty_like(alpha)
     scalar = np.empty_like(alpha)
-    for i in range(0, alpha.size, 4):
-        lanes[i], lanes[i + 1], lanes[i + 2], lanes[i + 3] = tyre.mf_force4(
-            (alpha[i], alpha[i + 1], alpha[i + 2], alpha[i + 3]), (fz[i], fz[i + 1], fz[i + 2], fz[i + 3]), c, mu)
-        for j in range(4):
+    for i in range(0, alpha.size, 8):
+        out = tyre.mf_force8(
+            (alpha[i], alpha[i + 1], alpha[i + 2], alpha[i + 3], alpha[i + 4], alpha[i + 5], alpha[i + 6],
+             alpha[i + 7]),
+            (fz[i], fz[i + 1], fz[i + 2], fz[i + 3], fz[i + 4], fz[i + 5], fz[i + 6], fz[i + 7]), c, mu)
+        for j in range(8):
+            lanes[i + j] = out[j]
             scalar[i + j] = tyre.mf_force(alpha[i + j], fz[i + j], c, mu)
     return lanes, scalar
 
 
-def test_four_tyre_force_is_the_scalar_force_bit_for_bit():
-    # mf_force4 evaluates the same terms with the same libm calls, four tyres side by side
+def test_eight_tyre_force_is_the_scalar_force():
+    # mf_force8 evaluates the same terms as mf_force, eight tyres side by side: with the libm lanes the
+    # same libm calls (bit for bit); with libmvec's atan and sin, each within 4 ulp, the force is within
+    # a few ulp (1e-13 relative leaves a factor 20 over three chained calls, 1e-9 N the zero crossings)
     rng = np.random.default_rng(2)
     alpha = rng.normal(0.0, 0.15, 40_000)
     fz = rng.uniform(-5e3, 6e4, 40_000)
     fz[::7] = 0.0  # lifted wheels (fz <= 0) carry exactly nothing
     for mu in (1.0, 0.4):
-        lanes, scalar = _four_lane_and_scalar(alpha, fz, coefficient_array(), mu)
-        np.testing.assert_array_equal(lanes, scalar)
+        lanes, scalar = _eight_lane_and_scalar(alpha, fz, coefficient_array(), mu)
+        if vecmath.backend() == "libm":
+            np.testing.assert_array_equal(lanes, scalar)
+        else:
+            np.testing.assert_allclose(lanes, scalar, rtol=1e-13, atol=1e-9)
+        assert np.all(lanes[fz <= 0.0] == 0.0)
+
+
+@numba.njit
+def _four_moments_and_scalar(alpha, fz, c, mu):
+    lanes = np.empty_like(alpha)
+    scalar = np.empty_like(alpha)
+    for i in range(0, alpha.size, 4):
+        fy = (tyre.mf_force(alpha[i], fz[i], c, mu), tyre.mf_force(alpha[i + 1], fz[i + 1], c, mu),
+              tyre.mf_force(alpha[i + 2], fz[i + 2], c, mu), tyre.mf_force(alpha[i + 3], fz[i + 3], c, mu))
+        out = tyre.mf_moment4((alpha[i], alpha[i + 1], alpha[i + 2], alpha[i + 3]),
+                              (fz[i], fz[i + 1], fz[i + 2], fz[i + 3]), fy, c, mu)
+        for j in range(4):
+            lanes[i + j] = out[j]
+            scalar[i + j] = tyre.mf_moment(alpha[i + j], fz[i + j], fy[j], c, mu)
+    return lanes, scalar
+
+
+@pytest.mark.parametrize("symmetric", [False, True], ids=["published", "symmetrised"])
+def test_four_tyre_moment_is_the_scalar_moment(symmetric):
+    # as the force: bit for bit with the libm lanes; with libmvec's atan and cos (within 4 ulp each) a few
+    # ulp of the moment (1e-12 relative over five chained calls, 1e-9 N m at the zero crossings). The
+    # published set has the residual moment (q_DZ6, q_DZ7), the symmetrised one not.
+    rng = np.random.default_rng(3)
+    alpha = rng.normal(0.0, 0.15, 40_000)
+    fz = rng.uniform(-5e3, 6e4, 40_000)
+    fz[::7] = 0.0
+    c = tyre.symmetrised(coefficient_array()) if symmetric else coefficient_array()
+    for mu in (1.0, 0.4):
+        lanes, scalar = _four_moments_and_scalar(alpha, fz, c, mu)
+        if vecmath.backend() == "libm":
+            np.testing.assert_array_equal(lanes, scalar)
+        else:
+            np.testing.assert_allclose(lanes, scalar, rtol=1e-12, atol=1e-9)
         assert np.all(lanes[fz <= 0.0] == 0.0)
 
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from scenarios.core.jit import kernel, njit
 from vehicle.params import MAX_AXLES
-from vehicle.tyre import mf_force4, mf_moment
+from vehicle.tyre import mf_force8, mf_moment4
 
 LATERAL_VELOCITY = 0
 YAW_RATE = 1
@@ -162,74 +162,93 @@ def derivatives_into(t, x, u, p, dx, y):
 
 
 @kernel(inline="always")
-def _mf_axle_pair(i, p, mu, passes, with_outputs, y):
-    """Magic Formula forces of axles ``i`` and ``i + 1`` (when it exists), four tyres per evaluation.
+def _axle_slot(y, p, a):
+    """(slip angle [rad], elastic transfer [N], half static load [N], track [m]) of axle ``a`` from ``y``'s
+    per-axle slots; an axle the vehicle does not have carries nothing (zeros, a unit track)."""
+    if a < p.axle_x_m.shape[0]:
+        return y[OUT_AXLE_SLIP_0 + a], y[OUT_AXLE_TRANSFER_0 + a], 0.5 * p.axle_static_load_n[a], p.axle_track_m[a]
+    return 0.0, 0.0, 0.0, 1.0
+
+
+@kernel(inline="always")
+def _next_transfer(k, elastic, fy, track, h_rc, transfer, prev_transfer, prev_residual):
+    """Iteration ``k`` of one axle's load-transfer fixed point (module docstring): the residual
+    ``r = g(T) - T`` at the transfer ``T`` [N] and the axle force ``fy`` [N], then a plain step (``k`` 0,
+    or where the secant is undefined) or the secant step on ``r``. Returns (next T, T, r) [N]."""
+    r = elastic + h_rc * fy / track - transfer
+    step = r
+    if k > 0 and r != prev_residual:
+        step = -r * (transfer - prev_transfer) / (r - prev_residual)
+    return transfer + step, transfer, r
+
+
+@kernel(inline="always")
+def _store_axle(a, p, transfer, fy, y):
+    """Write axle ``a``'s force ``fy`` [N] and final transfer [N] into ``y`` (when the vehicle has it)."""
+    if a < p.axle_x_m.shape[0]:
+        y[OUT_AXLE_FORCE_0 + a] = fy
+        y[OUT_AXLE_TRANSFER_0 + a] = transfer
+
+
+@kernel(inline="always")
+def _pair_aligning(a, p, alpha_a, alpha_b, fy, fz, with_outputs):
+    """``k_a M_z,a + k_a+1 M_z,a+1`` [N m] of axles ``a`` and ``a + 1``, their four tyres' moments in one call
+    (``alpha_*`` [rad]; ``fy``, ``fz``: the tyres' forces and loads [N], left and right of each axle). An
+    absent or unsteered axle adds nothing; 0 without ``with_outputs``."""
+    n = p.axle_x_m.shape[0]
+    ka = p.axle_steer_ratio[a] if a < n else 0.0
+    kb = p.axle_steer_ratio[a + 1] if a + 1 < n else 0.0
+    if not with_outputs or (ka == 0.0 and kb == 0.0):
+        return 0.0
+    m = mf_moment4((alpha_a, -alpha_a, alpha_b, -alpha_b), fz, fy, p.mf_coefficients, p.road_friction_scale)
+    out = 0.0
+    if ka != 0.0:
+        out += ka * (m[0] - m[1])
+    if kb != 0.0:
+        out += kb * (m[2] - m[3])
+    return out
+
+
+@kernel(inline="always")
+def _mf_axle_quad(i, p, passes, with_outputs, y):
+    """Magic Formula forces of axles ``i`` to ``i + 3`` (those the vehicle has), eight tyres per evaluation.
 
     Reads each axle's slip angle and elastic load transfer from ``y``'s per-axle slots, writes its
     lateral force and final load transfer there (``passes`` evaluations of the load-transfer fixed
-    point, see the module docstring). Returns the two axles' ``k_i M_z,i`` (0 unless ``with_outputs``).
-    Inlined at numba's IR level: a call passes the arrays of ``p`` field by field (15 % of the
-    evaluation, measured).
+    point, see the module docstring; the axles' iterations are independent, so all four share each
+    tyre call). Returns the axles' ``(k_i M_z,i + k_i+1 M_z,i+1) + (k_i+2 M_z,i+2 + k_i+3 M_z,i+3)``
+    (0 unless ``with_outputs``; :func:`_pair_aligning`). Inlined at numba's IR level: a call passes the
+    arrays of ``p`` field by field (15 % of the evaluation, measured).
     """
     c = p.mf_coefficients
+    mu = p.road_friction_scale
     h_rc = p.roll_centre_height_m
-    j = i + 1
-    pair = j < p.axle_x_m.shape[0]
-    alpha_i = y[OUT_AXLE_SLIP_0 + i]
-    elastic_i = y[OUT_AXLE_TRANSFER_0 + i]
-    half_i = 0.5 * p.axle_static_load_n[i]
-    alpha_j = y[OUT_AXLE_SLIP_0 + j] if pair else 0.0
-    elastic_j = y[OUT_AXLE_TRANSFER_0 + j] if pair else 0.0
-    half_j = 0.5 * p.axle_static_load_n[j] if pair else 0.0
-    transfer_i = elastic_i
-    transfer_j = elastic_j
-    fy_i = 0.0
-    fy_j = 0.0
-    fl_i = fr_i = fl_j = fr_j = 0.0
-    fzl_i = fzr_i = fzl_j = fzr_j = 0.0
-    # fixed point of the transfer (module docstring): T_k -> g(T_k) = elastic + h_rc F_y(T_k) / t
-    prev_t_i = prev_t_j = 0.0
-    prev_r_i = prev_r_j = 0.0
+    al0, el0, hf0, tr0 = _axle_slot(y, p, i)
+    al1, el1, hf1, tr1 = _axle_slot(y, p, i + 1)
+    al2, el2, hf2, tr2 = _axle_slot(y, p, i + 2)
+    al3, el3, hf3, tr3 = _axle_slot(y, p, i + 3)
+    t0, t1, t2, t3 = el0, el1, el2, el3
+    pt0 = pt1 = pt2 = pt3 = 0.0
+    pr0 = pr1 = pr2 = pr3 = 0.0
+    f = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    fz = f
     for k in range(passes):
-        fzl_i = max(half_i - transfer_i, 0.0)
-        fzr_i = max(half_i + transfer_i, 0.0)
-        fzl_j = max(half_j - transfer_j, 0.0)
-        fzr_j = max(half_j + transfer_j, 0.0)
+        fz = (max(hf0 - t0, 0.0), max(hf0 + t0, 0.0), max(hf1 - t1, 0.0), max(hf1 + t1, 0.0),
+              max(hf2 - t2, 0.0), max(hf2 + t2, 0.0), max(hf3 - t3, 0.0), max(hf3 + t3, 0.0))
         # the right tyre of each axle is the mirrored left one: -F_y(-alpha)
-        fl_i, fr_i, fl_j, fr_j = mf_force4((alpha_i, -alpha_i, alpha_j, -alpha_j), (fzl_i, fzr_i, fzl_j, fzr_j), c, mu)
-        fy_i = fl_i - fr_i
-        fy_j = fl_j - fr_j
+        f = mf_force8((al0, -al0, al1, -al1, al2, -al2, al3, -al3), fz, c, mu)
         if k + 1 == passes:
             break
-        r_i = elastic_i + h_rc * fy_i / p.axle_track_m[i] - transfer_i
-        r_j = elastic_j + h_rc * fy_j / p.axle_track_m[j] - transfer_j if pair else 0.0
-        step_i = r_i
-        step_j = r_j
-        if k > 0:
-            # secant on r(T) = g(T) - T; a plain step where the secant is undefined
-            if r_i != prev_r_i:
-                step_i = -r_i * (transfer_i - prev_t_i) / (r_i - prev_r_i)
-            if r_j != prev_r_j:
-                step_j = -r_j * (transfer_j - prev_t_j) / (r_j - prev_r_j)
-        prev_t_i = transfer_i
-        prev_t_j = transfer_j
-        prev_r_i = r_i
-        prev_r_j = r_j
-        transfer_i += step_i
-        transfer_j += step_j
-    y[OUT_AXLE_FORCE_0 + i] = fy_i
-    y[OUT_AXLE_TRANSFER_0 + i] = transfer_i
-    aligning = 0.0
-    ki = p.axle_steer_ratio[i]
-    if ki != 0.0 and with_outputs:
-        aligning += ki * (mf_moment(alpha_i, fzl_i, fl_i, c, mu) - mf_moment(-alpha_i, fzr_i, fr_i, c, mu))
-    if pair:
-        y[OUT_AXLE_FORCE_0 + j] = fy_j
-        y[OUT_AXLE_TRANSFER_0 + j] = transfer_j
-        kj = p.axle_steer_ratio[j]
-        if kj != 0.0 and with_outputs:
-            aligning += kj * (mf_moment(alpha_j, fzl_j, fl_j, c, mu) - mf_moment(-alpha_j, fzr_j, fr_j, c, mu))
-    return aligning
+        t0, pt0, pr0 = _next_transfer(k, el0, f[0] - f[1], tr0, h_rc, t0, pt0, pr0)
+        t1, pt1, pr1 = _next_transfer(k, el1, f[2] - f[3], tr1, h_rc, t1, pt1, pr1)
+        t2, pt2, pr2 = _next_transfer(k, el2, f[4] - f[5], tr2, h_rc, t2, pt2, pr2)
+        t3, pt3, pr3 = _next_transfer(k, el3, f[6] - f[7], tr3, h_rc, t3, pt3, pr3)
+    _store_axle(i, p, t0, f[0] - f[1], y)
+    _store_axle(i + 1, p, t1, f[2] - f[3], y)
+    _store_axle(i + 2, p, t2, f[4] - f[5], y)
+    _store_axle(i + 3, p, t3, f[6] - f[7], y)
+    return (_pair_aligning(i, p, al0, al1, (f[0], f[1], f[2], f[3]), (fz[0], fz[1], fz[2], fz[3]), with_outputs)
+            + _pair_aligning(i + 2, p, al2, al3, (f[4], f[5], f[6], f[7]), (fz[4], fz[5], fz[6], fz[7]), with_outputs))
 
 
 @kernel
@@ -271,8 +290,8 @@ def _evaluate(x, u, p, dx, y, with_outputs):
     aligning = 0.0
     if p.tyre_model > 0.5:
         passes = LOAD_TRANSFER_PASSES if roll_on else 1
-        for i in range(0, n, 2):
-            aligning += _mf_axle_pair(i, p, p.road_friction_scale, passes, with_outputs, y)
+        for i in range(0, n, 4):
+            aligning += _mf_axle_quad(i, p, passes, with_outputs, y)
     else:
         for i in range(n):
             alpha = y[OUT_AXLE_SLIP_0 + i]

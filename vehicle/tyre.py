@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from scenarios.core.jit import kernel
+from scenarios.core.vecmath import atan4, cos4, sin4
 
 MF_FNOMIN_N = 0
 MF_R0_M = 1
@@ -119,24 +120,52 @@ def mf_force(alpha_rad, fz_n, c, mu_scale):
 
 
 @kernel
-def mf_force4(alpha_rad, fz_n, c, mu_scale):
-    """:func:`mf_force` of four tyres at once (4-tuples of slip angles in rad and loads in N), bit for bit.
+def mf_force8(alpha_rad, fz_n, c, mu_scale):
+    """:func:`mf_force` of eight tyres at once (8-tuples of slip angles in rad and loads in N).
 
-    The four tyres are written out side by side so that the compiled code interleaves their
-    independent arithmetic and libm calls (the vehicle evaluates two axles per call, faster than
-    one tyre per call: ``scenarios/NOTES.md``). glibc's four-lane ``atan``/``sin`` (libmvec,
-    :mod:`scenarios.core.vecmath`) were slower here (450 instead of 300 ns per vehicle evaluation).
+    Each of ``atan``, ``atan``, ``sin`` is two four-lane calls (:mod:`scenarios.core.vecmath`) placed
+    side by side, so that the processor overlaps the two independent chains (the vehicle evaluates four
+    axles per call). With libmvec the result is within a few ulp of :func:`mf_force`, with the libm
+    lanes bit for bit. On the 2-core AMD EPYC VM the vector calls take 70 instead of 180 ns per four
+    tyres; on an Intel Xeon the scalar calls were once measured faster (``scenarios/NOTES.md``, speed).
     """
     d0, c0, e0, b0, s0 = _mf_force_terms(alpha_rad[0], fz_n[0], c, mu_scale)
     d1, c1, e1, b1, s1 = _mf_force_terms(alpha_rad[1], fz_n[1], c, mu_scale)
     d2, c2, e2, b2, s2 = _mf_force_terms(alpha_rad[2], fz_n[2], c, mu_scale)
     d3, c3, e3, b3, s3 = _mf_force_terms(alpha_rad[3], fz_n[3], c, mu_scale)
-    return (
-        d0 * math.sin(c0 * math.atan(b0 - e0 * (b0 - math.atan(b0)))) + s0,
-        d1 * math.sin(c1 * math.atan(b1 - e1 * (b1 - math.atan(b1)))) + s1,
-        d2 * math.sin(c2 * math.atan(b2 - e2 * (b2 - math.atan(b2)))) + s2,
-        d3 * math.sin(c3 * math.atan(b3 - e3 * (b3 - math.atan(b3)))) + s3,
-    )
+    d4, c4, e4, b4, s4 = _mf_force_terms(alpha_rad[4], fz_n[4], c, mu_scale)
+    d5, c5, e5, b5, s5 = _mf_force_terms(alpha_rad[5], fz_n[5], c, mu_scale)
+    d6, c6, e6, b6, s6 = _mf_force_terms(alpha_rad[6], fz_n[6], c, mu_scale)
+    d7, c7, e7, b7, s7 = _mf_force_terms(alpha_rad[7], fz_n[7], c, mu_scale)
+    i0, i1, i2, i3 = atan4((b0, b1, b2, b3))
+    i4, i5, i6, i7 = atan4((b4, b5, b6, b7))
+    o0, o1, o2, o3 = atan4((b0 - e0 * (b0 - i0), b1 - e1 * (b1 - i1), b2 - e2 * (b2 - i2), b3 - e3 * (b3 - i3)))
+    o4, o5, o6, o7 = atan4((b4 - e4 * (b4 - i4), b5 - e5 * (b5 - i5), b6 - e6 * (b6 - i6), b7 - e7 * (b7 - i7)))
+    n0, n1, n2, n3 = sin4((c0 * o0, c1 * o1, c2 * o2, c3 * o3))
+    n4, n5, n6, n7 = sin4((c4 * o4, c5 * o5, c6 * o6, c7 * o7))
+    return (d0 * n0 + s0, d1 * n1 + s1, d2 * n2 + s2, d3 * n3 + s3,
+            d4 * n4 + s4, d5 * n5 + s5, d6 * n6 + s6, d7 * n7 + s7)
+
+
+@kernel(inline="always")
+def _trail_terms(alpha_rad, fz_n, c):
+    """Load-dependent terms of :func:`mf_pneumatic_trail`: ``(D_t, C_t, B_t a_t, E_t0, B_t C_t a_t)``, with
+    ``E_t = E_t0 (1 + q_EZ4 (2/pi) atan(B_t C_t a_t))`` (for ``fz_n > 0``)."""
+    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
+    dfz = (fz_n - fz0) / fz0
+    alpha_t = alpha_rad + c[MF_QHZ1] + c[MF_QHZ2] * dfz
+    bt = c[MF_QBZ1] + c[MF_QBZ2] * dfz + c[MF_QBZ3] * dfz * dfz
+    ct = c[MF_QCZ1]
+    dt = fz_n * (c[MF_QDZ1] + c[MF_QDZ2] * dfz) * c[MF_R0_M] / fz0
+    et0 = c[MF_QEZ1] + c[MF_QEZ2] * dfz + c[MF_QEZ3] * dfz * dfz
+    return dt, ct, bt * alpha_t, et0, bt * ct * alpha_t
+
+
+@kernel(inline="always")
+def _trail_curvature(et0, atan_bcat, c):
+    """``E_t`` (at most 1) from ``E_t0`` and ``atan(B_t C_t a_t)`` (:func:`_trail_terms`)."""
+    et = et0 * (1.0 + c[MF_QEZ4] * (2.0 / math.pi) * atan_bcat)
+    return 1.0 if et > 1.0 else et
 
 
 @kernel
@@ -148,27 +177,14 @@ def mf_pneumatic_trail(alpha_rad, fz_n, c):
     """
     if fz_n <= 0.0:
         return 0.0
-    fz0 = c[MF_FNOMIN_N] * c[MF_LFZO]
-    dfz = (fz_n - fz0) / fz0
-    alpha_t = alpha_rad + c[MF_QHZ1] + c[MF_QHZ2] * dfz
-    bt = c[MF_QBZ1] + c[MF_QBZ2] * dfz + c[MF_QBZ3] * dfz * dfz
-    ct = c[MF_QCZ1]
-    dt = fz_n * (c[MF_QDZ1] + c[MF_QDZ2] * dfz) * c[MF_R0_M] / fz0
-    et = (c[MF_QEZ1] + c[MF_QEZ2] * dfz + c[MF_QEZ3] * dfz * dfz) * (
-        1.0 + c[MF_QEZ4] * (2.0 / math.pi) * math.atan(bt * ct * alpha_t)
-    )
-    if et > 1.0:
-        et = 1.0
-    bat = bt * alpha_t
+    dt, ct, bat, et0, bcat = _trail_terms(alpha_rad, fz_n, c)
+    et = _trail_curvature(et0, math.atan(bcat), c)
     return dt * math.cos(ct * math.atan(bat - et * (bat - math.atan(bat)))) * math.cos(alpha_rad)
 
 
-@kernel
-def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
-    """PAC2002 aligning moment (N*m, ISO sign) of one tyre, given its force ``fy_n`` from :func:`mf_force`."""
-    if fz_n <= 0.0:
-        return 0.0
-    trail = mf_pneumatic_trail(alpha_rad, fz_n, c)
+@kernel(inline="always")
+def _moment_from_trail(alpha_rad, fz_n, fy_n, trail, cos_alpha, c, mu_scale):
+    """``M_z = -t F_y + M_zr`` [N m] from the trail ``t`` [m] and ``cos(alpha)`` (for ``fz_n > 0``)."""
     dr0 = c[MF_QDZ6] + c[MF_QDZ7] * (fz_n - c[MF_FNOMIN_N] * c[MF_LFZO]) / (c[MF_FNOMIN_N] * c[MF_LFZO])
     if dr0 == 0.0:
         return -trail * fy_n
@@ -182,8 +198,49 @@ def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
     by = kya / (cy * (c[MF_PDY1] + c[MF_PDY2] * dfz) * mu_scale * fz_n)
     alpha_r = alpha_rad + shy + svy / kya
     br = c[MF_QBZ9] / mu_scale + c[MF_QBZ10] * by * cy
-    mzr = fz_n * dr0 * c[MF_R0_M] * mu_scale * math.cos(alpha_rad) / math.sqrt(1.0 + (br * alpha_r) ** 2)
+    mzr = fz_n * dr0 * c[MF_R0_M] * mu_scale * cos_alpha / math.sqrt(1.0 + (br * alpha_r) ** 2)
     return -trail * fy_n + mzr
+
+
+@kernel
+def mf_moment(alpha_rad, fz_n, fy_n, c, mu_scale):
+    """PAC2002 aligning moment (N*m, ISO sign) of one tyre, given its force ``fy_n`` from :func:`mf_force`."""
+    if fz_n <= 0.0:
+        return 0.0
+    trail = mf_pneumatic_trail(alpha_rad, fz_n, c)
+    return _moment_from_trail(alpha_rad, fz_n, fy_n, trail, math.cos(alpha_rad), c, mu_scale)
+
+
+@kernel(inline="always")
+def _lane_moment(alpha_rad, fz_n, fy_n, trail, cos_alpha, c, mu_scale):
+    """:func:`_moment_from_trail`, 0 for ``fz_n <= 0`` (a lane of :func:`mf_moment4`)."""
+    if fz_n <= 0.0:
+        return 0.0
+    return _moment_from_trail(alpha_rad, fz_n, fy_n, trail, cos_alpha, c, mu_scale)
+
+
+@kernel
+def mf_moment4(alpha_rad, fz_n, fy_n, c, mu_scale):
+    """:func:`mf_moment` of four tyres at once (4-tuples of slip angles [rad], loads [N], forces [N]).
+
+    The trail's three ``atan`` and two ``cos`` are four-lane calls (:mod:`scenarios.core.vecmath`): with
+    libmvec within a few ulp of :func:`mf_moment`, with the libm lanes bit for bit.
+    """
+    d0, c0, b0, e0, g0 = _trail_terms(alpha_rad[0], fz_n[0], c)
+    d1, c1, b1, e1, g1 = _trail_terms(alpha_rad[1], fz_n[1], c)
+    d2, c2, b2, e2, g2 = _trail_terms(alpha_rad[2], fz_n[2], c)
+    d3, c3, b3, e3, g3 = _trail_terms(alpha_rad[3], fz_n[3], c)
+    k0, k1, k2, k3 = atan4((g0, g1, g2, g3))
+    e0, e1, e2, e3 = (_trail_curvature(e0, k0, c), _trail_curvature(e1, k1, c), _trail_curvature(e2, k2, c),
+                      _trail_curvature(e3, k3, c))
+    a0, a1, a2, a3 = atan4((b0, b1, b2, b3))
+    o0, o1, o2, o3 = atan4((b0 - e0 * (b0 - a0), b1 - e1 * (b1 - a1), b2 - e2 * (b2 - a2), b3 - e3 * (b3 - a3)))
+    n0, n1, n2, n3 = cos4((c0 * o0, c1 * o1, c2 * o2, c3 * o3))
+    q0, q1, q2, q3 = cos4(alpha_rad)
+    return (_lane_moment(alpha_rad[0], fz_n[0], fy_n[0], d0 * n0 * q0, q0, c, mu_scale),
+            _lane_moment(alpha_rad[1], fz_n[1], fy_n[1], d1 * n1 * q1, q1, c, mu_scale),
+            _lane_moment(alpha_rad[2], fz_n[2], fy_n[2], d2 * n2 * q2, q2, c, mu_scale),
+            _lane_moment(alpha_rad[3], fz_n[3], fy_n[3], d3 * n3 * q3, q3, c, mu_scale))
 
 
 @kernel

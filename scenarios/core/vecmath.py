@@ -1,12 +1,14 @@
 """Four-lane elementary functions for compiled code, from glibc's vector math library (libmvec).
 
-numba calls libm once per scalar. The steering plant needs three ``tanh`` and two or three
-``exp``/``log1p`` per derivative, 16 derivatives per tick. glibc (2.35+) ships AVX2 variants that
-evaluate four doubles in one call (``_ZGVdN4v_tanh`` etc., x86-64 vector function ABI: argument and
-result in one ymm register): the plant's tick is about 10 % faster with them. :func:`tanh4`,
-:func:`exp4` and :func:`log1p4` take and return a 4-tuple of floats and call those when
-:func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``). (The tyre's ``atan``/``sin`` stay
-scalar: with libmvec's the vehicle evaluation took 450 instead of 300 ns, ``scenarios/NOTES.md``.)
+numba calls libm once per scalar. The steering plant needs three ``tanh`` and five ``exp``/``log1p``
+per derivative, 16 derivatives per tick; the vehicle's Magic Formula tyres two ``atan`` and a ``sin``
+per tyre force (24 forces per evaluation on the 8x8) and three ``atan`` and two ``cos`` per aligning
+moment. glibc (2.35+) ships AVX2 variants that evaluate four doubles in one call (``_ZGVdN4v_tanh``
+etc., x86-64 vector function ABI: argument and result in one ymm register). :func:`tanh4`,
+:func:`exp4`, :func:`log1p4`, :func:`atan4`, :func:`sin4` and :func:`cos4` take and return a 4-tuple
+of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``).
+On the 2-core AMD EPYC VM the tyre's four-lane ``atan``, ``atan``, ``sin`` take 70 instead of 180 ns
+per four tyres (on an Intel Xeon the scalar calls were once measured faster: ``scenarios/NOTES.md``).
 libmvec's results are within a few ulp of libm's, not bit-equal (``tests/test_vecmath.py`` bounds
 the difference).
 
@@ -36,7 +38,7 @@ from numba.extending import intrinsic
 from scenarios.core.parameters import ParameterError
 
 _LANES = 4
-_SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("tanh", "exp", "log1p")}
+_SYMBOLS = {name: f"_ZGVdN4v_{name}" for name in ("tanh", "exp", "log1p", "atan", "sin", "cos")}
 
 
 #: values of ``FOMA_VECMATH`` (unset or empty: ``auto``)
@@ -119,7 +121,13 @@ if backend() == "libmvec":
     tanh4 = _vector_call(_SYMBOLS["tanh"])
     exp4 = _vector_call(_SYMBOLS["exp"])
     log1p4 = _vector_call(_SYMBOLS["log1p"])
+    atan4 = _vector_call(_SYMBOLS["atan"])
+    sin4 = _vector_call(_SYMBOLS["sin"])
+    cos4 = _vector_call(_SYMBOLS["cos"])
 else:
     tanh4 = _scalar_lanes(math.tanh)
     exp4 = _scalar_lanes(math.exp)  # overflow gives inf, as libmvec's
     log1p4 = _scalar_lanes(math.log1p)
+    atan4 = _scalar_lanes(math.atan)
+    sin4 = _scalar_lanes(math.sin)
+    cos4 = _scalar_lanes(math.cos)
