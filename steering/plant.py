@@ -185,10 +185,12 @@ def mesh_torque(motor_angle, column_angle, motor_rate, column_rate, p):
 
 
 @kernel(inline="always")
-def _chamber_rates_with_piston_flow(x, p, q_left, q_right, dx):
+def _chamber_rates_with_piston_flow(x, p, q_left, q_right, softplus_left, softplus_right, dx):
     """Chamber pressure rates [Pa/s] with the piston's displacement flow (MODEL_NOTES D7).
 
-    ``q_left``/``q_right`` [m^3/s]: the valve's net flows into the chambers. The piston travels
+    ``q_left``/``q_right`` [m^3/s]: the valve's net flows into the chambers; ``softplus_left``/``_right``
+    [Pa]: ``p_t log(1 + exp((P_o - P_chamber) / p_t))`` of each chamber (the caller evaluates them with
+    its other elementary functions, four lanes per call). The piston travels
     ``x_p = l_p G y_L`` (positive: the left chamber grows) and displaces ``A_p dx_p/dt``; the chamber
     volumes are the dead volume plus the swept volume on each side of mid-stroke (each kept at least
     the dead volume, so a piston driven past the stroke cannot make a volume vanish). Each chamber has
@@ -203,11 +205,9 @@ def _chamber_rates_with_piston_flow(x, p, q_left, q_right, dx):
     v0 = p.fluid_volume_m3
     v_left = v0 + p.piston_area_m2 * max(0.0, half + x_p)
     v_right = v0 + p.piston_area_m2 * max(0.0, half - x_p)
-    pt = p.orifice_transition_pressure_pa
-    po = p.return_pressure_pa
     g_r = p.replenishing_conductance_m3_s_per_pa
-    fill_left = g_r * _softplus(po - x[X_LEFT_PRESSURE], pt)
-    fill_right = g_r * _softplus(po - x[X_RIGHT_PRESSURE], pt)
+    fill_left = g_r * softplus_left
+    fill_right = g_r * softplus_right
     beta = p.bulk_modulus_pa
     dx[X_LEFT_PRESSURE] = beta / v_left * (q_left - flow + fill_left)
     dx[X_RIGHT_PRESSURE] = beta / v_right * (q_right + flow + fill_right)
@@ -238,13 +238,18 @@ def derivatives_into(t, x, u, p, dx, y):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath)
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath); the two
+    # replenishing valves' pair is computed whether or not the piston flow is modelled (a spare call)
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
     relief_excess = ps - p.relief_pressure_pa
+    fill_left_excess, fill_right_excess = po - pl, po - pr  # replenishing check valves (with piston flow)
     z_pos, z_neg, z_relief = -twist / edge_scale, twist / edge_scale, relief_excess / pt
-    e_pos, e_neg, e_relief, _ = exp4((z_pos, z_neg, z_relief, 0.0))
-    l_pos, l_neg, l_relief, _ = log1p4((e_pos, e_neg, e_relief, 0.0))
+    z_fill_left, z_fill_right = fill_left_excess / pt, fill_right_excess / pt
+    e_pos, e_neg, e_relief, e_fill_left = exp4((z_pos, z_neg, z_relief, z_fill_left))
+    e_fill_right, _, _, _ = exp4((z_fill_right, 0.0, 0.0, 0.0))
+    l_pos, l_neg, l_relief, l_fill_left = log1p4((e_pos, e_neg, e_relief, e_fill_left))
+    l_fill_right, _, _, _ = log1p4((e_fill_right, 0.0, 0.0, 0.0))
     col_rate = x[X_COLUMN_RATE]
     v_l = x[X_LINKAGE_VEL]
     w = x[X_ROAD_WHEEL_RATE]
@@ -262,7 +267,10 @@ def derivatives_into(t, x, u, p, dx, y):
     beta = p.bulk_modulus_pa
     dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
     if p.piston_flow_in_chambers > 0.5:
-        _chamber_rates_with_piston_flow(x, p, q_sl - q_lr, q_sr - q_rr, dx)
+        _chamber_rates_with_piston_flow(
+            x, p, q_sl - q_lr, q_sr - q_rr,
+            _softplus_of(fill_left_excess, z_fill_left, pt, e_fill_left, l_fill_left),
+            _softplus_of(fill_right_excess, z_fill_right, pt, e_fill_right, l_fill_right), dx)
     else:
         chamber_volume = v0 + 0.5 * p.cylinder_length_m * p.piston_area_m2
         dx[X_LEFT_PRESSURE] = beta / chamber_volume * (q_sl - q_lr)
