@@ -27,6 +27,7 @@ from foma_control import feedforward as FF
 from foma_control.actuator_model import identify_loaded_actuator, identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
+from foma_control.output_feedback import lqr_design
 from foma_control.preview import disturbance_increments, preview_design, preview_terms
 from foma_control.runtime import (
     ControllerNumeric,
@@ -126,13 +127,14 @@ def loaded_actuator(res: Resolved, cache: dict):
 
 
 def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[control.StateSpace, dict[str, Any]]:
-    """The nominal model a variant is designed on and its reference runs (with the vehicle's relaxation
-    and roll), and how its actuator model was obtained. The receding-horizon FOMA on the SIL actuator
-    uses the loaded model with the aligning-moment input; the other designs the first-order one. The vehicle
-    is the design vehicle (``controllers.design_vehicle``, default the plant's)."""
+    """The nominal model a variant is designed on (with the vehicle's relaxation and roll), and how its
+    actuator model was obtained. On the SIL actuator the receding-horizon FOMA, the LQR and the feedforward
+    plan use the loaded model with the aligning-moment input (identified once per scenario); the PID
+    without a plan, whose gains are preset, the first-order one. The vehicle is the design vehicle
+    (``controllers.design_vehicle``, default the plant's)."""
     veh = res.design_vehicle
     options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
-    if variant.feedback == "preview" and variant.actuator == "sil":
+    if variant.actuator == "sil" and (variant.feedback in ("preview", "lqr") or variant.feedforward):
         act = loaded_actuator(res, cache)
         model = D.loaded_nominal_model(veh, res.speed_m_s, act, aligning_output(res.scenario.actuator.aligning_moment),
                                        **options)
@@ -255,8 +257,10 @@ def measurement_std(res: Resolved) -> np.ndarray:
                      res.foma.preview.wheel_encoder_std_rad])
 
 
-def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, Any]) -> control.StateSpace:
-    """The variant's discrete feedback controller on the FOMA errors; its design figures go into ``info``."""
+def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace,
+              info: dict[str, Any]) -> control.StateSpace:
+    """The variant's discrete feedback controller on the FOMA errors (the LQR designed on the variant's design
+    ``model``); its design figures go into ``info``."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
@@ -265,11 +269,13 @@ def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, An
         info["pid"] = foma.pid.model_dump()
         return D.pid_controller(foma.pid, period)
     if variant.feedback == "lqr":
-        lq = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
+        lq = lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
+                        measurement_std=measurement_std(res))
         info["lqr"] = {
             "gain": lq.gain.tolist(),
             "design_states": list(lq.design_states),
             "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max()),
+            "observer_pole_radius_max": float(np.abs(lq.observer_poles).max()),
         }
         return lq.controller
     raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
@@ -490,7 +496,6 @@ def build_closed_loop(
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     dn, path = _driver(res)
     full, tau_info = design_model(res, variant, cache)
-    tau = tau_info.get("time_constant_s", 0.0)
     rn = _reference_model(res, actuator_time_constant(res, variant.actuator, cache)[0])
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
@@ -498,7 +503,7 @@ def build_closed_loop(
         "feedback": variant.feedback,
         "feedforward": variant.feedforward,
     }
-    ctrl = _feedback(res, variant, tau, info)
+    ctrl = _feedback(res, variant, full, info)
     wheel_used = variant.actuator == "sil"
     n_f = res.n_ticks // res.foma_ticks + 1
     preview = no_preview(n_f)
