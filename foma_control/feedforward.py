@@ -63,18 +63,22 @@ def tick_at_or_after(time_s: float, period_s: float) -> int:
     return int(np.ceil(time_s / period_s - 1e-9))
 
 
-def _closed_loop(a, b, ce, ctrl):
+def _closed_loop(a, b, ce, ctrl, applied_b=None):
+    """The design model ``(a, b)`` with errors ``ce`` closed with ``ctrl``: (phi, gam_w, gam_f, out_e, out_u, d_c).
+    ``applied_b``: the controller state's input of the feedforward (an observer sees the applied
+    correction, :class:`foma_control.runtime.ControllerNumeric`; None: none)."""
     ac, bc, cc, dc = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (ctrl.A, ctrl.B, ctrl.C, ctrl.D))
     nx, nc = a.shape[0], ac.shape[0] if ctrl.nstates else 0
     if nc == 0:
         ac, bc, cc = np.zeros((0, 0)), np.zeros((0, N_ERRORS)), np.zeros((1, 0))
+    b_f = np.zeros((nc, 1)) if applied_b is None else np.asarray(applied_b, dtype=float).reshape(nc, 1)
     phi = np.zeros((nx + nc, nx + nc))
     phi[:nx, :nx] = a + b @ dc @ ce
     phi[:nx, nx:] = b @ cc
     phi[nx:, :nx] = bc @ ce
     phi[nx:, nx:] = ac
     gam_w = np.vstack([b @ dc, bc])
-    gam_f = np.vstack([b, np.zeros((nc, 1))])
+    gam_f = np.vstack([b, b_f])
     out_e = np.hstack([ce, np.zeros((N_ERRORS, nc))])
     out_u = np.hstack([dc @ ce, cc])
     return phi, gam_w, gam_f, out_e, out_u, dc
@@ -254,10 +258,12 @@ def _gram_factor(g, scales, nv, params, n_prefix) -> tuple[np.ndarray, bool]:
 
 def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, base_step_s: float,
                      ticks_per_period: int, loads: np.ndarray, shot_times_s: np.ndarray, *,
-                     params: FeedforwardParams, angle_limit_rad: float, wheel_error_used: bool) -> FeedforwardPlan:
+                     params: FeedforwardParams, angle_limit_rad: float, wheel_error_used: bool,
+                     controller_applied_b: np.ndarray | None = None) -> FeedforwardPlan:
     """Plan the profile; ``loads`` holds the disturbance inputs of ``model`` (columns after the
     first input) on the base grid ``k * base_step_s``, ``k = 0..n-1``; the FOMA ticks are every
-    ``ticks_per_period`` base ticks."""
+    ``ticks_per_period`` base ticks. ``controller_applied_b``: the controller's observer input of the
+    applied correction (:class:`foma_control.runtime.ControllerNumeric`; None: a controller without)."""
     period = base_step_s * ticks_per_period
     xd = disturbance_response(model, base_step_s, loads)[::ticks_per_period]
     n_f = xd.shape[0]
@@ -266,7 +272,7 @@ def plan_feedforward(model: control.StateSpace, controller: control.StateSpace, 
     ce = np.asarray(model.C).copy()
     if not wheel_error_used:
         ce[4, :] = 0.0
-    phi, gam_w, gam_f, out_e, out_u, dc = _closed_loop(a, b, ce, controller)
+    phi, gam_w, gam_f, out_e, out_u, dc = _closed_loop(a, b, ce, controller, controller_applied_b)
 
     # baseline: feedback only
     w = np.ascontiguousarray(xd @ ce.T)

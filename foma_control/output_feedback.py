@@ -17,7 +17,10 @@ Both together are one discrete linear system from the errors to the correction (
 
 the one controller form of :mod:`foma_control.design`, so the compiled loop, the feedforward planner and
 the python-control oracle run the same matrices. By the separation principle its closed loop with the
-design model has the poles of ``A - B K`` and of the estimation error ``A - A L C``.
+design model has the poles of ``A - B K`` and of the estimation error ``A - A L C``. The prediction sees
+the applied correction, not the law's: with ``B`` as the compensator's ``applied_b``
+(:class:`foma_control.runtime.ControllerNumeric`) the runtime adds ``B (u_applied - u_j)``, the
+feedforward and what the limiter took off, every tick.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ class LqrDesign:
 
     controller: control.StateSpace
     gain: np.ndarray            # K (n,) on the design model's states
+    applied_b: np.ndarray       # B (n,): the prediction's input of the applied correction
     observer_gain: np.ndarray   # L (n, N_ERRORS), the wheel column zero when the wheel is not measured
     design_states: tuple[str, ...]
     closed_loop_poles: np.ndarray  # eig(A - B K)
@@ -77,4 +81,5 @@ def lqr_design(model: control.StateSpace, period_s: float, weights: LqrWeights, 
                       states=[f"{s}_prior" for s in model.state_labels], inputs=list(ERROR_NAMES),
                       outputs=["correction_rad"], name="foma_lqr")
     observer_poles = np.linalg.eigvals(a - a @ l_gain @ c)
-    return LqrDesign(ctrl, k.reshape(-1), l_gain, tuple(model.state_labels), np.asarray(poles), observer_poles)
+    return LqrDesign(ctrl, k.reshape(-1), b[:, 0].copy(), l_gain, tuple(model.state_labels), np.asarray(poles),
+                     observer_poles)

@@ -86,8 +86,11 @@ def reference_state0(speed_mps: float, n_actuator_states: int) -> np.ndarray:
 class ControllerNumeric(NamedTuple):
     """Discrete linear controller (errors -> correction), feedforward profile and limits.
 
-    ``correction = c.x + d.e + ff(j)``, limited in rate then angle; the state ``x <- a x + b e``
-    is updated only when the limiter did not act (conditional integration: no wind-up). ``ff(j)`` is
+    ``correction = c.x + d.e + ff(j)``, limited in rate then angle. The state ``x <- a x + b e`` of a
+    controller with ``applied_b`` zero (PID) is updated only when the limiter did not act (conditional
+    integration: no wind-up); an observer (``applied_b`` nonzero: the correction's input matrix of its
+    prediction) follows the applied correction every tick, ``x <- a x + b e + applied_b (out - c.x - d.e)``
+    with ``out`` the limited correction (``ff(j)`` when the limiter does not act). ``ff(j)`` is
     the plan played by :func:`feedforward_value`: armed for the shot announced at FOMA tick
     ``arm_tick`` (-1: no plan), confirmed by the fired signal at ``fired_tick`` (-1: never), withdrawn
     to ``withdrawal_rad`` while no signal has come, recommitted by a late round within ``confirm_ticks``.
@@ -97,6 +100,7 @@ class ControllerNumeric(NamedTuple):
     b: np.ndarray
     c: np.ndarray
     d: np.ndarray
+    applied_b: np.ndarray
     feedforward_rad: np.ndarray
     withdrawal_rad: np.ndarray
     arm_tick: int
@@ -349,21 +353,24 @@ def preview_step(xc, e, j, previous, cn, scratch):
 
 @kernel
 def controller_step(xc, e, j, previous, cn, scratch):
-    """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited
-    (the receding-horizon law: :func:`preview_step`)."""
+    """One FOMA tick: (limited correction, raw correction). Updates ``xc`` unless limited, an observer's
+    always (:class:`ControllerNumeric`; the receding-horizon law: :func:`preview_step`)."""
     if cn.preview.enabled != 0:
         return preview_step(xc, e, j, previous, cn, scratch)
     n = cn.a.shape[0]
     ne = e.shape[0]
-    raw = feedforward_value(cn, j)
+    feedback = 0.0
+    observer = False
     for i in range(n):
-        raw += cn.c[i] * xc[i]
+        feedback += cn.c[i] * xc[i]
+        observer = observer or cn.applied_b[i] != 0.0
     for k in range(ne):
-        raw += cn.d[k] * e[k]
+        feedback += cn.d[k] * e[k]
+    raw = feedforward_value(cn, j) + feedback
     out = limit(raw, previous, cn)
-    if out == raw:
+    if out == raw or observer:
         for i in range(n):
-            acc = 0.0
+            acc = cn.applied_b[i] * (out - feedback)
             for m in range(n):
                 acc += cn.a[i, m] * xc[m]
             for k in range(ne):

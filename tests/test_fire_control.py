@@ -23,6 +23,7 @@ FLAGSHIP = "broadside_105mm_8x8"
 
 def _controller(arm: int, fired: int, confirm: int) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
+                             applied_b=np.zeros(0),
                              feedforward_rad=np.arange(20, dtype=float), withdrawal_rad=-np.arange(20, dtype=float),
                              arm_tick=arm, fired_tick=fired, confirm_ticks=confirm, angle_limit_rad=1.0,
                              rate_limit_rad_s=1.0, period_s=0.005, wheel_error_used=0.0,

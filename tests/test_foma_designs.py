@@ -32,6 +32,7 @@ def test_pid_state_space_is_the_documented_law():
 
 def _controller(ff, angle=0.01, rate=1.0):
     return ControllerNumeric(a=np.eye(1), b=np.ones((1, D.N_ERRORS)), c=np.ones(1), d=np.zeros(D.N_ERRORS),
+                             applied_b=np.zeros(1),
                              feedforward_rad=np.asarray(ff, dtype=float),
                              withdrawal_rad=np.zeros(len(ff)), arm_tick=-1, fired_tick=-1, confirm_ticks=0,
                              angle_limit_rad=angle,

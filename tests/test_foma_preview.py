@@ -87,6 +87,7 @@ def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, des
 def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,
                 confirm: int = 0) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
+                             applied_b=np.zeros(0),
                              feedforward_rad=np.zeros(n_t), withdrawal_rad=np.zeros(n_t), arm_tick=arm,
                              fired_tick=fired, confirm_ticks=confirm, angle_limit_rad=limit_rad,
                              rate_limit_rad_s=limit_rad / PERIOD_S, period_s=PERIOD_S, wheel_error_used=1.0,

@@ -258,16 +258,19 @@ def measurement_std(res: Resolved) -> np.ndarray:
 
 
 def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace,
-              info: dict[str, Any]) -> control.StateSpace:
+              info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
     """The variant's discrete feedback controller on the FOMA errors (the LQR designed on the variant's design
-    ``model``); its design figures go into ``info``."""
+    ``model``) and its observer input of the applied correction (zero without an observer,
+    :class:`foma_control.runtime.ControllerNumeric`); its design figures go into ``info``."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
-        return D.no_controller(period)
+        ctrl = D.no_controller(period)
+        return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "pid":
         info["pid"] = foma.pid.model_dump()
-        return D.pid_controller(foma.pid, period)
+        ctrl = D.pid_controller(foma.pid, period)
+        return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
         lq = lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
                         measurement_std=measurement_std(res))
@@ -277,7 +280,7 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace,
             "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max()),
             "observer_pole_radius_max": float(np.abs(lq.observer_poles).max()),
         }
-        return lq.controller
+        return lq.controller, lq.applied_b
     raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
 
 
@@ -319,7 +322,8 @@ def _no_fire_control(n_f: int) -> FireControl:
 
 
 def _feedforward(
-    res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool, info: dict[str, Any]
+    res: Resolved, path, full: control.StateSpace, ctrl, applied_b: np.ndarray, wheel_used: bool,
+    info: dict[str, Any]
 ) -> FireControl:
     """The fire-control feedforward, one value per FOMA tick, with its arming and withdrawal."""
     n, h = res.n_ticks, res.base_step_s
@@ -335,6 +339,7 @@ def _feedforward(
         params=res.foma.feedforward,
         angle_limit_rad=res.foma.limits.angle_rad,
         wheel_error_used=wheel_used,
+        controller_applied_b=applied_b,
     )
     fc = _fire_control(res, plan, n_f)
     info["feedforward_plan"] = {
@@ -423,7 +428,7 @@ def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel
     return float(np.abs(np.linalg.eigvals(phi)).max())
 
 
-def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool,
+def _controller_numeric(res: Resolved, ctrl, applied_b: np.ndarray, fc: FireControl, wheel_used: bool,
                         preview: PreviewNumeric) -> ControllerNumeric:
     """The feedback controller, feedforward profile and limits in compiled form (checked against the errors)."""
     foma = res.foma
@@ -431,13 +436,16 @@ def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool,
     b_c = np.ascontiguousarray(np.atleast_2d(ctrl.B)) if ctrl.nstates else np.zeros((0, D.N_ERRORS))
     c_c = np.ascontiguousarray(np.atleast_2d(ctrl.C)[0]) if ctrl.nstates else np.zeros(0)
     d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
-    if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
+    applied_b = np.ascontiguousarray(applied_b, dtype=float)
+    if (d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]
+            or applied_b.shape != c_c.shape):
         raise WiringError(f"controller matrices do not match the {D.N_ERRORS} errors")
     return ControllerNumeric(
         a=a_c,
         b=b_c,
         c=c_c,
         d=d_c,
+        applied_b=applied_b,
         feedforward_rad=fc.profile_rad,
         withdrawal_rad=fc.withdrawal_rad,
         arm_tick=fc.arm_tick,
@@ -503,7 +511,7 @@ def build_closed_loop(
         "feedback": variant.feedback,
         "feedforward": variant.feedforward,
     }
-    ctrl = _feedback(res, variant, full, info)
+    ctrl, applied_b = _feedback(res, variant, full, info)
     wheel_used = variant.actuator == "sil"
     n_f = res.n_ticks // res.foma_ticks + 1
     preview = no_preview(n_f)
@@ -511,7 +519,8 @@ def build_closed_loop(
         preview, fc = _preview(res, path, full, wheel_used, variant.feedforward, info)
         info["linear_closed_loop_spectral_radius"] = info["preview"]["spectral_radius"]
     else:
-        fc = _feedforward(res, path, full, ctrl, wheel_used, info) if variant.feedforward else _no_fire_control(n_f)
+        fc = (_feedforward(res, path, full, ctrl, applied_b, wheel_used, info) if variant.feedforward
+              else _no_fire_control(n_f))
         info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
     try:
         loop = L.LoopArgs(
@@ -533,7 +542,7 @@ def build_closed_loop(
             turret=res.turret,
             driver=dn,
             reference=rn,
-            controller=_controller_numeric(res, ctrl, fc, wheel_used, preview),
+            controller=_controller_numeric(res, ctrl, applied_b, fc, wheel_used, preview),
             noise=_sensor_noise(res),
         )
         _check_wiring(loop)
