@@ -5,8 +5,10 @@ by the "driver" and a 105 mm shot, FOMA LQR in the loop. The oracle is built fro
 :func:`vehicle.linearize` only: the plant sampled at the FOMA period with a zero-order hold for the
 steering input (exact: the ideal actuator holds the command between FOMA ticks, the driver's ticks
 are FOMA ticks) and a first-order hold for the recoil loads (exact: the catalogue trapezoid is
-linear between its corners at 0, 5, 40, 45 ms after the shot, all on FOMA ticks), the static LQR
-gain closed around the error outputs, and ``control.forced_response``.
+linear between its corners at 0, 5, 40, 45 ms after the shot, all on FOMA ticks), the LQR's dynamic
+compensator (state feedback on the Kalman estimate, :func:`foma_control.output_feedback.lqr_design`
+on the design model, here the same linear vehicle) closed around the error outputs by
+``control.interconnect``, and ``control.forced_response``.
 
 By linearity the errors against the intended motion (the nominal model's response to the driver's
 steering) are the closed loop's response to the recoil alone, and the total motion is the intended
@@ -22,9 +24,10 @@ import numpy as np
 import pytest
 
 import vehicle
-from foma_control.design import lqr_design
+from foma_control.design import E_WHEEL, ERROR_NAMES, nominal_model
+from foma_control.output_feedback import lqr_design
 from scenarios.runtime.columns import COL
-from scenarios.runtime.compose import build_closed_loop, simulate
+from scenarios.runtime.compose import build_closed_loop, measurement_std, simulate
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import parse_scenario
 
@@ -61,19 +64,22 @@ def _oracle(res):
     lin = control.ss(lin.A, lin.B, np.asarray(lin.C)[rows], np.asarray(lin.D)[rows])
     steer = control.c2d(lin[:, 0], period, method="zoh")
     dist = control.c2d(lin[:, 1:], period, method="foh")
-    gain = lqr_design(veh, u, 0.0, res.foma.lqr, period).gain  # u = -K e, e over `outs`
+    design = nominal_model(veh, u, 0.0, relaxation=True, roll=True)
+    compensator = lqr_design(design, period, res.foma.lqr, res.foma.preview, wheel_measured=False,
+                             measurement_std=measurement_std(res)).controller
     n1, n2 = steer.nstates, dist.nstates
     a = np.block([[steer.A, np.zeros((n1, n2))], [np.zeros((n2, n1)), dist.A]])
     c = np.hstack([steer.C, dist.C])
-    b_c = np.vstack([steer.B, np.zeros((n2, 1))])
-    b_d = np.vstack([np.zeros((n1, 3)), dist.B])
-    # closed loop on the errors: c_k = -K e_k, e_k = C x_k + D_d d_k
-    k_row = gain.reshape(1, -1)
-    a_cl = a - b_c @ k_row @ c
-    b_cl = b_d - b_c @ k_row @ np.asarray(dist.D)
-    c_cl = np.vstack([c, -k_row @ c])
-    d_cl = np.vstack([np.asarray(dist.D), -k_row @ np.asarray(dist.D)])
-    closed = control.ss(a_cl, b_cl, c_cl, d_cl, period)
+    b = np.block([[steer.B, np.zeros((n1, 3))], [np.zeros((n2, 1)), dist.B]])
+    d = np.hstack([np.zeros((4, 1)), np.asarray(dist.D)])
+    # errors: the four vehicle outputs against the intended motion, and the wheel error, which the
+    # compensator does not read on the ideal actuator (left zero here)
+    assert not np.asarray(compensator.B)[:, E_WHEEL].any() and not np.asarray(compensator.D)[:, E_WHEEL].any()
+    c5 = np.vstack([c, np.zeros((1, n1 + n2))])
+    d5 = np.vstack([d, np.zeros((1, 4))])
+    plant = control.ss(a, b, c5, d5, period, inputs=["correction_rad", "fy", "mz", "mx"], outputs=list(ERROR_NAMES))
+    closed = control.interconnect([plant, compensator], inplist=["fy", "mz", "mx"],
+                                  outlist=list(ERROR_NAMES[:4]) + ["correction_rad"])
     t = np.arange(int(round(res.duration_s / period)) + 1) * period
     from firing import firing_loads
     from firing.loadpath import FY, MX, MZ
