@@ -21,10 +21,10 @@ pid:
 lqr:
   max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: lateral-velocity error tolerated (the shot itself gives about 0.45 m/s)"}
   max_yaw_rate_rad_s: {value: 0.01, source: "Bryson's rule: 0.6 deg/s of yaw-rate error"}
-  max_heading_rad: {value: 0.001, source: "Bryson's rule: 0.06 deg of heading error, the aiming-relevant quantity; tuned on the flagship and its paper-steering twin with the correction maximum (foma_control/MODEL_NOTES.md): 0.001 of 0.0007/0.001/0.0015/0.003"}
+  max_heading_rad: {value: 0.0015, source: "Bryson's rule: 0.09 deg of heading error, the aiming-relevant quantity; tuned with the correction maximum on every bundled scenario (foma_control/MODEL_NOTES.md): of heading/correction 0.003/0.002, 0.0015/0.003, 0.001/0.005, the middle one"}
   max_lateral_m: {value: 0.05, source: "Bryson's rule: 5 cm of path error"}
   max_actuator_rad: {value: 0.05, source: "Bryson's rule: actuator angle error state, loose"}
-  max_correction_rad: {value: 0.005, source: "Bryson's rule: 0.29 deg of correction command; tuned on the flagship and its paper-steering twin (foma_control/MODEL_NOTES.md): of 0.002/0.003/0.005/0.01, 0.005 is best for heading without making the paper steering's yaw rate worse than driver-only; 0.01 outruns the paper steering (yaw-rate deviation 68 % above driver-only)"}
+  max_correction_rad: {value: 0.003, source: "Bryson's rule: 0.17 deg of correction command; tuned with the heading maximum on every bundled scenario (foma_control/MODEL_NOTES.md): 0.005 with heading 0.001 makes foma_lqr better still but foma_ff and the ideal bound worse on the yaw rate (the ideal bound below foma_ff on the flagship); 0.01 outruns the paper steering (yaw-rate deviation 68 % above driver-only)"}
 feedforward:
   feedback: {value: lqr, source: "design choice: the feedforward rides on the LQR"}
   lead_s: {value: 1.0, source: "assumed: the fire-control computer announces the shot 1 s ahead (about four SIL actuator time constants); on the flagship 1 s beats 0.5 s (peak heading error 0.26 against 0.27 deg)"}
