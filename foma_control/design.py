@@ -1,4 +1,5 @@
-"""Linear design models and the PID of the FOMA outer loop (the LQR: :mod:`foma_control.output_feedback`).
+"""Linear design models and the feedback designs (PID, the static LQR) of the FOMA outer loop (the LQR
+with an observer under the feedforward plan: :mod:`foma_control.output_feedback`).
 
 Every feedback design is a discrete linear controller at the FOMA period, held as a python-control
 ``StateSpace`` (``dt`` = period) from the error vector :data:`ERROR_NAMES` to the road-wheel
@@ -18,11 +19,13 @@ actuator) or with the identified loaded actuator, its aligning-moment input clos
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import control
 import numpy as np
 
 import vehicle
-from foma_control.params import PidGains
+from foma_control.params import LqrWeights, PidGains
 
 ERROR_NAMES = (
     "lateral_velocity_error_m_s",
@@ -152,6 +155,41 @@ def pid_controller(gains: PidGains, period_s: float) -> control.StateSpace:
     d[0, E_LATERAL] = -gains.lateral_gain_rad_per_m
     return control.ss(a, b, c, d, period_s, states=["heading_error_sum_rad_s", "lateral_error_sum_m_s"],
                       inputs=list(ERROR_NAMES), outputs=["correction_rad"], name="foma_pid")
+
+
+@dataclass(frozen=True)
+class LqrDesign:
+    """Result of :func:`lqr_design`: the controller, the gain, and the closed-loop poles (z-plane)."""
+
+    controller: control.StateSpace
+    gain: np.ndarray
+    design_states: tuple[str, ...]
+    closed_loop_poles: np.ndarray
+
+
+def lqr_design(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_s: float,
+               weights: LqrWeights, period_s: float) -> LqrDesign:
+    """Discrete static LQR (python-control ``dlqr``) at the FOMA period on the yaw-plane design model
+    (the feedback-only LQR variant).
+
+    Design model: :func:`nominal_model` without tyre relaxation and roll (the states the controller
+    measures: lateral velocity, yaw rate, heading, lateral offset, actuator angle), sampled with a
+    zero-order hold at ``period_s`` because the correction is held between controller ticks.
+    """
+    model = nominal_model(params, speed_mps, actuator_tau_s, relaxation=False, roll=False)
+    sampled = control.c2d(model[:, 0], period_s, method="zoh")
+    maxima = [weights.max_lateral_velocity_m_s, weights.max_yaw_rate_rad_s, weights.max_heading_rad,
+              weights.max_lateral_m]
+    if actuator_tau_s > 0.0:
+        maxima.append(weights.max_actuator_rad)
+    q = np.diag(1.0 / np.square(maxima))
+    r = np.array([[1.0 / weights.max_correction_rad ** 2]])
+    k, _, poles = control.dlqr(sampled.A, sampled.B, q, r)
+    k = np.asarray(k).reshape(-1)
+    row = np.zeros(N_ERRORS)
+    row[: k.size] = -k  # design states are ordered as ERROR_NAMES
+    return LqrDesign(static_controller(row, period_s, "foma_lqr"), k, tuple(model.state_labels),
+                     np.asarray(poles))
 
 
 def no_controller(period_s: float) -> control.StateSpace:

@@ -1,4 +1,5 @@
-"""The LQR of the FOMA as an output-feedback compensator: state feedback on the steady-state Kalman estimate.
+"""The LQR under the feedforward plan as an output-feedback compensator: state feedback on the steady-state
+Kalman estimate (the feedback-only LQR: :func:`foma_control.design.lqr_design`).
 
 Design model: a continuous nominal model (:func:`foma_control.design.loaded_nominal_model` on the SIL
 actuator, :func:`foma_control.design.nominal_model` on the ideal one; with the vehicle's relaxation and
@@ -36,8 +37,9 @@ from foma_control.params import LqrWeights, PreviewParams
 
 
 @dataclass(frozen=True)
-class LqrDesign:
-    """Result of :func:`lqr_design`: the compensator, the state-feedback and observer gains, the poles (z-plane)."""
+class ObserverLqrDesign:
+    """Result of :func:`observer_lqr_design`: the compensator, the state-feedback and observer gains, the
+    poles (z-plane)."""
 
     controller: control.StateSpace
     gain: np.ndarray            # K (n,) on the design model's states
@@ -55,8 +57,8 @@ def error_weights(weights: LqrWeights) -> np.ndarray:
     return 1.0 / np.square(maxima)
 
 
-def lqr_design(model: control.StateSpace, period_s: float, weights: LqrWeights, noise: PreviewParams, *,
-               wheel_measured: bool, measurement_std: np.ndarray) -> LqrDesign:
+def observer_lqr_design(model: control.StateSpace, period_s: float, weights: LqrWeights, noise: PreviewParams, *,
+                        wheel_measured: bool, measurement_std: np.ndarray) -> ObserverLqrDesign:
     """The LQR and its observer on ``model`` (module docstring), as a discrete compensator at ``period_s``.
 
     ``noise``: the observer's process noise (:func:`foma_control.observer.process_noise`);
@@ -81,5 +83,5 @@ def lqr_design(model: control.StateSpace, period_s: float, weights: LqrWeights, 
                       states=[f"{s}_prior" for s in model.state_labels], inputs=list(ERROR_NAMES),
                       outputs=["correction_rad"], name="foma_lqr")
     observer_poles = np.linalg.eigvals(a - a @ l_gain @ c)
-    return LqrDesign(ctrl, k.reshape(-1), b[:, 0].copy(), l_gain, tuple(model.state_labels), np.asarray(poles),
+    return ObserverLqrDesign(ctrl, k.reshape(-1), b[:, 0].copy(), l_gain, tuple(model.state_labels), np.asarray(poles),
                      observer_poles)

@@ -1,14 +1,14 @@
 """Ideal-actuator linear case against python-control's simulation of the same linear system.
 
 Vehicle with linear tyres (relaxation and roll on: both linear), ideal actuator, open-loop steer step
-by the "driver" and a 105 mm shot, FOMA LQR in the loop. The oracle is built from
-:func:`vehicle.linearize` only: the plant sampled at the FOMA period with a zero-order hold for the
-steering input (exact: the ideal actuator holds the command between FOMA ticks, the driver's ticks
-are FOMA ticks) and a first-order hold for the recoil loads (exact: the catalogue trapezoid is
-linear between its corners at 0, 5, 40, 45 ms after the shot, all on FOMA ticks), the LQR's dynamic
-compensator (state feedback on the Kalman estimate, :func:`foma_control.output_feedback.lqr_design`
-on the design model, here the same linear vehicle) closed around the error outputs by
-``control.interconnect``, and ``control.forced_response``.
+by the "driver" and a 105 mm shot, FOMA LQR in the loop: the feedback-only static gain, and the
+compensator with an observer under the feedforward plan (:mod:`foma_control.output_feedback`, its
+prediction fed the plan). The oracle is built from :func:`vehicle.linearize` only: the plant sampled
+at the FOMA period with a zero-order hold for the steering input (exact: the ideal actuator holds the
+command between FOMA ticks, the driver's ticks are FOMA ticks) and a first-order hold for the recoil
+loads (exact: the catalogue trapezoid is linear between its corners at 0, 5, 40, 45 ms after the
+shot, all on FOMA ticks), the controller closed around the error outputs by ``control.interconnect``
+(the plan, as the loop played it, an input), and ``control.forced_response``.
 
 By linearity the errors against the intended motion (the nominal model's response to the driver's
 steering) are the closed loop's response to the recoil alone, and the total motion is the intended
@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 
 import vehicle
-from foma_control.design import E_WHEEL, ERROR_NAMES, nominal_model
-from foma_control.output_feedback import lqr_design
+from foma_control.design import E_WHEEL, ERROR_NAMES, lqr_design, nominal_model
+from foma_control.output_feedback import observer_lqr_design
 from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop, measurement_std, simulate
 from scenarios.runtime.resolve import resolve
@@ -37,8 +37,8 @@ STEER_DEG = 0.1
 SHOT_S = 1.0
 
 
-@pytest.fixture(scope="module")
-def case():
+@pytest.fixture(scope="module", params=[False, True], ids=["static_lqr", "compensator_with_plan"])
+def case(request):
     data = {
         "schema_version": 1, "name": "linear_oracle",
         "vehicle": {"preset": "8x8_boxer_like", "overrides": {"tyre.model": "linear"}}, "speed_km_h": 40.0,
@@ -48,15 +48,31 @@ def case():
         "actuator": {"kind": "ideal"},
         # wide limits: the oracle is linear, so the limiter must never act
         "controllers": {"overrides": {"limits.angle_rad": 0.5, "limits.rate_rad_s": 10.0}},
-        "variants": [{"name": "lqr_ideal", "feedback": "lqr", "actuator": "ideal"}],
+        "variants": [{"name": "lqr_ideal", "feedback": "lqr", "feedforward": request.param, "actuator": "ideal"}],
         "duration_s": 3.0, "seed": 0,
     }
     res = resolve(parse_scenario(data, "oracle"), Path("oracle.yaml"))
-    traces = simulate(build_closed_loop(res, res.variants[0]))
-    return res, traces
+    closed = build_closed_loop(res, res.variants[0])
+    return res, simulate(closed), closed.loop.controller.feedforward_rad
 
 
-def _oracle(res):
+def _controller(res, plan: bool) -> control.StateSpace:
+    """The variant's controller from the errors and the plan to the correction (python-control)."""
+    veh, u, period = res.vehicle, res.speed_m_s, res.foma.period_s
+    if plan:
+        lq = observer_lqr_design(nominal_model(veh, u, 0.0, relaxation=True, roll=True), period, res.foma.lqr,
+                                 res.foma.preview, wheel_measured=False, measurement_std=measurement_std(res))
+        ctrl, applied_b = lq.controller, lq.applied_b
+    else:
+        ctrl, applied_b = lqr_design(veh, u, 0.0, res.foma.lqr, period).controller, np.zeros(0)
+    n = ctrl.nstates
+    b = np.hstack([np.asarray(ctrl.B).reshape(n, len(ERROR_NAMES)), applied_b.reshape(n, 1)])
+    d = np.hstack([np.asarray(ctrl.D).reshape(1, -1), [[1.0]]])
+    return control.ss(np.asarray(ctrl.A).reshape(n, n), b, np.asarray(ctrl.C).reshape(1, n), d, period,
+                      inputs=list(ERROR_NAMES) + ["plan_rad"], outputs=["correction_rad"])
+
+
+def _oracle(res, plan_rad):
     veh, u, period = res.vehicle, res.speed_m_s, res.foma.period_s
     lin = vehicle.linearize(veh, u, tyre_relaxation=True, roll=True, path=True)
     outs = ["lateral_velocity_m_s", "yaw_rate_rad_s", "heading_rad", "lateral_offset_m"]
@@ -64,28 +80,25 @@ def _oracle(res):
     lin = control.ss(lin.A, lin.B, np.asarray(lin.C)[rows], np.asarray(lin.D)[rows])
     steer = control.c2d(lin[:, 0], period, method="zoh")
     dist = control.c2d(lin[:, 1:], period, method="foh")
-    design = nominal_model(veh, u, 0.0, relaxation=True, roll=True)
-    compensator = lqr_design(design, period, res.foma.lqr, res.foma.preview, wheel_measured=False,
-                             measurement_std=measurement_std(res)).controller
+    controller = _controller(res, bool(np.any(plan_rad)))
     n1, n2 = steer.nstates, dist.nstates
     a = np.block([[steer.A, np.zeros((n1, n2))], [np.zeros((n2, n1)), dist.A]])
     c = np.hstack([steer.C, dist.C])
     b = np.block([[steer.B, np.zeros((n1, 3))], [np.zeros((n2, 1)), dist.B]])
     d = np.hstack([np.zeros((4, 1)), np.asarray(dist.D)])
     # errors: the four vehicle outputs against the intended motion, and the wheel error, which the
-    # compensator does not read on the ideal actuator (left zero here)
-    assert not np.asarray(compensator.B)[:, E_WHEEL].any() and not np.asarray(compensator.D)[:, E_WHEEL].any()
-    c5 = np.vstack([c, np.zeros((1, n1 + n2))])
-    d5 = np.vstack([d, np.zeros((1, 4))])
-    plant = control.ss(a, b, c5, d5, period, inputs=["correction_rad", "fy", "mz", "mx"], outputs=list(ERROR_NAMES))
-    closed = control.interconnect([plant, compensator], inplist=["fy", "mz", "mx"],
+    # controller does not read on the ideal actuator (left zero here)
+    assert not np.asarray(controller.B)[:, E_WHEEL].any() and not np.asarray(controller.D)[:, E_WHEEL].any()
+    plant = control.ss(a, b, np.vstack([c, np.zeros((1, n1 + n2))]), np.vstack([d, np.zeros((1, 4))]), period,
+                       inputs=["correction_rad", "fy", "mz", "mx"], outputs=list(ERROR_NAMES))
+    closed = control.interconnect([plant, controller], inplist=["fy", "mz", "mx", "plan_rad"],
                                   outlist=list(ERROR_NAMES[:4]) + ["correction_rad"])
     t = np.arange(int(round(res.duration_s / period)) + 1) * period
     from firing import firing_loads
     from firing.loadpath import FY, MX, MZ
 
     loads = np.array([firing_loads(tk, 0.0, res.recoil, res.turret) for tk in t])
-    d = np.vstack([loads[:, FY], loads[:, MZ], loads[:, MX]])
+    d = np.vstack([loads[:, FY], loads[:, MZ], loads[:, MX], plan_rad[: t.size]])
     err = control.forced_response(closed, timepts=t, inputs=d)
     driver = np.where(t >= 0.5 - 1e-12, np.radians(STEER_DEG), 0.0)
     intended = control.forced_response(steer, timepts=t, inputs=driver)
@@ -93,8 +106,8 @@ def _oracle(res):
 
 
 def test_loop_matches_python_control(case):
-    res, tr = case
-    t, err, intended = _oracle(res)
+    res, tr, plan_rad = case
+    t, err, intended = _oracle(res, plan_rad)
     rows = np.arange(t.size) * res.foma_ticks
     assert np.allclose(tr[rows, COL["time_s"]], t, rtol=0, atol=1e-12)
     loop = {
@@ -111,6 +124,7 @@ def test_loop_matches_python_control(case):
     }
     # The limiter never acted (a linear oracle needs that).
     assert np.abs(loop["correction"]).max() < 0.5 * res.foma.limits.angle_rad
+    np.testing.assert_array_equal(tr[rows, COL["foma_correction_raw_rad"]], loop["correction"])
     # Tolerance: the loop integrates exact planar kinematics (world X/Y with cos/sin of the heading)
     # and measures the lateral error in the intended path's frame; python-control's model is the
     # small-heading linearisation. With |heading| <= 0.02 rad here the two differ by O(psi^2/2) =
@@ -123,8 +137,11 @@ def test_loop_matches_python_control(case):
         rel = np.abs(loop[name] - oracle[name]).max() / scale
         print(f"{name}: max relative difference {rel:.2e}")
         assert rel <= 2e-4, name
-    # Before the shot the errors vanish: the reference model is the plant's own linear model, sampled
-    # exactly (zero-order hold), while the plant is integrated with RK4 at 1 ms; RK4's global error on
-    # the 0.1 deg steer response is of order (h lambda)^4 ~ 1e-8 of the yaw rate.
+    # Before the shot the errors vanish without a plan (the plan starts lead_s = 1 s before the shot, at 0):
+    # the reference model is the plant's own linear model, sampled exactly (zero-order hold), while the
+    # plant is integrated with RK4 at 1 ms; RK4's global error on the 0.1 deg steer response is of order
+    # (h lambda)^4 ~ 1e-8 of the yaw rate.
+    if np.any(plan_rad):
+        return
     pre = t < SHOT_S - 1e-9
     assert np.abs(loop["yaw_rate_error"][pre]).max() <= 1e-7 * np.abs(loop["yaw_rate"]).max()

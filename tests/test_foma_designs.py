@@ -11,7 +11,7 @@ import pytest
 import vehicle
 from foma_control import design as D
 from foma_control.driver import MODE_PATH, DriverNumeric, driver_reset, driver_step, project
-from foma_control.params import PidGains
+from foma_control.params import PidGains, load_foma_preset
 from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 
 
@@ -104,3 +104,11 @@ def test_design_model_gains_do_not_depend_on_the_actuator_model():
         dc = -np.asarray(m.C)[r, keep] @ np.linalg.solve(a, b) + np.asarray(m.D)[r, 0]
         assert dc == pytest.approx(expected, rel=1e-9)
 
+
+def test_lqr_stabilises_its_design_model():
+    veh = vehicle.load_preset("8x8_boxer_like")
+    foma, _ = load_foma_preset("default")
+    for tau in (0.0, 0.22):
+        lq = D.lqr_design(veh, 40 / 3.6, tau, foma.lqr, foma.period_s)
+        assert np.abs(lq.closed_loop_poles).max() < 1.0
+        assert lq.gain.size == (5 if tau > 0 else 4)

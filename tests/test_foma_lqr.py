@@ -1,5 +1,5 @@
-"""The LQR compensator (:mod:`foma_control.output_feedback`) and the feedforward plan on the loaded design
-model against independent mathematics: scipy's Riccati solution, python-control's closed loops."""
+"""The LQR compensator under the feedforward plan (:mod:`foma_control.output_feedback`) and the plan on the
+loaded design model against independent mathematics: scipy's Riccati solution, python-control's closed loops."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from scipy.linalg import solve_discrete_are
 from scipy.optimize import linear_sum_assignment
 
 from foma_control import design as D
-from foma_control.output_feedback import error_weights, lqr_design
+from foma_control.output_feedback import error_weights, observer_lqr_design
 from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 from scenarios.runtime import compose as C
 from scenarios.runtime.resolve import load_resolved
@@ -31,8 +31,8 @@ def _variant(res, name):
 def _design(res, cache, name):
     v = _variant(res, name)
     model, info = C.design_model(res, v, cache)
-    lq = lqr_design(model, res.foma.period_s, res.foma.lqr, res.foma.preview, wheel_measured=v.actuator == "sil",
-                    measurement_std=C.measurement_std(res))
+    lq = observer_lqr_design(model, res.foma.period_s, res.foma.lqr, res.foma.preview,
+                             wheel_measured=v.actuator == "sil", measurement_std=C.measurement_std(res))
     return model, info, lq
 
 
@@ -43,7 +43,7 @@ def _matched_distance(p: np.ndarray, q: np.ndarray) -> float:
     return float(cost[rows, cols].max())
 
 
-@pytest.mark.parametrize("variant", ["foma_lqr", "ideal_actuator"])
+@pytest.mark.parametrize("variant", ["foma_ff", "ideal_actuator"])
 def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, variant):
     """On the SIL actuator the design model is the loaded one (identified, with relaxation and roll); on the
     ideal one the vehicle alone. The gain is scipy's Riccati solution's; the closed loop of the sampled design
@@ -54,7 +54,7 @@ def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, varian
     of round-off, 1e-8)."""
     res, cache = flagship
     model, info, lq = _design(res, cache, variant)
-    sil = variant == "foma_lqr"
+    sil = variant == "foma_ff"
     assert info["method"] == ("identified_loaded" if sil else "ideal")
     assert {"roll_angle_rad", "actuator_angle_rad"} <= set(model.state_labels) or not sil
     sampled = control.c2d(model[:, 0], res.foma.period_s, method="zoh")

@@ -21,10 +21,10 @@ pid:
 lqr:
   max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: lateral-velocity error tolerated (the shot itself gives about 0.45 m/s)"}
   max_yaw_rate_rad_s: {value: 0.01, source: "Bryson's rule: 0.6 deg/s of yaw-rate error"}
-  max_heading_rad: {value: 0.0015, source: "Bryson's rule: 0.09 deg of heading error, the aiming-relevant quantity; tuned with the correction maximum on every bundled scenario (foma_control/MODEL_NOTES.md): of heading/correction 0.003/0.002, 0.0015/0.003, 0.001/0.005, the middle one"}
+  max_heading_rad: {value: 0.003, source: "Bryson's rule: 0.17 deg of heading error, the aiming-relevant quantity"}
   max_lateral_m: {value: 0.05, source: "Bryson's rule: 5 cm of path error"}
   max_actuator_rad: {value: 0.05, source: "Bryson's rule: actuator angle error state, loose"}
-  max_correction_rad: {value: 0.003, source: "Bryson's rule: 0.17 deg of correction command; tuned with the heading maximum on every bundled scenario (foma_control/MODEL_NOTES.md): 0.005 with heading 0.001 makes foma_lqr better still but foma_ff and the ideal bound worse on the yaw rate (the ideal bound below foma_ff on the flagship); 0.01 outruns the paper steering (yaw-rate deviation 68 % above driver-only)"}
+  max_correction_rad: {value: 0.002, source: "Bryson's rule: 0.11 deg of correction command; tuned on the flagship: with 1 deg the gains outrun the SIL actuator (rate limit hit, peak yaw-rate error above driver-only), 0.11 deg is the best of 0.11/0.17/0.29/1 deg for heading (foma_control/MODEL_NOTES.md)"}
 feedforward:
   feedback: {value: lqr, source: "design choice: the feedforward rides on the LQR"}
   lead_s: {value: 1.0, source: "assumed: the fire-control computer announces the shot 1 s ahead (about four SIL actuator time constants); on the flagship 1 s beats 0.5 s (peak heading error 0.26 against 0.27 deg)"}

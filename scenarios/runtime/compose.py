@@ -27,7 +27,7 @@ from foma_control import feedforward as FF
 from foma_control.actuator_model import identify_loaded_actuator, identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
-from foma_control.output_feedback import lqr_design
+from foma_control.output_feedback import observer_lqr_design
 from foma_control.preview import disturbance_increments, preview_design, preview_terms
 from foma_control.runtime import (
     ControllerNumeric,
@@ -128,13 +128,13 @@ def loaded_actuator(res: Resolved, cache: dict):
 
 def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[control.StateSpace, dict[str, Any]]:
     """The nominal model a variant is designed on (with the vehicle's relaxation and roll), and how its
-    actuator model was obtained. On the SIL actuator the receding-horizon FOMA, the LQR and the feedforward
-    plan use the loaded model with the aligning-moment input (identified once per scenario); the PID
-    without a plan, whose gains are preset, the first-order one. The vehicle is the design vehicle
+    actuator model was obtained. On the SIL actuator the receding-horizon FOMA and the feedforward plan
+    (with the LQR under it) use the loaded model with the aligning-moment input (identified once per
+    scenario); the feedback-only designs the first-order one. The vehicle is the design vehicle
     (``controllers.design_vehicle``, default the plant's)."""
     veh = res.design_vehicle
     options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
-    if variant.actuator == "sil" and (variant.feedback in ("preview", "lqr") or variant.feedforward):
+    if variant.actuator == "sil" and (variant.feedback == "preview" or variant.feedforward):
         act = loaded_actuator(res, cache)
         model = D.loaded_nominal_model(veh, res.speed_m_s, act, aligning_output(res.scenario.actuator.aligning_moment),
                                        **options)
@@ -257,11 +257,15 @@ def measurement_std(res: Resolved) -> np.ndarray:
                      res.foma.preview.wheel_encoder_std_rad])
 
 
-def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace,
+def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau: float,
               info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
-    """The variant's discrete feedback controller on the FOMA errors (the LQR designed on the variant's design
-    ``model``) and its observer input of the applied correction (zero without an observer,
-    :class:`foma_control.runtime.ControllerNumeric`); its design figures go into ``info``."""
+    """The variant's discrete feedback controller on the FOMA errors and its observer input of the applied
+    correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
+    figures go into ``info``. The LQR under a feedforward plan is the compensator with an observer on the
+    variant's design ``model`` (:mod:`foma_control.output_feedback`), the feedback-only LQR the static gain
+    on the yaw-plane model with the first-order actuator of time constant ``tau``
+    (:func:`foma_control.design.lqr_design`; ``foma_control/MODEL_NOTES.md``: measured, the compensator is
+    not better there)."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
@@ -272,8 +276,16 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace,
         ctrl = D.pid_controller(foma.pid, period)
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
-        lq = lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
-                        measurement_std=measurement_std(res))
+        if not variant.feedforward:
+            static = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
+            info["lqr"] = {
+                "gain": static.gain.tolist(),
+                "design_states": list(static.design_states),
+                "closed_loop_pole_radius_max": float(np.abs(static.closed_loop_poles).max()),
+            }
+            return static.controller, np.zeros(0)
+        lq = observer_lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
+                                 measurement_std=measurement_std(res))
         info["lqr"] = {
             "gain": lq.gain.tolist(),
             "design_states": list(lq.design_states),
@@ -511,7 +523,7 @@ def build_closed_loop(
         "feedback": variant.feedback,
         "feedforward": variant.feedforward,
     }
-    ctrl, applied_b = _feedback(res, variant, full, info)
+    ctrl, applied_b = _feedback(res, variant, full, tau_info.get("time_constant_s", 0.0), info)
     wheel_used = variant.actuator == "sil"
     n_f = res.n_ticks // res.foma_ticks + 1
     preview = no_preview(n_f)
