@@ -69,8 +69,14 @@ def shot_free_variant(variant: VariantDef) -> VariantDef:
 
 
 def n_shot_free_twins(res: Resolved) -> int:
-    """How many shot-free twins :func:`run_resolved` runs (one per feedback and actuator), for the memory check."""
-    return len({(v.feedback, v.actuator) for v in res.variants})
+    """How many shot-free twins :func:`run_resolved` runs (one per feedback design and actuator), for the memory
+    check."""
+    return len({_twin_key(v) for v in res.variants})
+
+
+def _twin_key(variant: VariantDef) -> tuple[str, bool, str]:
+    """Variants with the same key share one shot-free twin: the same feedback design and actuator."""
+    return variant.feedback, variant.lqr_observer, variant.actuator
 
 
 def _timed_run(res: Resolved, variant: VariantDef, cache: dict, progress: Steps | None, what: str):
@@ -89,7 +95,7 @@ def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
     """Build and run every variant and its shot-free twin (the actuator identification is shared).
 
     The twin (:func:`shot_free`, :func:`shot_free_variant`) gives the shot-induced metrics; variants
-    with the same feedback and actuator (``foma_lqr`` and ``foma_ff``) share one twin. The twins are
+    with the same feedback design and actuator share one twin (:func:`_twin_key`). The twins are
     always run, on every manoeuvre: on a straight road they are nearly trivial, in a manoeuvre they
     carry the driver's own tracking error, and one definition of the figures holds for every scenario
     (cost: about one more run per variant, ``shot_free_wall_time_s``).
@@ -104,7 +110,7 @@ def run_resolved(res: Resolved, progress: Steps | None = None) -> RunResult:
     for variant in res.variants:
         with progress.step(variant.name) if progress is not None else contextlib.nullcontext():
             closed, traces, wall = _timed_run(res, variant, cache, progress, "")
-            key = (variant.feedback, variant.actuator)
+            key = _twin_key(variant)
             twin_wall = 0.0
             if key not in twins:
                 _, twins[key], twin_wall = _timed_run(quiet, shot_free_variant(variant), cache, progress,

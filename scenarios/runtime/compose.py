@@ -134,7 +134,7 @@ def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[contr
     (``controllers.design_vehicle``, default the plant's)."""
     veh = res.design_vehicle
     options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
-    if variant.actuator == "sil" and (variant.feedback == "preview" or variant.feedforward):
+    if variant.actuator == "sil" and (variant.feedback == "preview" or variant.feedforward or variant.lqr_observer):
         act = loaded_actuator(res, cache)
         model = D.loaded_nominal_model(veh, res.speed_m_s, act, aligning_output(res.scenario.actuator.aligning_moment),
                                        **options)
@@ -261,8 +261,9 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
               info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
     """The variant's discrete feedback controller on the FOMA errors and its observer input of the applied
     correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
-    figures go into ``info``. The LQR under a feedforward plan is the compensator with an observer on the
-    variant's design ``model`` (:mod:`foma_control.output_feedback`), the feedback-only LQR the static gain
+    figures go into ``info``. The LQR with ``variant.lqr_observer`` (under a feedforward plan, and in its
+    shot-free twin) is the compensator with an observer on the variant's design ``model``
+    (:mod:`foma_control.output_feedback`), the feedback-only LQR the static gain
     on the yaw-plane model with the first-order actuator of time constant ``tau``
     (:func:`foma_control.design.lqr_design`; ``foma_control/MODEL_NOTES.md``: measured, the compensator is
     not better there)."""
@@ -276,7 +277,7 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
         ctrl = D.pid_controller(foma.pid, period)
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
-        if not variant.feedforward:
+        if not variant.lqr_observer:
             static = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
             info["lqr"] = {
                 "gain": static.gain.tolist(),

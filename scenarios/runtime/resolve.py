@@ -126,12 +126,15 @@ _section = naming_file
 
 @dataclass(frozen=True)
 class VariantDef:
-    """One variant to run: feedback design, feedforward on/off, actuator kind."""
+    """One variant to run: feedback design, feedforward on/off, actuator kind. ``lqr_observer``: the LQR is the
+    compensator with an observer on the loaded design model (the LQR under a feedforward plan,
+    :mod:`foma_control.output_feedback`; the variant's shot-free twin keeps it), else the static gain."""
 
     name: str
     feedback: str
     feedforward: bool
     actuator: str
+    lqr_observer: bool = False
 
 
 @functools.lru_cache(maxsize=8)
@@ -279,9 +282,10 @@ def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
     for item in sc.variants:
         if isinstance(item, str):
             feedback, ff, actuator = BUILTIN_VARIANTS[item]
-            out.append(VariantDef(item, feedback or foma.feedforward.feedback, ff, actuator or sc.actuator.kind))
+            name, feedback, actuator = item, feedback or foma.feedforward.feedback, actuator or sc.actuator.kind
         else:
-            out.append(VariantDef(item.name, item.feedback, item.feedforward, item.actuator or sc.actuator.kind))
+            name, feedback, ff, actuator = item.name, item.feedback, item.feedforward, item.actuator or sc.actuator.kind
+        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=feedback == "lqr" and ff))
     return tuple(out)
 
 
