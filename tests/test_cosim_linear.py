@@ -17,6 +17,7 @@ one plus the errors.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import control
@@ -52,7 +53,9 @@ def case(request):
         "duration_s": 3.0, "seed": 0,
     }
     res = resolve(parse_scenario(data, "oracle"), Path("oracle.yaml"))
-    closed = build_closed_loop(res, res.variants[0])
+    # the compensator is the resolved design under a plan on the SIL actuator; here set on the ideal one
+    variant = replace(res.variants[0], lqr_observer=request.param)
+    closed = build_closed_loop(res, variant)
     return res, simulate(closed), closed.loop.controller.feedforward_rad
 
 

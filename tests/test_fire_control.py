@@ -99,7 +99,7 @@ def _reduction(run) -> float:
 
 
 def test_the_withdrawal_undoes_part_of_a_misfired_plan(on_time):
-    """Default plan (misfire weight 0): withdrawn at the announced time, the misfire costs 74 % of the shot's
+    """Default plan (misfire weight 0): withdrawn at the announced time, the misfire costs 76 % of the shot's
     heading effect on the driver alone (measured); held at its last pre-shot value for the 100 ms window
     instead it cost 94 %, so the bound is the shot's own effect with a margin of a fifth."""
     withdrawn = _run(misfire=True)
@@ -109,7 +109,7 @@ def test_the_withdrawal_undoes_part_of_a_misfired_plan(on_time):
 
 def test_the_misfire_weight_trades_on_time_reduction_for_misfire_cost(on_time):
     """Weight 1 (the misfire's errors as costly as the shot's): the misfire costs at most a fifth of the
-    shot's heading effect (measured 16 %), paid with on-time reduction (measured 84 % -> 75 %)."""
+    shot's heading effect (measured 17 %), paid with on-time reduction (measured 85 % -> 77 %)."""
     weighted_misfire = _run(misfire=True, misfire_weight=1.0)
     weighted = _run(misfire_weight=1.0)
     assert _heading(weighted_misfire, "foma_ff") <= 0.20 * _heading(on_time, "driver_only")

@@ -3,6 +3,8 @@ loaded design model against independent mathematics: scipy's Riccati solution, p
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
@@ -29,7 +31,7 @@ def _variant(res, name):
 
 
 def _design(res, cache, name):
-    v = _variant(res, name)
+    v = replace(_variant(res, name), lqr_observer=True)
     model, info = C.design_model(res, v, cache)
     lq = observer_lqr_design(model, res.foma.period_s, res.foma.lqr, res.foma.preview,
                              wheel_measured=v.actuator == "sil", measurement_std=C.measurement_std(res))
@@ -46,12 +48,12 @@ def _matched_distance(p: np.ndarray, q: np.ndarray) -> float:
 @pytest.mark.parametrize("variant", ["foma_ff", "ideal_actuator"])
 def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, variant):
     """On the SIL actuator the design model is the loaded one (identified, with relaxation and roll); on the
-    ideal one the vehicle alone. The gain is scipy's Riccati solution's; the closed loop of the sampled design
-    model and the compensator (python-control ``feedback``) has the poles of A - B K and A - A L C
-    (separation principle). Tolerances: the gain 1e-8 relative (two Riccati solvers, condition of the
-    heading and lateral weights about 1e6); the poles 1e-6 (eigenvalues of the 2n-state closed loop;
-    the heading and lateral integrators make near-double poles at 1, whose sensitivity is the square root
-    of round-off, 1e-8)."""
+    ideal one (where the resolved variants keep the static LQR) the vehicle alone. The gain is scipy's
+    Riccati solution's; the closed loop of the sampled design model and the compensator (python-control
+    ``feedback``) has the poles of A - B K and A - A L C (separation principle). Tolerances: the gain 1e-8
+    relative (two Riccati solvers, condition of the heading and lateral weights about 1e6); the poles 1e-6
+    (eigenvalues of the 2n-state closed loop; the heading and lateral integrators make near-double poles
+    at 1, whose sensitivity is the square root of round-off, 1e-8)."""
     res, cache = flagship
     model, info, lq = _design(res, cache, variant)
     sil = variant == "foma_ff"

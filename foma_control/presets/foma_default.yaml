@@ -34,7 +34,7 @@ feedforward:
   lateral_scale_m: {value: 0.05, source: "design weight: 5 cm"}
   correction_scale_rad: {value: 0.05, source: "design weight: a loose penalty on the correction itself (the limit bounds it)"}
   confirm_window_s: {value: 0.1, source: "assumed: a round that leaves within 100 ms of the announced time is the announced shot (hang-fire); the fired signal (recoil or breech sensor) reaches the FOMA within one 5 ms tick"}
-  misfire_weight: {value: 0.0, source: "design weight: 0, the plan as without fire confirmation. Flagship, peak heading reduction on time / a misfire's heading as a share of the shot's: weight 0: 84 % / 74 %; 1: 75 % / 16 % (foma_control/MODEL_NOTES.md)"}
+  misfire_weight: {value: 0.0, source: "design weight: 0, the plan as without fire confirmation. Flagship, peak heading reduction on time / a misfire's heading as a share of the shot's: weight 0: 85 % / 76 %; 1: 77 % / 17 % (foma_control/MODEL_NOTES.md)"}
   correction_step_scale_rad: {value: 0.002, source: "design weight: 0.11 deg per 5 ms tick, i.e. about 23 deg/s, at the rate limit"}
 preview:
   yaw_rate_scale_rad_s: {value: 0.005, source: "design weight: 0.3 deg/s, as the feedforward plan"}

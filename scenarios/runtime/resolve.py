@@ -127,8 +127,9 @@ _section = naming_file
 @dataclass(frozen=True)
 class VariantDef:
     """One variant to run: feedback design, feedforward on/off, actuator kind. ``lqr_observer``: the LQR is the
-    compensator with an observer on the loaded design model (the LQR under a feedforward plan,
-    :mod:`foma_control.output_feedback`; the variant's shot-free twin keeps it), else the static gain."""
+    compensator with an observer on the variant's design model (:mod:`foma_control.output_feedback`; the
+    resolved LQR under a feedforward plan on the SIL actuator; the variant's shot-free twin keeps it), else
+    the static gain."""
 
     name: str
     feedback: str
@@ -285,7 +286,9 @@ def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
             name, feedback, actuator = item, feedback or foma.feedforward.feedback, actuator or sc.actuator.kind
         else:
             name, feedback, ff, actuator = item.name, item.feedback, item.feedforward, item.actuator or sc.actuator.kind
-        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=feedback == "lqr" and ff))
+        # the compensator where it measured better: under the plan on the SIL actuator (foma_control/MODEL_NOTES.md)
+        observer = feedback == "lqr" and ff and actuator == "sil"
+        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=observer))
     return tuple(out)
 
 
