@@ -3,13 +3,15 @@
 The fire-control computer knows each shot's time, the turret azimuth and elevation and the recoil
 force history before the trigger is pulled. :func:`plan_feedforward` turns that knowledge into a
 correction profile ``f_j`` (one value per FOMA tick, added to the feedback's output) by linear
-least squares on the nominal linear model (:func:`foma_control.design.nominal_model`, with tyre
-relaxation and roll as the vehicle has them), through the closed loop with the variant's feedback
+least squares on the variant's linear design model (on the SIL actuator
+:func:`foma_control.design.loaded_nominal_model`, else :func:`foma_control.design.nominal_model`; with
+tyre relaxation and roll as the vehicle has them), through the closed loop with the variant's feedback
 controller, so that feedforward and feedback do not fight:
 
     z_{j+1} = A z_j + B u_j,   e_j = C_e (x_d,j + z_j),   u_j = C_c xc_j + D_c e_j + f_j,
-    xc_{j+1} = A_c xc_j + B_c e_j
+    xc_{j+1} = A_c xc_j + B_c e_j + B_f f_j
 
+(``B_f``: an observer's input of the applied correction, zero for the PID and the static LQR)
 with ``x_d`` the open-loop response of the linear vehicle to the recoil loads on the base step grid
 (inputs linearly interpolated between grid points, exact for the piecewise-linear pulses of the
 catalogue: the discretisation of python-control's ``forced_response``, compiled,
@@ -64,8 +66,8 @@ def tick_at_or_after(time_s: float, period_s: float) -> int:
 
 
 def _closed_loop(a, b, ce, ctrl, applied_b=None):
-    """The design model ``(a, b)`` with errors ``ce`` closed with ``ctrl``: (phi, gam_w, gam_f, out_e, out_u, d_c).
-    ``applied_b``: the controller state's input of the feedforward (an observer sees the applied
+    """The design model ``(a, b)`` with errors ``ce`` closed with ``ctrl``: (phi, gam_w, gam_f, out_e, out_u,
+    d_c). ``applied_b``: the controller state's input of the feedforward (an observer sees the applied
     correction, :class:`foma_control.runtime.ControllerNumeric`; None: none)."""
     ac, bc, cc, dc = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (ctrl.A, ctrl.B, ctrl.C, ctrl.D))
     nx, nc = a.shape[0], ac.shape[0] if ctrl.nstates else 0

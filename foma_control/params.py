@@ -57,11 +57,11 @@ class CorrectionLimits(FrozenParams):
 class ActuatorModelParams(FrozenParams):
     """The actuator models of the designs on the SIL actuator.
 
-    The receding-horizon FOMA (``preview``), the LQR and the feedforward plan use the loaded model of
-    ``loaded_model_order`` with the aligning-moment input
+    The receding-horizon FOMA (``preview``) and the feedforward plan with the LQR under it use the loaded
+    model of ``loaded_model_order`` with the aligning-moment input
     (:func:`foma_control.actuator_model.identify_loaded_actuator`), fitted to steps and rate-limited
     ramps at ``identification_amplitudes_rad`` and a moment step of ``K_al * identification_step_rad``.
-    The reference model and the PID's reported linear closed loop use the first-order model
+    The reference model and the feedback-only designs (PID, static LQR) use the first-order model
     ``1/(tau s + 1)``:
 
     ``sil``: ``identified`` fits tau to the SIL actuator's step response under the scenario vehicle's
@@ -92,9 +92,10 @@ class PidGains(FrozenParams):
 
 
 class LqrWeights(FrozenParams):
-    """Bryson's rule: each weight is 1/(acceptable maximum)^2 of its error or of the input
-    (:mod:`foma_control.output_feedback`; ``max_actuator_rad``: the road-wheel angle error). The LQR's
-    observer takes its noise from :class:`PreviewParams` (``observer_*``, ``wheel_encoder_std_rad``)."""
+    """Bryson's rule: each weight is 1/(acceptable maximum)^2 of its error state or of the input (the static
+    LQR, :func:`foma_control.design.lqr_design`, and the compensator under the feedforward plan,
+    :mod:`foma_control.output_feedback`, whose observer takes its noise from :class:`PreviewParams`:
+    ``observer_*``, ``wheel_encoder_std_rad``)."""
 
     max_lateral_velocity_m_s: float = Field(gt=0)
     max_yaw_rate_rad_s: float = Field(gt=0)
