@@ -1,4 +1,5 @@
-"""Linear design models and the feedback designs (PID, LQR) of the FOMA outer loop.
+"""Linear design models and the feedback designs (PID, the static LQR) of the FOMA outer loop (the LQR
+with an observer under the feedforward plan: :mod:`foma_control.output_feedback`).
 
 Every feedback design is a discrete linear controller at the FOMA period, held as a python-control
 ``StateSpace`` (``dt`` = period) from the error vector :data:`ERROR_NAMES` to the road-wheel
@@ -10,8 +11,10 @@ heading, lateral offset from the intended path (in the intended path's frame) an
 angle minus the reference model's actuator angle. A positive error (vehicle left of / turning left
 of the intention) asks for a negative (rightward) correction.
 
-The design model is :func:`vehicle.linearize` with ``path=True`` in series with the first-order
-actuator model ``1/(tau s + 1)`` (no actuator state when ``tau = 0``: the ideal actuator).
+The design models are :func:`vehicle.linearize` with ``path=True`` in series with the first-order
+actuator model ``1/(tau s + 1)`` (:func:`nominal_model`; no actuator state when ``tau = 0``: the ideal
+actuator) or with the identified loaded actuator, its aligning-moment input closed on the vehicle
+(:func:`loaded_nominal_model`).
 """
 
 from __future__ import annotations
@@ -166,7 +169,8 @@ class LqrDesign:
 
 def lqr_design(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_s: float,
                weights: LqrWeights, period_s: float) -> LqrDesign:
-    """Discrete LQR (python-control ``dlqr``) at the FOMA period on the yaw-plane design model.
+    """Discrete static LQR (python-control ``dlqr``) at the FOMA period on the yaw-plane design model
+    (the feedback-only LQR variant).
 
     Design model: :func:`nominal_model` without tyre relaxation and roll (the states the controller
     measures: lateral velocity, yaw rate, heading, lateral offset, actuator angle), sampled with a

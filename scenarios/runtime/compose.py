@@ -27,6 +27,7 @@ from foma_control import feedforward as FF
 from foma_control.actuator_model import identify_loaded_actuator, identify_time_constant
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
+from foma_control.output_feedback import observer_lqr_design
 from foma_control.preview import disturbance_increments, preview_design, preview_terms
 from foma_control.runtime import (
     ControllerNumeric,
@@ -126,13 +127,14 @@ def loaded_actuator(res: Resolved, cache: dict):
 
 
 def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[control.StateSpace, dict[str, Any]]:
-    """The nominal model a variant is designed on and its reference runs (with the vehicle's relaxation
-    and roll), and how its actuator model was obtained. The receding-horizon FOMA on the SIL actuator
-    uses the loaded model with the aligning-moment input; the other designs the first-order one. The vehicle
-    is the design vehicle (``controllers.design_vehicle``, default the plant's)."""
+    """The nominal model a variant is designed on (with the vehicle's relaxation and roll), and how its
+    actuator model was obtained. On the SIL actuator the receding-horizon FOMA and the feedforward plan
+    (with the LQR under it) use the loaded model with the aligning-moment input (identified once per
+    scenario); the feedback-only designs the first-order one. The vehicle is the design vehicle
+    (``controllers.design_vehicle``, default the plant's)."""
     veh = res.design_vehicle
     options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
-    if variant.feedback == "preview" and variant.actuator == "sil":
+    if variant.actuator == "sil" and (variant.feedback == "preview" or variant.feedforward or variant.lqr_observer):
         act = loaded_actuator(res, cache)
         model = D.loaded_nominal_model(veh, res.speed_m_s, act, aligning_output(res.scenario.actuator.aligning_moment),
                                        **options)
@@ -255,23 +257,43 @@ def measurement_std(res: Resolved) -> np.ndarray:
                      res.foma.preview.wheel_encoder_std_rad])
 
 
-def _feedback(res: Resolved, variant: VariantDef, tau: float, info: dict[str, Any]) -> control.StateSpace:
-    """The variant's discrete feedback controller on the FOMA errors; its design figures go into ``info``."""
+def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau: float,
+              info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
+    """The variant's discrete feedback controller on the FOMA errors and its observer input of the applied
+    correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
+    figures go into ``info``. The LQR with ``variant.lqr_observer`` (under a feedforward plan, and in its
+    shot-free twin) is the compensator with an observer on the variant's design ``model``
+    (:mod:`foma_control.output_feedback`), the feedback-only LQR the static gain
+    on the yaw-plane model with the first-order actuator of time constant ``tau``
+    (:func:`foma_control.design.lqr_design`; ``foma_control/MODEL_NOTES.md``: measured, the compensator is
+    not better there)."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
-        return D.no_controller(period)
+        ctrl = D.no_controller(period)
+        return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "pid":
         info["pid"] = foma.pid.model_dump()
-        return D.pid_controller(foma.pid, period)
+        ctrl = D.pid_controller(foma.pid, period)
+        return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
-        lq = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
+        if not variant.lqr_observer:
+            static = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
+            info["lqr"] = {
+                "gain": static.gain.tolist(),
+                "design_states": list(static.design_states),
+                "closed_loop_pole_radius_max": float(np.abs(static.closed_loop_poles).max()),
+            }
+            return static.controller, np.zeros(0)
+        lq = observer_lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
+                                 measurement_std=measurement_std(res))
         info["lqr"] = {
             "gain": lq.gain.tolist(),
             "design_states": list(lq.design_states),
             "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max()),
+            "observer_pole_radius_max": float(np.abs(lq.observer_poles).max()),
         }
-        return lq.controller
+        return lq.controller, lq.applied_b
     raise WiringError(f"variant {variant.name}: unknown feedback {variant.feedback!r}")  # pragma: no cover
 
 
@@ -313,7 +335,8 @@ def _no_fire_control(n_f: int) -> FireControl:
 
 
 def _feedforward(
-    res: Resolved, path, full: control.StateSpace, ctrl, wheel_used: bool, info: dict[str, Any]
+    res: Resolved, path, full: control.StateSpace, ctrl, applied_b: np.ndarray, wheel_used: bool,
+    info: dict[str, Any]
 ) -> FireControl:
     """The fire-control feedforward, one value per FOMA tick, with its arming and withdrawal."""
     n, h = res.n_ticks, res.base_step_s
@@ -329,6 +352,7 @@ def _feedforward(
         params=res.foma.feedforward,
         angle_limit_rad=res.foma.limits.angle_rad,
         wheel_error_used=wheel_used,
+        controller_applied_b=applied_b,
     )
     fc = _fire_control(res, plan, n_f)
     info["feedforward_plan"] = {
@@ -417,7 +441,7 @@ def _linear_spectral_radius(res: Resolved, full: control.StateSpace, ctrl, wheel
     return float(np.abs(np.linalg.eigvals(phi)).max())
 
 
-def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool,
+def _controller_numeric(res: Resolved, ctrl, applied_b: np.ndarray, fc: FireControl, wheel_used: bool,
                         preview: PreviewNumeric) -> ControllerNumeric:
     """The feedback controller, feedforward profile and limits in compiled form (checked against the errors)."""
     foma = res.foma
@@ -425,13 +449,16 @@ def _controller_numeric(res: Resolved, ctrl, fc: FireControl, wheel_used: bool,
     b_c = np.ascontiguousarray(np.atleast_2d(ctrl.B)) if ctrl.nstates else np.zeros((0, D.N_ERRORS))
     c_c = np.ascontiguousarray(np.atleast_2d(ctrl.C)[0]) if ctrl.nstates else np.zeros(0)
     d_c = np.ascontiguousarray(np.atleast_2d(ctrl.D)[0])
-    if d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]:
+    applied_b = np.ascontiguousarray(applied_b, dtype=float)
+    if (d_c.shape != (D.N_ERRORS,) or b_c.shape[1:] != (D.N_ERRORS,) or a_c.shape[0] != c_c.shape[0]
+            or applied_b.shape != c_c.shape):
         raise WiringError(f"controller matrices do not match the {D.N_ERRORS} errors")
     return ControllerNumeric(
         a=a_c,
         b=b_c,
         c=c_c,
         d=d_c,
+        applied_b=applied_b,
         feedforward_rad=fc.profile_rad,
         withdrawal_rad=fc.withdrawal_rad,
         arm_tick=fc.arm_tick,
@@ -490,7 +517,6 @@ def build_closed_loop(
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     dn, path = _driver(res)
     full, tau_info = design_model(res, variant, cache)
-    tau = tau_info.get("time_constant_s", 0.0)
     rn = _reference_model(res, actuator_time_constant(res, variant.actuator, cache)[0])
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
@@ -498,7 +524,7 @@ def build_closed_loop(
         "feedback": variant.feedback,
         "feedforward": variant.feedforward,
     }
-    ctrl = _feedback(res, variant, tau, info)
+    ctrl, applied_b = _feedback(res, variant, full, tau_info.get("time_constant_s", 0.0), info)
     wheel_used = variant.actuator == "sil"
     n_f = res.n_ticks // res.foma_ticks + 1
     preview = no_preview(n_f)
@@ -506,7 +532,8 @@ def build_closed_loop(
         preview, fc = _preview(res, path, full, wheel_used, variant.feedforward, info)
         info["linear_closed_loop_spectral_radius"] = info["preview"]["spectral_radius"]
     else:
-        fc = _feedforward(res, path, full, ctrl, wheel_used, info) if variant.feedforward else _no_fire_control(n_f)
+        fc = (_feedforward(res, path, full, ctrl, applied_b, wheel_used, info) if variant.feedforward
+              else _no_fire_control(n_f))
         info["linear_closed_loop_spectral_radius"] = _linear_spectral_radius(res, full, ctrl, wheel_used)
     try:
         loop = L.LoopArgs(
@@ -528,7 +555,7 @@ def build_closed_loop(
             turret=res.turret,
             driver=dn,
             reference=rn,
-            controller=_controller_numeric(res, ctrl, fc, wheel_used, preview),
+            controller=_controller_numeric(res, ctrl, applied_b, fc, wheel_used, preview),
             noise=_sensor_noise(res),
         )
         _check_wiring(loop)
