@@ -11,10 +11,11 @@ model's behaviour shows at 1e-6 or more. Cases whose traces pass through encoder
 and they are checked for bit identity on one machine with ``python -m studies.fingerprint hash``.
 
 The receding-horizon FOMA (``foma_mpc``) and the feedforward's compensator (``foma_ff``) are designed
-on an actuator model fitted by least squares to the SIL loop's step and ramp responses; their stick-slip instants move with those ulps, and with them
-the fitted poles (1e-6 relative), the law's gains and the traces: measured under ``FOMA_VECMATH=libm``
-5e-7 of scale on the flagship and up to 4e-3 (motor current, the paper steering's loop at the
-rail). Their traces are held to 1e-2 of scale: a changed model or law moves them by more.
+on an actuator model fitted by least squares to the SIL loop's step and ramp responses; their stick-slip
+instants move with those ulps, and with them the fitted poles (1e-6 relative), the law's gains and the
+traces: measured for foma_mpc under ``FOMA_VECMATH=libm`` 5e-7 of scale on the flagship and up to 4e-3
+(motor current, the paper steering's loop at the rail). Their traces are held to 1e-2 of scale: a changed
+model or law moves them by more.
 """
 
 from __future__ import annotations
