@@ -32,11 +32,12 @@ from foma_control.runtime import controller_step, fill_errors, reference_tick
 from scenarios.core.jit import njit
 from scenarios.runtime import loop as L
 from scenarios.runtime.columns import N_COLUMNS
-from scenarios.runtime.compose import build_closed_loop, compile_loop, simulate
+from scenarios.runtime.compose import build_closed_loop
 from scenarios.runtime.coupling import vehicle_inputs_into
 from scenarios.runtime.resolve import load_resolved
 from steering import plant as SP
 from steering.actuator import controller_tick, plant_advance
+from studies.variant_speed import best_simulate_s
 from vehicle import model as VM
 
 DEFAULT_VARIANTS = ("foma_mpc", "driver_only", "ideal_actuator")
@@ -214,13 +215,7 @@ def split(closed, reps: int) -> dict[str, float]:
         _advance(loop, ws, np.empty((n + 1, N_COLUMNS)), 0, k)
         rows.append(at_tick(loop, ws, k, reps))
     out = {name: float(np.mean([r[name] for r in rows])) for name in rows[0]}
-    compile_loop(closed)
-    best = float("inf")
-    for _ in range(ROUNDS):
-        t0 = time.thread_time()
-        simulate(closed)
-        best = min(best, time.thread_time() - t0)
-    out["whole tick"] = best / (n + 1)
+    out["whole tick"] = best_simulate_s(closed, ROUNDS, time.thread_time) / (n + 1)
     out["rest (trace row, sensors, dispatch)"] = out["whole tick"] - sum(
         v for name, v in out.items() if not name.startswith(" ") and name != "whole tick")
     return out

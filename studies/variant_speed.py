@@ -16,17 +16,22 @@ from scenarios.runtime.resolve import load_resolved
 ROUNDS = 5
 
 
+def best_simulate_s(closed, rounds: int = ROUNDS, clock=time.perf_counter) -> float:
+    """Best of ``rounds`` runs of the compiled ``closed`` loop [s] on ``clock`` (compiled first)."""
+    compile_loop(closed)
+    best = float("inf")
+    for _ in range(rounds):
+        t0 = clock()
+        simulate(closed)
+        best = min(best, clock() - t0)
+    return best
+
+
 def main(argv: list[str]) -> int:
     res = load_resolved(argv[0] if argv else "broadside_105mm_8x8")
     cache: dict = {}
     for variant in res.variants:
-        closed = build_closed_loop(res, variant, cache)
-        compile_loop(closed)
-        best = float("inf")
-        for _ in range(ROUNDS):
-            t0 = time.perf_counter()
-            simulate(closed)
-            best = min(best, time.perf_counter() - t0)
+        best = best_simulate_s(build_closed_loop(res, variant, cache))
         print(f"{variant.name:16s} {best * 1e3:6.1f} ms per {res.duration_s:g} s "
               f"({res.duration_s / best:.0f}x real time)")
     return 0
