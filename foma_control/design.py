@@ -167,6 +167,13 @@ class LqrDesign:
     closed_loop_poles: np.ndarray
 
 
+def error_weights(weights: LqrWeights) -> np.ndarray:
+    """Bryson weights ``1/maximum^2`` of the errors, in the order of :data:`ERROR_NAMES`."""
+    maxima = [weights.max_lateral_velocity_m_s, weights.max_yaw_rate_rad_s, weights.max_heading_rad,
+              weights.max_lateral_m, weights.max_actuator_rad]
+    return 1.0 / np.square(maxima)
+
+
 def lqr_design(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_s: float,
                weights: LqrWeights, period_s: float) -> LqrDesign:
     """Discrete static LQR (python-control ``dlqr``) at the FOMA period on the yaw-plane design model
@@ -178,11 +185,8 @@ def lqr_design(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_s: 
     """
     model = nominal_model(params, speed_mps, actuator_tau_s, relaxation=False, roll=False)
     sampled = control.c2d(model[:, 0], period_s, method="zoh")
-    maxima = [weights.max_lateral_velocity_m_s, weights.max_yaw_rate_rad_s, weights.max_heading_rad,
-              weights.max_lateral_m]
-    if actuator_tau_s > 0.0:
-        maxima.append(weights.max_actuator_rad)
-    q = np.diag(1.0 / np.square(maxima))
+    # the design states are the errors in order; the ideal actuator (tau 0) has no actuator state
+    q = np.diag(error_weights(weights)[: N_ERRORS if actuator_tau_s > 0.0 else N_ERRORS - 1])
     r = np.array([[1.0 / weights.max_correction_rad ** 2]])
     k, _, poles = control.dlqr(sampled.A, sampled.B, q, r)
     k = np.asarray(k).reshape(-1)

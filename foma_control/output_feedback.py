@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from foma_control.design import E_WHEEL, ERROR_NAMES
+from foma_control.design import E_WHEEL, ERROR_NAMES, error_weights
 from foma_control.observer import kalman_gain, process_noise
 from foma_control.params import LqrWeights, PreviewParams
 
@@ -48,13 +48,6 @@ class ObserverLqrDesign:
     design_states: tuple[str, ...]
     closed_loop_poles: np.ndarray  # eig(A - B K)
     observer_poles: np.ndarray     # eig(A - A L C)
-
-
-def error_weights(weights: LqrWeights) -> np.ndarray:
-    """Bryson weights ``1/maximum^2`` of the errors, in the order of :data:`foma_control.design.ERROR_NAMES`."""
-    maxima = [weights.max_lateral_velocity_m_s, weights.max_yaw_rate_rad_s, weights.max_heading_rad,
-              weights.max_lateral_m, weights.max_actuator_rad]
-    return 1.0 / np.square(maxima)
 
 
 def observer_lqr_design(model: control.StateSpace, period_s: float, weights: LqrWeights, noise: PreviewParams, *,

@@ -12,7 +12,7 @@ from scipy.linalg import solve_discrete_are
 from scipy.optimize import linear_sum_assignment
 
 from foma_control import design as D
-from foma_control.output_feedback import error_weights, observer_lqr_design
+from foma_control.output_feedback import observer_lqr_design
 from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 from scenarios.runtime import compose as C
 from scenarios.runtime.resolve import load_resolved
@@ -64,7 +64,7 @@ def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, varian
     c = np.asarray(model.C).copy()
     if not sil:
         c[D.E_WHEEL] = 0.0
-    q = c.T @ np.diag(error_weights(res.foma.lqr)) @ c
+    q = c.T @ np.diag(D.error_weights(res.foma.lqr)) @ c
     r = 1.0 / res.foma.lqr.max_correction_rad ** 2
     p = solve_discrete_are(a, b, q, np.array([[r]]))
     k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a).ravel()
