@@ -238,8 +238,8 @@ def derivatives_into(t, x, u, p, dx, y):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath); the two
-    # replenishing valves' pair is computed whether or not the piston flow is modelled (a spare call)
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath); the left
+    # replenishing valve rides in the spare lane, the right one gets its own calls where it is used
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
     relief_excess = ps - p.relief_pressure_pa
@@ -247,9 +247,7 @@ def derivatives_into(t, x, u, p, dx, y):
     z_pos, z_neg, z_relief = -twist / edge_scale, twist / edge_scale, relief_excess / pt
     z_fill_left, z_fill_right = fill_left_excess / pt, fill_right_excess / pt
     e_pos, e_neg, e_relief, e_fill_left = exp4((z_pos, z_neg, z_relief, z_fill_left))
-    e_fill_right, _, _, _ = exp4((z_fill_right, 0.0, 0.0, 0.0))
     l_pos, l_neg, l_relief, l_fill_left = log1p4((e_pos, e_neg, e_relief, e_fill_left))
-    l_fill_right, _, _, _ = log1p4((e_fill_right, 0.0, 0.0, 0.0))
     col_rate = x[X_COLUMN_RATE]
     v_l = x[X_LINKAGE_VEL]
     w = x[X_ROAD_WHEEL_RATE]
@@ -267,6 +265,8 @@ def derivatives_into(t, x, u, p, dx, y):
     beta = p.bulk_modulus_pa
     dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
     if p.piston_flow_in_chambers > 0.5:
+        e_fill_right, _, _, _ = exp4((z_fill_right, 0.0, 0.0, 0.0))
+        l_fill_right, _, _, _ = log1p4((e_fill_right, 0.0, 0.0, 0.0))
         _chamber_rates_with_piston_flow(
             x, p, q_sl - q_lr, q_sr - q_rr,
             _softplus_of(fill_left_excess, z_fill_left, pt, e_fill_left, l_fill_left),
