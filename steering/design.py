@@ -22,9 +22,8 @@ from steering.identification import (
     current_value,
     dead_time_from_voltage,
     dead_time_ticks,
+    interval_estimates,
     no_step,
-    response_surface,
-    surface_estimates,
 )
 from steering.synthetic_log import synthesise_log
 
@@ -46,17 +45,12 @@ def predict_intervals(setup, names: tuple[str, ...], command: np.ndarray, seed: 
     problem.set_scales(setup)
     residual = problem.residual(setup)
     inflation = correlated_inflation([residual], [len(problem.channels(log))])
-    x0 = np.array([0.0] * len(continuous) + ([setup.sensors.dead_ticks] if scanned else []), dtype=float)
-    estimates, details = {}, {}
-    if x0.size:
-        surface, _ = response_surface(problem, setup, start, x0, scanned, tick_range, seed, no_step)
-        estimates, _, details = surface_estimates(problem, start, surface, scanned, dt, tick_range, inflation,
-                                                  current_value(setup, DEAD_TIME))
+    estimates, _, details, _ = interval_estimates(problem, setup, start, np.zeros(len(continuous)), scanned,
+                                                  tick_range, seed, no_step, inflation, current_value(setup, DEAD_TIME),
+                                                  from_voltage)
     # the design's objective: the intervals the command shapes (a dead time read from the voltage is to the
     # tick whatever the command)
-    worst = max((e["relative_half_width"] for e in estimates.values()), default=0.0)
-    if from_voltage is not None:
-        estimates[DEAD_TIME] = from_voltage
+    worst = max((e["relative_half_width"] for n, e in estimates.items() if n != DEAD_TIME or scanned), default=0.0)
     return {"parameters": estimates, **details, "variance_inflation": inflation,
             "worst_relative_half_width": worst}
 

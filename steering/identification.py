@@ -506,6 +506,25 @@ def dead_time_from_voltage(logs: list[dict], base: ModeSetup,
             "noise_variance_v2": est["noise_variance"], "variance_inflation": est["variance_inflation"]}, None
 
 
+def interval_estimates(problem: Problem, setup: ModeSetup, start: dict[str, float], z: np.ndarray, scanned: bool,
+                       tick_range: tuple[int, int], seed: int, step: Step, inflation: float, preset_dead_s: float,
+                       from_voltage: dict | None) -> tuple[dict, dict, dict, list]:
+    """Estimates with intervals from the response surface around ``setup`` at ``z`` (and its dead time when
+    ``scanned``), a dead time ``from_voltage`` (:func:`dead_time_from_voltage`) joining them as read:
+    (estimates, values, correlation details, surface points)."""
+    x0 = np.concatenate([z, [setup.sensors.dead_ticks] if scanned else []])
+    estimates, values, points = {}, {}, []
+    details = {"correlation": {"parameters": [], "matrix": []}, "singular_value_ratios": [], "response_surface": None}
+    if x0.size:
+        surface, points = response_surface(problem, setup, start, x0, scanned, tick_range, seed, step)
+        estimates, values, details = surface_estimates(problem, start, surface, scanned, setup.control.sample_time_s,
+                                                       tick_range, inflation, preset_dead_s)
+    if from_voltage is not None:
+        estimates[DEAD_TIME] = from_voltage
+        values[DEAD_TIME] = from_voltage["value"]
+    return estimates, values, details, points
+
+
 def dead_time_ticks(dt_s: float) -> tuple[int, int]:
     """The dead time's range in whole controller ticks of ``dt_s``."""
     lo, hi = parameter_bounds(DEAD_TIME)
@@ -544,17 +563,10 @@ def _identify_once(logs: list[dict], base: ModeSetup, free: tuple[str, ...], n_s
     sizes = [len(problem.channels(g)) * g["time_s"].size for g in logs]
     inflation = correlated_inflation(np.split(residuals[0], np.cumsum(sizes)[:-1]),
                                      [len(problem.channels(g)) for g in logs])
-    x0 = np.concatenate([fit.z, [setup.sensors.dead_ticks] if scanned else []])
-    estimates, values, points = {}, {}, []
-    details = {"correlation": {"parameters": [], "matrix": []}, "singular_value_ratios": [], "response_surface": None}
-    if x0.size:
-        surface_base = base if from_voltage is None else setup
-        surface, points = response_surface(problem, surface_base, start, x0, scanned, tick_range, seed, step)
-        estimates, values, details = surface_estimates(problem, start, surface, scanned, dt, tick_range, inflation,
-                                                       current_value(base, DEAD_TIME))
-    if from_voltage is not None:
-        estimates[DEAD_TIME] = from_voltage
-        values[DEAD_TIME] = from_voltage["value"]
+    # the surface varies a scanned dead time itself; a voltage-read one stays at setup's
+    estimates, values, details, points = interval_estimates(problem, setup, start, fit.z, scanned, tick_range, seed,
+                                                            step, inflation, current_value(base, DEAD_TIME),
+                                                            from_voltage)
     final = with_values(base, values)
     errors = problem.channel_errors(final)
     dead_time = None if not dead else {"method": "voltage" if from_voltage is not None else "scan",
