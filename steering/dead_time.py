@@ -70,8 +70,8 @@ def replayable(log: dict, dt_s: float, max_ticks: int) -> str | None:
     t = log["time_s"]
     if not np.allclose(t, np.arange(t.size) * dt_s, rtol=0.0, atol=GRID_TOLERANCE * dt_s):
         return f"not sampled on the {dt_s * 1e3:g} ms controller ticks"
-    if t.size < max_ticks + MIN_COMPARED_SAMPLES:
-        need = max_ticks + MIN_COMPARED_SAMPLES
+    need = max_ticks + MIN_COMPARED_SAMPLES
+    if t.size < need:
         return f"{t.size} samples, under {need} (the longest lag and {MIN_COMPARED_SAMPLES})"
     return None
 

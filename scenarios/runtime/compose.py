@@ -284,7 +284,7 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
                 "design_states": list(static.design_states),
                 "closed_loop_pole_radius_max": float(np.abs(static.closed_loop_poles).max()),
             }
-            return static.controller, np.zeros(0)
+            return static.controller, np.zeros(static.controller.nstates)
         lq = observer_lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
                                  measurement_std=measurement_std(res))
         info["lqr"] = {
