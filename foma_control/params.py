@@ -93,9 +93,8 @@ class PidGains(FrozenParams):
 
 class LqrWeights(FrozenParams):
     """Bryson's rule: each weight is 1/(acceptable maximum)^2 of its error state or of the input (the static
-    LQR, :func:`foma_control.design.lqr_design`, and the compensator under the feedforward plan,
-    :mod:`foma_control.output_feedback`, whose observer takes its noise from :class:`PreviewParams`:
-    ``observer_*``, ``wheel_encoder_std_rad``)."""
+    LQR, :func:`foma_control.design.lqr_design`, and the compensator, :mod:`foma_control.output_feedback`,
+    whose observer takes its noise from :class:`PreviewParams`: ``observer_*``, ``wheel_encoder_std_rad``)."""
 
     max_lateral_velocity_m_s: float = Field(gt=0)
     max_yaw_rate_rad_s: float = Field(gt=0)
@@ -103,6 +102,14 @@ class LqrWeights(FrozenParams):
     max_lateral_m: float = Field(gt=0)
     max_actuator_rad: float = Field(gt=0)
     max_correction_rad: float = Field(gt=0)
+
+
+class FeedbackOnlyLqrWeights(LqrWeights):
+    """The Bryson maxima of the feedback-only LQR on the SIL actuator (the compensator whose cost weighs the
+    correction's step, :func:`foma_control.output_feedback.observer_lqr_design`): those of :class:`LqrWeights`
+    and of the correction's step per FOMA tick [rad]."""
+
+    max_correction_step_rad: float = Field(gt=0)
 
 
 class FeedforwardParams(FrozenParams):
@@ -165,6 +172,7 @@ class FomaParams(FrozenParams):
     actuator_model: ActuatorModelParams
     pid: PidGains
     lqr: LqrWeights
+    lqr_feedback_only: FeedbackOnlyLqrWeights
     feedforward: FeedforwardParams
     preview: PreviewParams
 

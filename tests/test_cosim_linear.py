@@ -1,9 +1,10 @@
 """Ideal-actuator linear case against python-control's simulation of the same linear system.
 
 Vehicle with linear tyres (relaxation and roll on: both linear), ideal actuator, open-loop steer step
-by the "driver" and a 105 mm shot, FOMA LQR in the loop: the feedback-only static gain, and the
+by the "driver" and a 105 mm shot, FOMA LQR in the loop: the feedback-only static gain, the
 compensator with an observer under the feedforward plan (:mod:`foma_control.output_feedback`, its
-prediction fed the plan). The oracle is built from :func:`vehicle.linearize` only: the plant sampled
+prediction fed the plan), and the feedback-only compensator whose state holds the last correction and whose
+cost weighs its step (``lqr_feedback_only``). The oracle is built from :func:`vehicle.linearize` only: the plant sampled
 at the FOMA period with a zero-order hold for the steering input (exact: the ideal actuator holds the
 command between FOMA ticks, the driver's ticks are FOMA ticks) and a first-order hold for the recoil
 loads (exact: the catalogue trapezoid is linear between its corners at 0, 5, 40, 45 ms after the
@@ -38,8 +39,10 @@ STEER_DEG = 0.1
 SHOT_S = 1.0
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["static_lqr", "compensator_with_plan"])
+@pytest.fixture(scope="module", params=[(False, False), (True, False), (False, True)],
+                ids=["static_lqr", "compensator_with_plan", "step_compensator"])
 def case(request):
+    plan, step = request.param
     data = {
         "schema_version": 1, "name": "linear_oracle",
         "vehicle": {"preset": "8x8_boxer_like", "overrides": {"tyre.model": "linear"}}, "speed_km_h": 40.0,
@@ -49,22 +52,24 @@ def case(request):
         "actuator": {"kind": "ideal"},
         # wide limits: the oracle is linear, so the limiter must never act
         "controllers": {"overrides": {"limits.angle_rad": 0.5, "limits.rate_rad_s": 10.0}},
-        "variants": [{"name": "lqr_ideal", "feedback": "lqr", "feedforward": request.param, "actuator": "ideal"}],
+        "variants": [{"name": "lqr_ideal", "feedback": "lqr", "feedforward": plan, "actuator": "ideal"}],
         "duration_s": 3.0, "seed": 0,
     }
     res = resolve(parse_scenario(data, "oracle"), Path("oracle.yaml"))
-    # the compensator is the resolved design under a plan on the SIL actuator; here set on the ideal one
-    variant = replace(res.variants[0], lqr_observer=request.param)
+    # the compensators are the resolved designs on the SIL actuator; here set on the ideal one
+    variant = replace(res.variants[0], lqr_observer=plan or step, lqr_step_weight=step)
     closed = build_closed_loop(res, variant)
-    return res, simulate(closed), closed.loop.controller.feedforward_rad
+    return res, simulate(closed), closed.loop.controller.feedforward_rad, step
 
 
-def _controller(res, plan: bool) -> control.StateSpace:
+def _controller(res, plan: bool, step: bool) -> control.StateSpace:
     """The variant's controller from the errors and the plan to the correction (python-control)."""
     veh, u, period = res.vehicle, res.speed_m_s, res.foma.period_s
-    if plan:
-        lq = observer_lqr_design(nominal_model(veh, u, 0.0, relaxation=True, roll=True), period, res.foma.lqr,
-                                 res.foma.preview, wheel_measured=False, measurement_std=measurement_std(res))
+    if plan or step:
+        weights = res.foma.lqr_feedback_only if step else res.foma.lqr
+        lq = observer_lqr_design(nominal_model(veh, u, 0.0, relaxation=True, roll=True), period, weights,
+                                 res.foma.preview, wheel_measured=False, measurement_std=measurement_std(res),
+                                 max_step_rad=weights.max_correction_step_rad if step else None)
         ctrl, applied_b = lq.controller, lq.applied_b
     else:
         ctrl, applied_b = lqr_design(veh, u, 0.0, res.foma.lqr, period).controller, np.zeros(0)
@@ -75,7 +80,7 @@ def _controller(res, plan: bool) -> control.StateSpace:
                       inputs=list(ERROR_NAMES) + ["plan_rad"], outputs=["correction_rad"])
 
 
-def _oracle(res, plan_rad):
+def _oracle(res, plan_rad, step):
     veh, u, period = res.vehicle, res.speed_m_s, res.foma.period_s
     lin = vehicle.linearize(veh, u, tyre_relaxation=True, roll=True, path=True)
     outs = ["lateral_velocity_m_s", "yaw_rate_rad_s", "heading_rad", "lateral_offset_m"]
@@ -83,7 +88,7 @@ def _oracle(res, plan_rad):
     lin = control.ss(lin.A, lin.B, np.asarray(lin.C)[rows], np.asarray(lin.D)[rows])
     steer = control.c2d(lin[:, 0], period, method="zoh")
     dist = control.c2d(lin[:, 1:], period, method="foh")
-    controller = _controller(res, bool(np.any(plan_rad)))
+    controller = _controller(res, bool(np.any(plan_rad)), step)
     n1, n2 = steer.nstates, dist.nstates
     a = np.block([[steer.A, np.zeros((n1, n2))], [np.zeros((n2, n1)), dist.A]])
     c = np.hstack([steer.C, dist.C])
@@ -109,8 +114,8 @@ def _oracle(res, plan_rad):
 
 
 def test_loop_matches_python_control(case):
-    res, tr, plan_rad = case
-    t, err, intended = _oracle(res, plan_rad)
+    res, tr, plan_rad, step = case
+    t, err, intended = _oracle(res, plan_rad, step)
     rows = np.arange(t.size) * res.foma_ticks
     assert np.allclose(tr[rows, COL["time_s"]], t, rtol=0, atol=1e-12)
     loop = {

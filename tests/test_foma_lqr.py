@@ -1,5 +1,6 @@
-"""The LQR compensator under the feedforward plan (:mod:`foma_control.output_feedback`) and the plan on the
-loaded design model against independent mathematics: scipy's Riccati solution, python-control's closed loops."""
+"""The LQR compensators (:mod:`foma_control.output_feedback`: under the feedforward plan, and feedback-only with
+the correction's step weighed) and the plan on the loaded design model against independent mathematics:
+scipy's Riccati solution, python-control's closed loops."""
 
 from __future__ import annotations
 
@@ -79,6 +80,79 @@ def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, varian
     assert np.abs(got).max() < 1.0
     # the design samples every input at once, here the correction alone: the same column to round-off
     np.testing.assert_allclose(lq.applied_b, b.ravel(), rtol=1e-12, atol=0)
+
+
+def test_feedback_only_compensator_weighs_the_step_on_the_loaded_model(flagship):
+    """foma_lqr: the compensator on the loaded design model (relaxation, roll, the identified actuator) whose
+    state carries the last correction and whose cost weighs the step. The gain is scipy's Riccati solution
+    of the augmented model ``[z; u_prev]`` (built here, not by :func:`foma_control.preview.augmented`); the
+    closed loop of the sampled design model and the compensator (python-control ``feedback``) has the
+    poles of Phi - Gam K and A - A L C; ``applied_b`` is ``[B; 1]``. Tolerances as in the compensator
+    under the plan (above): 1e-8 relative on the gain, 1e-6 on the poles."""
+    res, cache = flagship
+    v = _variant(res, "foma_lqr")
+    assert v.lqr_observer and v.lqr_step_weight and not v.feedforward
+    closed_loop = C.build_closed_loop(res, v, cache)
+    model, info = C.design_model(res, v, cache)
+    assert info["method"] == "identified_loaded" and closed_loop.design["actuator_model"] == info
+    assert {"roll_angle_rad", "actuator_angle_rad"} <= set(model.state_labels)
+    weights = res.foma.lqr_feedback_only
+    assert closed_loop.design["lqr"]["weights"] == "lqr_feedback_only"
+    lq = observer_lqr_design(model, res.foma.period_s, weights, res.foma.preview, wheel_measured=True,
+                             measurement_std=C.measurement_std(res), max_step_rad=weights.max_correction_step_rad)
+    sampled = control.c2d(model[:, 0], res.foma.period_s, method="zoh")
+    a, b = np.asarray(sampled.A), np.asarray(sampled.B)
+    c = np.asarray(model.C)
+    n = a.shape[0]
+    phi = np.block([[a, b], [np.zeros((1, n)), np.ones((1, 1))]])
+    gam = np.vstack([b, [[1.0]]])
+    q = np.zeros((n + 1, n + 1))
+    q[:n, :n] = c.T @ np.diag(D.error_weights(weights)) @ c
+    q[n, n] = 1.0 / weights.max_correction_rad ** 2
+    r = 1.0 / weights.max_correction_step_rad ** 2
+    p = solve_discrete_are(phi, gam, q, np.array([[r]]))
+    k = np.linalg.solve(r + gam.T @ p @ gam, gam.T @ p @ phi).ravel()
+    np.testing.assert_allclose(lq.gain, k, rtol=1e-8, atol=1e-8 * np.abs(k).max())
+    plant = control.ss(a, b, c, np.zeros((D.N_ERRORS, 1)), res.foma.period_s)
+    closed = control.feedback(plant, lq.controller, sign=1)
+    expected = np.concatenate([np.linalg.eigvals(phi - gam @ k.reshape(1, -1)),
+                               np.linalg.eigvals(a - a @ lq.observer_gain @ c)])
+    got = np.asarray(closed.poles())
+    assert got.size == expected.size == 2 * n + 1
+    assert _matched_distance(got, expected) <= 1e-6
+    assert np.abs(got).max() < 1.0
+    np.testing.assert_allclose(lq.applied_b, np.append(b.ravel(), 1.0), rtol=1e-12, atol=0)
+    cn = closed_loop.loop.controller
+    np.testing.assert_array_equal(cn.a, np.asarray(lq.controller.A))
+    np.testing.assert_array_equal(cn.applied_b, lq.applied_b)
+
+
+def test_the_step_compensator_holds_the_applied_correction(flagship):
+    """foma_lqr's compiled compensator under the rate limit: its last state becomes the applied correction and
+    its prediction ``A z_hat + B u_applied``; its law is ``u_prev - K [z_hat; u_prev]``. Exact up to the order
+    of summation (1e-12 relative for the design's gains of order 1e3)."""
+    res, cache = flagship
+    v = _variant(res, "foma_lqr")
+    model, _ = C.design_model(res, v, cache)
+    weights = res.foma.lqr_feedback_only
+    lq = observer_lqr_design(model, res.foma.period_s, weights, res.foma.preview, wheel_measured=True,
+                             measurement_std=C.measurement_std(res), max_step_rad=weights.max_correction_step_rad)
+    cn = C.build_closed_loop(res, v, cache).loop.controller
+    sampled = control.c2d(model[:, 0], res.foma.period_s, method="zoh")
+    a, b, c = np.asarray(sampled.A), np.asarray(sampled.B).ravel(), np.asarray(model.C)
+    n = a.shape[0]
+    rng = np.random.default_rng(5)
+    x, e = rng.standard_normal(n) * 1e-3, rng.standard_normal(D.N_ERRORS) * 1e-3
+    u_prev = 0.01
+    xc = np.append(x, u_prev)
+    z_hat = x + lq.observer_gain @ (e - c @ x)
+    law = u_prev - lq.gain @ np.append(z_hat, u_prev)
+    out, raw = controller_step(xc, e, 0, u_prev, cn, np.zeros(n + 1))
+    assert raw == pytest.approx(law, rel=1e-12, abs=1e-15)
+    step = res.foma.limits.rate_rad_s * res.foma.period_s
+    assert abs(out - u_prev) == pytest.approx(step, rel=1e-12) and abs(raw - u_prev) > step  # the limiter acted
+    assert xc[n] == pytest.approx(out, rel=1e-12)
+    np.testing.assert_allclose(xc[:n], a @ z_hat + b * out, rtol=0, atol=1e-12 * np.abs(a @ z_hat).max())
 
 
 def test_an_observer_follows_the_applied_correction_under_the_limiter():

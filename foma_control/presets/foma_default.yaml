@@ -25,6 +25,14 @@ lqr:
   max_lateral_m: {value: 0.05, source: "Bryson's rule: 5 cm of path error"}
   max_actuator_rad: {value: 0.05, source: "Bryson's rule: actuator angle error state, loose"}
   max_correction_rad: {value: 0.002, source: "Bryson's rule: 0.11 deg of correction command; tuned on the flagship: with 1 deg the gains outrun the SIL actuator (rate limit hit, peak yaw-rate error above driver-only), 0.11 deg is the best of 0.11/0.17/0.29/1 deg for heading (foma_control/MODEL_NOTES.md)"}
+lqr_feedback_only:
+  max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: as lqr"}
+  max_yaw_rate_rad_s: {value: 0.005, source: "Bryson's rule: 0.3 deg/s; tuned on the flagship and the paper steering with the heading and correction maxima (foma_control/MODEL_NOTES.md)"}
+  max_heading_rad: {value: 0.001, source: "Bryson's rule: 0.06 deg; tuned on the flagship and the paper steering (foma_control/MODEL_NOTES.md)"}
+  max_lateral_m: {value: 0.05, source: "Bryson's rule: as lqr"}
+  max_actuator_rad: {value: 0.05, source: "Bryson's rule: as lqr"}
+  max_correction_rad: {value: 0.005, source: "Bryson's rule: 0.29 deg of correction; tuned with the heading maximum (foma_control/MODEL_NOTES.md)"}
+  max_correction_step_rad: {value: 0.00175, source: "Bryson's rule: 0.1 deg per 5 ms tick, the 20 deg/s rate limit; the step weight keeps the correction's fast content off the sized motor's voltage limit (foma_control/MODEL_NOTES.md)"}
 feedforward:
   feedback: {value: lqr, source: "design choice: the feedforward rides on the LQR"}
   lead_s: {value: 1.0, source: "assumed: the fire-control computer announces the shot 1 s ahead (about four SIL actuator time constants); on the flagship 1 s beats 0.5 s (peak heading error 0.26 against 0.27 deg)"}

@@ -74,9 +74,9 @@ def n_shot_free_twins(res: Resolved) -> int:
     return len({_twin_key(v) for v in res.variants})
 
 
-def _twin_key(variant: VariantDef) -> tuple[str, bool, str]:
+def _twin_key(variant: VariantDef) -> tuple[str, bool, bool, str]:
     """Variants with the same key share one shot-free twin: the same feedback design and actuator."""
-    return variant.feedback, variant.lqr_observer, variant.actuator
+    return variant.feedback, variant.lqr_observer, variant.lqr_step_weight, variant.actuator
 
 
 def _timed_run(res: Resolved, variant: VariantDef, cache: dict, progress: Steps | None, what: str):

@@ -10,7 +10,8 @@ Every case must use the same controller preset and overrides (one preset comes o
 ``controllers.overrides``, e.g. ``pid.heading_gain``) with ``low``/``high`` bounds, ``initial``
 (default: the cases' value) and ``scale`` (default ``log`` when ``low > 0``, else ``linear``). Only
 the variant's design knobs can be tuned: ``pid.*`` for PID feedback, ``lqr.*`` (the Bryson maxima)
-for LQR, ``feedforward.*`` for a feedforward variant, ``preview.*`` for the receding-horizon FOMA
+for LQR (``lqr_feedback_only.*`` for the feedback-only LQR on the SIL actuator), ``feedforward.*`` for a
+feedforward variant, ``preview.*`` for the receding-horizon FOMA
 (default: its yaw-rate and heading scales and its correction-step scale); not the limits, period or actuator model (they
 are requirements and plant facts), nor ``feedforward.lead_s`` (announced by fire control; it also
 starts the metrics window). Without a list (:data:`DEFAULT_KNOBS`): every PID gain whose value is
@@ -78,7 +79,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Self
+from typing import TYPE_CHECKING, Any, Self
 
 import numpy as np
 import yaml
@@ -104,6 +105,9 @@ from scenarios.apps.sweep import (
 from scenarios.core.parameters import ParameterError
 from scenarios.runtime.metrics import METRIC_NAMES
 
+if TYPE_CHECKING:
+    from scenarios.runtime.resolve import VariantDef
+
 #: cost of one case whose run failed (a stable loop's case costs about 0.2-2)
 FAILED_CASE_COST = 100.0
 #: candidates are rounded to this many significant digits: what the preset holds is what was evaluated
@@ -117,6 +121,7 @@ DEFAULT_KNOBS = {
     "pid": ("yaw_rate_gain_s", "heading_gain", "heading_integral_gain_per_s", "lateral_gain_rad_per_m",
             "lateral_integral_gain_rad_per_m_s"),
     "lqr": ("max_yaw_rate_rad_s", "max_heading_rad", "max_lateral_m"),
+    "lqr_feedback_only": ("max_yaw_rate_rad_s", "max_heading_rad", "max_lateral_m"),
     "feedforward": ("yaw_rate_scale_rad_s", "heading_scale_rad", "lateral_scale_m"),
     "preview": ("yaw_rate_scale_rad_s", "heading_scale_rad", "correction_step_scale_rad"),
 }
@@ -191,12 +196,13 @@ def _value_at(data: dict[str, Any], path: str) -> Any:
     return node
 
 
-def knob_groups(feedback: str, feedforward: bool) -> tuple[str, ...]:
-    """Preset groups holding the design knobs of a variant with this feedback / feedforward."""
-    if feedback == "preview":  # the receding-horizon FOMA: its preview is not the feedforward plan
+def knob_groups(variant: VariantDef) -> tuple[str, ...]:
+    """Preset groups holding the design knobs of ``variant`` (its feedback, feedforward and LQR weights)."""
+    if variant.feedback == "preview":  # the receding-horizon FOMA: its preview is not the feedforward plan
         return ("preview",)
-    return tuple(g for g, on in (("pid", feedback == "pid"), ("lqr", feedback == "lqr"),
-                                 ("feedforward", feedforward)) if on)
+    lqr = "lqr_feedback_only" if variant.lqr_step_weight else "lqr"
+    return tuple(g for g, on in (("pid", variant.feedback == "pid"), (lqr, variant.feedback == "lqr"),
+                                 ("feedforward", variant.feedforward)) if on)
 
 
 def build_knobs(spec: list[TuneParameter] | None, foma: FomaParams, variant: str, groups: Sequence[str],
@@ -392,7 +398,7 @@ def load_problem(sweep_file: str, variant: str | None = None, method: str | None
     except ParameterError as exc:
         raise ParameterError(f"{path}: run 0: {exc}") from None
     vdef = res.variants[0]
-    knobs = build_knobs(section.parameters, res.foma, name, knob_groups(vdef.feedback, vdef.feedforward),
+    knobs = build_knobs(section.parameters, res.foma, name, knob_groups(vdef),
                         f"{path}: tune", v_where)
     return TuneProblem(plan, section, name, item, tuple(knobs), res.foma, res.sources["foma"],
                        controllers["preset"], dict(controllers["overrides"]))

@@ -128,9 +128,9 @@ def loaded_actuator(res: Resolved, cache: dict):
 
 def design_model(res: Resolved, variant: VariantDef, cache: dict) -> tuple[control.StateSpace, dict[str, Any]]:
     """The nominal model a variant is designed on (with the vehicle's relaxation and roll), and how its
-    actuator model was obtained. On the SIL actuator the receding-horizon FOMA and the feedforward plan
-    (with the LQR under it) use the loaded model with the aligning-moment input (identified once per
-    scenario); the feedback-only designs the first-order one. The vehicle is the design vehicle
+    actuator model was obtained. On the SIL actuator the receding-horizon FOMA, the feedforward plan and the
+    LQR use the loaded model with the aligning-moment input (identified once per scenario); the PID the
+    first-order one. The vehicle is the design vehicle
     (``controllers.design_vehicle``, default the plant's)."""
     veh = res.design_vehicle
     options = {"relaxation": veh.tyre.relaxation_enabled, "roll": veh.roll.enabled}
@@ -261,12 +261,12 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
               info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
     """The variant's discrete feedback controller on the FOMA errors and its observer input of the applied
     correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
-    figures go into ``info``. The LQR with ``variant.lqr_observer`` (under a feedforward plan, and in its
-    shot-free twin) is the compensator with an observer on the variant's design ``model``
-    (:mod:`foma_control.output_feedback`), the feedback-only LQR the static gain
-    on the yaw-plane model with the first-order actuator of time constant ``tau``
-    (:func:`foma_control.design.lqr_design`; ``foma_control/MODEL_NOTES.md``: measured, the compensator is
-    not better there)."""
+    figures go into ``info``. The LQR with ``variant.lqr_observer`` (on the SIL actuator) is the compensator
+    with an observer on the variant's design ``model`` (:mod:`foma_control.output_feedback`; with
+    ``variant.lqr_step_weight``, the feedback-only LQR, on the weights ``lqr_feedback_only``, its cost weighs the
+    correction's step), else the
+    static gain on the yaw-plane model with the first-order actuator of time constant ``tau``
+    (:func:`foma_control.design.lqr_design`; the ideal actuator's, ``foma_control/MODEL_NOTES.md``)."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
@@ -280,14 +280,19 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
         if not variant.lqr_observer:
             static = D.lqr_design(res.design_vehicle, res.speed_m_s, tau, foma.lqr, period)
             info["lqr"] = {
+                "weights": "lqr",
                 "gain": static.gain.tolist(),
                 "design_states": list(static.design_states),
                 "closed_loop_pole_radius_max": float(np.abs(static.closed_loop_poles).max()),
             }
             return static.controller, np.zeros(static.controller.nstates)
-        lq = observer_lqr_design(model, period, foma.lqr, foma.preview, wheel_measured=variant.actuator == "sil",
-                                 measurement_std=measurement_std(res))
+        group = "lqr_feedback_only" if variant.lqr_step_weight else "lqr"
+        weights = getattr(foma, group)
+        step = weights.max_correction_step_rad if variant.lqr_step_weight else None
+        lq = observer_lqr_design(model, period, weights, foma.preview, wheel_measured=variant.actuator == "sil",
+                                 measurement_std=measurement_std(res), max_step_rad=step)
         info["lqr"] = {
+            "weights": group,
             "gain": lq.gain.tolist(),
             "design_states": list(lq.design_states),
             "closed_loop_pole_radius_max": float(np.abs(lq.closed_loop_poles).max()),

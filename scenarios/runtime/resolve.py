@@ -128,14 +128,16 @@ _section = naming_file
 class VariantDef:
     """One variant to run: feedback design, feedforward on/off, actuator kind. ``lqr_observer``: the LQR is the
     compensator with an observer on the variant's design model (:mod:`foma_control.output_feedback`; the
-    resolved LQR under a feedforward plan on the SIL actuator; the variant's shot-free twin keeps it), else
-    the static gain."""
+    resolved LQR on the SIL actuator; the variant's shot-free twin keeps it), else the static gain.
+    ``lqr_step_weight``: the compensator's cost weighs the correction's step per tick, on the weights
+    ``lqr_feedback_only`` (the resolved feedback-only LQR on the SIL actuator)."""
 
     name: str
     feedback: str
     feedforward: bool
     actuator: str
     lqr_observer: bool = False
+    lqr_step_weight: bool = False
 
 
 @functools.lru_cache(maxsize=8)
@@ -286,9 +288,10 @@ def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
             name, feedback, actuator = item, feedback or foma.feedforward.feedback, actuator or sc.actuator.kind
         else:
             name, feedback, ff, actuator = item.name, item.feedback, item.feedforward, item.actuator or sc.actuator.kind
-        # the compensator where it measured better: under the plan on the SIL actuator (foma_control/MODEL_NOTES.md)
-        observer = feedback == "lqr" and ff and actuator == "sil"
-        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=observer))
+        # the compensator on the SIL actuator, weighing the correction's step without a plan
+        # (foma_control/MODEL_NOTES.md)
+        observer = feedback == "lqr" and actuator == "sil"
+        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=observer, lqr_step_weight=observer and not ff))
     return tuple(out)
 
 
