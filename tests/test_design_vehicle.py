@@ -10,13 +10,15 @@ import pytest
 
 import vehicle
 from foma_control import design as D
+from foma_control.output_feedback import observer_lqr_design
 from foma_control.params import with_overrides
 from scenarios.apps.sweep import set_path
 from scenarios.core.parameters import ParameterError, read_yaml_mapping
 from scenarios.outputs.reductions import BASELINE_FLOOR_SHARE, reduction_table
-from scenarios.runtime.compose import build_closed_loop
+from scenarios.runtime.compose import build_closed_loop, measurement_std
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import LIBRARY_DIR, parse_scenario
+from steering.numerics import aligning_output
 from vehicle.params import GRAVITY_M_S2
 
 FLAGSHIP = LIBRARY_DIR / "broadside_105mm_8x8.yaml"
@@ -82,9 +84,15 @@ def test_design_vehicle_is_what_the_lqr_is_designed_on():
     nominal = vehicle.load_preset("8x8_boxer_like")
     assert res.vehicle.mass_kg == 42320.0 and res.design_vehicle == nominal
     lqr_variant = next(v for v in res.variants if v.name == "foma_lqr")
-    closed = build_closed_loop(res, lqr_variant)
-    tau = closed.design["actuator_model"]["time_constant_s"]
-    expected = D.lqr_design(nominal, res.speed_m_s, tau, res.foma.lqr, res.foma.period_s).gain
+    cache: dict = {}
+    closed = build_closed_loop(res, lqr_variant, cache)
+    model = D.loaded_nominal_model(nominal, res.speed_m_s, cache["sil_loaded_identification"],
+                                   aligning_output(res.scenario.actuator.aligning_moment),
+                                   relaxation=nominal.tyre.relaxation_enabled, roll=nominal.roll.enabled)
+    weights = res.foma.lqr_feedback_only
+    expected = observer_lqr_design(model, res.foma.period_s, weights, res.foma.preview, wheel_measured=True,
+                                   measurement_std=measurement_std(res),
+                                   max_step_rad=weights.max_correction_step_rad).gain
     np.testing.assert_array_equal(np.asarray(closed.design["lqr"]["gain"]), expected)
     summary = res.as_dict()
     assert summary["design_vehicle"]["mass_kg"] == 36800.0 and summary["vehicle"]["mass_kg"] == 42320.0

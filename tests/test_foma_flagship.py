@@ -59,19 +59,19 @@ def test_feedforward_starts_before_the_shot(flagship):
 
 def test_lqr_design_is_stable_and_identification_is_recorded(flagship):
     v = flagship.by_name()["foma_lqr"]
-    assert v.design["lqr"]["closed_loop_pole_radius_max"] < 1.0
+    assert v.design["lqr"]["closed_loop_pole_radius_max"] < 1.0 and v.design["lqr"]["observer_pole_radius_max"] < 1.0
     assert v.design["linear_closed_loop_spectral_radius"] < 1.0
-    ident = v.design["actuator_model"]
+    ident = flagship.by_name()["foma_pid"].design["actuator_model"]
     assert ident["method"] == "identified"
     # the loaded sized actuator: 1 deg step 63 % at 60 ms (foma actuator); the first-order fit is of that order
     assert 0.03 < ident["time_constant_s"] < 0.2
     ff = flagship.by_name()["foma_ff"].design
     assert ff["lqr"]["closed_loop_pole_radius_max"] < 1.0 and ff["lqr"]["observer_pole_radius_max"] < 1.0
     assert ff["linear_closed_loop_spectral_radius"] < 1.0
-    # the plan and its LQR, and the receding-horizon FOMA: the one loaded identification of the scenario, its fit
+    # the LQRs and the receding-horizon FOMA: the one loaded identification of the scenario, its fit
     # reported (the loaded sized actuator rises in about 90 ms: within 0.1 deg RMS over the fitted responses)
     loaded = flagship.by_name()["foma_mpc"].design["actuator_model"]
-    assert ff["actuator_model"] == loaded
+    assert ff["actuator_model"] == loaded == v.design["actuator_model"]
     assert loaded["method"] == "identified_loaded" and loaded["order"] == 3
     assert loaded["rms_error_rad"] < np.radians(0.1)
 

@@ -14,10 +14,10 @@ Margins (deterministic, seeded runs; every margin is far above round-off, 1e-9 r
   peak comes 45 ms after the shot, inside the recoil pulse, when the loaded sized actuator has moved
   the wheel by about 0.03 deg (the ideal actuator 1.6 deg); in a lane change the peak road-path error
   is the driver's own tracking of the manoeuvre, before or away from the shot. The measured equal
-  cells lie between 0.53 % worse and 0.4 % better (the worst: foma_lqr's yaw-rate deviation in the
-  turn, foma_pid's total road-path error in the double lane change).
+  cells lie between 0.5 % worse and 0.8 % better (the worst: the total road-path error of foma_pid,
+  foma_lqr and foma_ff in the double lane change).
 
-:data:`KNOWN_WORSE` are the cells where the feedback designs are worse today (the paper's steering,
+:data:`KNOWN_WORSE` are the cells where the PID is worse today (the paper's steering,
 ``foma_control/MODEL_NOTES.md``): they are expected to fail (strict: a fix makes the test say so).
 """
 
@@ -35,7 +35,7 @@ STRICT = ("peak_heading_dev_rad", "shot_peak_heading_change_rad", "shot_peak_pat
 #: at most this much worse, where the peak is outside the reach of any steering (module docstring)
 EQUAL_WITHIN = 0.01
 NOT_WORSE = ("peak_yaw_rate_dev_rad_s", "shot_peak_yaw_rate_change_rad_s", "peak_path_error_m")
-#: (scenario, variant, metric) where a feedback design is worse than driver_only today, measured reduction:
+#: (scenario, variant, metric) where the PID is worse than driver_only today, measured reduction:
 #: the loaded paper steering (63 % at 0.29 s, 22 % overshoot) lets the shot deflect the wheel, and the heading
 #: loop returns the vehicle faster than the shot turned it
 PAPER = "broadside_105mm_8x8_paper_steering"
@@ -43,8 +43,6 @@ KNOWN_WORSE = {
     (PAPER, "foma_pid", "peak_yaw_rate_dev_rad_s"): -0.608,
     (PAPER, "foma_pid", "shot_peak_yaw_rate_change_rad_s"): -0.751,
     (PAPER, "foma_pid", "shot_peak_heading_change_rad"): -0.117,
-    (PAPER, "foma_lqr", "peak_yaw_rate_dev_rad_s"): -0.251,
-    (PAPER, "foma_lqr", "shot_peak_yaw_rate_change_rad_s"): -0.373,
 }
 
 
@@ -78,7 +76,7 @@ def test_no_foma_variant_is_worse_than_the_driver(library):
     assert not failures, "\n".join(failures)
 
 
-@pytest.mark.xfail(strict=True, reason="the feedback designs are worse than the driver through the paper's steering")
+@pytest.mark.xfail(strict=True, reason="the PID is worse than the driver through the paper's steering")
 @pytest.mark.parametrize("cell", sorted(KNOWN_WORSE), ids=lambda c: f"{c[1]}-{c[2]}")
 def test_known_gaps(library, cell):
     name, variant, metric = cell

@@ -209,9 +209,11 @@ def test_every_case_needs_the_same_controllers(tmp_path, capsys):
 
 def test_preset_round_trip(tmp_path):
     problem = load_problem(str(write_sweep(tmp_path, {"variant": "foma_lqr"})))
-    assert [k.path for k in problem.knobs] == ["lqr.max_yaw_rate_rad_s", "lqr.max_heading_rad", "lqr.max_lateral_m"]
-    assert [(k.low, k.high, k.log) for k in problem.knobs][1] == (0.003 / 4, 0.003 * 4, True)
-    tuned = {"lqr.max_heading_rad": 0.00456789, "lqr.max_lateral_m": 0.0712345}
+    group = "lqr_feedback_only"  # foma_lqr's weights on the SIL actuator
+    assert [k.path for k in problem.knobs] == [f"{group}.max_yaw_rate_rad_s", f"{group}.max_heading_rad",
+                                               f"{group}.max_lateral_m"]
+    assert [(k.low, k.high, k.log) for k in problem.knobs][1] == (0.001 / 4, 0.001 * 4, True)
+    tuned = {f"{group}.max_heading_rad": 0.00456789, f"{group}.max_lateral_m": 0.0712345}
     path = tmp_path / "p.yaml"
     path.write_text(dump_preset(preset_document(problem, tuned, "tuned by test", "a test preset")), encoding="utf-8")
     params, sources = load_sourced_yaml(path, type(problem.foma))
