@@ -1,5 +1,5 @@
 """Linear design models and the feedback designs (PID, the static LQR) of the FOMA outer loop (the LQR
-with an observer under the feedforward plan: :mod:`foma_control.output_feedback`).
+with an observer on the SIL actuator: :mod:`foma_control.output_feedback`).
 
 Every feedback design is a discrete linear controller at the FOMA period, held as a python-control
 ``StateSpace`` (``dt`` = period) from the error vector :data:`ERROR_NAMES` to the road-wheel
@@ -177,7 +177,8 @@ def error_weights(weights: LqrWeights) -> np.ndarray:
 def lqr_design(params: vehicle.VehicleParams, speed_mps: float, actuator_tau_s: float,
                weights: LqrWeights, period_s: float) -> LqrDesign:
     """Discrete static LQR (python-control ``dlqr``) at the FOMA period on the yaw-plane design model
-    (the feedback-only LQR variant).
+    (the LQR on the ideal actuator; on the SIL actuator the LQR is the compensator of
+    :mod:`foma_control.output_feedback`).
 
     Design model: :func:`nominal_model` without tyre relaxation and roll (the states the controller
     measures: lateral velocity, yaw rate, heading, lateral offset, actuator angle), sampled with a

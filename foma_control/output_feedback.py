@@ -1,5 +1,6 @@
-"""The LQR under the feedforward plan as an output-feedback compensator: state feedback on the steady-state
-Kalman estimate (the feedback-only LQR: :func:`foma_control.design.lqr_design`).
+"""The LQR on the SIL actuator as an output-feedback compensator: state feedback on the steady-state Kalman
+estimate, under the feedforward plan and feedback-only (the static LQR of the ideal actuator:
+:func:`foma_control.design.lqr_design`).
 
 Design model: a continuous nominal model (:func:`foma_control.design.loaded_nominal_model` on the SIL
 actuator, :func:`foma_control.design.nominal_model` on the ideal one; with the vehicle's relaxation and

@@ -57,12 +57,11 @@ class CorrectionLimits(FrozenParams):
 class ActuatorModelParams(FrozenParams):
     """The actuator models of the designs on the SIL actuator.
 
-    The receding-horizon FOMA (``preview``) and the feedforward plan with the LQR under it use the loaded
-    model of ``loaded_model_order`` with the aligning-moment input
+    The receding-horizon FOMA (``preview``), the feedforward plan and the LQR (with or without the plan) use the
+    loaded model of ``loaded_model_order`` with the aligning-moment input
     (:func:`foma_control.actuator_model.identify_loaded_actuator`), fitted to steps and rate-limited
     ramps at ``identification_amplitudes_rad`` and a moment step of ``K_al * identification_step_rad``.
-    The reference model and the feedback-only designs (PID, static LQR) use the first-order model
-    ``1/(tau s + 1)``:
+    The reference model and the PID use the first-order model ``1/(tau s + 1)``:
 
     ``sil``: ``identified`` fits tau to the SIL actuator's step response under the scenario vehicle's
     aligning stiffness before time zero (:mod:`foma_control.actuator_model`); ``fixed`` uses
