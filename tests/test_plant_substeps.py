@@ -30,10 +30,10 @@ TRACE_TOL = 1e-8
 
 def _with_substeps(n: int | None):
     sc, path = load_scenario(FLAGSHIP)
-    # the feedback variants whose design does not come from a least-squares fit of the SIL loop: foma_ff's and
+    # the feedback variant whose design does not come from a least-squares fit of the SIL loop: the LQRs' and
     # foma_mpc's loaded actuator model is identified on the loop with the same sub-steps, so their law moves
-    # with them (2e-6 m of path error at 4 against 40), which is not the integration error measured here
-    upd = {"variants": ["foma_pid", "foma_lqr"]}
+    # with them (foma_lqr: 3e-6 m of path error at 4 against 40), which is not the integration error measured here
+    upd = {"variants": ["foma_pid"]}
     if n is not None:
         upd["actuator"] = sc.actuator.model_copy(update={"substeps": n})
     return resolve(sc.model_copy(update=upd), path)
