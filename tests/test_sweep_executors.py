@@ -3,7 +3,10 @@
 The Dask cluster is the ``dask_cluster`` fixture (``conftest.py``: a ``LocalCluster`` on 127.0.0.1
 with one in-process worker thread, light on the 2-core machine); the local pool spawns two processes.
 Wall-time columns differ by nature and are left out of the comparison; every input and metric
-column must be equal bit for bit.
+column must be equal bit for bit. The variant is the PID: the designs on the loop-identified loaded
+actuator model (``foma_lqr``, ``foma_ff``, ``foma_mpc``) move with the round-off of their design
+computations, which differs between the in-process run's multi-threaded BLAS and the workers' single
+thread (``foma_lqr``: 1e-10 relative in the metrics; bit-equal with one BLAS thread in both).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ def _plan(tmp_path: Path):
         "schema_version": 1,
         "name": "executors",
         "base": str(LIBRARY / "broadside_105mm_8x8.yaml"),
-        "overrides": {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only", "foma_lqr"]},
+        "overrides": {"duration_s": 0.5, "firing.events.0.time_s": 0.2, "variants": ["driver_only", "foma_pid"]},
         "parameters": [
             {"path": "turret.azimuth_deg", "low": 0.0, "high": 360.0},
             {"path": "speed_km_h", "low": 20.0, "high": 60.0},
