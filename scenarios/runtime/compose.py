@@ -263,10 +263,10 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
     correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
     figures go into ``info``. The LQR with ``variant.lqr_observer`` (on the SIL actuator) is the compensator
     with an observer on the variant's design ``model`` (:mod:`foma_control.output_feedback`; with
-    ``variant.lqr_step_weight``, the feedback-only LQR, on the weights ``lqr_feedback_only``, its cost weighs the
-    correction's step), else the
-    static gain on the yaw-plane model with the first-order actuator of time constant ``tau``
-    (:func:`foma_control.design.lqr_design`; the ideal actuator's, ``foma_control/MODEL_NOTES.md``)."""
+    ``variant.lqr_step_weight``, the feedback-only LQR, on the weights ``lqr_feedback_only``, its cost
+    weighs the correction's step), else the static gain on the yaw-plane model with the first-order
+    actuator of time constant ``tau`` (:func:`foma_control.design.lqr_design`: the ideal actuator's,
+    ``tau`` 0; ``foma_control/MODEL_NOTES.md``)."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
