@@ -10,7 +10,7 @@ model's behaviour shows at 1e-6 or more. Cases whose traces pass through encoder
 (the HILS tracking runs, the imperfect emulated rig) are left out: there a few ulp flip a count,
 and they are checked for bit identity on one machine with ``python -m studies.fingerprint hash``.
 
-The receding-horizon FOMA (``foma_mpc``) and the feedforward's compensator (``foma_ff``) are designed
+The receding-horizon FOMA (``foma_mpc``) and the LQR compensators (``foma_ff``, ``foma_lqr``) are designed
 on an actuator model fitted by least squares to the SIL loop's step and ramp responses; their stick-slip
 instants move with those ulps, and with them the fitted poles (1e-6 relative), the law's gains and the
 traces: measured for foma_mpc under ``FOMA_VECMATH=libm`` 5e-7 of scale on the flagship and up to 4e-3
@@ -30,7 +30,7 @@ from studies import fingerprint as F
 GOLDEN = np.load(Path(__file__).with_name("data") / "fingerprint.npz")
 RTOL_OF_SCALE = 1e-9
 RTOL_OF_SCALE_FITTED_DESIGN = 1e-2
-FITTED_DESIGN_VARIANTS = ("foma_mpc", "foma_ff")
+FITTED_DESIGN_VARIANTS = ("foma_mpc", "foma_ff", "foma_lqr")
 
 
 def _compare(key: str, traces: np.ndarray) -> None:
