@@ -15,6 +15,11 @@ the infinite-horizon cost for a known disturbance sequence is
     v_j = -K x_j - S^-1 Gam' h_j,   h_j = sum_{k >= 0} (A_cl')^k P E d_{j+k} = P E d_j + A_cl' h_{j+1}
 
 (:func:`preview_terms`: the backward recursion over the whole announced schedule, before time zero).
+Before the first round's announced tick, while nothing has fired, the term is its mean over a prior on
+the fire time (:func:`prior_terms`): ``h`` is linear in ``d``, so this is the term of the prior's mean
+disturbance: with ``P`` the same for every fire time and the states the same until the fired signal,
+the minimiser of the expected cost-to-go ``x'Px + 2x'E[g]`` when the waiting after the announced tick
+follows the posterior (the runtime's waiting mode replaces it there).
 The law is re-evaluated every FOMA tick from the estimated state; the correction is limited in rate,
 then angle, by the runtime (:func:`foma_control.runtime.controller_step`). The state is estimated by a
 steady-state Kalman filter (current-estimate form) on the measured errors, driven by the applied
@@ -84,7 +89,8 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     """The law (DARE on the augmented model) and the observer (DARE of the dual) for ``model``.
 
     ``model``: continuous, inputs ``[correction, loads...]``, outputs in the order of the errors.
-    ``weights``: :class:`foma_control.params.PreviewParams`. ``measurement_std``: per error, the
+    ``weights``: :class:`foma_control.params.PreviewParams` (the observer's load noise times its
+    ``law_load_noise_scale``). ``measurement_std``: per error, the
     standard deviation of its measurement [SI] (:func:`foma_control.observer.kalman_gain`).
     """
     sampled = control.c2d(model, period_s, method="zoh")
@@ -104,7 +110,8 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     s = float(r[0, 0] + gam @ p @ gam)
     gain = (gam @ p @ phi) / s
     a_cl = phi - np.outer(gam, gain)
-    l_full = kalman_gain(a, c, process_noise(b, b_load, weights), measurement_std, wheel_measured)
+    noise = process_noise(b, b_load, weights, load_scale=weights.law_load_noise_scale)
+    l_full = kalman_gain(a, c, noise, measurement_std, wheel_measured)
     return PreviewDesign(a=a, b=b, c=c, gain=gain, preview_row=gam / s, closed_loop=a_cl.T.copy(), riccati=p,
                          observer_gain=l_full, period_s=period_s, state_labels=tuple(model.state_labels))
 
@@ -128,3 +135,17 @@ def preview_terms(design: PreviewDesign, d: np.ndarray) -> np.ndarray:
         h = p_e @ d[j] + design.closed_loop @ h
         out[j] = design.preview_row @ h
     return out
+
+
+def prior_terms(design: PreviewDesign, d: np.ndarray, late_share: float, window_ticks: int) -> np.ndarray:
+    """The first event's preview terms as the mean over a prior on its fire time (read before its
+    announced tick while no round has fired): :func:`preview_terms` of the prior's mean increments,
+    ``(1 - late_share)`` times the announced ``d`` plus ``late_share`` spread evenly over ``d`` delayed by
+    1 to ``window_ticks`` ticks (the confirmation window; the delayed rows past the end dropped, as
+    :func:`preview_terms` drops every increment after the run). Without a late share: ``preview_terms``."""
+    if late_share == 0.0 or window_ticks <= 0:
+        return preview_terms(design, d)
+    mean = (1.0 - late_share) * d
+    for s in range(1, window_ticks + 1):
+        mean[s:] += late_share / window_ticks * d[:-s]
+    return preview_terms(design, mean)

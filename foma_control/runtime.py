@@ -121,7 +121,9 @@ class PreviewNumeric(NamedTuple):
     signal, :func:`preview_shift`), ``term_rest``/``dist_rest`` those of the later events (terms zero before
     each event's announcement). ``announce_tick``: the FOMA tick the first event is announced;
     ``unconfirmed_scale``: factor on the first event's preview term until its fired signal
-    (``1 / (1 + misfire weight)``, :class:`foma_control.params.PreviewParams`).
+    (``1 / (1 + misfire weight)``, :class:`foma_control.params.PreviewParams`); ``term_first_prior``: the
+    first event's terms before its announced tick while nothing has fired, the mean over the fire-time
+    prior (:func:`foma_control.preview.prior_terms`; ``term_first`` without a late share).
     """
 
     enabled: int
@@ -137,6 +139,7 @@ class PreviewNumeric(NamedTuple):
     announce_tick: int
     waiting_imminent: int
     unconfirmed_scale: float
+    term_first_prior: np.ndarray
 
 
 def no_preview(n_ticks: int) -> PreviewNumeric:
@@ -145,7 +148,7 @@ def no_preview(n_ticks: int) -> PreviewNumeric:
 
     return PreviewNumeric(0, np.zeros((0, 0)), np.zeros(0), np.zeros((N_ERRORS, 0)), np.zeros((0, N_ERRORS)),
                           np.zeros(1), np.zeros(n_ticks), np.zeros(n_ticks), np.zeros((n_ticks, 0)),
-                          np.zeros((n_ticks, 0)), -1, 1, 1.0)
+                          np.zeros((n_ticks, 0)), -1, 1, 1.0, np.zeros(n_ticks))
 
 
 @kernel
@@ -335,7 +338,11 @@ def preview_step(xc, e, j, previous, cn, scratch):
     js = j - shift
     first = armed != 0 and 0 <= js < n_t
     confirmed = 0 <= cn.fired_tick <= j
-    term = pv.term_first[js] * (1.0 if confirmed else pv.unconfirmed_scale) if first else 0.0
+    term = 0.0
+    if first and confirmed:
+        term = pv.term_first[js]
+    elif first:
+        term = (pv.term_first_prior[j] if j < cn.arm_tick else pv.term_first[js]) * pv.unconfirmed_scale
     v = -pv.term_rest[j] - term - pv.gain[n] * previous
     for i in range(n):
         v -= pv.gain[i] * scratch[i]

@@ -11,7 +11,7 @@ import pytest
 
 from foma_control import design as D
 from foma_control.actuator_model import identification_inputs, simulate_loaded_actuator
-from foma_control.preview import augmented, preview_design, preview_terms, state_weight
+from foma_control.preview import augmented, preview_design, preview_terms, prior_terms, state_weight
 from foma_control.runtime import ControllerNumeric, PreviewNumeric, no_preview, preview_shift, preview_step
 from scenarios.runtime.compose import aligning_stiffness, loaded_actuator
 from scenarios.runtime.resolve import resolve
@@ -84,6 +84,80 @@ def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, des
     np.testing.assert_allclose(v_law, v_batch, rtol=0, atol=1e-7 * scale)
 
 
+def test_the_prior_terms_minimise_the_expected_cost_over_the_fire_times(res, design):
+    """A round on time (tick 30, probability 1 - p) or 1 or 2 ticks late (p/2 each), revealed at its fired
+    tick, each outcome controlled optimally once revealed: the batch least squares over the moves of every
+    information state (moves shared by the outcomes not yet told apart; the weights the square roots of
+    the probabilities; the Riccati cost-to-go at the end) against the law with :func:`prior_terms` before
+    the announced tick. Same tolerance as the single-outcome batch (1e-7 of the largest move)."""
+    rng = np.random.default_rng(4)
+    n = design.a.shape[0]
+    phi, gam, e = augmented(design.a, design.b)
+    q = np.zeros((n + 1, n + 1))
+    q[:n, :n] = state_weight(design.c, res.foma.preview)
+    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
+    r = 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+    horizon, shot, late_share = 80, 30, 0.3
+    shot_d = rng.standard_normal((12, n)) * 1e-4
+    outcomes = [(shot, 1.0 - late_share), (shot + 1, late_share / 2), (shot + 2, late_share / 2)]
+    x0 = np.concatenate([rng.standard_normal(n) * 1e-3, [1e-3]])
+    columns: dict[tuple, int] = {}
+
+    def column(k: int, fired: int) -> int:
+        told = fired if fired <= k else tuple(f for f, _ in outcomes if f > k)  # what the controller knows at k
+        return columns.setdefault((k, told), len(columns))
+
+    index = [[column(k, f) for k in range(horizon)] for f, _ in outcomes]
+    qs, ps = _matrix_sqrt(q), _matrix_sqrt(design.riccati)
+    rows, rhs = [], []
+    for (f, prob), cols in zip(outcomes, index, strict=True):
+        d = np.zeros((horizon, n))
+        d[f:f + len(shot_d)] = shot_d
+        free, forced = x0.copy(), np.zeros((n + 1, len(columns)))
+        w = math.sqrt(prob)
+        for k in range(horizon):
+            rows.append(w * qs @ forced)
+            rhs.append(-w * qs @ free)
+            step = np.zeros(len(columns))
+            step[cols[k]] = math.sqrt(r) * w
+            rows.append(step.reshape(1, -1))
+            rhs.append(np.zeros(1))
+            forced = phi @ forced
+            forced[:, cols[k]] += gam
+            free = phi @ free + e @ d[k]
+        rows.append(w * ps @ forced)
+        rhs.append(-w * ps @ free)
+    v_batch = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+
+    d_on = np.zeros((horizon, n))
+    d_on[shot:shot + len(shot_d)] = shot_d
+    terms = prior_terms(design, d_on, late_share, 2)
+    x = x0.copy()
+    v_law = np.zeros(shot)
+    for k in range(shot):
+        v_law[k] = -design.gain @ x - terms[k]
+        x = phi @ x + gam * v_law[k]
+    shared = v_batch[[index[0][k] for k in range(shot)]]
+    np.testing.assert_allclose(v_law, shared, rtol=0, atol=1e-7 * np.abs(v_batch).max())
+
+
+def test_the_prior_terms_are_the_mean_of_the_delayed_rounds_terms(design):
+    """``h`` is linear in the increments and the recursion is time-invariant: a round ``s`` ticks late has
+    the on-time terms ``s`` ticks later, so where those are defined (from ``s`` on) the prior's terms are
+    the mean of the shifted on-time terms (to round-off of the two summation orders)."""
+    rng = np.random.default_rng(6)
+    n_t, n, shot, window, share = 200, design.a.shape[0], 60, 20, 0.25
+    d = np.zeros((n_t, n))
+    d[shot:shot + 15] = rng.standard_normal((15, n)) * 1e-4
+    on_time = preview_terms(design, d)
+    expected = (1.0 - share) * on_time[window:]
+    for s in range(1, window + 1):
+        expected += share / window * on_time[window - s:n_t - s]
+    got = prior_terms(design, d, share, window)
+    np.testing.assert_allclose(got[window:], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_array_equal(prior_terms(design, d, 0.0, window), on_time)
+
+
 def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,
                 confirm: int = 0) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
@@ -106,7 +180,7 @@ def test_the_compiled_law_with_its_observer_on_the_linear_model_is_python_contro
     d[50:70] = rng.standard_normal((20, n)) * 1e-4
     terms = preview_terms(design, d)
     pn = PreviewNumeric(1, design.a, design.b, design.c, design.observer_gain, design.gain, np.zeros(n_t), terms,
-                        np.zeros((n_t, n)), d, -1, 1, 1.0)
+                        np.zeros((n_t, n)), d, -1, 1, 1.0, terms)
     cn = _controller(pn, n_t)
     z = rng.standard_normal(n) * 1e-3
     xc, scratch = np.zeros(n), np.zeros(n)
@@ -155,6 +229,25 @@ def test_preview_shift_arms_moves_and_removes_the_first_event():
     assert misfire[10:13] == [(1, 1), (1, 2), (1, 3)] and misfire[13:] == [(0, 0)] * 7
     hang = shifts(10, 15, 3)  # after the window: removed, also once it fires
     assert hang[13:] == [(0, 0)] * 7
+
+
+def test_the_law_reads_the_prior_terms_until_the_announced_tick_or_the_fired_signal():
+    """A law without states (its move is minus the preview term): before the announced tick and with nothing
+    fired, the prior's terms; after the fired signal the on-time terms from the fired tick (an early round's
+    past the schedule's end: none); a late round waiting withdrawn, none."""
+    n_t, arm = 30, 12
+    terms, prior = np.arange(1.0, n_t + 1.0), -np.arange(1.0, n_t + 1.0)
+    pn = no_preview(n_t)._replace(enabled=1, announce_tick=2, waiting_imminent=0, term_first=terms,
+                                  term_first_prior=prior)
+
+    def moves(fired):
+        cn = _controller(pn, n_t, limit_rad=1e3, arm=arm, fired=fired, confirm=5)
+        return [preview_step(np.zeros(0), np.zeros(D.N_ERRORS), j, 0.0, cn, np.zeros(0))[1] for j in range(n_t)]
+
+    before = [0.0] * 2 + [-prior[j] for j in range(2, arm)]
+    assert moves(arm) == before + [-terms[j] for j in range(arm, n_t)]
+    assert moves(arm + 3) == before + [0.0] * 3 + [-terms[j - 3] for j in range(arm + 3, n_t)]
+    assert moves(arm - 4) == before[:arm - 4] + [-terms[j + 4] if j + 4 < n_t else 0.0 for j in range(arm - 4, n_t)]
 
 
 def test_the_identified_loaded_actuator_reproduces_the_sil_loop(res):

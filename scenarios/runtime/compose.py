@@ -28,7 +28,7 @@ from foma_control.actuator_model import identify_loaded_actuator, identify_time_
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
 from foma_control.output_feedback import observer_lqr_design
-from foma_control.preview import disturbance_increments, preview_design, preview_terms
+from foma_control.preview import disturbance_increments, preview_design, preview_terms, prior_terms
 from foma_control.runtime import (
     ControllerNumeric,
     PreviewNumeric,
@@ -413,10 +413,12 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
         arm = tick_at_or_after(float(res.shot_times_s[0]), period)
         fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, *_fired_and_confirm(res))
         announce = max(tick_at_or_after(float(res.shot_times_s[0]) - foma.feedforward.lead_s, period), 0)
+    term_prior = prior_terms(design, dist_first, foma.preview.late_share, fc.confirm_ticks)
     arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
               dist_rest)
     pn = PreviewNumeric(1, *(np.ascontiguousarray(x, dtype=float) for x in arrays), announce,
-                        1 if foma.preview.waiting == "imminent" else 0, 1.0 / (1.0 + foma.preview.misfire_weight))
+                        1 if foma.preview.waiting == "imminent" else 0, 1.0 / (1.0 + foma.preview.misfire_weight),
+                        np.ascontiguousarray(term_prior, dtype=float))
     info["preview"] = {
         "design_states": list(design.state_labels),
         "gain": design.gain.tolist(),
@@ -426,6 +428,7 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
         "fired_tick": fc.fired_tick,
         "confirm_window_ticks": fc.confirm_ticks,
         "waiting": foma.preview.waiting,
+        "late_share": foma.preview.late_share,
         "peak_preview_term_rad": float(np.abs(term_first).max(initial=0.0) + np.abs(term_rest).max(initial=0.0)),
     }
     return pn, fc
