@@ -311,8 +311,8 @@ def _reduction(run) -> float:
 
 
 def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
-    """Flagship, default weights (measured: on time 90.2 %, 50 ms early 89.8 %, 50 ms late 78.7 %,
-    misfire 72 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
+    """Flagship, default weights (measured: on time 90.3 %, 50 ms early 89.6 %, 50 ms late 78.9 %,
+    misfire 71 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
     margin for the platform's round-off), early within the 5-point target, late within 15 points
     (the round meets a plan that unwound for 50 ms from the rate limit), a misfire below
     80 % of the shot's effect (the pre-shot turn stays: the misfire weight trades it)."""
@@ -324,7 +324,7 @@ def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
 
 
 def test_the_misfire_weight_hedges_the_unconfirmed_preview(mpc_on_time):
-    """Misfire weight 1, waiting withdrawn (measured: on time 85.7 %, late 85.2 %, misfire 24.8 %): the
+    """Misfire weight 1, waiting withdrawn (measured: on time 85.5 %, late 85.0 %, misfire 24.5 %): the
     misfire costs at most 30 % of the shot's effect and the late round at most 5 points."""
     hedged = {"preview.misfire_weight": 1.0, "preview.waiting": "withdrawn",
               "preview.heading_scale_rad": 0.002, "preview.correction_step_scale_rad": 0.002}
