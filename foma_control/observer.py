@@ -18,11 +18,10 @@ from foma_control.design import E_WHEEL, N_ERRORS
 MIN_MEASUREMENT_STD = 1e-6
 
 
-def process_noise(b: np.ndarray, b_load: np.ndarray, params, load_scale: float = 1.0) -> np.ndarray:
+def process_noise(b: np.ndarray, b_load: np.ndarray, params) -> np.ndarray:
     """Process-noise covariance per tick from the loads' and the correction's standard deviations
-    (``params``: :class:`foma_control.params.PreviewParams`; the loads' times ``load_scale``)."""
-    loads = [load_scale * params.observer_force_n, load_scale * params.observer_moment_nm,
-             load_scale * params.observer_moment_nm]
+    (``params``: :class:`foma_control.params.PreviewParams`)."""
+    loads = [params.observer_force_n, params.observer_moment_nm, params.observer_moment_nm]
     g = np.hstack([b_load @ np.diag(loads[: b_load.shape[1]]), (b * params.observer_correction_rad).reshape(-1, 1)])
     return g @ g.T + np.eye(b.shape[0]) * 1e-14
 

@@ -142,8 +142,9 @@ class PreviewParams(FrozenParams):
     the states of the two outcomes agree, and after it each is controlled optimally (cost-to-go
     ``x'Px + 2x'g`` with the shot, ``x'Px`` without), so the expected cost is minimised by the preview
     term times ``1/(1 + w)`` until the round is confirmed (:mod:`foma_control.preview`).
-    ``law_load_noise_scale``: factor on the loads' process noise in this law's own observer (the LQR
-    compensator under the plan, which takes its noise from here too, keeps the factor 1).
+    ``moment_bias_time_constant_s``, ``moment_bias_noise_nm``: the design model's unmodelled yaw moment,
+    a state decaying with that time constant and driven by that process noise per tick
+    (:func:`foma_control.preview.with_moment_bias`; this law's observer only).
     ``late_share``: the share of the prior on the first round's fire time spread evenly over the
     confirmation window after the announced tick (the rest at the announced tick); before the announced
     tick the preview term is its mean over that prior (:func:`foma_control.preview.prior_terms`).
@@ -161,7 +162,8 @@ class PreviewParams(FrozenParams):
     waiting: Literal["imminent", "withdrawn"]
     misfire_weight: float = Field(ge=0, le=100)
     late_share: float = Field(ge=0, lt=1)
-    law_load_noise_scale: float = Field(gt=0, le=1000)
+    moment_bias_time_constant_s: float = Field(gt=0, le=1000)
+    moment_bias_noise_nm: float = Field(ge=0)
 
 
 class FomaParams(FrozenParams):

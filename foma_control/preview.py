@@ -23,7 +23,10 @@ follows the posterior (the runtime's waiting mode replaces it there).
 The law is re-evaluated every FOMA tick from the estimated state; the correction is limited in rate,
 then angle, by the runtime (:func:`foma_control.runtime.controller_step`). The state is estimated by a
 steady-state Kalman filter (current-estimate form) on the measured errors, driven by the applied
-correction and the disturbance increments the fire control expects.
+correction and the disturbance increments the fire control expects; the model carries an unmodelled
+yaw moment as a slowly decaying state (:func:`with_moment_bias`), which the filter estimates and the law
+counters as it would a known load (a plant off the design vehicle turns more or less under the same
+correction than the model predicts).
 """
 
 from __future__ import annotations
@@ -36,6 +39,11 @@ from scipy.linalg import solve_discrete_are
 
 from foma_control.design import E_HEADING, E_LATERAL, E_YAW_RATE, N_ERRORS
 from foma_control.observer import kalman_gain, process_noise
+
+#: the state :func:`with_moment_bias` adds: an unmodelled yaw moment [N m]
+BIAS_STATE = "yaw_moment_bias_nm"
+#: the yaw-moment load input of the design models
+MOMENT_INPUT = "disturbance_mz_nm"
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,23 @@ class PreviewDesign:
         law = np.abs(np.linalg.eigvals(self.closed_loop)).max()
         obs = np.abs(np.linalg.eigvals(self.a - self.a @ self.observer_gain @ self.c)).max()
         return float(max(law, obs))
+
+
+def with_moment_bias(model: control.StateSpace, time_constant_s: float) -> control.StateSpace:
+    """``model`` (continuous, a :data:`MOMENT_INPUT` among its inputs) with one more state, an unmodelled
+    yaw moment ``m`` [N m] acting as that input does and decaying with ``time_constant_s`` (``m' = -m/tau``;
+    no input drives it: the observer estimates it from its process noise). Outputs and inputs unchanged."""
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C, model.D))
+    n = a.shape[0]
+    moment = list(model.input_labels).index(MOMENT_INPUT)
+    aa = np.zeros((n + 1, n + 1))
+    aa[:n, :n] = a
+    aa[:n, n] = b[:, moment]
+    aa[n, n] = -1.0 / time_constant_s
+    bb = np.vstack([b, np.zeros((1, b.shape[1]))])
+    return control.ss(aa, bb, np.hstack([c, np.zeros((c.shape[0], 1))]), d,
+                      states=list(model.state_labels) + [BIAS_STATE], inputs=list(model.input_labels),
+                      outputs=list(model.output_labels))
 
 
 def augmented(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,8 +114,8 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     """The law (DARE on the augmented model) and the observer (DARE of the dual) for ``model``.
 
     ``model``: continuous, inputs ``[correction, loads...]``, outputs in the order of the errors.
-    ``weights``: :class:`foma_control.params.PreviewParams` (the observer's load noise times its
-    ``law_load_noise_scale``). ``measurement_std``: per error, the
+    ``weights``: :class:`foma_control.params.PreviewParams` (a state :data:`BIAS_STATE`, from
+    :func:`with_moment_bias`, gets its ``moment_bias_noise_nm`` per tick). ``measurement_std``: per error, the
     standard deviation of its measurement [SI] (:func:`foma_control.observer.kalman_gain`).
     """
     sampled = control.c2d(model, period_s, method="zoh")
@@ -110,7 +135,10 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     s = float(r[0, 0] + gam @ p @ gam)
     gain = (gam @ p @ phi) / s
     a_cl = phi - np.outer(gam, gain)
-    noise = process_noise(b, b_load, weights, load_scale=weights.law_load_noise_scale)
+    noise = process_noise(b, b_load, weights)
+    if BIAS_STATE in model.state_labels:
+        k = list(model.state_labels).index(BIAS_STATE)
+        noise[k, k] += weights.moment_bias_noise_nm ** 2
     l_full = kalman_gain(a, c, noise, measurement_std, wheel_measured)
     return PreviewDesign(a=a, b=b, c=c, gain=gain, preview_row=gam / s, closed_loop=a_cl.T.copy(), riccati=p,
                          observer_gain=l_full, period_s=period_s, state_labels=tuple(model.state_labels))

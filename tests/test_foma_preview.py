@@ -11,7 +11,16 @@ import pytest
 
 from foma_control import design as D
 from foma_control.actuator_model import identification_inputs, simulate_loaded_actuator
-from foma_control.preview import augmented, preview_design, preview_terms, prior_terms, state_weight
+from foma_control.preview import (
+    BIAS_STATE,
+    MOMENT_INPUT,
+    augmented,
+    preview_design,
+    preview_terms,
+    prior_terms,
+    state_weight,
+    with_moment_bias,
+)
 from foma_control.runtime import ControllerNumeric, PreviewNumeric, no_preview, preview_shift, preview_step
 from scenarios.runtime.compose import aligning_stiffness, loaded_actuator
 from scenarios.runtime.resolve import resolve
@@ -156,6 +165,34 @@ def test_the_prior_terms_are_the_mean_of_the_delayed_rounds_terms(design):
     got = prior_terms(design, d, share, window)
     np.testing.assert_allclose(got[window:], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
     np.testing.assert_array_equal(prior_terms(design, d, 0.0, window), on_time)
+
+
+def test_the_moment_bias_is_the_model_driven_by_a_decaying_moment(res):
+    """The biased model from a bias ``m0`` alone against python-control's interconnection of the model with
+    a separate exponential generator (``g' = -g/tau``, ``g(0) = m0``) on its moment input: the same outputs
+    (both exact matrix exponentials; 1e-9 of the peak for the two discretisations), and the law and the
+    observer on the biased model stable."""
+    model = D.nominal_model(res.vehicle, res.speed_m_s, 0.2, relaxation=True, roll=True)
+    tau, m0 = 2.0, 5e3
+    biased = with_moment_bias(model, tau)
+    assert list(biased.state_labels)[-1] == BIAS_STATE and biased.ninputs == model.ninputs
+    t = np.linspace(0.0, 3.0, 301)
+    x0 = np.zeros(biased.nstates)
+    x0[-1] = m0
+    got = np.asarray(control.initial_response(biased, t, x0).outputs)
+    plant = control.ss(model.A, model.B, model.C, model.D, inputs=list(model.input_labels),
+                       outputs=list(model.output_labels), name="plant")
+    generator = control.ss(-1.0 / tau, np.zeros((1, 1)), 1.0, 0.0, inputs=["unused"], outputs=[MOMENT_INPUT],
+                           name="generator")
+    others = [u for u in model.input_labels if u != MOMENT_INPUT]
+    closed = control.interconnect([plant, generator], inplist=others + ["unused"],
+                                  outlist=list(model.output_labels))
+    g0 = np.zeros(closed.nstates)
+    g0[-1] = m0
+    expected = np.asarray(control.initial_response(closed, t, g0).outputs)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    design = preview_design(biased, PERIOD_S, res.foma.preview, wheel_measured=True, measurement_std=STD)
+    assert design.spectral_radius < 1.0
 
 
 def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,

@@ -28,7 +28,7 @@ from foma_control.actuator_model import identify_loaded_actuator, identify_time_
 from foma_control.driver import MODE_OPEN_LOOP, MODE_PATH, DriverNumeric
 from foma_control.feedforward import _closed_loop, plan_feedforward, tick_at_or_after, withdrawal_profile
 from foma_control.output_feedback import observer_lqr_design
-from foma_control.preview import disturbance_increments, preview_design, preview_terms, prior_terms
+from foma_control.preview import disturbance_increments, preview_design, preview_terms, prior_terms, with_moment_bias
 from foma_control.runtime import (
     ControllerNumeric,
     PreviewNumeric,
@@ -392,6 +392,7 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
     period = foma.period_s
     n, h, ticks = res.n_ticks, res.base_step_s, res.foma_ticks
     n_f = n // ticks + 1
+    model = with_moment_bias(model, foma.preview.moment_bias_time_constant_s)
     design = preview_design(model, period, foma.preview, wheel_measured=wheel_used,
                             measurement_std=measurement_std(res))
     nz = design.a.shape[0]
