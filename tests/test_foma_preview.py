@@ -195,6 +195,31 @@ def test_the_moment_bias_is_the_model_driven_by_a_decaying_moment(res):
     assert design.spectral_radius < 1.0
 
 
+def test_a_moment_bias_without_noise_leaves_the_compiled_law_as_it_was(res):
+    """With no process noise on the bias (the observer never moves it) the compiled law on the biased model
+    makes the moves of the law on the model alone, on the same error sequence: the bias is uncontrollable
+    and stable, so the Riccati blocks of the other states are the same. Tolerance 1e-8 of the largest move:
+    the observer's 1e-14 covariance regularisation still gives the bias a tiny gain (1.5e-10 measured)."""
+    model = D.nominal_model(res.vehicle, res.speed_m_s, 0.2, relaxation=True, roll=True)
+    weights = res.foma.preview.model_copy(update={"moment_bias_noise_nm": 0.0})
+    rng = np.random.default_rng(7)
+    n_t = 300
+    errors = rng.standard_normal((n_t, D.N_ERRORS)) * STD * 5.0
+    moves = []
+    for m in (model, with_moment_bias(model, 5.0)):
+        des = preview_design(m, PERIOD_S, weights, wheel_measured=True, measurement_std=STD)
+        n = des.a.shape[0]
+        pn = PreviewNumeric(1, des.a, des.b, des.c, des.observer_gain, des.gain, np.zeros(n_t), np.zeros(n_t),
+                            np.zeros((n_t, n)), np.zeros((n_t, n)), -1, 1, 1.0, np.zeros(n_t))
+        cn = _controller(pn, n_t)
+        xc, scratch, previous, out = np.zeros(n), np.zeros(n), 0.0, []
+        for j in range(n_t):
+            previous, _ = preview_step(xc, errors[j], j, previous, cn, scratch)
+            out.append(previous)
+        moves.append(np.array(out))
+    np.testing.assert_allclose(moves[1], moves[0], rtol=0, atol=1e-8 * np.abs(moves[0]).max())
+
+
 def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,
                 confirm: int = 0) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
@@ -348,8 +373,8 @@ def _reduction(run) -> float:
 
 
 def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
-    """Flagship, default weights (measured: on time 90.3 %, 50 ms early 89.6 %, 50 ms late 78.9 %,
-    misfire 71 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
+    """Flagship, default weights (measured: on time 90.3 %, 50 ms early 89.7 %, 50 ms late 78.7 %,
+    misfire 73 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
     margin for the platform's round-off), early within the 5-point target, late within 15 points
     (the round meets a plan that unwound for 50 ms from the rate limit), a misfire below
     80 % of the shot's effect (the pre-shot turn stays: the misfire weight trades it)."""
@@ -361,7 +386,7 @@ def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
 
 
 def test_the_misfire_weight_hedges_the_unconfirmed_preview(mpc_on_time):
-    """Misfire weight 1, waiting withdrawn (measured: on time 85.5 %, late 85.0 %, misfire 24.5 %): the
+    """Misfire weight 1, waiting withdrawn (measured: on time 85.8 %, late 85.2 %, misfire 24.8 %): the
     misfire costs at most 30 % of the shot's effect and the late round at most 5 points."""
     hedged = {"preview.misfire_weight": 1.0, "preview.waiting": "withdrawn",
               "preview.heading_scale_rad": 0.002, "preview.correction_step_scale_rad": 0.002}
