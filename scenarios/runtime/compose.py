@@ -414,7 +414,8 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
         arm = tick_at_or_after(float(res.shot_times_s[0]), period)
         fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, *_fired_and_confirm(res))
         announce = max(tick_at_or_after(float(res.shot_times_s[0]) - foma.feedforward.lead_s, period), 0)
-    term_prior = prior_terms(design, dist_first, foma.preview.late_share, fc.confirm_ticks)
+    late = foma.preview.late_share
+    term_prior = prior_terms(design, dist_first, late, fc.confirm_ticks) if late > 0.0 else term_first
     arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
               dist_rest)
     pn = PreviewNumeric(1, *(np.ascontiguousarray(x, dtype=float) for x in arrays), announce,
