@@ -15,10 +15,18 @@ the infinite-horizon cost for a known disturbance sequence is
     v_j = -K x_j - S^-1 Gam' h_j,   h_j = sum_{k >= 0} (A_cl')^k P E d_{j+k} = P E d_j + A_cl' h_{j+1}
 
 (:func:`preview_terms`: the backward recursion over the whole announced schedule, before time zero).
+Before the first round's announced tick, while nothing has fired, the term is its mean over a prior on
+the fire time (:func:`prior_terms`): ``h`` is linear in ``d``, so this is the term of the prior's mean
+disturbance: with ``P`` the same for every fire time and the states the same until the fired signal,
+the minimiser of the expected cost-to-go ``x'Px + 2x'E[g]`` when the waiting after the announced tick
+follows the posterior (the runtime's waiting mode replaces it there).
 The law is re-evaluated every FOMA tick from the estimated state; the correction is limited in rate,
 then angle, by the runtime (:func:`foma_control.runtime.controller_step`). The state is estimated by a
 steady-state Kalman filter (current-estimate form) on the measured errors, driven by the applied
-correction and the disturbance increments the fire control expects.
+correction and the disturbance increments the fire control expects; the model carries an unmodelled
+yaw moment as a slowly decaying state (:func:`with_moment_bias`), which the filter estimates and the law
+counters as it would a known load (a plant off the design vehicle turns more or less under the same
+correction than the model predicts).
 """
 
 from __future__ import annotations
@@ -31,6 +39,11 @@ from scipy.linalg import solve_discrete_are
 
 from foma_control.design import E_HEADING, E_LATERAL, E_YAW_RATE, N_ERRORS
 from foma_control.observer import kalman_gain, process_noise
+
+#: the state :func:`with_moment_bias` adds: an unmodelled yaw moment [N m]
+BIAS_STATE = "yaw_moment_bias_nm"
+#: the yaw-moment load input of the design models
+MOMENT_INPUT = "disturbance_mz_nm"
 
 
 @dataclass(frozen=True)
@@ -54,6 +67,23 @@ class PreviewDesign:
         law = np.abs(np.linalg.eigvals(self.closed_loop)).max()
         obs = np.abs(np.linalg.eigvals(self.a - self.a @ self.observer_gain @ self.c)).max()
         return float(max(law, obs))
+
+
+def with_moment_bias(model: control.StateSpace, time_constant_s: float) -> control.StateSpace:
+    """``model`` (continuous, a :data:`MOMENT_INPUT` among its inputs) with one more state, an unmodelled
+    yaw moment ``m`` [N m] acting as that input does and decaying with ``time_constant_s`` (``m' = -m/tau``;
+    no input drives it: the observer estimates it from its process noise). Outputs and inputs unchanged."""
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (model.A, model.B, model.C, model.D))
+    n = a.shape[0]
+    moment = list(model.input_labels).index(MOMENT_INPUT)
+    aa = np.zeros((n + 1, n + 1))
+    aa[:n, :n] = a
+    aa[:n, n] = b[:, moment]
+    aa[n, n] = -1.0 / time_constant_s
+    bb = np.vstack([b, np.zeros((1, b.shape[1]))])
+    return control.ss(aa, bb, np.hstack([c, np.zeros((c.shape[0], 1))]), d,
+                      states=list(model.state_labels) + [BIAS_STATE], inputs=list(model.input_labels),
+                      outputs=list(model.output_labels))
 
 
 def augmented(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -84,7 +114,8 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     """The law (DARE on the augmented model) and the observer (DARE of the dual) for ``model``.
 
     ``model``: continuous, inputs ``[correction, loads...]``, outputs in the order of the errors.
-    ``weights``: :class:`foma_control.params.PreviewParams`. ``measurement_std``: per error, the
+    ``weights``: :class:`foma_control.params.PreviewParams` (a state :data:`BIAS_STATE`, from
+    :func:`with_moment_bias`, gets its ``moment_bias_noise_nm`` per tick). ``measurement_std``: per error, the
     standard deviation of its measurement [SI] (:func:`foma_control.observer.kalman_gain`).
     """
     sampled = control.c2d(model, period_s, method="zoh")
@@ -104,7 +135,11 @@ def preview_design(model: control.StateSpace, period_s: float, weights, *, wheel
     s = float(r[0, 0] + gam @ p @ gam)
     gain = (gam @ p @ phi) / s
     a_cl = phi - np.outer(gam, gain)
-    l_full = kalman_gain(a, c, process_noise(b, b_load, weights), measurement_std, wheel_measured)
+    noise = process_noise(b, b_load, weights)
+    if BIAS_STATE in model.state_labels:
+        k = list(model.state_labels).index(BIAS_STATE)
+        noise[k, k] += weights.moment_bias_noise_nm ** 2
+    l_full = kalman_gain(a, c, noise, measurement_std, wheel_measured)
     return PreviewDesign(a=a, b=b, c=c, gain=gain, preview_row=gam / s, closed_loop=a_cl.T.copy(), riccati=p,
                          observer_gain=l_full, period_s=period_s, state_labels=tuple(model.state_labels))
 
@@ -128,3 +163,17 @@ def preview_terms(design: PreviewDesign, d: np.ndarray) -> np.ndarray:
         h = p_e @ d[j] + design.closed_loop @ h
         out[j] = design.preview_row @ h
     return out
+
+
+def prior_terms(design: PreviewDesign, d: np.ndarray, late_share: float, window_ticks: int) -> np.ndarray:
+    """The first event's preview terms as the mean over a prior on its fire time (read before its
+    announced tick while no round has fired): :func:`preview_terms` of the prior's mean increments,
+    ``(1 - late_share)`` times the announced ``d`` plus ``late_share`` spread evenly over ``d`` delayed by
+    1 to ``window_ticks`` ticks (the confirmation window; the delayed rows past the end dropped, as
+    :func:`preview_terms` drops every increment after the run). Without a late share: ``preview_terms``."""
+    if late_share == 0.0 or window_ticks <= 0:
+        return preview_terms(design, d)
+    mean = (1.0 - late_share) * d
+    for s in range(1, window_ticks + 1):
+        mean[s:] += late_share / window_ticks * d[:-s]
+    return preview_terms(design, mean)

@@ -11,7 +11,16 @@ import pytest
 
 from foma_control import design as D
 from foma_control.actuator_model import identification_inputs, simulate_loaded_actuator
-from foma_control.preview import augmented, preview_design, preview_terms, state_weight
+from foma_control.preview import (
+    BIAS_STATE,
+    MOMENT_INPUT,
+    augmented,
+    preview_design,
+    preview_terms,
+    prior_terms,
+    state_weight,
+    with_moment_bias,
+)
 from foma_control.runtime import ControllerNumeric, PreviewNumeric, no_preview, preview_shift, preview_step
 from scenarios.runtime.compose import aligning_stiffness, loaded_actuator
 from scenarios.runtime.resolve import resolve
@@ -84,6 +93,133 @@ def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, des
     np.testing.assert_allclose(v_law, v_batch, rtol=0, atol=1e-7 * scale)
 
 
+def test_the_prior_terms_minimise_the_expected_cost_over_the_fire_times(res, design):
+    """A round on time (tick 30, probability 1 - p) or 1 or 2 ticks late (p/2 each), revealed at its fired
+    tick, each outcome controlled optimally once revealed: the batch least squares over the moves of every
+    information state (moves shared by the outcomes not yet told apart; the weights the square roots of
+    the probabilities; the Riccati cost-to-go at the end) against the law with :func:`prior_terms` before
+    the announced tick. Same tolerance as the single-outcome batch (1e-7 of the largest move)."""
+    rng = np.random.default_rng(4)
+    n = design.a.shape[0]
+    phi, gam, e = augmented(design.a, design.b)
+    q = np.zeros((n + 1, n + 1))
+    q[:n, :n] = state_weight(design.c, res.foma.preview)
+    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
+    r = 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+    horizon, shot, late_share = 80, 30, 0.3
+    shot_d = rng.standard_normal((12, n)) * 1e-4
+    outcomes = [(shot, 1.0 - late_share), (shot + 1, late_share / 2), (shot + 2, late_share / 2)]
+    x0 = np.concatenate([rng.standard_normal(n) * 1e-3, [1e-3]])
+    columns: dict[tuple, int] = {}
+
+    def column(k: int, fired: int) -> int:
+        told = fired if fired <= k else tuple(f for f, _ in outcomes if f > k)  # what the controller knows at k
+        return columns.setdefault((k, told), len(columns))
+
+    index = [[column(k, f) for k in range(horizon)] for f, _ in outcomes]
+    qs, ps = _matrix_sqrt(q), _matrix_sqrt(design.riccati)
+    rows, rhs = [], []
+    for (f, prob), cols in zip(outcomes, index, strict=True):
+        d = np.zeros((horizon, n))
+        d[f:f + len(shot_d)] = shot_d
+        free, forced = x0.copy(), np.zeros((n + 1, len(columns)))
+        w = math.sqrt(prob)
+        for k in range(horizon):
+            rows.append(w * qs @ forced)
+            rhs.append(-w * qs @ free)
+            step = np.zeros(len(columns))
+            step[cols[k]] = math.sqrt(r) * w
+            rows.append(step.reshape(1, -1))
+            rhs.append(np.zeros(1))
+            forced = phi @ forced
+            forced[:, cols[k]] += gam
+            free = phi @ free + e @ d[k]
+        rows.append(w * ps @ forced)
+        rhs.append(-w * ps @ free)
+    v_batch = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+
+    d_on = np.zeros((horizon, n))
+    d_on[shot:shot + len(shot_d)] = shot_d
+    terms = prior_terms(design, d_on, late_share, 2)
+    x = x0.copy()
+    v_law = np.zeros(shot)
+    for k in range(shot):
+        v_law[k] = -design.gain @ x - terms[k]
+        x = phi @ x + gam * v_law[k]
+    shared = v_batch[[index[0][k] for k in range(shot)]]
+    np.testing.assert_allclose(v_law, shared, rtol=0, atol=1e-7 * np.abs(v_batch).max())
+
+
+def test_the_prior_terms_are_the_mean_of_the_delayed_rounds_terms(design):
+    """``h`` is linear in the increments and the recursion is time-invariant: a round ``s`` ticks late has
+    the on-time terms ``s`` ticks later, so where those are defined (from ``s`` on) the prior's terms are
+    the mean of the shifted on-time terms (to round-off of the two summation orders)."""
+    rng = np.random.default_rng(6)
+    n_t, n, shot, window, share = 200, design.a.shape[0], 60, 20, 0.25
+    d = np.zeros((n_t, n))
+    d[shot:shot + 15] = rng.standard_normal((15, n)) * 1e-4
+    on_time = preview_terms(design, d)
+    expected = (1.0 - share) * on_time[window:]
+    for s in range(1, window + 1):
+        expected += share / window * on_time[window - s:n_t - s]
+    got = prior_terms(design, d, share, window)
+    np.testing.assert_allclose(got[window:], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_array_equal(prior_terms(design, d, 0.0, window), on_time)
+
+
+def test_the_moment_bias_is_the_model_driven_by_a_decaying_moment(res):
+    """The biased model from a bias ``m0`` alone against python-control's interconnection of the model with
+    a separate exponential generator (``g' = -g/tau``, ``g(0) = m0``) on its moment input: the same outputs
+    (both exact matrix exponentials; 1e-9 of the peak for the two discretisations), and the law and the
+    observer on the biased model stable."""
+    model = D.nominal_model(res.vehicle, res.speed_m_s, 0.2, relaxation=True, roll=True)
+    tau, m0 = 2.0, 5e3
+    biased = with_moment_bias(model, tau)
+    assert list(biased.state_labels)[-1] == BIAS_STATE and biased.ninputs == model.ninputs
+    t = np.linspace(0.0, 3.0, 301)
+    x0 = np.zeros(biased.nstates)
+    x0[-1] = m0
+    got = np.asarray(control.initial_response(biased, t, x0).outputs)
+    plant = control.ss(model.A, model.B, model.C, model.D, inputs=list(model.input_labels),
+                       outputs=list(model.output_labels), name="plant")
+    generator = control.ss(-1.0 / tau, np.zeros((1, 1)), 1.0, 0.0, inputs=["unused"], outputs=[MOMENT_INPUT],
+                           name="generator")
+    others = [u for u in model.input_labels if u != MOMENT_INPUT]
+    closed = control.interconnect([plant, generator], inplist=others + ["unused"],
+                                  outlist=list(model.output_labels))
+    g0 = np.zeros(closed.nstates)
+    g0[-1] = m0
+    expected = np.asarray(control.initial_response(closed, t, g0).outputs)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    design = preview_design(biased, PERIOD_S, res.foma.preview, wheel_measured=True, measurement_std=STD)
+    assert design.spectral_radius < 1.0
+
+
+def test_a_moment_bias_without_noise_leaves_the_compiled_law_as_it_was(res):
+    """With no process noise on the bias (the observer never moves it) the compiled law on the biased model
+    makes the moves of the law on the model alone, on the same error sequence: the bias is uncontrollable
+    and stable, so the Riccati blocks of the other states are the same. Tolerance 1e-8 of the largest move:
+    the observer's 1e-14 covariance regularisation still gives the bias a tiny gain (1.5e-10 measured)."""
+    model = D.nominal_model(res.vehicle, res.speed_m_s, 0.2, relaxation=True, roll=True)
+    weights = res.foma.preview.model_copy(update={"moment_bias_noise_nm": 0.0})
+    rng = np.random.default_rng(7)
+    n_t = 300
+    errors = rng.standard_normal((n_t, D.N_ERRORS)) * STD * 5.0
+    moves = []
+    for m in (model, with_moment_bias(model, 5.0)):
+        des = preview_design(m, PERIOD_S, weights, wheel_measured=True, measurement_std=STD)
+        n = des.a.shape[0]
+        pn = PreviewNumeric(1, des.a, des.b, des.c, des.observer_gain, des.gain, np.zeros(n_t), np.zeros(n_t),
+                            np.zeros((n_t, n)), np.zeros((n_t, n)), -1, 1, 1.0, np.zeros(n_t))
+        cn = _controller(pn, n_t)
+        xc, scratch, previous, out = np.zeros(n), np.zeros(n), 0.0, []
+        for j in range(n_t):
+            previous, _ = preview_step(xc, errors[j], j, previous, cn, scratch)
+            out.append(previous)
+        moves.append(np.array(out))
+    np.testing.assert_allclose(moves[1], moves[0], rtol=0, atol=1e-8 * np.abs(moves[0]).max())
+
+
 def _controller(pn: PreviewNumeric, n_t: int, limit_rad: float = 10.0, arm: int = -1, fired: int = -1,
                 confirm: int = 0) -> ControllerNumeric:
     return ControllerNumeric(a=np.zeros((0, 0)), b=np.zeros((0, D.N_ERRORS)), c=np.zeros(0), d=np.zeros(D.N_ERRORS),
@@ -106,7 +242,7 @@ def test_the_compiled_law_with_its_observer_on_the_linear_model_is_python_contro
     d[50:70] = rng.standard_normal((20, n)) * 1e-4
     terms = preview_terms(design, d)
     pn = PreviewNumeric(1, design.a, design.b, design.c, design.observer_gain, design.gain, np.zeros(n_t), terms,
-                        np.zeros((n_t, n)), d, -1, 1, 1.0)
+                        np.zeros((n_t, n)), d, -1, 1, 1.0, terms)
     cn = _controller(pn, n_t)
     z = rng.standard_normal(n) * 1e-3
     xc, scratch = np.zeros(n), np.zeros(n)
@@ -155,6 +291,25 @@ def test_preview_shift_arms_moves_and_removes_the_first_event():
     assert misfire[10:13] == [(1, 1), (1, 2), (1, 3)] and misfire[13:] == [(0, 0)] * 7
     hang = shifts(10, 15, 3)  # after the window: removed, also once it fires
     assert hang[13:] == [(0, 0)] * 7
+
+
+def test_the_law_reads_the_prior_terms_until_the_announced_tick_or_the_fired_signal():
+    """A law without states (its move is minus the preview term): before the announced tick and with nothing
+    fired, the prior's terms; after the fired signal the on-time terms from the fired tick (an early round's
+    past the schedule's end: none); a late round waiting withdrawn, none."""
+    n_t, arm = 30, 12
+    terms, prior = np.arange(1.0, n_t + 1.0), -np.arange(1.0, n_t + 1.0)
+    pn = no_preview(n_t)._replace(enabled=1, announce_tick=2, waiting_imminent=0, term_first=terms,
+                                  term_first_prior=prior)
+
+    def moves(fired):
+        cn = _controller(pn, n_t, limit_rad=1e3, arm=arm, fired=fired, confirm=5)
+        return [preview_step(np.zeros(0), np.zeros(D.N_ERRORS), j, 0.0, cn, np.zeros(0))[1] for j in range(n_t)]
+
+    before = [0.0] * 2 + [-prior[j] for j in range(2, arm)]
+    assert moves(arm) == before + [-terms[j] for j in range(arm, n_t)]
+    assert moves(arm + 3) == before + [0.0] * 3 + [-terms[j - 3] for j in range(arm + 3, n_t)]
+    assert moves(arm - 4) == before[:arm - 4] + [-terms[j + 4] if j + 4 < n_t else 0.0 for j in range(arm - 4, n_t)]
 
 
 def test_the_identified_loaded_actuator_reproduces_the_sil_loop(res):
@@ -218,8 +373,8 @@ def _reduction(run) -> float:
 
 
 def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
-    """Flagship, default weights (measured: on time 90.2 %, 50 ms early 89.8 %, 50 ms late 78.7 %,
-    misfire 72 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
+    """Flagship, default weights (measured: on time 90.3 %, 50 ms early 89.7 %, 50 ms late 78.7 %,
+    misfire 73 % of the shot's driver-only heading). Bounds: on time 88 % (the target 90 % less a
     margin for the platform's round-off), early within the 5-point target, late within 15 points
     (the round meets a plan that unwound for 50 ms from the rate limit), a misfire below
     80 % of the shot's effect (the pre-shot turn stays: the misfire weight trades it)."""
@@ -231,7 +386,7 @@ def test_foma_mpc_on_time_early_late_and_misfire(mpc_on_time):
 
 
 def test_the_misfire_weight_hedges_the_unconfirmed_preview(mpc_on_time):
-    """Misfire weight 1, waiting withdrawn (measured: on time 85.7 %, late 85.2 %, misfire 24.8 %): the
+    """Misfire weight 1, waiting withdrawn (measured: on time 85.8 %, late 85.2 %, misfire 24.8 %): the
     misfire costs at most 30 % of the shot's effect and the late round at most 5 points."""
     hedged = {"preview.misfire_weight": 1.0, "preview.waiting": "withdrawn",
               "preview.heading_scale_rad": 0.002, "preview.correction_step_scale_rad": 0.002}

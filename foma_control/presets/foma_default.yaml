@@ -56,3 +56,6 @@ preview:
   wheel_encoder_std_rad: {value: 0.0002, source: "assumed: road-wheel angle encoder noise, 0.01 deg"}
   waiting: {value: withdrawn, source: "design choice (foma_control/MODEL_NOTES.md): an overdue round leaves the preview until it fires; at misfire weight 0 imminent measures the same on the flagship, with a misfire weight withdrawn costs less on a misfire"}
   misfire_weight: {value: 0.0, source: "design weight: 0, the on-time shot only (heading -90 %, yaw rate -62 % on the flagship); 1 trades on-time reduction for misfire cost (foma_control/MODEL_NOTES.md)"}
+  late_share: {value: 0.0, source: "design weight: 0, the prior at the announced tick; 0.03 / 0.05 gain the robustness sweep's worst run 0.5 / 0.9 points for 0.8 / 1.4 points of the flagship's yaw-rate reduction (foma_control/MODEL_NOTES.md)"}
+  moment_bias_time_constant_s: {value: 5.0, source: "design choice: the unmodelled yaw moment persists over the shot's seconds; tuned on the robustness sweep with the noise (foma_control/MODEL_NOTES.md)"}
+  moment_bias_noise_nm: {value: 2000.0, source: "design weight: 2 kN m per tick, as observer_moment_nm; robustness sweep: worst-case heading reduction 69.4 -> 71.2 % on its worst run, the flagship 90.2 / 61.9 -> 90.3 / 61.8 %; 3 kN m: 71.4 % and 90.3 / 61.7 %, but the 6x6 yaw rate 51.2 -> 49.2 % (2 kN m: 50.0 %) (foma_control/MODEL_NOTES.md)"}
