@@ -13,7 +13,7 @@ import difflib
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from scenarios.core.parameters import (
     FrozenParams,
@@ -168,8 +168,11 @@ class PreviewParams(FrozenParams):
     waiting: Literal["imminent", "withdrawn"]
     misfire_weight: float = Field(ge=0, le=100)
     late_share: float = Field(ge=0, lt=1)
+    #: at most 1000 s: 200 000 FOMA ticks, beyond which the decay is below the bias pole's round-off
     moment_bias_time_constant_s: float = Field(gt=0, le=1000)
-    moment_bias_noise_nm: float = Field(ge=0)
+    #: at most 1 MN m per tick, five times the flagship 105 mm round's peak yaw moment (0.21 MN m): a larger
+    #: number is a unit error, and from about 1e14 N m the Riccati solution loses the observer's stability
+    moment_bias_noise_nm: float = Field(ge=0, le=1e6)
 
 
 class FomaParams(FrozenParams):
@@ -183,6 +186,13 @@ class FomaParams(FrozenParams):
     lqr_feedback_only: FeedbackOnlyLqrWeights
     feedforward: FeedforwardParams
     preview: PreviewParams
+
+    @model_validator(mode="after")
+    def _late_share_needs_a_window(self):
+        if self.preview.late_share > 0.0 and self.feedforward.confirm_window_s == 0.0:
+            raise ValueError("preview.late_share: a late share needs feedforward.confirm_window_s > 0 (the window "
+                             "the prior spreads the late rounds over)")
+        return self
 
 
 def _list(kind: str) -> list[str]:

@@ -63,10 +63,19 @@ class PreviewDesign:
 
     @property
     def spectral_radius(self) -> float:
-        """Largest closed-loop pole radius of the law and of the observer error (z-plane)."""
+        """Largest closed-loop pole radius of the law and of the observer error (z-plane); with a
+        :data:`BIAS_STATE` its own decay ``exp(-T/tau)`` is among the law's poles (the correction cannot move it)."""
         law = np.abs(np.linalg.eigvals(self.closed_loop)).max()
         obs = np.abs(np.linalg.eigvals(self.a - self.a @ self.observer_gain @ self.c)).max()
         return float(max(law, obs))
+
+    @property
+    def law_spectral_radius(self) -> float:
+        """Largest pole radius of the law's closed loop without the :data:`BIAS_STATE` (z-plane): the bias
+        evolves on its own, so its row and column split off and the rest are the poles the law places."""
+        keep = [i for i, s in enumerate(self.state_labels) if s != BIAS_STATE]
+        keep.append(self.closed_loop.shape[0] - 1)  # the last correction, the law's own state
+        return float(np.abs(np.linalg.eigvals(self.closed_loop[np.ix_(keep, keep)])).max())
 
 
 def with_moment_bias(model: control.StateSpace, time_constant_s: float) -> control.StateSpace:

@@ -52,7 +52,8 @@ def test_compensator_closed_loop_has_the_law_and_observer_poles(flagship, varian
     ideal one (where the resolved variants keep the static LQR) the vehicle alone. The gain is scipy's
     Riccati solution's; the closed loop of the sampled design model and the compensator (python-control
     ``feedback``) has the poles of A - B K and A - A L C (separation principle). Tolerances: the gain 1e-8
-    relative (two Riccati solvers, condition of the heading and lateral weights about 1e6); the poles 1e-6
+    relative (the same scipy solver without slycot, but on a model sampled and weighed independently here;
+    the Riccati solution's condition, set by the heading and lateral weights, is about 1e6); the poles 1e-6
     (eigenvalues of the 2n-state closed loop; the heading and lateral integrators make near-double poles
     at 1, whose sensitivity is the square root of round-off, 1e-8)."""
     res, cache = flagship
@@ -130,7 +131,7 @@ def test_feedback_only_compensator_weighs_the_step_on_the_loaded_model(flagship)
 def test_the_step_compensator_holds_the_applied_correction(flagship):
     """foma_lqr's compiled compensator under the rate limit: its last state becomes the applied correction and
     its prediction ``A z_hat + B u_applied``; its law is ``u_prev - K [z_hat; u_prev]``. Exact up to the order
-    of summation (1e-12 relative for the design's gains of order 1e3)."""
+    of summation (1e-12 relative: the gains and the observer's are of order 1, a few ulp of their sums)."""
     res, cache = flagship
     v = _variant(res, "foma_lqr")
     model, _ = C.design_model(res, v, cache)

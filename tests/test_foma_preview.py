@@ -52,6 +52,17 @@ def _matrix_sqrt(m: np.ndarray) -> np.ndarray:
     return (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
 
 
+def _augmented_cost(res, design):
+    """The law's augmented model ``[z; u_prev]`` (Phi, Gam, E) and its cost: the state weight Q and the
+    step weight r, from the preset's scales."""
+    n = design.a.shape[0]
+    phi, gam, e = augmented(design.a, design.b)
+    q = np.zeros((n + 1, n + 1))
+    q[:n, :n] = state_weight(design.c, res.foma.preview)
+    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
+    return phi, gam, e, q, 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+
+
 def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, design):
     """With the disturbance zero beyond N ticks, the infinite-horizon cost is the N-tick cost plus the
     Riccati cost-to-go x_N' P x_N: the batch least squares over v_0..v_{N-1} (numpy lstsq, formed from the
@@ -60,11 +71,7 @@ def test_the_explicit_law_is_the_finite_horizon_least_squares_minimiser(res, des
     and lateral offset span 10 decades)."""
     rng = np.random.default_rng(3)
     n = design.a.shape[0]
-    phi, gam, e = augmented(design.a, design.b)
-    q = np.zeros((n + 1, n + 1))
-    q[:n, :n] = state_weight(design.c, res.foma.preview)
-    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
-    r = 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+    phi, gam, e, q, r = _augmented_cost(res, design)
     horizon = 80
     x0 = np.concatenate([rng.standard_normal(n) * 1e-3, [1e-3]])
     d = np.zeros((horizon, n))
@@ -101,11 +108,7 @@ def test_the_prior_terms_minimise_the_expected_cost_over_the_fire_times(res, des
     the announced tick. Same tolerance as the single-outcome batch (1e-7 of the largest move)."""
     rng = np.random.default_rng(4)
     n = design.a.shape[0]
-    phi, gam, e = augmented(design.a, design.b)
-    q = np.zeros((n + 1, n + 1))
-    q[:n, :n] = state_weight(design.c, res.foma.preview)
-    q[n, n] = 1.0 / res.foma.preview.correction_scale_rad ** 2
-    r = 1.0 / res.foma.preview.correction_step_scale_rad ** 2
+    phi, gam, e, q, r = _augmented_cost(res, design)
     horizon, shot, late_share = 80, 30, 0.3
     shot_d = rng.standard_normal((12, n)) * 1e-4
     outcomes = [(shot, 1.0 - late_share), (shot + 1, late_share / 2), (shot + 2, late_share / 2)]
@@ -193,6 +196,15 @@ def test_the_moment_bias_is_the_model_driven_by_a_decaying_moment(res):
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
     design = preview_design(biased, PERIOD_S, res.foma.preview, wheel_measured=True, measurement_std=STD)
     assert design.spectral_radius < 1.0
+    # the bias splits off the law's closed loop: its poles are the law's without it and the bias's own decay
+    # (eigenvalues of a block-triangular matrix; 1e-9, an eigenvalue solver's round-off on 15 states)
+    law_only = np.linalg.eigvals(design.closed_loop[np.ix_([*range(model.nstates), -1], [*range(model.nstates), -1])])
+    expected_poles = np.append(law_only, np.exp(-PERIOD_S / tau))
+    poles = np.linalg.eigvals(design.closed_loop)
+    assert poles.shape == expected_poles.shape
+    assert np.abs(poles[:, None] - expected_poles[None, :]).min(axis=0).max() < 1e-9
+    assert design.law_spectral_radius == pytest.approx(np.abs(law_only).max(), abs=1e-12)
+    assert design.law_spectral_radius < 1.0
 
 
 def test_a_moment_bias_without_noise_leaves_the_compiled_law_as_it_was(res):

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+import foma_control
 from scenarios.apps.cli import EXIT_BAD_INPUT, main
 from scenarios.runtime.schema import LIBRARY_DIR
 
@@ -84,6 +85,15 @@ def _bad_variant(d):
     d["variants"] = ["driver_only", "foma_pdi"]
 
 
+def _lqr_weights_no_variant_reads(d):
+    d["variants"] = ["driver_only", "foma_lqr"]
+    d["controllers"]["overrides"] = {"lqr.max_heading_rad": 0.002}
+
+
+def _late_share_without_window(d):
+    d["controllers"]["overrides"] = {"preview.late_share": 0.03, "feedforward.confirm_window_s": 0.0}
+
+
 CASES = [
     (_typo, ["actuator.aligning_momnet", "unknown key", "aligning_moment"]),
     (_misspelt_required, ["speed_kmh", "unknown key", "did you mean 'speed_km_h'"]),
@@ -95,6 +105,8 @@ CASES = [
     (_shot_off_grid, ["firing.events.0.time_s", "multiple"]),
     (_unknown_override, ["controllers.overrides.lqr.max_heading", "max_heading_rad"]),
     (_bad_variant, ["variants", "foma_pid"]),
+    (_lqr_weights_no_variant_reads, ["controllers.overrides.lqr.max_heading_rad", "lqr_feedback_only"]),
+    (_late_share_without_window, ["preview.late_share", "confirm_window_s > 0"]),
 ]
 
 
@@ -105,6 +117,19 @@ def test_bad_field_is_named(tmp_path, capsys, edit, words):
     line = _run_bad(tmp_path, capsys, _write(tmp_path, data))
     for word in words:
         assert word in line, line
+
+
+def test_a_preset_without_newer_groups_names_every_missing_field(tmp_path, capsys):
+    """A controller preset written before fields were added (e.g. by an older ``foma tune``): one line that
+    names all the missing fields, not the first alone."""
+    preset = yaml.safe_load((Path(foma_control.__file__).parent / "presets" / "foma_default.yaml").read_text())
+    del preset["lqr_feedback_only"]
+    del preset["preview"]["late_share"]
+    (tmp_path / "old_preset.yaml").write_text(yaml.safe_dump(preset))
+    data = _flagship()
+    data["controllers"]["preset"] = "old_preset.yaml"
+    line = _run_bad(tmp_path, capsys, _write(tmp_path, data))
+    assert "lqr_feedback_only" in line and "also missing" in line and "preview.late_share" in line, line
 
 
 def test_missing_file(tmp_path, capsys):

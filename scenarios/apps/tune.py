@@ -200,7 +200,7 @@ def knob_groups(variant: VariantDef) -> tuple[str, ...]:
     """Preset groups holding the design knobs of ``variant`` (its feedback, feedforward and LQR weights)."""
     if variant.feedback == "preview":  # the receding-horizon FOMA: its preview is not the feedforward plan
         return ("preview",)
-    lqr = "lqr_feedback_only" if variant.lqr_step_weight else "lqr"
+    lqr = variant.lqr_weights_group
     return tuple(g for g, on in (("pid", variant.feedback == "pid"), (lqr, variant.feedback == "lqr"),
                                  ("feedforward", variant.feedforward)) if on)
 

@@ -52,11 +52,16 @@ def check_ranges(model: BaseModel, ranges: dict[str, Range]) -> None:
 
 
 def format_validation_error(err: ValidationError, prefix: str = "") -> str:
-    """One line naming the first failing field path and the problem."""
-    first = err.errors()[0]
+    """One line naming the first failing field path and the problem; where fields are missing, every
+    missing field (a file written before a field was added lacks them all)."""
+    errors = err.errors()
+    first = errors[0]
     path = ".".join(str(part) for part in first["loc"])
     where = f"{prefix}.{path}" if prefix and path else (prefix or path)
     message = first["msg"].removeprefix("Value error, ")
+    others = [".".join(str(part) for part in e["loc"]) for e in errors[1:] if e["type"] == "missing"]
+    if first["type"] == "missing" and others:
+        message += f" (also missing: {', '.join(others)})"
     return f"{where}: {message}"
 
 

@@ -286,7 +286,7 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
                 "closed_loop_pole_radius_max": float(np.abs(static.closed_loop_poles).max()),
             }
             return static.controller, np.zeros(static.controller.nstates)
-        group = "lqr_feedback_only" if variant.lqr_step_weight else "lqr"
+        group = variant.lqr_weights_group
         weights = getattr(foma, group)
         step = weights.max_correction_step_rad if variant.lqr_step_weight else None
         lq = observer_lqr_design(model, period, weights, foma.preview, wheel_measured=variant.actuator == "sil",
@@ -419,8 +419,7 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
         arm = tick_at_or_after(float(res.shot_times_s[0]), period)
         fc = FireControl(np.zeros(n_f), np.zeros(n_f), arm, *_fired_and_confirm(res))
         announce = max(tick_at_or_after(float(res.shot_times_s[0]) - foma.feedforward.lead_s, period), 0)
-    late = foma.preview.late_share
-    term_prior = prior_terms(design, dist_first, late, fc.confirm_ticks) if late > 0.0 else term_first
+    term_prior = prior_terms(design, dist_first, foma.preview.late_share, fc.confirm_ticks)
     arrays = (design.a, design.b, design.c, design.observer_gain, design.gain, term_first, term_rest, dist_first,
               dist_rest)
     pn = PreviewNumeric(1, *(np.ascontiguousarray(x, dtype=float) for x in arrays), announce,
@@ -430,6 +429,7 @@ def _preview(res: Resolved, path, model: control.StateSpace, wheel_used: bool, s
         "design_states": list(design.state_labels),
         "gain": design.gain.tolist(),
         "spectral_radius": design.spectral_radius,
+        "law_spectral_radius": design.law_spectral_radius,
         "announce_tick": announce,
         "armed_tick": fc.arm_tick,
         "fired_tick": fc.fired_tick,

@@ -139,6 +139,12 @@ class VariantDef:
     lqr_observer: bool = False
     lqr_step_weight: bool = False
 
+    @property
+    def lqr_weights_group(self) -> str:
+        """The controller preset's group of this variant's LQR weights (``lqr_feedback_only`` for the
+        step-weighted compensator, else ``lqr``)."""
+        return "lqr_feedback_only" if self.lqr_step_weight else "lqr"
+
 
 @functools.lru_cache(maxsize=8)
 def _mechanism(gun_name: str):
@@ -280,6 +286,17 @@ def _turret(sc: Scenario) -> tuple[firing.TurretNumeric, dict[str, Any]]:
     )
 
 
+def _check_lqr_overrides(overrides: dict[str, Any], variants: tuple[VariantDef, ...]) -> None:
+    """``ParameterError`` for an override of LQR weights that none of the scenario's LQR variants reads
+    (``lqr.*`` where every LQR variant is the feedback-only one on the SIL actuator, or the reverse)."""
+    used = {v.lqr_weights_group for v in variants if v.feedback == "lqr"}
+    for key in overrides:
+        group = key.split(".", 1)[0]
+        if used and group in ("lqr", "lqr_feedback_only") and group not in used:
+            raise ParameterError(f"controllers.overrides.{key}: none of the scenario's LQR variants reads the "
+                                 f"{group} weights (they read {', '.join(sorted(used))}.*)")
+
+
 def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
     out = []
     for item in sc.variants:
@@ -291,7 +308,8 @@ def _variants(sc: Scenario, foma: FomaParams) -> tuple[VariantDef, ...]:
         # the compensator on the SIL actuator, weighing the correction's step without a plan
         # (foma_control/MODEL_NOTES.md)
         observer = feedback == "lqr" and actuator == "sil"
-        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=observer, lqr_step_weight=observer and not ff))
+        out.append(VariantDef(name, feedback, ff, actuator, lqr_observer=observer,
+                              lqr_step_weight=observer and not ff))
     return tuple(out)
 
 
@@ -450,6 +468,8 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
         "lateral_velocity_m_s": sc.sensors.lateral_velocity_noise_m_s,
         "position_m": sc.sensors.position_noise_m,
     }
+    variants = _variants(sc, foma)
+    _check_lqr_overrides(dict(sc.controllers.overrides), variants)
     sources = {"vehicle": vsources, "gun": gsources, "plant": psources, "cascade": csources, "driver": dsources,
                "foma": fsources, **({"design_vehicle": design_sources} if design_sources else {})}
     return Resolved(
@@ -459,7 +479,7 @@ def _resolve(sc: Scenario, source_path: Path) -> Resolved:
         gun=gun, recoil=recoil, planned_recoil=planned_recoil, shot_times_s=shot_times, fired_times_s=fired_times,
         turret=turret, turret_si=turret_si, manoeuvre_si=man,
         plant=plant, cascade=cascade, driver=driver, foma=foma, sensor_noise_si=noise,
-        variants=_variants(sc, foma), base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
+        variants=variants, base_step_s=h, n_ticks=n_ticks, driver_ticks=driver_ticks,
         foma_ticks=foma_ticks, cascade_ticks=cascade_ticks, reaction_delay_driver_ticks=delay_ticks,
         settling_band_rad_s=deg(sc.metrics.yaw_rate_settling_band_deg_s),
     )
