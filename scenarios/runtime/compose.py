@@ -43,6 +43,7 @@ from scenarios.runtime import loop as L
 from scenarios.runtime.columns import N_COLUMNS
 from scenarios.runtime.manoeuvres import build_path, path_heading_at
 from scenarios.runtime.resolve import Resolved, VariantDef
+from scenarios.runtime.vehicle_steps import fine_ticks, vehicle_steps
 from steering import plant as SP
 from steering.numerics import aligning_output, aligning_stiffness_of
 from vehicle import model as VM
@@ -225,6 +226,23 @@ def reference_step_ticks(res: Resolved) -> int:
     """Base ticks of the reference model's step: the largest that divides the driver's and the FOMA's periods
     (the driver's angle is constant over it, every FOMA tick is a reference tick)."""
     return math.gcd(int(res.driver_ticks), int(res.foma_ticks))
+
+
+def vehicle_step_ticks(res: Resolved, kind: int) -> int:
+    """Base ticks of the vehicle's coarse RK4 step: the reference step with ``vehicle_integration: multirate``
+    (SIL and ideal actuator), 1 with ``every_tick`` and on the rig (its angle arrives tick by tick)."""
+    if kind == L.ACTUATOR_RIG or res.scenario.vehicle_integration == "every_tick":
+        return 1
+    return reference_step_ticks(res)
+
+
+def vehicle_schedule(res: Resolved, coarse_ticks: int) -> np.ndarray:
+    """The vehicle's step per tick (:func:`scenarios.runtime.vehicle_steps.vehicle_steps`) with coarse steps
+    of ``coarse_ticks``, single ticks before friction changes and over the recoil pulses of the rounds
+    announced and of those that leave: the shot-free twin (no rounds leave, the same announced)
+    steps as its run does, so the run-minus-twin figures carry no difference of schedule."""
+    fine = fine_ticks(res.n_ticks, res.base_step_s, (res.planned_recoil, res.recoil), res.friction_ticks)
+    return vehicle_steps(fine, coarse_ticks)
 
 
 def _reference_model(res: Resolved, tau_s: float) -> ReferenceNumeric:
@@ -497,15 +515,27 @@ def _check_wiring(loop: L.LoopArgs) -> None:
         _check(name, arr)
     if not (loop.driver_ticks >= 1 and loop.foma_ticks >= 1 and loop.actuator_ticks >= 1):
         raise WiringError("periods must be at least one base step")
+    steps = loop.vehicle_steps
+    starts = np.nonzero(steps)[0]
+    if (steps.shape != (loop.n_ticks + 1,) or steps[loop.n_ticks] != 1
+            or not np.array_equal(starts[:-1] + steps[starts[:-1]], starts[1:])):
+        raise WiringError("vehicle steps: must tile the run from tick 0 to its end")
+    if loop.actuator_kind == L.ACTUATOR_RIG and steps.max() > 1:
+        raise WiringError("vehicle steps: the rig's road-wheel angle arrives tick by tick (one step per tick)")
+    for name, period in (("driver", loop.driver_ticks), ("FOMA", loop.foma_ticks), ("reference", loop.reference.ticks)):
+        if not np.all(steps[::period] > 0):
+            raise WiringError(f"vehicle steps: a {name} tick falls inside a vehicle step (its sensors need the state)")
 
 
 def build_closed_loop(
-    res: Resolved, variant: VariantDef, cache: dict | None = None, actuator: str | None = None
+    res: Resolved, variant: VariantDef, cache: dict | None = None, actuator: str | None = None,
+    vehicle_ticks: int | None = None,
 ) -> ClosedLoop:
     """Build the closed loop of ``variant`` (``cache`` shares the actuator identification).
 
     ``actuator`` replaces the variant's actuator kind: ``"rig"`` for the HIL host (only for variants
-    whose actuator is ``sil``: the ideal bound has nothing to put on a rig).
+    whose actuator is ``sil``: the ideal bound has nothing to put on a rig). ``vehicle_ticks`` replaces
+    the vehicle's coarse step (:func:`vehicle_step_ticks`; a divisor of the reference step, for studies).
     """
     cache = {} if cache is None else cache
     kind = _actuator_kind(variant, actuator)
@@ -543,6 +573,8 @@ def build_closed_loop(
             foma_ticks=res.foma_ticks,
             actuator_ticks=res.cascade_ticks,
             substeps=res.scenario.actuator.substeps,
+            vehicle_steps=vehicle_schedule(res, vehicle_step_ticks(res, kind) if vehicle_ticks is None
+                                           else int(vehicle_ticks)),
             vehicle_params=vps,
             friction_ticks=res.friction_ticks,
             vehicle_state0=VM.initial_state(res.speed_m_s),

@@ -42,9 +42,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import math
+
 import numpy as np
 
-from firing.loadpath import FX, FY, MZ
+from firing.loadpath import FX, FY, MZ, firing_loads_into
 from foma_control.design import E_WHEEL, N_ERRORS
 from foma_control.driver import N_DRIVER_STATES, driver_reset, driver_step
 from foma_control.runtime import (
@@ -62,6 +64,7 @@ from foma_control.runtime import (
 from scenarios.core.jit import kernel, njit
 from scenarios.runtime.columns import COL
 from scenarios.runtime.coupling import vehicle_inputs_into
+from scenarios.runtime.dense_output import hermite, hermite_rate
 from steering import plant as SP
 from steering.actuator import ActuatorState, controller_reset, controller_tick, new_actuator_state, plant_advance
 from vehicle import model as VM
@@ -116,8 +119,15 @@ SV_CORRECTION = 2
 SV_RAW = 3
 SV_VOLTAGE = 4
 SV_HELD_WHEEL = 5
-SV_ALIGNING_PREV = 6
-N_SV = 7
+SV_ALIGNING = 6           # aligning moment of the latest vehicle evaluation (the current step's start) [N m]
+SV_ALIGNING_PREV = 7      # aligning moment of the evaluation before it [N m]
+SV_ALIGNING_PREV_TICK = 8  # tick of that evaluation (-1: none yet)
+SV_STEP_START = 9         # tick of the current vehicle step's start
+SV_STEP_TICKS = 10        # its length in ticks
+SV_WHEEL_MID = 11         # road-wheel angle at its mid-point [rad]
+SV_ALIGNING_PREV2 = 12    # aligning moment of the evaluation before SV_ALIGNING_PREV [N m]
+SV_ALIGNING_PREV2_TICK = 13  # its tick (-1: none yet)
+N_SV = 14
 
 #: the per-tick port of an external actuator (array ``io`` of the workspace): inputs set before the tick, outputs after
 IO_WHEEL_IN = 0        # in (rig): measured road-wheel angle [rad], held over the tick
@@ -140,6 +150,8 @@ class LoopArgs(NamedTuple):
     foma_ticks: int              # FOMA controller period in base steps
     actuator_ticks: int          # steering cascade period in base steps
     substeps: int                # RK4 sub-steps of the steering plant per base step (even)
+    vehicle_steps: np.ndarray    # ticks of the vehicle RK4 step starting at each tick (int64, n_ticks + 1;
+    #                              0 inside a step; scenarios.runtime.vehicle_steps; all 1: single-rate)
     vehicle_params: tuple        # VehicleNumeric per road-friction segment
     friction_ticks: np.ndarray   # start tick of each segment (int64, first 0)
     vehicle_state0: np.ndarray   # vehicle state at t = 0
@@ -168,6 +180,9 @@ class LoopWorkspace(NamedTuple):
     k3: np.ndarray
     k4: np.ndarray
     vehicle_stage: np.ndarray        # vehicle state at an RK4 stage
+    step_state: np.ndarray           # vehicle state at the current step's start (dense output)
+    step_rate: np.ndarray            # its derivative (the step's first stage)
+    dense_kinematics: np.ndarray     # reference heading and position of a row filled by the dense output
     loads: np.ndarray                # firing loads at the CG (firing.loadpath layout)
     actuator: ActuatorState          # steering plant, cascade and delay line (SIL; exact sensors, no dead time)
     driver_state: np.ndarray
@@ -189,7 +204,8 @@ def loop_workspace(loop):
     return LoopWorkspace(
         loop.vehicle_state0.copy(), np.zeros(VM.N_INPUTS), np.zeros(VM.N_OUTPUTS), np.zeros(VM.N_OUTPUTS),
         np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES),
-        np.zeros(VM.N_STATES), np.zeros(6),
+        np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(VM.N_STATES), np.zeros(N_REFERENCE_KINEMATICS),
+        np.zeros(6),
         new_actuator_state(loop.plant_state0, 0),
         np.zeros(N_DRIVER_STATES), np.zeros(max(loop.driver.delay_ticks, 1)),
         loop.reference.x0.copy(), reference_work(loop.reference.actuator_c.shape[0]), np.zeros(N_REFERENCE_KINEMATICS),
@@ -207,6 +223,8 @@ def loop_start(loop, ws):
         controller_reset(ws.actuator, 0.0, xs[SP.X_ROAD_WHEEL_ANGLE], xs[SP.X_COLUMN_ANGLE], loop.cascade)
     ws.io[IO_WHEEL_IN] = xs[SP.X_ROAD_WHEEL_ANGLE]
     ws.io[IO_CORRECTION_SCALE] = 1.0
+    ws.scalars[SV_ALIGNING_PREV_TICK] = -1.0
+    ws.scalars[SV_ALIGNING_PREV2_TICK] = -1.0
 
 
 @kernel
@@ -276,22 +294,35 @@ def loop_tick(k, loop, ws, traces):
         delta0 = command
     io[IO_COMMAND] = command
     voltage = sv[SV_VOLTAGE]
-    # 6. vehicle evaluation at t_k
-    force = vehicle_inputs_into(t, xv[VM.HEADING], delta0, loop.recoil, loop.turret, loads, uv)
-    VM.evaluate_into(t, xv, uv, p, k1, yv)
-    aligning = yv[loop.aligning_index]
-    io[IO_ALIGNING] = aligning
-    # 7. trace row
+    # 6. vehicle evaluation at a step start
+    step_start = loop.vehicle_steps[k] > 0
     row = traces[k]
+    if step_start:
+        force = vehicle_inputs_into(t, xv[VM.HEADING], delta0, loop.recoil, loop.turret, loads, uv)
+        VM.evaluate_into(t, xv, uv, p, k1, yv)
+        aligning = yv[loop.aligning_index]
+        io[IO_ALIGNING] = aligning
+        # 7. trace row k (vehicle columns from the evaluation)
+        write_vehicle_columns(row, xv[VM.WORLD_X], xv[VM.WORLD_Y], xv[VM.HEADING], xv[VM.LATERAL_VELOCITY],
+                              xv[VM.YAW_RATE], yv[VM.OUT_SIDESLIP], yv[VM.OUT_LATERAL_ACCEL], aligning, force, loads,
+                              kin)
+        previous_start = int(sv[SV_STEP_START])
+        if k - previous_start > 1:
+            fill_step_rows(traces, previous_start, k, sv[SV_ALIGNING], aligning, loop, ws)
+        for i in range(VM.N_STATES):
+            ws.step_state[i] = xv[i]
+            ws.step_rate[i] = k1[i]
+        if k > 0:
+            sv[SV_ALIGNING_PREV2] = sv[SV_ALIGNING_PREV]
+            sv[SV_ALIGNING_PREV2_TICK] = sv[SV_ALIGNING_PREV_TICK]
+            sv[SV_ALIGNING_PREV] = sv[SV_ALIGNING]
+            sv[SV_ALIGNING_PREV_TICK] = sv[SV_STEP_START]
+        sv[SV_ALIGNING] = aligning
+        sv[SV_STEP_START] = k
+        sv[SV_STEP_TICKS] = loop.vehicle_steps[k]
+    # 7. trace row k (the rest; inside a vehicle step the vehicle columns follow at its end)
     row[C_TIME_S] = t
-    row[C_X_M] = xv[VM.WORLD_X]
-    row[C_Y_M] = xv[VM.WORLD_Y]
-    row[C_HEADING_RAD] = xv[VM.HEADING]
-    row[C_LATERAL_VELOCITY_M_S] = xv[VM.LATERAL_VELOCITY]
-    row[C_YAW_RATE_RAD_S] = xv[VM.YAW_RATE]
     row[C_YAW_RATE_REF_RAD_S] = r_ref
-    row[C_SIDESLIP_RAD] = yv[VM.OUT_SIDESLIP]
-    row[C_LATERAL_ACCEL_M_S2] = yv[VM.OUT_LATERAL_ACCEL]
     row[C_DRIVER_WHEEL_ANGLE_RAD] = driver_angle
     row[C_FOMA_CORRECTION_RAD] = correction
     row[C_WHEEL_ANGLE_CMD_RAD] = command
@@ -304,38 +335,98 @@ def loop_tick(k, loop, ws, traces):
         row[C_COLUMN_ANGLE_RAD] = nan
         row[C_MOTOR_VOLTAGE_V] = nan
         row[C_MOTOR_CURRENT_A] = nan
-    row[C_RECOIL_FORCE_N] = force
-    row[C_DIST_FX_N] = loads[FX]
-    row[C_DIST_FY_N] = loads[FY]
-    row[C_DIST_MZ_NM] = loads[MZ]
     row[C_HEADING_REF_RAD] = kin[R_HEADING]
-    row[C_HEADING_DEV_RAD] = wrap(xv[VM.HEADING] - kin[R_HEADING])
-    row[C_LATERAL_DEV_M] = lateral_error(xv[VM.WORLD_X], xv[VM.WORLD_Y], kin)
     row[C_X_REF_M] = kin[R_X]
     row[C_Y_REF_M] = kin[R_Y]
     row[C_LATERAL_VELOCITY_REF_M_S] = v_ref
-    row[C_ALIGNING_MOMENT_NM] = aligning
     row[C_FOMA_CORRECTION_RAW_RAD] = raw
     if k == loop.n_ticks:
         return
     # 8. steering plant
+    start = int(sv[SV_STEP_START])
+    m = int(sv[SV_STEP_TICKS])
+    j = k - start
     if sil:
         half_sub = loop.substeps // 2
-        aligning_prev = sv[SV_ALIGNING_PREV]
-        hold = aligning if k == 0 else aligning + 0.5 * (aligning - aligning_prev)
+        prev_tick = sv[SV_ALIGNING_PREV_TICK]
+        latest = sv[SV_ALIGNING]
+        hold = latest
+        if prev_tick >= 0.0:
+            hold = latest + (latest - sv[SV_ALIGNING_PREV]) * ((j + 0.5) / (start - prev_tick))
+            prev2_tick = sv[SV_ALIGNING_PREV2_TICK]
+            if m > 1 and prev2_tick >= 0.0:
+                s1 = (latest - sv[SV_ALIGNING_PREV]) / (start - prev_tick)
+                s0 = (sv[SV_ALIGNING_PREV] - sv[SV_ALIGNING_PREV2]) / (prev_tick - prev2_tick)
+                hold += (s1 - s0) / (start - prev2_tick) * (j + 0.5) * (start + j + 0.5 - prev_tick)
         plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
-        delta_mid = xs[SP.X_ROAD_WHEEL_ANGLE]
+        if 2 * j + 1 == m:
+            sv[SV_WHEEL_MID] = xs[SP.X_ROAD_WHEEL_ANGLE]
         plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
         delta_end = xs[SP.X_ROAD_WHEEL_ANGLE]
-    elif rig:
-        delta_mid = delta0
-        delta_end = delta0
     else:
-        delta_mid = command
-        delta_end = command
-    sv[SV_ALIGNING_PREV] = aligning
-    # 9. vehicle RK4
-    vehicle_rk4_rest(t, h, delta_mid, delta_end, loop.recoil, loop.turret, p, ws)
+        delta_end = delta0 if rig else command
+        if 2 * j + 1 == m:
+            sv[SV_WHEEL_MID] = delta_end
+    if 2 * j + 2 == m:
+        sv[SV_WHEEL_MID] = delta_end
+    # 9. vehicle RK4 at the step's last tick
+    if j + 1 == m:
+        vehicle_rk4_rest(start * h, m * h, sv[SV_WHEEL_MID], delta_end, loop.recoil, loop.turret, p, ws)
+
+
+@kernel
+def write_vehicle_columns(row, x_m, y_m, heading_rad, lateral_velocity_m_s, yaw_rate_rad_s, sideslip_rad,
+                          lateral_accel_m_s2, aligning_nm, force_n, loads, kin):
+    """The vehicle's columns of a trace row: state, outputs, firing loads and the deviations from ``kin``."""
+    row[C_X_M] = x_m
+    row[C_Y_M] = y_m
+    row[C_HEADING_RAD] = heading_rad
+    row[C_LATERAL_VELOCITY_M_S] = lateral_velocity_m_s
+    row[C_YAW_RATE_RAD_S] = yaw_rate_rad_s
+    row[C_SIDESLIP_RAD] = sideslip_rad
+    row[C_LATERAL_ACCEL_M_S2] = lateral_accel_m_s2
+    row[C_ALIGNING_MOMENT_NM] = aligning_nm
+    row[C_RECOIL_FORCE_N] = force_n
+    row[C_DIST_FX_N] = loads[FX]
+    row[C_DIST_FY_N] = loads[FY]
+    row[C_DIST_MZ_NM] = loads[MZ]
+    row[C_HEADING_DEV_RAD] = wrap(heading_rad - kin[R_HEADING])
+    row[C_LATERAL_DEV_M] = lateral_error(x_m, y_m, kin)
+
+
+@kernel
+def fill_step_rows(traces, start, end, aligning_start, aligning_end, loop, ws):
+    """The vehicle columns of rows ``start+1 .. end-1`` inside the vehicle step ``[t_start, t_end]``.
+
+    State: cubic Hermite on the step's ends (:mod:`scenarios.runtime.dense_output`; ``ws.step_state``,
+    ``ws.step_rate`` at the start, ``ws.vehicle_state``, ``ws.k1`` at the end); lateral acceleration
+    ``dv_y/dt + u r`` with the Hermite's rate, sideslip ``atan2(v_y, u)``; aligning moment linear between
+    the two evaluations (``aligning_start``, ``aligning_end`` [N m]); firing loads at the row's time
+    and interpolated heading; deviations from the reference stored in the row.
+    """
+    x0, f0, x1, f1, kin = ws.step_state, ws.step_rate, ws.vehicle_state, ws.k1, ws.dense_kinematics
+    m = end - start
+    step = m * loop.step_s
+    for j in range(1, m):
+        theta = j / m
+        k = start + j
+        row = traces[k]
+        x_m = hermite(theta, step, x0[VM.WORLD_X], f0[VM.WORLD_X], x1[VM.WORLD_X], f1[VM.WORLD_X])
+        y_m = hermite(theta, step, x0[VM.WORLD_Y], f0[VM.WORLD_Y], x1[VM.WORLD_Y], f1[VM.WORLD_Y])
+        psi = hermite(theta, step, x0[VM.HEADING], f0[VM.HEADING], x1[VM.HEADING], f1[VM.HEADING])
+        v = hermite(theta, step, x0[VM.LATERAL_VELOCITY], f0[VM.LATERAL_VELOCITY], x1[VM.LATERAL_VELOCITY],
+                    f1[VM.LATERAL_VELOCITY])
+        v_rate = hermite_rate(theta, step, x0[VM.LATERAL_VELOCITY], f0[VM.LATERAL_VELOCITY],
+                              x1[VM.LATERAL_VELOCITY], f1[VM.LATERAL_VELOCITY])
+        r = hermite(theta, step, x0[VM.YAW_RATE], f0[VM.YAW_RATE], x1[VM.YAW_RATE], f1[VM.YAW_RATE])
+        u = hermite(theta, step, x0[VM.FORWARD_SPEED], f0[VM.FORWARD_SPEED], x1[VM.FORWARD_SPEED],
+                    f1[VM.FORWARD_SPEED])
+        force = firing_loads_into(k * loop.step_s, psi, loop.recoil, loop.turret, ws.loads)
+        kin[R_X] = row[C_X_REF_M]
+        kin[R_Y] = row[C_Y_REF_M]
+        kin[R_HEADING] = row[C_HEADING_REF_RAD]
+        write_vehicle_columns(row, x_m, y_m, psi, v, r, math.atan2(v, u), v_rate + u * r,
+                              aligning_start + theta * (aligning_end - aligning_start), force, ws.loads, kin)
 
 
 @kernel
