@@ -127,7 +127,8 @@ SV_STEP_TICKS = 10        # its length in ticks
 SV_WHEEL_MID = 11         # road-wheel angle at its mid-point [rad]
 SV_ALIGNING_PREV2 = 12    # aligning moment of the evaluation before SV_ALIGNING_PREV [N m]
 SV_ALIGNING_PREV2_TICK = 13  # its tick (-1: none yet)
-N_SV = 14
+SV_WHEEL_END = 14         # road-wheel angle at the end of the last vehicle step, as its RK4 used it [rad]
+N_SV = 15
 
 #: the per-tick port of an external actuator (array ``io`` of the workspace): inputs set before the tick, outputs after
 IO_WHEEL_IN = 0        # in (rig): measured road-wheel angle [rad], held over the tick
@@ -308,7 +309,12 @@ def loop_tick(k, loop, ws, traces):
                               kin)
         previous_start = int(sv[SV_STEP_START])
         if k - previous_start > 1:
-            fill_step_rows(traces, previous_start, k, sv[SV_ALIGNING], aligning, loop, ws)
+            rate_end, aligning_end = k1, aligning
+            if delta0 != sv[SV_WHEEL_END]:  # the angle jumped at t_k (ideal actuator): the step's own end data
+                vehicle_inputs_into(t, xv[VM.HEADING], sv[SV_WHEEL_END], loop.recoil, loop.turret, loads, uv)
+                VM.evaluate_into(t, xv, uv, p, ws.k2, ws.vehicle_output_scratch)
+                rate_end, aligning_end = ws.k2, ws.vehicle_output_scratch[loop.aligning_index]
+            fill_step_rows(traces, previous_start, k, rate_end, aligning_end, sil, loop, ws)
         for i in range(VM.N_STATES):
             ws.step_state[i] = xv[i]
             ws.step_rate[i] = k1[i]
@@ -371,6 +377,7 @@ def loop_tick(k, loop, ws, traces):
         sv[SV_WHEEL_MID] = delta_end
     # 9. vehicle RK4 at the step's last tick
     if j + 1 == m:
+        sv[SV_WHEEL_END] = delta_end
         vehicle_rk4_rest(start * h, m * h, sv[SV_WHEEL_MID], delta_end, loop.recoil, loop.turret, p, ws)
 
 
@@ -395,18 +402,26 @@ def write_vehicle_columns(row, x_m, y_m, heading_rad, lateral_velocity_m_s, yaw_
 
 
 @kernel
-def fill_step_rows(traces, start, end, aligning_start, aligning_end, loop, ws):
+def fill_step_rows(traces, start, end, rate_end, aligning_end, smooth_wheel, loop, ws):
     """The vehicle columns of rows ``start+1 .. end-1`` inside the vehicle step ``[t_start, t_end]``.
 
     State: cubic Hermite on the step's ends (:mod:`scenarios.runtime.dense_output`; ``ws.step_state``,
-    ``ws.step_rate`` at the start, ``ws.vehicle_state``, ``ws.k1`` at the end); lateral acceleration
-    ``dv_y/dt + u r`` with the Hermite's rate, sideslip ``atan2(v_y, u)``; aligning moment linear between
-    the two evaluations (``aligning_start``, ``aligning_end`` [N m]); firing loads at the row's time
-    and interpolated heading; deviations from the reference stored in the row.
+    ``ws.step_rate`` at the start, ``ws.vehicle_state`` and ``rate_end`` at the end: the derivative with
+    the step's own road-wheel angle); lateral acceleration ``dv_y/dt + u r`` with the Hermite's rate,
+    sideslip ``atan2(v_y, u)``; aligning moment linear between the step's two evaluations
+    (``aligning_end`` [N m] at ``end``), with ``smooth_wheel`` (the plant's angle: the moment is smooth
+    across step starts) the quadratic through them and the evaluation before; firing loads at the row's
+    time and interpolated heading; deviations from the reference stored in the row.
     """
-    x0, f0, x1, f1, kin = ws.step_state, ws.step_rate, ws.vehicle_state, ws.k1, ws.dense_kinematics
+    x0, f0, x1, f1, kin, sv = ws.step_state, ws.step_rate, ws.vehicle_state, rate_end, ws.dense_kinematics, ws.scalars
     m = end - start
     step = m * loop.step_s
+    aligning_start = sv[SV_ALIGNING]
+    slope = (aligning_end - aligning_start) / m
+    curvature = 0.0
+    prev_tick = sv[SV_ALIGNING_PREV_TICK]
+    if smooth_wheel and prev_tick >= 0.0:
+        curvature = (slope - (aligning_start - sv[SV_ALIGNING_PREV]) / (start - prev_tick)) / (end - prev_tick)
     for j in range(1, m):
         theta = j / m
         k = start + j
@@ -426,7 +441,7 @@ def fill_step_rows(traces, start, end, aligning_start, aligning_end, loop, ws):
         kin[R_Y] = row[C_Y_REF_M]
         kin[R_HEADING] = row[C_HEADING_REF_RAD]
         write_vehicle_columns(row, x_m, y_m, psi, v, r, math.atan2(v, u), v_rate + u * r,
-                              aligning_start + theta * (aligning_end - aligning_start), force, ws.loads, kin)
+                              aligning_start + j * slope + j * (j - m) * curvature, force, ws.loads, kin)
 
 
 @kernel
