@@ -40,9 +40,8 @@ through :func:`scenarios.runtime.coupling.vehicle_inputs_into`.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import math
+from typing import NamedTuple
 
 import numpy as np
 
