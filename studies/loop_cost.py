@@ -1,12 +1,15 @@
 """Where a tick of the compiled loop goes: the per-tick cost split into its components.
 
-``python -m studies.loop_cost [SCENARIO] [--variants A,B] [--reps N]`` (default the flagship's foma_mpc,
+``python -m studies.loop_cost [SCENARIO] [--variants A,B] [--reps N] [--vehicle-ticks M]`` (default the flagship's foma_mpc,
 driver_only and ideal_actuator) runs each variant's loop up to a few sample ticks (before, during and
 after the shot) and there times, in compiled loops restoring the state before each repetition (best of
 five rounds, averaged over the sample ticks):
 
-- the vehicle's RK4 step (firing loads and ``evaluate_into`` at stage 1, three ``derivatives_into``),
-  and its two derivative calls on their own;
+- the vehicle's RK4 step (firing loads and ``evaluate_into`` at stage 1, three ``derivatives_into``)
+  times the run's vehicle steps per base tick (:mod:`scenarios.runtime.vehicle_steps`: 1 single-rate,
+  about 0.2 multirate), and its two derivative calls on their own;
+- the dense output of the rows inside the multirate's coarse steps (:func:`scenarios.runtime.loop.fill_step_rows`
+  over one coarse step) times their share of the run;
 - the steering plant over one base step (two ``plant_advance`` halves, SIL only);
 - the steering cascade tick (SIL), per base tick at its period;
 - the reference model, :func:`foma_control.runtime.reference_tick` averaged over one reference step;
@@ -74,6 +77,13 @@ def _vehicle_rk4(loop, ws, k, reps):
         VM.evaluate_into(t, ws.vehicle_state, ws.vehicle_input, p, ws.k1, ws.vehicle_output)
         L.vehicle_rk4_rest(t, h, delta, delta, loop.recoil, loop.turret, p, ws)
     ws.vehicle_state[:] = x0
+
+
+@njit
+def _dense_rows(loop, ws, traces, k, m, reps):
+    """``reps`` fills of the ``m - 1`` rows inside a step of ``m`` ticks from tick ``k`` (state unchanged)."""
+    for _ in range(reps):
+        L.fill_step_rows(traces, k, k + m, ws.k1, ws.scalars[L.SV_ALIGNING], True, loop, ws)
 
 
 @njit
@@ -186,11 +196,18 @@ def best_per_call_s(call, reps: int) -> float:
     return best
 
 
-def at_tick(loop, ws, k: int, reps: int) -> dict[str, float]:
+def at_tick(loop, ws, traces, k: int, reps: int) -> dict[str, float]:
     """Per-base-tick cost [s] of each component at the state of tick ``k`` (``ws``, a reference tick)."""
     rt = loop.reference.ticks
+    steps = loop.vehicle_steps
+    n_steps = int(np.count_nonzero(steps[:-1]))
+    m = int(steps.max())
+    inside_share = float(np.count_nonzero(steps == 0)) / (loop.n_ticks + 1)
     row = {
-        "vehicle RK4 (4 evaluations)": best_per_call_s(lambda r: _vehicle_rk4(loop, ws, k, r), reps),
+        "vehicle RK4 (4 evaluations)": best_per_call_s(lambda r: _vehicle_rk4(loop, ws, k, r), reps)
+        * n_steps / loop.n_ticks,
+        "dense output (rows inside steps)": 0.0 if m == 1 else
+        best_per_call_s(lambda r: _dense_rows(loop, ws, traces, k, m, r), max(reps // m, 1)) / (m - 1) * inside_share,
         "reference model": best_per_call_s(lambda r: _reference_step(loop, ws, k, r), max(reps // rt, 1)) / rt,
         "driver": best_per_call_s(lambda r: _driver_tick(loop, ws, k, r), reps) / loop.driver_ticks,
         "FOMA errors + controller": best_per_call_s(lambda r: _foma_tick(loop, ws, k, r), reps) / loop.foma_ticks,
@@ -212,8 +229,9 @@ def split(closed, reps: int) -> dict[str, float]:
     for fraction in SAMPLE_FRACTIONS:
         ws = _start(loop)
         k = int(fraction * n) // rt * rt
-        _advance(loop, ws, np.empty((n + 1, N_COLUMNS)), 0, k)
-        rows.append(at_tick(loop, ws, k, reps))
+        traces = np.zeros((n + 1, N_COLUMNS))
+        _advance(loop, ws, traces, 0, k)
+        rows.append(at_tick(loop, ws, traces, k, reps))
     out = {name: float(np.mean([r[name] for r in rows])) for name in rows[0]}
     out["whole tick"] = best_simulate_s(closed, ROUNDS, time.thread_time) / (n + 1)
     out["rest (trace row, sensors, dispatch)"] = out["whole tick"] - sum(
@@ -226,6 +244,8 @@ def main() -> None:
     parser.add_argument("scenario", nargs="?", default="broadside_105mm_8x8")
     parser.add_argument("--variants", default=",".join(DEFAULT_VARIANTS))
     parser.add_argument("--reps", type=int, default=2000)
+    parser.add_argument("--vehicle-ticks", type=int, default=None,
+                        help="the vehicle's coarse step in base ticks (1: single-rate; default: the scenario's)")
     args = parser.parse_args()
     res = load_resolved(args.scenario)
     wanted = args.variants.split(",")
@@ -235,7 +255,7 @@ def main() -> None:
     for variant in res.variants:
         if variant.name not in wanted:
             continue
-        figures = split(build_closed_loop(res, variant, cache), args.reps)
+        figures = split(build_closed_loop(res, variant, cache, vehicle_ticks=args.vehicle_ticks), args.reps)
         whole = figures["whole tick"]
         print(f"\n{variant.name}: {whole * 1e9:.0f} ns per tick ({whole * (res.n_ticks + 1) * 1e3:.1f} ms per run)")
         for name, value in figures.items():

@@ -161,16 +161,28 @@ def test_same_seed_same_traces_other_seed_other_traces():
 
 
 def test_friction_change_switches_parameters_on_its_tick():
-    """Same run with a friction change at tick k: identical rows before k; at row k the state is the
-    same but the tyre outputs (aligning moment) already use the new friction (step 1 of the order)."""
-    a = traces_of(resolved(), "driver_only")
-    b = traces_of(resolved(road={"changes": [{"time_s": 1.2, "friction_scale": 0.3}]}), "driver_only")
+    """Same run with a friction change at tick k, one vehicle step per tick: identical rows before k; at
+    row k the state is the same but the tyre outputs (aligning moment) already use the new friction (step
+    1 of the order). Multirate: the change makes the ticks before it single steps (the vehicle's
+    schedule), so the rows are identical up to the start of the coarse step it would have ended, and the
+    new friction applies from row k on."""
+    change = {"changes": [{"time_s": 1.2, "friction_scale": 0.3}]}
+    a = traces_of(resolved(vehicle_integration="every_tick"), "driver_only")
+    b = traces_of(resolved(vehicle_integration="every_tick", road=change), "driver_only")
     k = 1200
     assert np.array_equal(a[:k], b[:k], equal_nan=True)
     states = [COL[c] for c in ("x_m", "y_m", "heading_rad", "lateral_velocity_m_s", "yaw_rate_rad_s")]
     assert np.array_equal(a[k, states], b[k, states])
     assert a[k, COL["aligning_moment_nm"]] != b[k, COL["aligning_moment_nm"]]
     assert not np.array_equal(a[k + 1, states], b[k + 1, states])
+    res = resolved(road=change)
+    m = res.foma_ticks
+    multi_a = traces_of(resolved(), "driver_only")
+    multi_b = traces_of(res, "driver_only")
+    assert np.array_equal(multi_a[: k - m + 1], multi_b[: k - m + 1], equal_nan=True)
+    assert not np.array_equal(multi_a[k - m + 1], multi_b[k - m + 1], equal_nan=True)
+    steps = build_closed_loop(res, res.variants[0]).loop.vehicle_steps
+    assert np.all(steps[k - m:k] == 1) and steps[k] > 0 and steps[k - 2 * m] == m
 
 
 def test_outputs_are_complete_and_atomic(tmp_path, base):
