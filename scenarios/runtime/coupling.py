@@ -4,9 +4,10 @@ input, and the coupled derivative of [vehicle state, steering plant state].
 The vehicle's road-wheel angle is the plant's (SIL) or the held command (ideal actuator); the plant
 carries the vehicle's aligning moment (output ``aligning_index``). Three integrations use these:
 
-- the loop (:mod:`scenarios.runtime.loop`), a partitioned scheme: the vehicle by RK4 at the base step
-  with :func:`vehicle_inputs_into` at each stage, the plant by RK4 sub-steps with the aligning moment
-  held at its mid-step extrapolation (the two derivatives are those called here);
+- the loop (:mod:`scenarios.runtime.loop`), a partitioned multirate scheme: the vehicle by RK4 over its
+  step (the reference step, or the base step over recoil pulses) with :func:`vehicle_inputs_into` at
+  each stage, the plant by RK4 sub-steps every base step with the aligning moment held at its value
+  extrapolated from the last vehicle evaluations (the two derivatives are those called here);
 - :func:`scenarios.runtime.nlsys.as_nlsys`, the coupled plant for python-control, loads as inputs;
 - :mod:`scenarios.runtime.radau`, the continuous coupling by Radau, loads at the exact times.
 """

@@ -3,12 +3,19 @@
 Time is an integer tick ``k`` (``t_k = k h``, ``h`` = base step). Discrete blocks run when ``k`` is a
 multiple of their period in ticks and hold their output in between (zero-order hold): the driver
 (``driver_ticks``), the FOMA controller (``foma_ticks``) and the steering cascade (``actuator_ticks``).
+The vehicle takes RK4 steps of ``loop.vehicle_steps[K]`` ticks from its step starts ``K`` (the
+schedule of :mod:`scenarios.runtime.vehicle_steps`: the reference step, 5 ticks, outside recoil pulses
+and friction changes, single ticks there; all single ticks with ``vehicle_integration: every_tick``
+and on the HIL rig); the driver's, the FOMA's and the reference model's ticks are step starts.
 
-Step order of tick ``k`` (the only place it is written down)::
+Step order of tick ``k`` in the vehicle step ``[t_K, t_K + H]``, ``H = m h`` (the only place it is
+written down)::
 
-    1. events: switch the road-friction segment whose start tick is k (the vehicle parameters);
-    2. sensors: sample the vehicle state at t_k (plus the pre-drawn noise of tick k) and the
-       actuator's road-wheel angle at t_k (rig: the latest measured angle of the rig's feedback);
+    1. events: switch the road-friction segment whose start tick is k (the vehicle parameters; a
+       segment starts on a step start);
+    2. sensors: sample the vehicle state at t_K (exact at a step start k = K, where the driver and the
+       FOMA read it; plus the pre-drawn noise of tick k) and the actuator's road-wheel angle at t_k
+       (rig: the latest measured angle of the rig's feedback);
     3. driver tick (k % driver_ticks == 0): new driver road-wheel angle from the sensors;
     4. reference model at t_k (:func:`foma_control.runtime.reference_tick`: on a reference tick its
        vehicle, the current road segment's without loads at the vehicle's forward speed, takes one RK4
@@ -19,23 +26,30 @@ Step order of tick ``k`` (the only place it is written down)::
        from the command and the plant's angles at t_k -> armature voltage; ideal: the road-wheel
        angle becomes the command at once; rig: the command is published for the host to send (the
        rig's ECU runs the cascade);
-    6. vehicle evaluation at t_k with the road-wheel angle and the recoil loads at t_k (RK4 stage 1,
-       and the outputs: lateral acceleration, sideslip, aligning moment);
-    7. trace row k: the state at t_k and everything computed at t_k; after row n the loop ends;
+    6. at a step start (k = K): vehicle evaluation at t_k with the road-wheel angle and the recoil
+       loads at t_k (RK4 stage 1, and the outputs: lateral acceleration, sideslip, aligning moment);
+    7. trace row k: at a step start the vehicle's columns from the evaluation, and the rows inside the
+       step that ended here, now that its end derivative is known (:func:`fill_step_rows`: cubic
+       Hermite state, the derivative at the end with that step's own road-wheel angle); every tick the
+       other columns at t_k; after row n the loop ends;
     8. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
-       extrapolated to mid-step (M_k + (M_k - M_k-1)/2, second order), RK4 sub-steps in two halves
-       (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at t_k + h/2 and
-       t_k+1 (rig: the measured angle held);
-    9. vehicle RK4 over [t_k, t_k+1] with the road-wheel angle and the recoil loads (exact shot
-       times, stabilised turret at the stage's heading) evaluated at the stage times; stages 2-4
-       compute derivatives only (:func:`vehicle.model.derivatives_into`: no aligning moments).
+       extrapolated to t_k + h/2 from the latest vehicle evaluations (a one-tick step: linear from the
+       last two, M_K + (M_K - M_K-1)/2; a coarse step: quadratic through the last three), RK4 sub-steps
+       in two halves (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at every
+       half tick, t_K + H/2 among them (rig: the measured angle held; ideal: the command);
+    9. at the step's last tick (k + 1 = K + m): vehicle RK4 over [t_K, t_K + H] with the road-wheel
+       angle at t_K, t_K + H/2 and t_K + H and the recoil loads (exact shot times, stabilised turret at
+       the stage's heading) evaluated at the stage times; stages 2-4 compute derivatives only
+       (:func:`vehicle.model.derivatives_into`: no aligning moments).
 
+With one step per tick (m = 1 everywhere) this is the single-rate scheme, operation for operation.
 Shots start on ticks (checked by :mod:`scenarios.runtime.resolve`), so no pulse edge falls inside a step.
 Nothing is allocated inside the tick loop; all scratch arrays are created once per run
 (:func:`loop_workspace`, a :class:`LoopWorkspace`). :func:`run_loop` is :func:`loop_start` then one
 :func:`loop_tick` per tick over a :class:`LoopArgs`; the HIL host calls the same :func:`loop_tick`
-from its real-time loop (one model definition). The loads and the road-wheel angle enter the vehicle
-through :func:`scenarios.runtime.coupling.vehicle_inputs_into`.
+from its real-time loop (one model definition; one vehicle step per tick, so every row is complete
+when its tick returns). The loads and the road-wheel angle enter the vehicle through
+:func:`scenarios.runtime.coupling.vehicle_inputs_into`.
 """
 
 from __future__ import annotations
@@ -229,7 +243,8 @@ def loop_start(loop, ws):
 
 @kernel
 def loop_tick(k, loop, ws, traces):
-    """Tick ``k`` (steps 1-9 of the module docstring); writes trace row k, advances to t_k+1 if k < n.
+    """Tick ``k`` (steps 1-9 of the module docstring); writes trace row k (its vehicle columns at the end
+    of the vehicle step that contains it), advances to t_k+1 if k < n.
 
     ``ACTUATOR_RIG``: step 2 reads the road-wheel angle from ``io[IO_WHEEL_IN]`` (the rig's
     feedback), step 5 only publishes the command in ``io[IO_COMMAND]`` (and the aligning moment in
