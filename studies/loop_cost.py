@@ -1,9 +1,9 @@
 """Where a tick of the compiled loop goes: the per-tick cost split into its components.
 
-``python -m studies.loop_cost [SCENARIO] [--variants A,B] [--reps N] [--vehicle-ticks M]`` (default the flagship's foma_mpc,
-driver_only and ideal_actuator) runs each variant's loop up to a few sample ticks (before, during and
-after the shot) and there times, in compiled loops restoring the state before each repetition (best of
-five rounds, averaged over the sample ticks):
+``python -m studies.loop_cost [SCENARIO] [--variants A,B] [--reps N] [--vehicle-ticks M]`` (default the
+flagship's foma_mpc, driver_only and ideal_actuator; the scenario's vehicle step) runs each variant's loop
+up to a few sample ticks (before, during and after the shot) and there times, in compiled loops restoring
+the state before each repetition (best of five rounds, averaged over the sample ticks):
 
 - the vehicle's RK4 step (firing loads and ``evaluate_into`` at stage 1, three ``derivatives_into``)
   times the run's vehicle steps per base tick (:mod:`scenarios.runtime.vehicle_steps`: 1 single-rate,

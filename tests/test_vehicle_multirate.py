@@ -72,9 +72,9 @@ def test_hermite_is_fourth_order_and_its_rate_third_on_a_closed_form():
         errors.append(np.abs(value - np.sin(t)).max())
         rate_errors.append(np.abs(rate - np.cos(t)).max())
         assert errors[-1] <= step**4 / 384.0
-    assert np.all(14.0 < np.array(errors[:-1]) / errors[1:]) and np.all(np.array(errors[:-1]) / errors[1:] < 18.0)
+    ratio = np.array(errors[:-1]) / errors[1:]
     rate_ratio = np.array(rate_errors[:-1]) / rate_errors[1:]
-    assert np.all(7.0 < rate_ratio) and np.all(rate_ratio < 9.0)
+    assert np.all((ratio > 14.0) & (ratio < 18.0)) and np.all((rate_ratio > 7.0) & (rate_ratio < 9.0))
 
 
 def test_schedule_single_ticks_over_pulses_before_friction_changes_and_at_the_end():
