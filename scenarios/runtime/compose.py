@@ -50,6 +50,9 @@ from vehicle import model as VM
 
 #: extra path beyond the distance the vehicle covers (m): preview distance plus margin
 PATH_MARGIN_M = 60.0
+#: SIL: largest curvature term [N m] of the aligning moment's extrapolation over a coarse vehicle step
+#: (:func:`scenarios.runtime.loop.aligning_curvature_nm`); above it the step runs as single ticks
+ALIGNING_TOLERANCE_NM = 1.0
 
 
 class WiringError(ParameterError):
@@ -529,7 +532,7 @@ def _check_wiring(loop: L.LoopArgs) -> None:
 
 def build_closed_loop(
     res: Resolved, variant: VariantDef, cache: dict | None = None, actuator: str | None = None,
-    vehicle_ticks: int | None = None,
+    vehicle_ticks: int | None = None, aligning_tolerance_nm: float | None = None,
 ) -> ClosedLoop:
     """Build the closed loop of ``variant`` (``cache`` shares the actuator identification).
 
@@ -575,6 +578,7 @@ def build_closed_loop(
             substeps=res.scenario.actuator.substeps,
             vehicle_steps=vehicle_schedule(res, vehicle_step_ticks(res, kind) if vehicle_ticks is None
                                            else int(vehicle_ticks)),
+            aligning_tolerance_nm=ALIGNING_TOLERANCE_NM if aligning_tolerance_nm is None else aligning_tolerance_nm,
             vehicle_params=vps,
             friction_ticks=res.friction_ticks,
             vehicle_state0=VM.initial_state(res.speed_m_s),

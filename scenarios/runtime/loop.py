@@ -141,7 +141,8 @@ SV_WHEEL_MID = 11         # road-wheel angle at its mid-point [rad]
 SV_ALIGNING_PREV2 = 12    # aligning moment of the evaluation before SV_ALIGNING_PREV [N m]
 SV_ALIGNING_PREV2_TICK = 13  # its tick (-1: none yet)
 SV_WHEEL_END = 14         # road-wheel angle at the end of the last vehicle step, as its RK4 used it [rad]
-N_SV = 15
+SV_VEHICLE_STEPS = 15     # vehicle RK4 steps taken so far
+N_SV = 16
 
 #: the per-tick port of an external actuator (array ``io`` of the workspace): inputs set before the tick, outputs after
 IO_WHEEL_IN = 0        # in (rig): measured road-wheel angle [rad], held over the tick
@@ -164,8 +165,9 @@ class LoopArgs(NamedTuple):
     foma_ticks: int              # FOMA controller period in base steps
     actuator_ticks: int          # steering cascade period in base steps
     substeps: int                # RK4 sub-steps of the steering plant per base step (even)
-    vehicle_steps: np.ndarray    # ticks of the vehicle RK4 step starting at each tick (int64, n_ticks + 1;
+    vehicle_steps: np.ndarray    # ticks of the vehicle RK4 step planned from each tick (int64, n_ticks + 1;
     #                              0 inside a step; scenarios.runtime.vehicle_steps; all 1: single-rate)
+    aligning_tolerance_nm: float  # SIL: a planned coarse step runs as single ticks above this indicator [N m]
     vehicle_params: tuple        # VehicleNumeric per road-friction segment
     friction_ticks: np.ndarray   # start tick of each segment (int64, first 0)
     vehicle_state0: np.ndarray   # vehicle state at t = 0
@@ -310,7 +312,7 @@ def loop_tick(k, loop, ws, traces):
     io[IO_COMMAND] = command
     voltage = sv[SV_VOLTAGE]
     # 6. vehicle evaluation at a step start
-    step_start = loop.vehicle_steps[k] > 0
+    step_start = k == 0 or k == int(sv[SV_STEP_START]) + int(sv[SV_STEP_TICKS])
     row = traces[k]
     if step_start:
         force = vehicle_inputs_into(t, xv[VM.HEADING], delta0, loop.recoil, loop.turret, loads, uv)
@@ -339,7 +341,10 @@ def loop_tick(k, loop, ws, traces):
             sv[SV_ALIGNING_PREV_TICK] = sv[SV_STEP_START]
         sv[SV_ALIGNING] = aligning
         sv[SV_STEP_START] = k
-        sv[SV_STEP_TICKS] = loop.vehicle_steps[k]
+        planned = loop.vehicle_steps[k]
+        if planned > 1 and sil and aligning_curvature_nm(sv, k, planned) > loop.aligning_tolerance_nm:
+            planned = 1  # the plant's moment too curved to extrapolate over the step: single ticks to the next
+        sv[SV_STEP_TICKS] = max(planned, 1)
     # 7. trace row k (the rest; inside a vehicle step the vehicle columns follow at its end)
     row[C_TIME_S] = t
     row[C_YAW_RATE_REF_RAD_S] = r_ref
@@ -392,7 +397,23 @@ def loop_tick(k, loop, ws, traces):
     # 9. vehicle RK4 at the step's last tick
     if j + 1 == m:
         sv[SV_WHEEL_END] = delta_end
+        sv[SV_VEHICLE_STEPS] += 1.0
         vehicle_rk4_rest(start * h, m * h, sv[SV_WHEEL_MID], delta_end, loop.recoil, loop.turret, p, ws)
+
+
+@kernel
+def aligning_curvature_nm(sv, k, m):
+    """Error indicator [N m] of extrapolating the aligning moment over a step of ``m`` ticks from tick ``k``
+    (the latest evaluation): the quadratic's term beyond the linear at the step's last plant mid-point,
+    from the last three evaluations (0 with fewer)."""
+    prev_tick = sv[SV_ALIGNING_PREV_TICK]
+    prev2_tick = sv[SV_ALIGNING_PREV2_TICK]
+    if prev2_tick < 0.0:
+        return 0.0
+    s1 = (sv[SV_ALIGNING] - sv[SV_ALIGNING_PREV]) / (k - prev_tick)
+    s0 = (sv[SV_ALIGNING_PREV] - sv[SV_ALIGNING_PREV2]) / (prev_tick - prev2_tick)
+    reach = m - 0.5
+    return abs((s1 - s0) / (k - prev2_tick) * reach * (k + reach - prev_tick))
 
 
 @kernel
