@@ -6,8 +6,8 @@ up to a few sample ticks (before, during and after the shot) and there times, in
 the state before each repetition (best of five rounds, averaged over the sample ticks):
 
 - the vehicle's RK4 step (firing loads and ``evaluate_into`` at stage 1, three ``derivatives_into``)
-  times the run's vehicle steps per base tick (:mod:`scenarios.runtime.vehicle_steps`: 1 single-rate,
-  about 0.2 multirate), and its two derivative calls on their own;
+  times the run's vehicle steps per base tick (counted over a run: 1 single-rate, about 0.25 multirate on
+  the flagship), and its two derivative calls on their own;
 - the dense output of the rows inside the multirate's coarse steps (:func:`scenarios.runtime.loop.fill_step_rows`
   over one coarse step) times their share of the run;
 - the steering plant over one base step (two ``plant_advance`` halves, SIL only);
@@ -47,6 +47,7 @@ DEFAULT_VARIANTS = ("foma_mpc", "driver_only", "ideal_actuator")
 #: sample ticks as fractions of the run (the flagship's shot is at 2 s of 10 s)
 SAMPLE_FRACTIONS = (0.1, 0.2005, 0.21, 0.5)
 ROUNDS = 5
+STEPS_PER_TICK = "vehicle steps per tick"
 
 
 @njit
@@ -196,13 +197,19 @@ def best_per_call_s(call, reps: int) -> float:
     return best
 
 
-def at_tick(loop, ws, traces, k: int, reps: int) -> dict[str, float]:
-    """Per-base-tick cost [s] of each component at the state of tick ``k`` (``ws``, a reference tick)."""
+def vehicle_steps_taken(loop) -> int:
+    """Vehicle RK4 steps of a whole run of ``loop`` (the schedule with the loop's own refinements)."""
+    ws = _start(loop)
+    _advance(loop, ws, np.zeros((loop.n_ticks + 1, N_COLUMNS)), 0, loop.n_ticks + 1)
+    return int(ws.scalars[L.SV_VEHICLE_STEPS])
+
+
+def at_tick(loop, ws, traces, k: int, reps: int, n_steps: int) -> dict[str, float]:
+    """Per-base-tick cost [s] of each component at the state of tick ``k`` (``ws``, a reference tick); the run
+    takes ``n_steps`` vehicle steps."""
     rt = loop.reference.ticks
-    steps = loop.vehicle_steps
-    n_steps = int(np.count_nonzero(steps[:-1]))
-    m = int(steps.max())
-    inside_share = float(np.count_nonzero(steps == 0)) / (loop.n_ticks + 1)
+    m = int(loop.vehicle_steps.max())
+    inside_share = (loop.n_ticks - n_steps) / (loop.n_ticks + 1)
     row = {
         "vehicle RK4 (4 evaluations)": best_per_call_s(lambda r: _vehicle_rk4(loop, ws, k, r), reps)
         * n_steps / loop.n_ticks,
@@ -226,16 +233,18 @@ def split(closed, reps: int) -> dict[str, float]:
     n = loop.n_ticks
     rt = loop.reference.ticks
     rows: list[dict[str, float]] = []
+    n_steps = vehicle_steps_taken(loop)
     for fraction in SAMPLE_FRACTIONS:
         ws = _start(loop)
         k = int(fraction * n) // rt * rt
         traces = np.zeros((n + 1, N_COLUMNS))
         _advance(loop, ws, traces, 0, k)
-        rows.append(at_tick(loop, ws, traces, k, reps))
+        rows.append(at_tick(loop, ws, traces, k, reps, n_steps))
     out = {name: float(np.mean([r[name] for r in rows])) for name in rows[0]}
     out["whole tick"] = best_simulate_s(closed, ROUNDS, time.thread_time) / (n + 1)
+    out[STEPS_PER_TICK] = n_steps / n
     out["rest (trace row, sensors, dispatch)"] = out["whole tick"] - sum(
-        v for name, v in out.items() if not name.startswith(" ") and name != "whole tick")
+        v for name, v in out.items() if not name.startswith(" ") and name not in ("whole tick", STEPS_PER_TICK))
     return out
 
 
@@ -257,7 +266,9 @@ def main() -> None:
             continue
         figures = split(build_closed_loop(res, variant, cache, vehicle_ticks=args.vehicle_ticks), args.reps)
         whole = figures["whole tick"]
-        print(f"\n{variant.name}: {whole * 1e9:.0f} ns per tick ({whole * (res.n_ticks + 1) * 1e3:.1f} ms per run)")
+        steps = figures.pop(STEPS_PER_TICK)
+        print(f"\n{variant.name}: {whole * 1e9:.0f} ns per tick ({whole * (res.n_ticks + 1) * 1e3:.1f} ms per run, "
+              f"{steps:.3f} vehicle steps per tick)")
         for name, value in figures.items():
             share = "" if name.startswith(" ") else f" {100 * value / whole:5.1f} %"
             print(f"  {name:38s} {value * 1e9:7.0f} ns{share}")

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from firing.recoil import KIND_HALF_SINE, RecoilNumeric
+from scenarios.runtime import loop as L
 from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop, reference_step_ticks, simulate
 from scenarios.runtime.dense_output import hermite, hermite_rate
@@ -89,6 +90,32 @@ def test_schedule_single_ticks_over_pulses_before_friction_changes_and_at_the_en
     assert np.array_equal(coarse, [0, 5, 10, 15, 20, 45, 50, 55, 65, 70, 75, 80, 85, 90])
     assert np.all(steps[starts] > 0) and np.all(steps[::5] > 0)  # every multiple of 5 starts a step
     assert np.array_equal(vehicle_steps(fine, 1), np.ones(99, dtype=np.int64))
+
+
+def test_aligning_indicator_is_the_quadratic_term_of_the_extrapolation():
+    """M = 3 + 7 t + 2 t^2 (t in ticks) evaluated at ticks 8, 9, 10: the quadratic's term beyond the linear at
+    the last plant mid-point of a 5-tick step from tick 10 is 2 d (d + 1), d = 4.5 ticks; 0 without three
+    evaluations."""
+    sv = np.zeros(L.N_SV)
+
+    def moment(t):
+        return 3.0 + 7.0 * t + 2.0 * t * t
+
+    sv[L.SV_ALIGNING], sv[L.SV_ALIGNING_PREV], sv[L.SV_ALIGNING_PREV2] = moment(10), moment(9), moment(8)
+    sv[L.SV_ALIGNING_PREV_TICK], sv[L.SV_ALIGNING_PREV2_TICK] = 9.0, 8.0
+    assert L.aligning_curvature_nm(sv, 10, 5) == pytest.approx(2.0 * 4.5 * 5.5, rel=1e-12)
+    sv[L.SV_ALIGNING_PREV2_TICK] = -1.0
+    assert L.aligning_curvature_nm(sv, 10, 5) == 0.0
+
+
+def test_refining_every_coarse_step_is_the_single_rate_loop(runs):
+    """SIL with a negative tolerance: every planned coarse step runs as single ticks, bit for bit the
+    single-rate loop (the multirate code path adds nothing else)."""
+    res, out = runs
+    closed, single = out["foma_ff", 1]
+    refined = build_closed_loop(res, closed.variant, aligning_tolerance_nm=-1.0)
+    assert refined.loop.vehicle_steps.max() == reference_step_ticks(res)
+    assert np.array_equal(simulate(refined), single, equal_nan=True)
 
 
 def test_rig_and_every_tick_step_the_vehicle_every_tick():

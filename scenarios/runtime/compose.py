@@ -51,8 +51,10 @@ from vehicle import model as VM
 #: extra path beyond the distance the vehicle covers (m): preview distance plus margin
 PATH_MARGIN_M = 60.0
 #: SIL: largest curvature term [N m] of the aligning moment's extrapolation over a coarse vehicle step
-#: (:func:`scenarios.runtime.loop.aligning_curvature_nm`); above it the step runs as single ticks
-ALIGNING_TOLERANCE_NM = 1.0
+#: (:func:`scenarios.runtime.loop.aligning_curvature_nm`); above it the step runs as single ticks. Measured
+#: against Radau (scenarios/NOTES.md): with 0.3 the flagship's error is within 1.6x of the single-rate
+#: loop's, a chattering FOMA's (double lane change, foma_lqr at the motor rail) within 6x; without it 12-170x
+ALIGNING_TOLERANCE_NM = 0.3
 
 
 class WiringError(ParameterError):
