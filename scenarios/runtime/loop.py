@@ -6,7 +6,10 @@ multiple of their period in ticks and hold their output in between (zero-order h
 The vehicle takes RK4 steps of ``loop.vehicle_steps[K]`` ticks from its step starts ``K`` (the
 schedule of :mod:`scenarios.runtime.vehicle_steps`: the reference step, 5 ticks, outside recoil pulses
 and friction changes, single ticks there; all single ticks with ``vehicle_integration: every_tick``
-and on the HIL rig); the driver's, the FOMA's and the reference model's ticks are step starts.
+and on the HIL rig), or single ticks up to the next planned start where the SIL plant's aligning moment
+is too curved to extrapolate over the planned step (:func:`aligning_curvature_nm` above
+``loop.aligning_tolerance_nm``); the driver's, the FOMA's and the reference model's ticks are step
+starts.
 
 Step order of tick ``k`` in the vehicle step ``[t_K, t_K + H]``, ``H = m h`` (the only place it is
 written down)::
@@ -28,6 +31,7 @@ written down)::
        rig's ECU runs the cascade);
     6. at a step start (k = K): vehicle evaluation at t_k with the road-wheel angle and the recoil
        loads at t_k (RK4 stage 1, and the outputs: lateral acceleration, sideslip, aligning moment);
+       the step's length m: the planned one, or 1 after the curvature check (SIL);
     7. trace row k: at a step start the vehicle's columns from the evaluation, and the rows inside the
        step that ended here, now that its end derivative is known (:func:`fill_step_rows`: cubic
        Hermite state, the derivative at the end with that step's own road-wheel angle); every tick the
