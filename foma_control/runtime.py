@@ -4,11 +4,13 @@ The reference model (the driver's intended motion) is the scenario's own nonline
 (:mod:`vehicle.model`: Magic Formula tyres, load transfer, relaxation, roll, planar kinematics)
 without the firing loads, driven by the driver's road-wheel angle through the design's actuator model
 (the actuator block of :func:`foma_control.design.nominal_model`, exact for the held angle). The
-vehicle takes one RK4 step per reference step (``ticks`` base steps, a divisor of the driver's and
-the FOMA's periods, so the driver's angle is constant over it and every FOMA tick is a reference
-tick); the base ticks in between read the reference linearly interpolated (errors of order
-``h_ref^2/8`` times the second derivative: about 3e-6 rad/s of yaw rate at 5 ms). Its heading and
-position are the reference vehicle's own states.
+vehicle takes one RK4 step per reference step (``ticks`` base steps, a divisor of the driver's period,
+so the driver's angle is constant over it: the driver's period when the FOMA's divides it,
+:func:`scenarios.runtime.compose.reference_step_ticks`); the base ticks of the step read its cubic
+Hermite dense output (:mod:`scenarios.runtime.dense_output`) on the states and the derivatives at its
+two ends, the end derivative evaluated with the step's own road-wheel angle (the ideal actuator's jumps
+with the driver's at the next step). RK4's global error and the Hermite's are both fourth order in the
+step. Its heading and position are the reference vehicle's own states.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
 from scenarios.core.jit import kernel, njit
+from scenarios.runtime.dense_output import hermite
 from vehicle import model as VM
 
 # reference kinematic state slots (at the current base tick)
@@ -27,7 +30,8 @@ R_X = 0
 R_Y = 1
 R_HEADING = 2
 N_REFERENCE_KINEMATICS = 3
-# reference outputs at the start and the end of the current reference step (ReferenceWork.start/.end)
+# reference outputs at the start and the end of the current reference step (ReferenceWork.start/.end, their
+# time derivatives ReferenceWork.start_rate/.end_rate)
 O_LATERAL_VELOCITY = 0
 O_YAW_RATE = 1
 O_HEADING = 2
@@ -42,14 +46,16 @@ R_ACTUATOR = VM.N_STATES
 class ReferenceNumeric(NamedTuple):
     """The reference model: ``x0`` its state at time zero (vehicle, then actuator model), the actuator
     model sampled with a zero-order hold over half a reference step (``x <- a x + b delta``, wheel angle
-    ``c x + d delta``; no states and ``d`` = 1 for the ideal actuator), the reference step [s] and in
-    base ticks."""
+    ``c x + d delta``; no states and ``d`` = 1 for the ideal actuator), its continuous form
+    (``dx/dt = rate_a x + rate_b delta`` [1/s]), the reference step [s] and in base ticks."""
 
     x0: np.ndarray
     actuator_a: np.ndarray
     actuator_b: np.ndarray
     actuator_c: np.ndarray
     actuator_d: float
+    actuator_rate_a: np.ndarray
+    actuator_rate_b: np.ndarray
     step_s: float
     ticks: int
 
@@ -67,6 +73,8 @@ class ReferenceWork(NamedTuple):
     actuator: np.ndarray
     start: np.ndarray
     end: np.ndarray
+    start_rate: np.ndarray
+    end_rate: np.ndarray
 
 
 @njit
@@ -74,7 +82,7 @@ def reference_work(n_actuator_states):
     n = VM.N_STATES
     return ReferenceWork(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(VM.N_INPUTS),
                          np.zeros(VM.N_OUTPUTS), np.zeros(n_actuator_states), np.zeros(N_REFERENCE_OUTPUTS),
-                         np.zeros(N_REFERENCE_OUTPUTS))
+                         np.zeros(N_REFERENCE_OUTPUTS), np.zeros(N_REFERENCE_OUTPUTS), np.zeros(N_REFERENCE_OUTPUTS))
 
 
 def reference_state0(speed_mps: float, n_actuator_states: int) -> np.ndarray:
@@ -182,6 +190,33 @@ def _store_outputs(xr, rn, driver_angle, out):
 
 
 @kernel
+def _wheel_rate(xr, rn, driver_angle):
+    """Time derivative of the actuator model's road-wheel angle [rad/s] (zero for the ideal actuator)."""
+    m = rn.actuator_c.shape[0]
+    acc = 0.0
+    for i in range(m):
+        rate = rn.actuator_rate_b[i] * driver_angle
+        for q in range(m):
+            rate += rn.actuator_rate_a[i, q] * xr[R_ACTUATOR + q]
+        acc += rn.actuator_c[i] * rate
+    return acc
+
+
+@kernel
+def _store_vehicle_rates(derivative, out):
+    out[O_LATERAL_VELOCITY] = derivative[VM.LATERAL_VELOCITY]
+    out[O_YAW_RATE] = derivative[VM.YAW_RATE]
+    out[O_HEADING] = derivative[VM.HEADING]
+    out[O_X] = derivative[VM.WORLD_X]
+    out[O_Y] = derivative[VM.WORLD_Y]
+
+
+@kernel
+def _dense(o, theta, step_s, s, ds, e, de):
+    return hermite(theta, step_s, s[o], ds[o], e[o], de[o])
+
+
+@kernel
 def reference_tick(k, xr, kin, rn, p, driver_angle, speed, work):
     """The reference at base tick ``k``: (lateral velocity [m/s], yaw rate [rad/s], wheel angle [rad]);
     ``kin`` receives its heading and position.
@@ -189,24 +224,30 @@ def reference_tick(k, xr, kin, rn, p, driver_angle, speed, work):
     On a reference tick (``k % rn.ticks == 0``) the reference takes the vehicle's forward speed ``speed``
     [m/s] (the FOMA steers, it does not drive: a recoil's loss of speed is not an error, and in a turn
     a reference running ahead would be chased round the curve), then its state is advanced over the
-    whole reference step with the driver's angle of tick ``k`` (:func:`reference_advance`); the ticks of
-    the step read the outputs interpolated between its two ends. ``p``: the vehicle's parameters of the
-    current road segment.
+    whole reference step with the driver's angle of tick ``k`` (:func:`reference_advance`) and its
+    derivative evaluated at the step's end with that angle; the ticks of the step read the outputs'
+    cubic Hermite dense output between its two ends. ``p``: the vehicle's parameters of the current
+    road segment.
     """
     j = k % rn.ticks
-    s, e = work.start, work.end
+    s, e, ds, de = work.start, work.end, work.start_rate, work.end_rate
     if j == 0:
         xr[VM.FORWARD_SPEED] = speed
         _store_outputs(xr, rn, driver_angle, s)
+        ds[O_WHEEL] = _wheel_rate(xr, rn, driver_angle)
         reference_advance(xr, rn, p, driver_angle, work)
+        _store_vehicle_rates(work.k1, ds)
         _store_outputs(xr, rn, driver_angle, e)
-    f = j / rn.ticks
-    kin[R_X] = s[O_X] + f * (e[O_X] - s[O_X])
-    kin[R_Y] = s[O_Y] + f * (e[O_Y] - s[O_Y])
-    kin[R_HEADING] = s[O_HEADING] + f * (e[O_HEADING] - s[O_HEADING])
-    return (s[O_LATERAL_VELOCITY] + f * (e[O_LATERAL_VELOCITY] - s[O_LATERAL_VELOCITY]),
-            s[O_YAW_RATE] + f * (e[O_YAW_RATE] - s[O_YAW_RATE]),
-            s[O_WHEEL] + f * (e[O_WHEEL] - s[O_WHEEL]))
+        de[O_WHEEL] = _wheel_rate(xr, rn, driver_angle)
+        VM.derivatives_into(0.0, xr[:VM.N_STATES], work.vehicle_input, p, work.k4, work.vehicle_output)
+        _store_vehicle_rates(work.k4, de)
+    theta = j / rn.ticks
+    h = rn.step_s
+    kin[R_X] = _dense(O_X, theta, h, s, ds, e, de)
+    kin[R_Y] = _dense(O_Y, theta, h, s, ds, e, de)
+    kin[R_HEADING] = _dense(O_HEADING, theta, h, s, ds, e, de)
+    return (_dense(O_LATERAL_VELOCITY, theta, h, s, ds, e, de), _dense(O_YAW_RATE, theta, h, s, ds, e, de),
+            _dense(O_WHEEL, theta, h, s, ds, e, de))
 
 
 @kernel
@@ -214,7 +255,8 @@ def reference_advance(xr, rn, p, driver_angle, work):
     """Advance the reference state by one reference step with the driver angle held (in place).
 
     The actuator model is exact for the held angle (its value at the RK4 stage times), the vehicle one
-    RK4 step without loads (``p``: its parameters).
+    RK4 step without loads (``p``: its parameters). On return ``work.k1`` holds the vehicle's derivative
+    at the step's start and ``work.vehicle_input`` its input at the step's end.
     """
     h = rn.step_s
     n = VM.N_STATES

@@ -18,7 +18,7 @@ import pytest
 from firing.recoil import KIND_HALF_SINE, RecoilNumeric
 from scenarios.runtime import loop as L
 from scenarios.runtime.columns import COL
-from scenarios.runtime.compose import build_closed_loop, reference_step_ticks, simulate
+from scenarios.runtime.compose import build_closed_loop, common_period_ticks, simulate
 from scenarios.runtime.dense_output import hermite, hermite_rate
 from scenarios.runtime.radau import radau_reference
 from scenarios.runtime.resolve import resolve
@@ -53,7 +53,7 @@ def runs():
     cache: dict = {}
     out = {}
     for v in res.variants:
-        for m in (1, reference_step_ticks(res)):
+        for m in (1, common_period_ticks(res)):
             closed = build_closed_loop(res, v, cache, vehicle_ticks=m)
             out[v.name, m] = closed, simulate(closed)
     return res, out
@@ -114,7 +114,7 @@ def test_refining_every_coarse_step_is_the_single_rate_loop(runs):
     res, out = runs
     closed, single = out["foma_ff", 1]
     refined = build_closed_loop(res, closed.variant, aligning_tolerance_nm=-1.0)
-    assert refined.loop.vehicle_steps.max() == reference_step_ticks(res)
+    assert refined.loop.vehicle_steps.max() == common_period_ticks(res)
     assert np.array_equal(simulate(refined), single, equal_nan=True)
 
 
@@ -131,7 +131,7 @@ def test_rig_and_every_tick_step_the_vehicle_every_tick():
 def test_multirate_loop_matches_the_single_rate_loop(runs, variant):
     res, out = runs
     _, single = out[variant, 1]
-    closed, multi = out[variant, reference_step_ticks(res)]
+    closed, multi = out[variant, common_period_ticks(res)]
     inside = closed.loop.vehicle_steps == 0
     assert inside.mean() > 0.7  # most rows come from the dense output
     for name in STATE_COLUMNS:
@@ -151,7 +151,7 @@ def test_dense_rows_are_as_accurate_as_the_step_ends(runs):
     steps err no more than twice the steps' ends do (interpolation error H^4/384 against RK4's global error)."""
     res, out = runs
     _, single = out["ideal_actuator", 1]
-    closed, multi = out["ideal_actuator", reference_step_ticks(res)]
+    closed, multi = out["ideal_actuator", common_period_ticks(res)]
     inside = closed.loop.vehicle_steps == 0
     for name in ("yaw_rate_rad_s", "heading_rad", "y_m", "lateral_velocity_m_s", "sideslip_rad"):
         d = np.abs(multi[:, COL[name]] - single[:, COL[name]])
@@ -161,7 +161,7 @@ def test_dense_rows_are_as_accurate_as_the_step_ends(runs):
 def test_multirate_loop_against_radau(runs):
     """The continuous coupling by Radau on the loop's held voltages, through the shot and 300 ms after."""
     res, out = runs
-    closed, traces = out["foma_ff", reference_step_ticks(res)]
+    closed, traces = out["foma_ff", common_period_ticks(res)]
     n = 1300
     ref = radau_reference(closed, traces, n_ticks=n)
     assert np.abs(traces[: n + 1, COL["yaw_rate_rad_s"]] - ref["yaw_rate_rad_s"]).max() <= ACCEPTANCE

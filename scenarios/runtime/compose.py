@@ -227,18 +227,26 @@ def _actuator_kind(variant: VariantDef, actuator: str | None) -> int:
     return L.ACTUATOR_SIL if variant.actuator == "sil" else L.ACTUATOR_IDEAL
 
 
-def reference_step_ticks(res: Resolved) -> int:
-    """Base ticks of the reference model's step: the largest that divides the driver's and the FOMA's periods
-    (the driver's angle is constant over it, every FOMA tick is a reference tick)."""
+def common_period_ticks(res: Resolved) -> int:
+    """The largest number of base ticks that divides the driver's and the FOMA's periods."""
     return math.gcd(int(res.driver_ticks), int(res.foma_ticks))
 
 
+def reference_step_ticks(res: Resolved) -> int:
+    """Base ticks of the reference model's step: the driver's period when the FOMA's divides it, else
+    :func:`common_period_ticks` (the driver's angle is constant over a step, its FOMA ticks read the
+    step's dense output)."""
+    driver, foma = int(res.driver_ticks), int(res.foma_ticks)
+    return driver if driver % foma == 0 else common_period_ticks(res)
+
+
 def vehicle_step_ticks(res: Resolved, kind: int) -> int:
-    """Base ticks of the vehicle's coarse RK4 step: the reference step with ``vehicle_integration: multirate``
-    (SIL and ideal actuator), 1 with ``every_tick`` and on the rig (its angle arrives tick by tick)."""
+    """Base ticks of the vehicle's coarse RK4 step: :func:`common_period_ticks` with ``vehicle_integration:
+    multirate`` (SIL and ideal actuator; every driver and FOMA tick a step start), 1 with ``every_tick`` and on
+    the rig (its angle arrives tick by tick)."""
     if kind == L.ACTUATOR_RIG or res.scenario.vehicle_integration == "every_tick":
         return 1
-    return reference_step_ticks(res)
+    return common_period_ticks(res)
 
 
 def vehicle_schedule(res: Resolved, coarse_ticks: int) -> np.ndarray:
@@ -250,24 +258,31 @@ def vehicle_schedule(res: Resolved, coarse_ticks: int) -> np.ndarray:
     return vehicle_steps(fine, coarse_ticks)
 
 
-def _reference_model(res: Resolved, tau_s: float) -> ReferenceNumeric:
+def reference_model(res: Resolved, tau_s: float, ticks: int | None = None) -> ReferenceNumeric:
     """The driver's intended motion: the scenario's vehicle model without loads behind the first-order
     actuator model ``1/(tau_s s + 1)`` of the variant's actuator (none for the ideal actuator, ``tau_s`` 0; the
     same for every variant on one actuator, the receding-horizon FOMA's included), sampled with a zero-order
-    hold at half the reference step."""
-    ticks = reference_step_ticks(res)
+    hold at half the reference step of ``ticks`` base ticks (default :func:`reference_step_ticks`; a divisor
+    of the driver's period)."""
+    ticks = reference_step_ticks(res) if ticks is None else int(ticks)
     step = ticks * res.base_step_s
     m = 1 if tau_s > 0.0 else 0
     a, b, c = np.zeros((m, m)), np.zeros(m), np.ones(m)
+    rate_a, rate_b = np.zeros((m, m)), np.zeros(m)
     if m:
-        half = control.c2d(control.ss([[-1.0 / tau_s]], [[1.0 / tau_s]], [[1.0]], [[0.0]]), 0.5 * step, method="zoh")
+        continuous = control.ss([[-1.0 / tau_s]], [[1.0 / tau_s]], [[1.0]], [[0.0]])
+        half = control.c2d(continuous, 0.5 * step, method="zoh")
         a, b = np.asarray(half.A, dtype=float).reshape(1, 1), np.asarray(half.B, dtype=float).reshape(1)
+        rate_a = np.asarray(continuous.A, dtype=float).reshape(1, 1)
+        rate_b = np.asarray(continuous.B, dtype=float).reshape(1)
     return ReferenceNumeric(
         x0=reference_state0(res.speed_m_s, m),
         actuator_a=np.ascontiguousarray(a),
         actuator_b=np.ascontiguousarray(b),
         actuator_c=np.ascontiguousarray(c),
         actuator_d=0.0 if m else 1.0,
+        actuator_rate_a=np.ascontiguousarray(rate_a),
+        actuator_rate_b=np.ascontiguousarray(rate_b),
         step_s=step,
         ticks=ticks,
     )
@@ -562,7 +577,7 @@ def build_closed_loop(
     aligning_index = VM.OUTPUT_NAMES.index(aligning_output(res.scenario.actuator.aligning_moment))
     dn, path = _driver(res)
     full, tau_info = design_model(res, variant, cache)
-    rn = _reference_model(res, actuator_time_constant(res, variant.actuator, cache)[0])
+    rn = reference_model(res, actuator_time_constant(res, variant.actuator, cache)[0])
     info: dict[str, Any] = {
         "actuator": "rig" if kind == L.ACTUATOR_RIG else variant.actuator,
         "actuator_model": tau_info,

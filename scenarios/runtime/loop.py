@@ -22,7 +22,8 @@ written down)::
     3. driver tick (k % driver_ticks == 0): new driver road-wheel angle from the sensors;
     4. reference model at t_k (:func:`foma_control.runtime.reference_tick`: on a reference tick its
        vehicle, the current road segment's without loads at the vehicle's forward speed, takes one RK4
-       step over the reference step with the driver angle of tick k; in between, interpolated);
+       step over the reference step (the driver's period) with the driver angle of tick k; in between,
+       its cubic Hermite dense output);
        FOMA tick (k % foma_ticks == 0): errors against it, feedback + feedforward sample, rate and
        angle limits -> correction; command = driver + correction;
     5. actuator tick: SIL: cascade tick (k % actuator_ticks == 0, :func:`steering.actuator.controller_tick`)

@@ -12,8 +12,8 @@ rule, decided before time zero (:func:`vehicle_steps`):
   coarse_ticks <= n`` (the run's end) and none of its ticks is fine; otherwise it is one tick.
 
 Coarse steps thus start on multiples of ``coarse_ticks``, and every multiple of it is a step start: with
-``coarse_ticks`` dividing the driver's and the FOMA's periods (the reference model's step,
-:func:`scenarios.runtime.compose.reference_step_ticks`) the sensors read the vehicle's state only at
+``coarse_ticks`` dividing the driver's and the FOMA's periods
+(:func:`scenarios.runtime.compose.common_period_ticks`) the sensors read the vehicle's state only at
 step starts (checked by :func:`scenarios.runtime.compose.build_closed_loop`). The loop takes no speed
 profile (the forward speed changes only by the recoil's longitudinal load), so there are no
 speed breakpoints to step on. ``coarse_ticks`` 1 is one step per tick (the single-rate loop).
