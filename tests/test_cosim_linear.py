@@ -146,10 +146,11 @@ def test_loop_matches_python_control(case):
         print(f"{name}: max relative difference {rel:.2e}")
         assert rel <= 2e-4, name
     # Before the shot the errors vanish without a plan (the plan starts lead_s = 1 s before the shot, at 0):
-    # the reference model is the plant's own linear model, sampled exactly (zero-order hold), while the
-    # plant is integrated with RK4 at 1 ms; RK4's global error on the 0.1 deg steer response is of order
-    # (h lambda)^4 ~ 1e-8 of the yaw rate.
+    # the reference model is the plant's own model without loads, integrated by RK4 over the driver's
+    # 10 ms period (its ticks from the Hermite dense output), the plant by RK4 over 5 ms coarse steps;
+    # both errors are fourth order in the step (tests/test_reference_dense.py), the reference's 16 times
+    # the plant's: measured 2.5e-7 of the yaw rate's scale, bound 1e-6.
     if np.any(plan_rad):
         return
     pre = t < SHOT_S - 1e-9
-    assert np.abs(loop["yaw_rate_error"][pre]).max() <= 1e-7 * np.abs(loop["yaw_rate"]).max()
+    assert np.abs(loop["yaw_rate_error"][pre]).max() <= 1e-6 * np.abs(loop["yaw_rate"]).max()
