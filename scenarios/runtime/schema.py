@@ -317,8 +317,8 @@ class Scenario(Strict):
     base_step_s: float = Field(default=1e-3, gt=0, le=0.01, description="loop period [s]")
     vehicle_integration: Literal["multirate", "every_tick"] = Field(
         default="multirate",
-        description="the vehicle's RK4 step: multirate: the reference model's step (gcd of the driver and FOMA "
-        "periods), one base step over recoil pulses, before road-friction changes and at the end; every_tick: one "
+        description="the vehicle's RK4 step: multirate: the gcd of the driver and FOMA "
+        "periods, one base step over recoil pulses, before road-friction changes and at the end; every_tick: one "
         "base step throughout (the HIL rig always)",
     )
     seed: int = Field(ge=0, le=2**63 - 1, description="seed of the sensor noise")
