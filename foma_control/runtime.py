@@ -7,7 +7,7 @@ without the firing loads, driven by the driver's road-wheel angle through the de
 vehicle takes one RK4 step per reference step (``ticks`` base steps, a divisor of the driver's period,
 so the driver's angle is constant over it: the driver's period when the FOMA's divides it,
 :func:`scenarios.runtime.compose.reference_step_ticks`); the base ticks of the step read its cubic
-Hermite dense output (:mod:`scenarios.runtime.dense_output`) on the states and the derivatives at its
+Hermite dense output (:mod:`scenarios.core.dense_output`) on the states and the derivatives at its
 two ends, the end derivative evaluated with the step's own road-wheel angle (the ideal actuator's jumps
 with the driver's at the next step). RK4's global error and the Hermite's are both fourth order in the
 step. Its heading and position are the reference vehicle's own states.
@@ -21,8 +21,8 @@ from typing import NamedTuple
 import numpy as np
 
 from foma_control.design import E_HEADING, E_LATERAL, E_LATERAL_VELOCITY, E_WHEEL, E_YAW_RATE
+from scenarios.core.dense_output import hermite
 from scenarios.core.jit import kernel, njit
-from scenarios.runtime.dense_output import hermite
 from vehicle import model as VM
 
 # reference kinematic state slots (at the current base tick)

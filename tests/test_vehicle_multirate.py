@@ -1,4 +1,4 @@
-"""The multirate vehicle step (:mod:`scenarios.runtime.vehicle_steps`, :mod:`scenarios.runtime.dense_output`):
+"""The multirate vehicle step (:mod:`scenarios.runtime.vehicle_steps`, :mod:`scenarios.core.dense_output`):
 the schedule rule, the dense output's order on a closed form, and the multirate loop against the
 single-rate loop and against the continuous coupling by Radau.
 
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from firing.recoil import KIND_HALF_SINE, RecoilNumeric
+from scenarios.core.dense_output import hermite, hermite_rate
 from scenarios.runtime import loop as L
 from scenarios.runtime.columns import COL
 from scenarios.runtime.compose import build_closed_loop, common_period_ticks, simulate
-from scenarios.runtime.dense_output import hermite, hermite_rate
 from scenarios.runtime.radau import radau_reference
 from scenarios.runtime.resolve import resolve
 from scenarios.runtime.schema import parse_scenario

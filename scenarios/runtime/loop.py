@@ -79,10 +79,10 @@ from foma_control.runtime import (
     reference_work,
     wrap,
 )
+from scenarios.core.dense_output import hermite, hermite_rate
 from scenarios.core.jit import kernel, njit
 from scenarios.runtime.columns import COL
 from scenarios.runtime.coupling import vehicle_inputs_into
-from scenarios.runtime.dense_output import hermite, hermite_rate
 from steering import plant as SP
 from steering.actuator import ActuatorState, controller_reset, controller_tick, new_actuator_state, plant_advance
 from vehicle import model as VM
@@ -445,7 +445,7 @@ def write_vehicle_columns(row, x_m, y_m, heading_rad, lateral_velocity_m_s, yaw_
 def fill_step_rows(traces, start, end, rate_end, aligning_end, smooth_wheel, loop, ws):
     """The vehicle columns of rows ``start+1 .. end-1`` inside the vehicle step ``[t_start, t_end]``.
 
-    State: cubic Hermite on the step's ends (:mod:`scenarios.runtime.dense_output`; ``ws.step_state``,
+    State: cubic Hermite on the step's ends (:mod:`scenarios.core.dense_output`; ``ws.step_state``,
     ``ws.step_rate`` at the start, ``ws.vehicle_state`` and ``rate_end`` at the end: the derivative with
     the step's own road-wheel angle); lateral acceleration ``dv_y/dt + u r`` with the Hermite's rate,
     sideslip ``atan2(v_y, u)``; aligning moment linear between the step's two evaluations
