@@ -383,11 +383,8 @@ def loop_tick(k, loop, ws, traces):
         hold = latest
         if prev_tick >= 0.0:
             hold = latest + (latest - sv[SV_ALIGNING_PREV]) * ((j + 0.5) / (start - prev_tick))
-            prev2_tick = sv[SV_ALIGNING_PREV2_TICK]
-            if m > 1 and prev2_tick >= 0.0:
-                s1 = (latest - sv[SV_ALIGNING_PREV]) / (start - prev_tick)
-                s0 = (sv[SV_ALIGNING_PREV] - sv[SV_ALIGNING_PREV2]) / (prev_tick - prev2_tick)
-                hold += (s1 - s0) / (start - prev2_tick) * (j + 0.5) * (start + j + 0.5 - prev_tick)
+            if m > 1:
+                hold += aligning_quadratic_term_nm(sv, start, j + 0.5)
         plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
         if 2 * j + 1 == m:
             sv[SV_WHEEL_MID] = xs[SP.X_ROAD_WHEEL_ANGLE]
@@ -407,18 +404,24 @@ def loop_tick(k, loop, ws, traces):
 
 
 @kernel
-def aligning_curvature_nm(sv, k, m):
-    """Error indicator [N m] of extrapolating the aligning moment over a step of ``m`` ticks from tick ``k``
-    (the latest evaluation): the quadratic's term beyond the linear at the step's last plant mid-point,
-    from the last three evaluations (0 with fewer)."""
+def aligning_quadratic_term_nm(sv, k, reach):
+    """The aligning moment's quadratic through the last three evaluations (the latest at tick ``k``), its term
+    beyond the linear ``reach`` ticks after ``k`` [N m]; 0 with fewer than three evaluations."""
     prev_tick = sv[SV_ALIGNING_PREV_TICK]
     prev2_tick = sv[SV_ALIGNING_PREV2_TICK]
     if prev2_tick < 0.0:
         return 0.0
     s1 = (sv[SV_ALIGNING] - sv[SV_ALIGNING_PREV]) / (k - prev_tick)
     s0 = (sv[SV_ALIGNING_PREV] - sv[SV_ALIGNING_PREV2]) / (prev_tick - prev2_tick)
-    reach = m - 0.5
-    return abs((s1 - s0) / (k - prev2_tick) * reach * (k + reach - prev_tick))
+    return (s1 - s0) / (k - prev2_tick) * reach * (k + reach - prev_tick)
+
+
+@kernel
+def aligning_curvature_nm(sv, k, m):
+    """Error indicator [N m] of extrapolating the aligning moment over a step of ``m`` ticks from tick ``k``
+    (the latest evaluation): the quadratic's term beyond the linear at the step's last plant mid-point
+    (:func:`aligning_quadratic_term_nm`)."""
+    return abs(aligning_quadratic_term_nm(sv, k, m - 0.5))
 
 
 @kernel
