@@ -19,7 +19,8 @@ pre-position at the announced tick, ramping up and then down (and on, negative) 
 The second table is the frontier of any law on the design model (:func:`frontier_bound`): a linear
 program over the correction of both outcomes, the same before the announced tick, each within the rate
 and angle limits, that minimises a misfire's peak heading while the on-time shot's heading stays
-within a given residual of the driver-only peak.
+within a given residual of the driver-only peak. The last table moves the outcomes' split back by a fired
+signal that arrives some time before the recoil pulse (``signal_lead_s``).
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ FLAGSHIP = "broadside_105mm_8x8"
 OFFSET_S = 0.05
 DEG = math.pi / 180.0
 ACTUATOR_LOADED_SLEW_RAD_S = 26.0 * DEG  # the sized SIL actuator's loaded slew (1 deg step, 92 ms rise)
+#: fired-signal leads over the recoil pulse [s] for the frontier's last table (multiples of the 5 ms FOMA period)
+SIGNAL_LEADS_S = (0.0, 0.005, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1)
 
 #: (label, overrides of the FOMA preset)
 SETTINGS: tuple[tuple[str, dict], ...] = (
@@ -216,14 +219,16 @@ def frontier_lp(shot_heading_rad: np.ndarray, pulse_response: np.ndarray, shared
 
 
 def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float = 1.0, post_s: float = 0.3,
-                   late_points: float | None = None) -> tuple[list[float], float]:
+                   late_points: float | None = None, signal_lead_s: float = 0.0) -> tuple[list[float], float]:
     """Per on-time residual (share of the shot's driver-only peak heading), the smallest misfire share any
     correction reaches on ``foma_mpc``'s design model (loaded actuator, relaxation, roll) at ``rate_rad_s``
     (:func:`frontier_lp`), with the heading constrained from ``pre_s`` before the announced round to
     ``post_s`` after it: the driver is left out, so ``post_s`` stays within its reaction (0.2 s delay,
     0.1 s lag). ``late_points``: also a round ``OFFSET_S`` late (the same loads later) within that many
-    points of the on-time residual. Also returns the design model's shot heading at ``post_s`` as a share of the SIL
-    driver-only peak (a check of the linear model against the run)."""
+    points of the on-time residual. ``signal_lead_s``: the fired signal arrives that long before the recoil
+    pulse (a multiple of the FOMA period), so the outcomes share the corrections only until then. Also
+    returns the design model's shot heading at ``post_s`` as a share of the SIL driver-only peak (a check
+    of the linear model against the run)."""
     res, run = flagship_run({"limits.rate_rad_s": rate_rad_s})
     variant = next(v for v in res.variants if v.name == "foma_mpc")
     model, _ = C.design_model(res, variant, {})
@@ -237,11 +242,14 @@ def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float
     pulse = command_pulse_response(model, period, last - first, D.E_HEADING)
     peak = run["driver_only"].metrics["peak_heading_dev_rad"]
     delay = int(round(OFFSET_S / period))
+    lead = int(round(signal_lead_s / period))
+    if lead < 0 or abs(lead * period - signal_lead_s) > 1e-9:
+        raise ValueError(f"signal_lead_s: {signal_lead_s} s is not a non-negative multiple of the FOMA period")
     late_heading = np.r_[np.zeros(delay), heading[first:last - delay]]
     shares = []
     for residual in residuals:
         late = None if late_points is None else (late_heading, delay, (residual + late_points) * peak)
-        shares.append(frontier_lp(heading[first:last], pulse, shot - first, rate_rad_s * period,
+        shares.append(frontier_lp(heading[first:last], pulse, shot - first - lead, rate_rad_s * period,
                                   res.foma.limits.angle_rad, residual * peak, late) / peak)
     return shares, float(abs(heading[last - 1])) / peak
 
@@ -286,6 +294,16 @@ def main() -> None:
     for label, rate in (("20 deg/s (preset)", 20.0), ("26 deg/s (loaded slew)", 26.0)):
         shares, _ = frontier_bound(rate * DEG, residuals, late_points=0.05)
         print(f"{label:22s}" + "".join(f"{a:>16.1%}" for a in shares), flush=True)
+    print()
+    print("the same (a 50 ms late round within 5 points) with a fired signal that lead before the recoil pulse:")
+    print("least misfire share at residual 10 % (the -90 % target) and 20 %")
+    print(f"{'fired signal lead':22s}{'20 deg/s':>20s}{'26 deg/s':>20s}")
+    for lead_s in SIGNAL_LEADS_S:
+        cells = ""
+        for rate in (20.0, 26.0):
+            shares, _ = frontier_bound(rate * DEG, (0.10, 0.20), late_points=0.05, signal_lead_s=lead_s)
+            cells += f"{shares[0]:>11.1%} /{shares[1]:>6.1%}"
+        print(f"{lead_s * 1e3:19.0f} ms{cells}", flush=True)
 
 
 if __name__ == "__main__":
