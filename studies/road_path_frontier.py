@@ -1,0 +1,131 @@
+"""Road-path frontier of any correction on the flagship broadside, against ``foma_mpc``'s weights.
+
+Run ``python -m studies.road_path_frontier`` (about a minute after the loop is compiled). The first
+table runs ``driver_only`` and ``foma_mpc`` on the flagship for preview weights along the trade between
+heading and lateral error (``preview.heading_scale_rad``, ``preview.lateral_scale_m``) and prints the
+reductions of the peak heading deviation, peak yaw-rate deviation and peak road-path error against
+``driver_only``.
+
+The second table is a bound for any law on ``foma_mpc``'s design model (loaded actuator, relaxation,
+roll; :func:`path_lp`): a linear program over the correction sequence, rate- and angle-limited, from
+the announcement (``feedforward.lead_s`` before the round) to ``post_s`` after it, that minimises the
+peak lateral offset of the linear vehicle while its heading stays within a residual of the SIL
+``driver_only`` peak heading deviation and its yaw rate within a residual of the peak yaw-rate deviation.
+The driver is left out (on a straight road the lateral offset is then the road-path error): the figure
+is a share of the SIL ``driver_only`` peak road-path error, so the bound is the least road-path error
+any correction reaches while the vehicle keeps to the road without the driver's help; within
+``post_s`` = 0.45 s the driver (0.2 s delay, 0.1 s lag, 2 s preview) has hardly acted (the SIL peak
+comes 0.42 s after the round, the reference then 0.003 m off the road).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import toeplitz
+from scipy.optimize import linprog
+
+from foma_control import design as D
+from foma_control import feedforward as FF
+from scenarios.runtime import compose as C
+from studies.fire_control_frontier import command_pulse_response, flagship_run
+
+DEG = math.pi / 180.0
+#: (heading scale rad, lateral scale m) of the first table; the preset is (0.001, 0.05)
+WEIGHTS: tuple[tuple[float, float], ...] = (
+    (0.0007, 0.05), (0.001, 0.05), (0.001, 0.04), (0.001, 0.035), (0.001, 0.03), (0.001, 0.025),
+    (0.001, 0.02), (0.0008, 0.02), (0.0012, 0.02),
+)
+METRICS = ("peak_heading_dev_rad", "peak_yaw_rate_dev_rad_s", "peak_path_error_m")
+
+
+def reductions(overrides: dict) -> dict[str, float]:
+    """``foma_mpc``'s reductions of :data:`METRICS` against ``driver_only`` on the flagship."""
+    _, run = flagship_run(overrides)
+    return {m: 1.0 - run["foma_mpc"].metrics[m] / run["driver_only"].metrics[m] for m in METRICS}
+
+
+def path_lp(shot: dict[int, np.ndarray], pulse: dict[int, np.ndarray], limits: dict[int, float], step_rad: float,
+            angle_rad: float) -> float:
+    """Least peak ``|shot[E_LATERAL] + G_y u|`` [m] over correction sequences ``u`` (ticks of the window,
+    zero before it) changing at most ``step_rad`` a tick within ``+-angle_rad``, with every output ``k`` of
+    ``limits`` within ``|shot[k] + G_k u| <= limits[k]`` at every tick (``G_k``: the lower-triangular
+    Toeplitz matrix of ``pulse[k]``, the output's response to a unit correction held over one tick);
+    ``inf`` if the limits cannot be met."""
+    n = shot[D.E_LATERAL].size
+    n_var = n + 1
+
+    def g(k: int) -> np.ndarray:
+        m = np.zeros((n, n_var))
+        m[:, :n] = toeplitz(pulse[k][:n], np.zeros(n))
+        return m
+
+    peak = np.zeros((n, n_var))
+    peak[:, -1] = -1.0
+    lat = g(D.E_LATERAL)
+    rows = [lat + peak, -lat + peak]
+    rhs = [-shot[D.E_LATERAL], shot[D.E_LATERAL]]
+    for k, limit_value in limits.items():
+        rows += [g(k), -g(k)]
+        rhs += [limit_value - shot[k], limit_value + shot[k]]
+    diff = np.zeros((n, n_var))
+    diff[:, :n] = np.eye(n) - np.eye(n, k=-1)
+    rows += [diff, -diff]
+    rhs += [np.full(n, step_rad)] * 2
+    cost = np.zeros(n_var)
+    cost[-1] = 1.0
+    bounds = [(-angle_rad, angle_rad)] * n + [(0.0, None)]
+    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
+    return float(out.x[-1]) if out.status == 0 else math.inf
+
+
+def path_bound(heading_residuals: tuple[float, ...], yaw_residuals: tuple[float, ...],
+               post_s: float = 0.45) -> dict[float, list[float]]:
+    """Per yaw-rate residual and heading residual (shares of the SIL ``driver_only`` peak deviations): the least
+    peak road-path error any correction reaches on ``foma_mpc``'s design model (:func:`path_lp`) until
+    ``post_s`` after the round, as a share of the SIL ``driver_only`` peak road-path error."""
+    res, run = flagship_run({})
+    variant = next(v for v in res.variants if v.name == "foma_mpc")
+    model, _ = C.design_model(res, variant, {})
+    _, road = C._driver(res)
+    period = res.foma.period_s
+    times = np.arange(res.n_ticks + 1) * res.base_step_s
+    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, road, model, times))[::res.foma_ticks]
+    shot_tick = int(round(float(res.shot_times_s[0]) / period))
+    first = shot_tick - int(round(res.foma.feedforward.lead_s / period))
+    last = shot_tick + int(round(post_s / period))
+    outputs = (D.E_LATERAL, D.E_HEADING, D.E_YAW_RATE)
+    shot = {k: states[first:last] @ np.asarray(model.C)[k] for k in outputs}
+    pulse = {k: command_pulse_response(model, period, last - first, k) for k in outputs}
+    base = run["driver_only"].metrics
+    out: dict[float, list[float]] = {}
+    for yaw_residual in yaw_residuals:
+        out[yaw_residual] = []
+        for residual in heading_residuals:
+            limits = {D.E_HEADING: residual * base["peak_heading_dev_rad"],
+                      D.E_YAW_RATE: yaw_residual * base["peak_yaw_rate_dev_rad_s"]}
+            peak_m = path_lp(shot, pulse, limits, res.foma.limits.rate_rad_s * period, res.foma.limits.angle_rad)
+            out[yaw_residual].append(peak_m / base["peak_path_error_m"])
+    return out
+
+
+def main() -> None:
+    print("flagship foma_mpc, reduction against driver_only: peak heading / yaw-rate deviation / road-path error")
+    print(f"{'heading scale rad':>18s} {'lateral scale m':>16s} {'heading':>8s} {'yaw':>6s} {'path':>6s}")
+    for heading_scale, lateral_scale in WEIGHTS:
+        r = reductions({"preview.heading_scale_rad": heading_scale, "preview.lateral_scale_m": lateral_scale})
+        print(f"{heading_scale:18.4f} {lateral_scale:16.3f} {r[METRICS[0]]:8.1%} {r[METRICS[1]]:6.1%} "
+              f"{r[METRICS[2]]:6.1%}", flush=True)
+    residuals = (0.05, 0.08, 0.10, 0.12, 0.15, 0.20)
+    print()
+    print("least road-path error of any correction on the design model (share of driver_only's peak), heading within")
+    print("a residual of driver_only's peak deviation, yaw rate within 50 % (in brackets: unconstrained), until 0.45 s")
+    print("after the round")
+    print("".join(f"{r:>18.0%}" for r in residuals))
+    bound = path_bound(residuals, (0.5, 1e3))
+    print("".join(f"{a:>10.1%} ({b:5.1%})" for a, b in zip(bound[0.5], bound[1e3], strict=True)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
