@@ -46,19 +46,18 @@ def reductions(overrides: dict) -> dict[str, float]:
     return {m: 1.0 - run["foma_mpc"].metrics[m] / run["driver_only"].metrics[m] for m in METRICS}
 
 
-def path_lp(shot: dict[int, np.ndarray], pulse: dict[int, np.ndarray], limits: dict[int, float], step_rad: float,
+def peak_lp(shot: dict[int, np.ndarray], response: dict[int, np.ndarray], limits: dict[int, float], step_rad: float,
             angle_rad: float) -> float:
-    """Least peak ``|shot[E_LATERAL] + G_y u|`` [m] over correction sequences ``u`` (ticks of the window,
+    """Least peak ``|shot[E_LATERAL] + G[E_LATERAL] u|`` [m] over correction sequences ``u`` (ticks of the window,
     zero before it) changing at most ``step_rad`` a tick within ``+-angle_rad``, with every output ``k`` of
-    ``limits`` within ``|shot[k] + G_k u| <= limits[k]`` at every tick (``G_k``: the lower-triangular
-    Toeplitz matrix of ``pulse[k]``, the output's response to a unit correction held over one tick);
-    ``inf`` if the limits cannot be met."""
+    ``limits`` within ``|shot[k] + G[k] u| <= limits[k]`` at every tick (``G[k] = response[k]``: column ``i`` the
+    output's response to a unit correction held over tick ``i``); ``inf`` if the limits cannot be met."""
     n = shot[D.E_LATERAL].size
     n_var = n + 1
 
     def g(k: int) -> np.ndarray:
         m = np.zeros((n, n_var))
-        m[:, :n] = toeplitz(pulse[k][:n], np.zeros(n))
+        m[:, :n] = response[k]
         return m
 
     peak = np.zeros((n, n_var))
@@ -78,6 +77,63 @@ def path_lp(shot: dict[int, np.ndarray], pulse: dict[int, np.ndarray], limits: d
     bounds = [(-angle_rad, angle_rad)] * n + [(0.0, None)]
     out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
     return float(out.x[-1]) if out.status == 0 else math.inf
+
+
+def path_lp(shot: dict[int, np.ndarray], pulse: dict[int, np.ndarray], limits: dict[int, float], step_rad: float,
+            angle_rad: float) -> float:
+    """:func:`peak_lp` on a time-invariant model: ``G[k]`` the lower-triangular Toeplitz matrix of ``pulse[k]``,
+    the output's response to a unit correction held over one tick."""
+    n = shot[D.E_LATERAL].size
+    response = {k: toeplitz(pulse[k][:n], np.zeros(n)) for k in pulse}
+    return peak_lp(shot, response, limits, step_rad, angle_rad)
+
+
+class LinearDriver:
+    """The driver of :mod:`foma_control.driver` linearised on a straight road along x: the preview point at
+    ``distance_m`` ahead on the road, ``wanted = -gain (y + distance psi)`` [rad] (pure pursuit with
+    ``x_t = distance``, ``y_t = -(y + distance psi)`` to first order in ``y/distance`` and ``psi``), then the
+    reaction delay (a FIFO of ``delay_ticks`` driver ticks) and the neuromuscular lag ``lag_coefficient``."""
+
+    def __init__(self, dn, speed_m_s: float):
+        self.distance_m = max(dn.min_preview_distance_m, dn.preview_time_s * speed_m_s)
+        self.gain = (dn.gain * (dn.effective_wheelbase_m + dn.understeer_rad_per_m_s2 * speed_m_s ** 2)
+                     * 2.0 / self.distance_m ** 2)
+        self.lag_coefficient = dn.lag_coefficient
+        self.fifo = np.zeros(dn.delay_ticks)
+        self.head = 0
+        self.angle_rad = 0.0
+
+    def step(self, lateral_m: float, heading_rad: float) -> float:
+        """One driver tick from the vehicle's offset and heading; returns the driver's road-wheel angle [rad]."""
+        wanted = -self.gain * (lateral_m + self.distance_m * heading_rad)
+        delayed = wanted
+        if self.fifo.size:
+            delayed = self.fifo[self.head]
+            self.fifo[self.head] = wanted
+            self.head = (self.head + 1) % self.fifo.size
+        self.angle_rad = self.lag_coefficient * self.angle_rad + (1.0 - self.lag_coefficient) * delayed
+        return self.angle_rad
+
+
+def driver_loop_outputs(vehicle, reference, make_driver, driver_every: int, correction: np.ndarray,
+                        loads: np.ndarray) -> np.ndarray:
+    """Rows per FOMA tick: road offset [m], heading and yaw-rate deviation from the reference [rad, rad/s] of the
+    discrete ``vehicle`` (input: the command, ``loads`` its state increments per tick) driven by the driver's
+    angle plus ``correction``, and of the discrete ``reference`` (input: the command) driven by the driver's angle
+    alone; the driver (``make_driver()``, a :class:`LinearDriver`) steps every ``driver_every`` ticks from the
+    vehicle's offset and heading (outputs in the order of :data:`foma_control.design.ERROR_NAMES`)."""
+    (aa, ba, ca), (ar, br, cr) = vehicle, reference
+    xa, xr = np.zeros(aa.shape[0]), np.zeros(ar.shape[0])
+    driver = make_driver()
+    out = np.zeros((correction.size, 3))
+    for j in range(correction.size):
+        if j % driver_every == 0:
+            driver.step(ca[D.E_LATERAL] @ xa, ca[D.E_HEADING] @ xa)
+        out[j] = (ca[D.E_LATERAL] @ xa, ca[D.E_HEADING] @ xa - cr[D.E_HEADING] @ xr,
+                  ca[D.E_YAW_RATE] @ xa - cr[D.E_YAW_RATE] @ xr)
+        xa = aa @ xa + ba * (driver.angle_rad + correction[j]) + loads[j]
+        xr = ar @ xr + br * driver.angle_rad
+    return out
 
 
 def path_bound(heading_residuals: tuple[float, ...], yaw_residuals: tuple[float, ...],
@@ -110,6 +166,59 @@ def path_bound(heading_residuals: tuple[float, ...], yaw_residuals: tuple[float,
     return out
 
 
+def driver_path_bound(heading_residuals: tuple[float, ...], yaw_residual: float, post_s: float = 0.8) -> list[float]:
+    """As :func:`path_bound` with the driver in the model: ``foma_mpc``'s design model closed with the
+    :class:`LinearDriver` (its angle added to the correction), the heading and yaw rate measured against the
+    reference model (the vehicle's linear model behind the reference's first-order actuator, driven by the
+    driver's angle), the road offset of the vehicle; the same at every tick, so the window runs on to
+    ``post_s`` after the round (the driver's reaction counts)."""
+    import control
+
+    res, run = flagship_run({})
+    variant = next(v for v in res.variants if v.name == "foma_mpc")
+    cache: dict = {}
+    model, _ = C.design_model(res, variant, cache)
+    tau_s = C.actuator_time_constant(res, variant.actuator, cache)[0]
+    veh = res.design_vehicle
+    ref = D.nominal_model(veh, res.speed_m_s, tau_s, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
+    dn, road = C._driver(res)
+    period = res.foma.period_s
+    vehicle, reference = ((np.asarray(s.A), np.asarray(s.B)[:, 0], np.asarray(s.C))
+                          for s in (control.c2d(m[:, 0], period, method="zoh") for m in (model, ref)))
+    times = np.arange(res.n_ticks + 1) * res.base_step_s
+    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, road, model, times))[::res.foma_ticks]
+    shot_tick = int(round(float(res.shot_times_s[0]) / period))
+    first = shot_tick - int(round(res.foma.feedforward.lead_s / period))
+    last = shot_tick + int(round(post_s / period))
+    loads = np.zeros((last, vehicle[0].shape[0]))
+    loads[:-1] = states[1:last] - states[:last - 1] @ vehicle[0].T
+    every = int(round(res.driver.period_s / period))
+    rows = (D.E_LATERAL, D.E_HEADING, D.E_YAW_RATE)
+
+    def outputs(correction: np.ndarray, with_loads: bool) -> np.ndarray:
+        return driver_loop_outputs(vehicle, reference, lambda: LinearDriver(dn, res.speed_m_s), every, correction,
+                                   loads if with_loads else np.zeros_like(loads))[first:]
+
+    base_out = outputs(np.zeros(last), True)
+    shot = {k: base_out[:, i] for i, k in enumerate(rows)}
+    n = last - first
+    response = {k: np.zeros((n, n)) for k in rows}
+    for col in range(n):
+        unit = np.zeros(last)
+        unit[first + col] = 1.0
+        out = outputs(unit, False)
+        for i, k in enumerate(rows):
+            response[k][:, col] = out[:, i]
+    base = run["driver_only"].metrics
+    shares = []
+    for residual in heading_residuals:
+        limits = {D.E_HEADING: residual * base["peak_heading_dev_rad"],
+                  D.E_YAW_RATE: yaw_residual * base["peak_yaw_rate_dev_rad_s"]}
+        peak_m = peak_lp(shot, response, limits, res.foma.limits.rate_rad_s * period, res.foma.limits.angle_rad)
+        shares.append(peak_m / base["peak_path_error_m"])
+    return shares
+
+
 def main() -> None:
     print("flagship foma_mpc, reduction against driver_only: peak heading / yaw-rate deviation / road-path error")
     print(f"{'heading scale rad':>18s} {'lateral scale m':>16s} {'heading':>8s} {'yaw':>6s} {'path':>6s}")
@@ -125,6 +234,11 @@ def main() -> None:
     print("".join(f"{r:>18.0%}" for r in residuals))
     bound = path_bound(residuals, (0.5, 1e3))
     print("".join(f"{a:>10.1%} ({b:5.1%})" for a, b in zip(bound[0.5], bound[1e3], strict=True)), flush=True)
+    print()
+    print("the same with the linearised driver in the model (heading and yaw rate against the reference), until 0.8 s")
+    print("after the round")
+    print("".join(f"{r:>18.0%}" for r in residuals))
+    print("".join(f"{a:>18.1%}" for a in driver_path_bound(residuals, 0.5)), flush=True)
 
 
 if __name__ == "__main__":

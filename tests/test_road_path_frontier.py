@@ -29,3 +29,32 @@ def test_the_least_peak_offset_against_a_lateral_step_with_the_heading_bounded()
         assert (step * (m - 2) >= (a - step) / 2.0) == reachable
         expected = max((a - step) / 2.0, a - step * (m - 1))
         assert abs(least - expected) <= 1e-9 * a
+
+
+def test_the_linear_driver_is_the_driver_model_to_first_order_on_a_straight_road():
+    """:class:`LinearDriver` against the compiled driver (:func:`foma_control.driver.driver_step`) on the
+    flagship's straight road, tick by tick through its delay and lag, for offsets up to 5 cm and headings up to
+    0.1 deg (seeded). Tolerance 1e-4 of the largest angle: the linearisation drops terms of relative size
+    ``(y_t / d)^2`` and ``psi y / d`` (``d`` = 22 m), below 3e-5 here."""
+    from foma_control.driver import N_DRIVER_STATES, driver_reset, driver_step
+    from scenarios.runtime import compose as C
+    from scenarios.runtime.resolve import resolve
+    from scenarios.runtime.schema import load_scenario
+    from studies.road_path_frontier import LinearDriver
+
+    sc, path = load_scenario("broadside_105mm_8x8")
+    res = resolve(sc, path)
+    dn, _ = C._driver(res)
+    state, delay = np.zeros(N_DRIVER_STATES), np.zeros(max(dn.delay_ticks, 1))
+    driver_reset(state, delay, 0.0)
+    linear = LinearDriver(dn, res.speed_m_s)
+    rng = np.random.default_rng(3)
+    n = 3 * dn.delay_ticks
+    offsets, headings = rng.uniform(-0.05, 0.05, n), rng.uniform(-1.75e-3, 1.75e-3, n)
+    exact, approx = np.zeros(n), np.zeros(n)
+    for k in range(n):
+        t = k * res.driver.period_s
+        exact[k] = driver_step(t, res.speed_m_s * t, offsets[k], headings[k], res.speed_m_s, dn, state, delay)
+        approx[k] = linear.step(offsets[k], headings[k])
+    assert np.abs(exact).max() > 1e-4
+    assert np.abs(approx - exact).max() <= 1e-4 * np.abs(exact).max()
