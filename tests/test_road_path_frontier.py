@@ -35,7 +35,7 @@ def test_the_linear_driver_is_the_driver_model_to_first_order_on_a_straight_road
     """:class:`LinearDriver` against the compiled driver (:func:`foma_control.driver.driver_step`) on the
     flagship's straight road, tick by tick through its delay and lag, for offsets up to 5 cm and headings up to
     0.1 deg (seeded). Tolerance 1e-4 of the largest angle: the linearisation drops terms of relative size
-    ``(y_t / d)^2`` and ``psi y / d`` (``d`` = 22 m), below 3e-5 here."""
+    ``(y_t / d)^2`` and ``psi y / d`` (``d`` = 22 m), below 3e-5 here (measured 6e-6)."""
     from foma_control.driver import N_DRIVER_STATES, driver_reset, driver_step
     from scenarios.runtime import compose as C
     from scenarios.runtime.resolve import resolve
