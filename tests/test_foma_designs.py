@@ -15,17 +15,19 @@ from foma_control.params import PidGains, load_foma_preset
 from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 
 
-def test_pid_state_space_is_the_documented_law():
+@pytest.mark.parametrize("wheel_gain", [0.0, 1.9])
+def test_pid_state_space_is_the_documented_law(wheel_gain):
     g = PidGains(yaw_rate_gain_s=0.3, heading_gain=1.1, heading_integral_gain_per_s=0.2,
-                 lateral_gain_rad_per_m=0.05, lateral_integral_gain_rad_per_m_s=0.01)
-    c = D.pid_controller(g, 0.005)
-    e = np.array([0.7, 0.01, 0.002, 0.05, 0.3])  # lateral-velocity and wheel errors are not used
+                 lateral_gain_rad_per_m=0.05, lateral_integral_gain_rad_per_m_s=0.01, max_aligning_yield=0.04)
+    c = D.pid_controller(g, 0.005, wheel_gain)
+    e = np.array([0.7, 0.01, 0.002, 0.05, 0.3])  # the lateral-velocity error is not used
     x = np.zeros(2)
     for _ in range(3):
         u = (np.asarray(c.C) @ x + np.asarray(c.D) @ e).item()
         x = np.asarray(c.A) @ x + np.asarray(c.B) @ e
     sums = 3 * 0.005 * np.array([e[D.E_HEADING], e[D.E_LATERAL]])
-    expected = -(0.3 * 0.01 + 1.1 * 0.002 + 0.05 * 0.05 + 0.2 * 2 * 0.005 * 0.002 + 0.01 * 2 * 0.005 * 0.05)
+    expected = -(0.3 * 0.01 + 1.1 * 0.002 + 0.05 * 0.05 + 0.2 * 2 * 0.005 * 0.002 + 0.01 * 2 * 0.005 * 0.05
+                 + wheel_gain * 0.3)
     assert u == pytest.approx(expected, rel=1e-13)
     assert x == pytest.approx(sums, rel=1e-13)
 

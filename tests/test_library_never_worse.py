@@ -16,9 +16,6 @@ Margins (deterministic, seeded runs; every margin is far above round-off, 1e-9 r
   is the driver's own tracking of the manoeuvre, before or away from the shot. The measured equal
   cells lie between 0.5 % worse and 0.8 % better (the worst: the total road-path error of foma_pid,
   foma_lqr and foma_ff in the double lane change).
-
-:data:`KNOWN_WORSE` are the cells where the PID is worse today (the paper's steering,
-``foma_control/MODEL_NOTES.md``): they are expected to fail (strict: a fix makes the test say so).
 """
 
 from __future__ import annotations
@@ -35,15 +32,6 @@ STRICT = ("peak_heading_dev_rad", "shot_peak_heading_change_rad", "shot_peak_pat
 #: at most this much worse, where the peak is outside the reach of any steering (module docstring)
 EQUAL_WITHIN = 0.01
 NOT_WORSE = ("peak_yaw_rate_dev_rad_s", "shot_peak_yaw_rate_change_rad_s", "peak_path_error_m")
-#: (scenario, variant, metric) where the PID is worse than driver_only today, measured reduction:
-#: the loaded paper steering (63 % at 0.29 s, 22 % overshoot) lets the shot deflect the wheel, and the heading
-#: loop returns the vehicle faster than the shot turned it
-PAPER = "broadside_105mm_8x8_paper_steering"
-KNOWN_WORSE = {
-    (PAPER, "foma_pid", "peak_yaw_rate_dev_rad_s"): -0.608,
-    (PAPER, "foma_pid", "shot_peak_yaw_rate_change_rad_s"): -0.751,
-    (PAPER, "foma_pid", "shot_peak_heading_change_rad"): -0.117,
-}
 
 
 def _bound(metric: str) -> float:
@@ -68,16 +56,9 @@ def test_no_foma_variant_is_worse_than_the_driver(library):
                 continue
             for metric in STRICT + NOT_WORSE:
                 value = red[metric]
-                if value is None or (name, variant, metric) in KNOWN_WORSE:  # no road: not defined
+                if value is None:  # no road: not defined
                     continue
                 bound = _bound(metric)
                 if not value >= bound:
                     failures.append(f"{name} {variant} {metric}: {100 * value:+.2f} % (needs >= {100 * bound:+.1f} %)")
     assert not failures, "\n".join(failures)
-
-
-@pytest.mark.xfail(strict=True, reason="the PID is worse than the driver through the paper's steering")
-@pytest.mark.parametrize("cell", sorted(KNOWN_WORSE), ids=lambda c: f"{c[1]}-{c[2]}")
-def test_known_gaps(library, cell):
-    name, variant, metric = cell
-    assert reductions_against_driver(library[name])[variant][metric] >= _bound(metric)
