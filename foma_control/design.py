@@ -141,26 +141,9 @@ def static_controller(gain_row: np.ndarray, period_s: float, name: str) -> contr
                       inputs=list(ERROR_NAMES), outputs=["correction_rad"], name=name)
 
 
-def aligning_yield(actuator) -> float:
-    """Steady road-wheel deflection of the loaded actuator (:class:`foma_control.actuator_model.LoadedActuatorModel`)
-    per rad of aligning-stiffness-equivalent moment, ``|compliance| * K_al`` [rad/rad]: the share of an
-    aligning moment ``K_al * a`` the wheel yields, ``a`` [rad], under its load."""
-    return abs(actuator.compliance_rad_per_nm) * actuator.aligning_stiffness_nm_per_rad
-
-
-def pid_wheel_gain(yield_rad_per_rad: float, max_yield_rad_per_rad: float, command_dc_gain: float) -> float:
-    """The PID's gain on the road-wheel angle error [rad/rad]: the least that brings the actuator's steady
-    yield down to ``max_yield_rad_per_rad`` (0 when it is already there).
-
-    A P term ``-k_w`` on the wheel angle closes a loop around the loaded actuator (steady command gain
-    ``g``, yield ``y``): the steady yield becomes ``y / (1 + k_w g)``, so ``k_w = (y / y_max - 1) / g``.
-    """
-    return max(0.0, (yield_rad_per_rad / max_yield_rad_per_rad - 1.0) / command_dc_gain)
-
-
 def pid_controller(gains: PidGains, period_s: float, wheel_gain: float = 0.0) -> control.StateSpace:
     """The PID of :class:`foma_control.params.PidGains` as a discrete state space (forward-Euler sums), with
-    ``wheel_gain`` [rad/rad] on the road-wheel angle error (:func:`pid_wheel_gain`; 0: not used)."""
+    ``wheel_gain`` [rad/rad] on the road-wheel angle error (0: not used)."""
     t = period_s
     a = np.eye(2)
     b = np.zeros((2, N_ERRORS))

@@ -78,13 +78,13 @@ class ActuatorModelParams(FrozenParams):
 
 class PidGains(FrozenParams):
     """PID on heading (P, I; the D term is the measured yaw-rate error) plus P and I on the lateral path,
-    and on the SIL actuator a P term on the road-wheel angle error designed on the loaded actuator.
+    and on the SIL actuator a P term on the road-wheel angle error.
 
     ``correction = -(k_r e_r + k_psi e_psi + k_psi_i int e_psi + k_y e_y + k_y_i int e_y + k_w e_w)``; the
-    integrals are forward-Euler sums at the controller period, frozen while the output is limited. ``k_w``
-    [rad/rad] is not a preset value: it stiffens an actuator that yields to the aligning moment more than
-    ``max_aligning_yield`` down to it (:func:`foma_control.design.pid_wheel_gain`; 0 on a stiffer actuator
-    and on the ideal one).
+    integrals are forward-Euler sums at the controller period, frozen while the output is limited. ``e_w``
+    is the wheel angle against the reference model's actuator angle; ``k_w`` stiffens a steering that
+    yields to the aligning moment (``foma_control/MODEL_NOTES.md``). It acts on the SIL actuator only: the
+    ideal actuator's wheel is the command and the rig's PID runs without it.
     """
 
     yaw_rate_gain_s: float = Field(ge=0, description="rad of wheel per rad/s of yaw-rate error")
@@ -92,8 +92,8 @@ class PidGains(FrozenParams):
     heading_integral_gain_per_s: float = Field(ge=0)
     lateral_gain_rad_per_m: float = Field(ge=0)
     lateral_integral_gain_rad_per_m_s: float = Field(ge=0)
-    max_aligning_yield: float = Field(gt=0, le=1, description="largest steady road-wheel deflection per rad of "
-                                      "aligning-stiffness-equivalent moment left without the wheel term [rad/rad]")
+    wheel_gain: float = Field(ge=0, le=10, description="rad of correction per rad of road-wheel angle error "
+                              "(SIL actuator only)")
 
 
 class LqrWeights(FrozenParams):

@@ -25,6 +25,7 @@ signal that arrives some time before the recoil pulse (``signal_lead_s``).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -218,6 +219,12 @@ def frontier_lp(shot_heading_rad: np.ndarray, pulse_response: np.ndarray, shared
     return float(out.x[-1]) if out.status == 0 else math.inf
 
 
+@functools.lru_cache(maxsize=4)
+def _rate_limited_flagship(rate_rad_s: float):
+    """:func:`flagship_run` at the correction rate limit ``rate_rad_s`` [rad/s], run once per rate."""
+    return flagship_run({"limits.rate_rad_s": rate_rad_s})
+
+
 def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float = 1.0, post_s: float = 0.3,
                    late_points: float | None = None, signal_lead_s: float = 0.0) -> tuple[list[float], float]:
     """Per on-time residual (share of the shot's driver-only peak heading), the smallest misfire share any
@@ -229,7 +236,7 @@ def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float
     pulse (a multiple of the FOMA period), so the outcomes share the corrections only until then. Also
     returns the design model's shot heading at ``post_s`` as a share of the SIL driver-only peak (a check
     of the linear model against the run)."""
-    res, run = flagship_run({"limits.rate_rad_s": rate_rad_s})
+    res, run = _rate_limited_flagship(rate_rad_s)
     variant = next(v for v in res.variants if v.name == "foma_mpc")
     model, _ = C.design_model(res, variant, {})
     _, path = C._driver(res)

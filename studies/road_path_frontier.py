@@ -14,8 +14,9 @@ peak lateral offset of the linear vehicle while its heading stays within a resid
 The driver is left out (on a straight road the lateral offset is then the road-path error): the figure
 is a share of the SIL ``driver_only`` peak road-path error, so the bound is the least road-path error
 any correction reaches while the vehicle keeps to the road without the driver's help; within
-``post_s`` = 0.45 s the driver (0.2 s delay, 0.1 s lag, 2 s preview) has hardly acted (the SIL peak
-comes 0.42 s after the round, the reference then 0.003 m off the road).
+``post_s`` = 0.45 s the driver (0.2 s delay, 0.1 s lag, 2 s preview) has hardly reacted to the shot (the
+SIL peak comes 0.42 s after the round, the reference then 0.003 m off the road), though before the round
+it counter-steers the correction's pre-offset (-0.02 to -0.034 deg).
 """
 
 from __future__ import annotations

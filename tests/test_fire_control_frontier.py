@@ -57,12 +57,18 @@ def test_a_fired_signal_before_the_shot_lets_the_outcomes_part_before_it():
     """As above, with the shared corrections ending one tick before the heading step (the fired signal's
     lead): the heading at tick ``k`` sums the corrections before ``k``, so the on-time correction of
     that one tick, at most the angle limit ``A``, turns the vehicle by up to ``T A`` when the step comes.
-    The shared heading ``H`` (the misfire's peak) then needs only ``H - T A + a <= eps``: the least
-    misfire is ``max(0, a - eps - T A)``, zero with a generous limit. Tolerance as above."""
+    The shared heading ``H`` is the on-time heading before the step (``|H| <= eps``) and the misfire's
+    peak, and the step needs ``H - T A + a <= eps``: the least misfire is ``max(0, a - eps - T A)``,
+    zero with a generous limit, and no correction meets the residual when ``a - T A > 2 eps``.
+    Tolerance as above."""
     period_s, n, shared, a = 0.005, 60, 40, 1e-3
     pulse = np.r_[0.0, np.full(n - 1, period_s)]
     shot = np.where(np.arange(n) >= shared, a, 0.0)
-    assert frontier_lp(shot, pulse, shared - 1, step_rad=1.0, angle_rad=10.0, on_time_limit_rad=0.0) <= 1e-9 * a
-    eps, turn = 0.3 * a, 0.4 * a
-    least = frontier_lp(shot, pulse, shared - 1, step_rad=1.0, angle_rad=turn / period_s, on_time_limit_rad=eps)
-    assert abs(least - (a - eps - turn)) <= 1e-9 * a
+
+    def least(eps: float, turn: float) -> float:
+        return frontier_lp(shot, pulse, shared - 1, step_rad=1.0, angle_rad=turn / period_s,
+                           on_time_limit_rad=eps)
+
+    assert least(0.0, 10.0 * a) <= 1e-9 * a
+    assert abs(least(0.4 * a, 0.3 * a) - 0.3 * a) <= 1e-9 * a
+    assert least(0.3 * a, 0.35 * a) == math.inf

@@ -18,7 +18,7 @@ from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 @pytest.mark.parametrize("wheel_gain", [0.0, 1.9])
 def test_pid_state_space_is_the_documented_law(wheel_gain):
     g = PidGains(yaw_rate_gain_s=0.3, heading_gain=1.1, heading_integral_gain_per_s=0.2,
-                 lateral_gain_rad_per_m=0.05, lateral_integral_gain_rad_per_m_s=0.01, max_aligning_yield=0.04)
+                 lateral_gain_rad_per_m=0.05, lateral_integral_gain_rad_per_m_s=0.01, wheel_gain=wheel_gain)
     c = D.pid_controller(g, 0.005, wheel_gain)
     e = np.array([0.7, 0.01, 0.002, 0.05, 0.3])  # the lateral-velocity error is not used
     x = np.zeros(2)

@@ -1,8 +1,9 @@
-"""The PID's wheel term (:func:`foma_control.design.pid_wheel_gain`) on the identified loaded actuator against
-independent mathematics: python-control's steady gain of the closed wheel loop, and the closed-loop poles of
-the PID on the loaded design model against python-control's ``feedback``."""
+"""The PID's wheel term (``pid.wheel_gain``) against independent mathematics: the closed-loop poles of the PID
+on the paper steering's loaded design model against python-control's ``feedback``; where it acts."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import control
 import numpy as np
@@ -30,39 +31,18 @@ def _pid(res):
     return next(v for v in res.variants if v.name == "foma_pid")
 
 
-def _wheel_gain(res, act) -> float:
-    return D.pid_wheel_gain(D.aligning_yield(act), res.foma.pid.max_aligning_yield, act.command_dc_gain)
-
-
-def test_the_wheel_gain_brings_the_steady_yield_to_its_bound(paper):
-    """The identified actuator (inputs: command, external moment; output: the wheel) with its command closed by
-    ``-k_w`` on the wheel (python-control ``feedback`` with a 2x1 gain, ``dcgain``): its steady wheel angle per
-    moment times ``K_al`` is the preset's bound. Tolerance 1e-5 relative: python-control solves the closed
-    3-state loop's steady state, the rule is the closed form from the open loop's two steady gains; the
-    identified model has a near-double pole (-5.9079 and -5.9080 1/s) whose two modes carry opposite
-    residues about 2e5 times the steady moment gain, so each steady gain is a difference of numbers that
-    much larger and the two computations agree to about 1e-6 (measured 9.4e-7)."""
-    res, _, act = paper
-    k_w = _wheel_gain(res, act)
-    assert D.aligning_yield(act) > 3 * res.foma.pid.max_aligning_yield  # the paper steering yields 0.13
-    plant = control.ss(act.a, act.b, np.asarray(act.c).reshape(1, -1), np.zeros((1, 2)))
-    closed = control.feedback(plant, np.array([[k_w], [0.0]]))
-    steady = np.asarray(control.dcgain(closed)).reshape(1, 2)
-    assert abs(steady[0, 1]) * act.aligning_stiffness_nm_per_rad == pytest.approx(
-        res.foma.pid.max_aligning_yield, rel=1e-5)
-    assert steady[0, 0] == pytest.approx(act.command_dc_gain / (1.0 + k_w * act.command_dc_gain), rel=1e-5)
-
-
-def test_the_built_pid_carries_the_wheel_term_only_where_the_wheel_yields(paper):
-    """The compiled controller's wheel column is ``-k_w`` on the paper steering (exact: the same number) and 0
-    on the sized flagship steering (its yield, 0.027, below the bound 0.04)."""
-    res, cache, act = paper
-    loop = C.build_closed_loop(res, _pid(res), cache).loop
-    assert loop.controller.d[D.E_WHEEL] == -_wheel_gain(res, act)
+def test_the_built_pid_carries_the_scenarios_wheel_gain_on_the_sil_actuator_only(paper):
+    """The compiled controller's wheel column is ``-pid.wheel_gain`` (exact: the same number): 2.5 from the
+    paper-steering scenario's override, 0 from the preset on the sized flagship; the ideal actuator's PID has
+    none whatever the gain."""
+    res, cache, _ = paper
+    assert res.foma.pid.wheel_gain == 2.5
+    assert C.build_closed_loop(res, _pid(res), cache).loop.controller.d[D.E_WHEEL] == -2.5
+    ideal_pid = dataclasses.replace(_pid(res), name="pid_on_ideal", actuator="ideal")
+    assert C.build_closed_loop(res, ideal_pid, cache).loop.controller.d[D.E_WHEEL] == 0.0
     flagship = load_resolved(FLAGSHIP)
-    flagship_cache: dict = {}
-    assert D.aligning_yield(C.loaded_actuator(flagship, flagship_cache)) < flagship.foma.pid.max_aligning_yield
-    assert C.build_closed_loop(flagship, _pid(flagship), flagship_cache).loop.controller.d[D.E_WHEEL] == 0.0
+    assert flagship.foma.pid.wheel_gain == 0.0
+    assert C.build_closed_loop(flagship, _pid(flagship), {}).loop.controller.d[D.E_WHEEL] == 0.0
 
 
 def _least_damped_fast_mode(poles: np.ndarray, period_s: float) -> float:
@@ -85,7 +65,7 @@ def test_the_wheel_term_damps_the_steering_yaw_mode(paper):
     of the loop's own closed-loop matrix (:func:`foma_control.feedforward._closed_loop`, the one the reported
     linear spectral radius uses) within 1e-6 (eigenvalues of a 15-state loop whose heading and path
     integrators make near-double poles at 1: square root of round-off, 1e-8). The wheel term moves the
-    steering-yaw mode (about 0.8 Hz) from damping 0.18 to 0.43; the bounds 0.25 and 0.35 are far from both,
+    steering-yaw mode (about 0.8 Hz) from damping 0.18 to 0.50; the bounds 0.25 and 0.35 are far from both,
     so no round-off decides them."""
     res, _, act = paper
     veh = res.design_vehicle
@@ -96,7 +76,7 @@ def test_the_wheel_term_damps_the_steering_yaw_mode(paper):
     a, b, c = np.asarray(sampled.A), np.asarray(sampled.B), np.asarray(model.C)
     plant = control.ss(a, b, c, np.zeros((D.N_ERRORS, 1)), period)
     damping = {}
-    for k_w in (0.0, _wheel_gain(res, act)):
+    for k_w in (0.0, res.foma.pid.wheel_gain):
         pid = D.pid_controller(res.foma.pid, period, k_w)
         got = np.asarray(control.feedback(plant, pid, sign=1).poles())
         expected = np.linalg.eigvals(_closed_loop(a, b, c, pid)[0])

@@ -90,8 +90,8 @@ def _lqr_weights_no_variant_reads(d):
     d["controllers"]["overrides"] = {"lqr.max_heading_rad": 0.002}
 
 
-def _pid_yield_not_positive(d):
-    d["controllers"]["overrides"] = {"pid.max_aligning_yield": 0.0}
+def _pid_wheel_gain_negative(d):
+    d["controllers"]["overrides"] = {"pid.wheel_gain": -1.0}
 
 
 def _late_share_without_window(d):
@@ -111,7 +111,7 @@ CASES = [
     (_bad_variant, ["variants", "foma_pid"]),
     (_lqr_weights_no_variant_reads, ["controllers.overrides.lqr.max_heading_rad", "lqr_feedback_only"]),
     (_late_share_without_window, ["preview.late_share", "confirm_window_s > 0"]),
-    (_pid_yield_not_positive, ["controllers.overrides.pid.max_aligning_yield", "greater than 0"]),
+    (_pid_wheel_gain_negative, ["controllers.overrides.pid.wheel_gain", "greater than or equal to 0"]),
 ]
 
 

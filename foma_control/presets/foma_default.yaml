@@ -18,7 +18,7 @@ pid:
   heading_integral_gain_per_s: {value: 0.0, source: "tuned on the flagship: not needed against impulsive disturbances, the lateral integral removes the residual drift"}
   lateral_gain_rad_per_m: {value: 0.02, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
   lateral_integral_gain_rad_per_m_s: {value: 0.005, source: "tuned on the flagship (see foma_control/MODEL_NOTES.md)"}
-  max_aligning_yield: {value: 0.04, source: "design choice (foma_control/MODEL_NOTES.md): the loaded steady yield of the identified actuators is 0.022-0.027 on the sized steerings (no wheel term) and 0.130 on the paper's steering (wheel gain 1.87); every paper-steering cell at least equal to driver-only from a wheel gain of 1.5 to 3.5 (yield bound 0.046 to 0.025)"}
+  wheel_gain: {value: 0.0, source: "none on the sized steerings: 0.25 on the flagship already limit-cycles its motor (18 V RMS, foma_control/MODEL_NOTES.md); a compliant steering sets its own (broadside_105mm_8x8_paper_steering: 2.5)"}
 lqr:
   max_lateral_velocity_m_s: {value: 0.5, source: "Bryson's rule: lateral-velocity error tolerated (the shot itself gives about 0.45 m/s)"}
   max_yaw_rate_rad_s: {value: 0.01, source: "Bryson's rule: 0.6 deg/s of yaw-rate error"}

@@ -38,6 +38,10 @@ driver:
   preset: default
 controllers:
   preset: default
+  # The PID's P term on the road-wheel angle error (foma_control/MODEL_NOTES.md): this steering yields
+  # to the aligning moment (the shot deflects its wheel 1.2 deg, then the moment swings it to +0.95 deg);
+  # every cell is at least equal to driver_only from 1.5 to 3.5, 2.5 is the middle.
+  overrides: {pid.wheel_gain: 2.5}
 sensors:
   yaw_rate_noise_deg_s: 0.01     # tactical-grade gyro at the 200 Hz FOMA rate
   heading_noise_deg: 0.01        # INS heading

@@ -296,7 +296,7 @@ def measurement_std(res: Resolved) -> np.ndarray:
 
 
 def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau: float,
-              info: dict[str, Any], cache: dict) -> tuple[control.StateSpace, np.ndarray]:
+              info: dict[str, Any]) -> tuple[control.StateSpace, np.ndarray]:
     """The variant's discrete feedback controller on the FOMA errors and its observer input of the applied
     correction (zero without an observer, :class:`foma_control.runtime.ControllerNumeric`); its design
     figures go into ``info``. The LQR with ``variant.lqr_observer`` (on the SIL actuator) is the compensator
@@ -304,8 +304,7 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
     ``variant.lqr_step_weight``, the feedback-only LQR, on the weights ``lqr_feedback_only``, its cost
     weighs the correction's step), else the static gain on the yaw-plane model with the first-order
     actuator of time constant ``tau`` (:func:`foma_control.design.lqr_design`: the ideal actuator's,
-    ``tau`` 0; ``foma_control/MODEL_NOTES.md``). The PID on the SIL actuator takes its wheel term from the
-    loaded actuator's identification (:func:`foma_control.design.pid_wheel_gain`; ``cache`` shares it)."""
+    ``tau`` 0; ``foma_control/MODEL_NOTES.md``). The PID's wheel term acts on the SIL actuator only."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
@@ -313,13 +312,8 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "pid":
         info["pid"] = foma.pid.model_dump()
-        wheel_gain = 0.0
-        if variant.actuator == "sil":
-            act = loaded_actuator(res, cache)
-            yielded = D.aligning_yield(act)
-            wheel_gain = D.pid_wheel_gain(yielded, foma.pid.max_aligning_yield, act.command_dc_gain)
-            info["pid"] |= {"aligning_yield": yielded, "wheel_gain": wheel_gain,
-                            "closed_aligning_yield": yielded / (1.0 + wheel_gain * act.command_dc_gain)}
+        wheel_gain = foma.pid.wheel_gain if variant.actuator == "sil" else 0.0
+        info["pid"]["wheel_gain"] = wheel_gain
         ctrl = D.pid_controller(foma.pid, period, wheel_gain)
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
@@ -592,7 +586,7 @@ def build_closed_loop(
         "feedback": variant.feedback,
         "feedforward": variant.feedforward,
     }
-    ctrl, applied_b = _feedback(res, variant, full, tau_info.get("time_constant_s", 0.0), info, cache)
+    ctrl, applied_b = _feedback(res, variant, full, tau_info.get("time_constant_s", 0.0), info)
     wheel_used = variant.actuator == "sil"
     n_f = res.n_ticks // res.foma_ticks + 1
     preview = no_preview(n_f)
