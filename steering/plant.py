@@ -131,12 +131,31 @@ def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
     return scale * log1p_exp_z
 
 
-@kernel
+@kernel(inline="always")
 def _softplus(x, scale):
-    """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`)."""
+    """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`), ``log1p`` only where it is used."""
     z = x / scale
+    if z > 30.0:
+        return x
     e = math.exp(z)
-    return _softplus_of(x, z, scale, e, math.log1p(e))
+    if z < -37.0:
+        return scale * e
+    return scale * math.log1p(e)
+
+
+@kernel(inline="always")
+def relief_flow(supply_pressure_pa, p):
+    """Relief-valve flow [m^3/s], ``g_rel p_t log(1 + exp((P_s - P_relief) / p_t))``, zero 37 p_t below P_relief.
+
+    There the softplus is ``p_t exp(z)`` < 8.5e-17 p_t: a flow below 1e-16 of the valve's own at P_relief + p_t
+    (in every preset ``g_rel p_t`` is a tenth of the pump flow, so 1e-17 of it, under the round-off of the
+    supply node's flow balance). The valve is shut in normal running; the cut saves its ``exp``.
+    """
+    pt = p.orifice_transition_pressure_pa
+    excess = supply_pressure_pa - p.relief_pressure_pa
+    if excess < -37.0 * pt:
+        return 0.0
+    return p.relief_conductance_m3_s_per_pa * _softplus(excess, pt)
 
 
 @kernel(inline="always")
@@ -238,16 +257,16 @@ def derivatives_into(t, x, u, p, dx, y):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath); the left
-    # replenishing valve rides in the spare lane, the right one gets its own calls where it is used
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath): the two
+    # metering edges and the two replenishing check valves (used with piston flow) share one exp and one
+    # log1p call; the relief valve (shut in normal running) has its own scalar calls where it opens
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
-    relief_excess = ps - p.relief_pressure_pa
-    fill_left_excess, fill_right_excess = po - pl, po - pr  # replenishing check valves (with piston flow)
-    z_pos, z_neg, z_relief = -twist / edge_scale, twist / edge_scale, relief_excess / pt
+    fill_left_excess, fill_right_excess = po - pl, po - pr
+    z_pos, z_neg = -twist / edge_scale, twist / edge_scale
     z_fill_left, z_fill_right = fill_left_excess / pt, fill_right_excess / pt
-    e_pos, e_neg, e_relief, e_fill_left = exp4((z_pos, z_neg, z_relief, z_fill_left))
-    l_pos, l_neg, l_relief, l_fill_left = log1p4((e_pos, e_neg, e_relief, e_fill_left))
+    e_pos, e_neg, e_fill_left, e_fill_right = exp4((z_pos, z_neg, z_fill_left, z_fill_right))
+    l_pos, l_neg, l_fill_left, l_fill_right = log1p4((e_pos, e_neg, e_fill_left, e_fill_right))
     col_rate = x[X_COLUMN_RATE]
     v_l = x[X_LINKAGE_VEL]
     w = x[X_ROAD_WHEEL_RATE]
@@ -260,13 +279,11 @@ def derivatives_into(t, x, u, p, dx, y):
     q_rr = orifice_flow(a_pos, pr - po, p)
     q_sr = orifice_flow(a_neg, ps - pr, p)
     q_lr = orifice_flow(a_neg, pl - po, p)
-    q_relief = p.relief_conductance_m3_s_per_pa * _softplus_of(relief_excess, z_relief, pt, e_relief, l_relief)
+    q_relief = relief_flow(ps, p)
     v0 = p.fluid_volume_m3
     beta = p.bulk_modulus_pa
     dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
     if p.piston_flow_in_chambers > 0.5:
-        e_fill_right, _, _, _ = exp4((z_fill_right, 0.0, 0.0, 0.0))
-        l_fill_right, _, _, _ = log1p4((e_fill_right, 0.0, 0.0, 0.0))
         _chamber_rates_with_piston_flow(
             x, p, q_sl - q_lr, q_sr - q_rr,
             _softplus_of(fill_left_excess, z_fill_left, pt, e_fill_left, l_fill_left),
