@@ -84,17 +84,38 @@ N_OUTPUTS = 2
 OUTPUT_NAMES = ("torsion_bar_torque_nm", "assist_torque_nm")
 
 
+#: |y| up to which :func:`atan_small` is the arctangent to round-off
+ATAN_SERIES_MAX = 0.05
+
+
+@kernel(inline="always")
+def atan_small(y):
+    """``atan(y)`` [rad] for ``|y| <= ATAN_SERIES_MAX``: the Taylor series to ``y^11``.
+
+    The truncation is below ``|y|^13 / 13``, i.e. ``0.05^12 / 13 = 1.9e-17`` of the result, under half
+    an ulp; Horner's rounding adds about one ulp. No call (a libm ``atan`` costs a call and the
+    spilling of the caller's registers around it).
+    """
+    yy = y * y
+    return y * (1.0 + yy * (-1.0 / 3.0 + yy * (1.0 / 5.0 + yy * (-1.0 / 7.0 + yy * (1.0 / 9.0 + yy * (-1.0 / 11.0))))))
+
+
 @kernel
 def universal_joint(theta_in, joint_angle):
     """Cardan joint (eq. 9): output angle and d(out)/d(in), continuous over many turns.
 
     tan(out) = tan(in) / cos(joint_angle); the difference out - in stays within the
-    joint's +-fluctuation, so it is computed with atan2 and added to ``theta_in``.
+    joint's +-fluctuation, so it is an arctangent added to ``theta_in``: ``atan(y)``,
+    ``y = tan(in) (1 - c) / (c + tan(in)^2)`` (``c`` = cos(joint_angle); the denominator is positive, so no
+    ``atan2``), and ``|y| <= (1 - c) / (2 sqrt(c))``, 0.031 at the paper's 20 deg: up to 25 deg it is
+    within :data:`ATAN_SERIES_MAX` and :func:`atan_small` evaluates it.
     """
     c = math.cos(joint_angle)
     s_in = math.sin(theta_in)
     c_in = math.cos(theta_in)
-    out = theta_in + math.atan2(s_in * c_in * (1.0 - c), c * c_in * c_in + s_in * s_in)
+    y = s_in * c_in * (1.0 - c) / (c * c_in * c_in + s_in * s_in)
+    series = 1.0 - c <= 2.0 * ATAN_SERIES_MAX * math.sqrt(c)
+    out = theta_in + (atan_small(y) if series else math.atan(y))
     ratio = c / (c * c * c_in * c_in + s_in * s_in)
     return out, ratio
 
@@ -161,7 +182,7 @@ def relief_flow(supply_pressure_pa, p):
 @kernel(inline="always")
 def _edge_area(softplus_closing, p):
     """Metering-edge area [m^2] from the softplus of its closing twist (see :func:`metering_area`)."""
-    s = softplus_closing / p.valve_closing_twist_rad
+    s = softplus_closing * (1.0 / p.valve_closing_twist_rad)
     a_max = p.orifice_area_max_m2
     a_leak = p.orifice_area_leak_m2
     return a_leak + (a_max - a_leak) / (1.0 + s * s)
@@ -263,16 +284,17 @@ def derivatives_into(t, x, u, p, dx, y):
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
     fill_left_excess, fill_right_excess = po - pl, po - pr
-    z_pos, z_neg = -twist / edge_scale, twist / edge_scale
-    z_fill_left, z_fill_right = fill_left_excess / pt, fill_right_excess / pt
+    z_neg = twist / edge_scale
+    z_pos = -z_neg
+    z_fill_left, z_fill_right = fill_left_excess * (1.0 / pt), fill_right_excess * (1.0 / pt)
     e_pos, e_neg, e_fill_left, e_fill_right = exp4((z_pos, z_neg, z_fill_left, z_fill_right))
     l_pos, l_neg, l_fill_left, l_fill_right = log1p4((e_pos, e_neg, e_fill_left, e_fill_right))
     col_rate = x[X_COLUMN_RATE]
     v_l = x[X_LINKAGE_VEL]
     w = x[X_ROAD_WHEEL_RATE]
     tanh_col, tanh_link, tanh_wheel, _ = tanh4((
-        col_rate / p.column_friction_smoothing_rad_s, v_l / p.linkage_friction_smoothing_m_s,
-        w / p.wheel_friction_smoothing_rad_s, 0.0))
+        col_rate * (1.0 / p.column_friction_smoothing_rad_s), v_l * (1.0 / p.linkage_friction_smoothing_m_s),
+        w * (1.0 / p.wheel_friction_smoothing_rad_s), 0.0))
     a_pos = _edge_area(_softplus_of(-twist, z_pos, edge_scale, e_pos, l_pos), p)  # open for positive twist
     a_neg = _edge_area(_softplus_of(twist, z_neg, edge_scale, e_neg, l_neg), p)  # closes for positive twist
     q_sl = orifice_flow(a_pos, ps - pl, p)
@@ -299,14 +321,14 @@ def derivatives_into(t, x, u, p, dx, y):
     motor_rate = x[X_MOTOR_RATE]
     dx[X_CURRENT] = (
         u[U_VOLTAGE] - p.armature_resistance_ohm * x[X_CURRENT] - p.back_emf_constant_v_s_per_rad * n1 * motor_rate
-    ) / p.armature_inductance_h
+    ) * (1.0 / p.armature_inductance_h)
     # --- motor rotor (referred to the column) and mesh
     t_mesh = mesh_torque(x[X_MOTOR_ANGLE], x[X_COLUMN_ANGLE], motor_rate, x[X_COLUMN_RATE], p)
     motor_inertia_col = n1 * n1 * p.motor_inertia_kgm2
     dx[X_MOTOR_ANGLE] = motor_rate
     dx[X_MOTOR_RATE] = (
         n1 * p.torque_constant_nm_per_a * x[X_CURRENT] - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate - t_mesh
-    ) / motor_inertia_col
+    ) * (1.0 / motor_inertia_col)
     # --- column (eq. 1)
     dx[X_COLUMN_ANGLE] = col_rate
     dx[X_COLUMN_RATE] = (
@@ -315,7 +337,7 @@ def derivatives_into(t, x, u, p, dx, y):
         - uj_ratio * torsion_torque
         - p.column_damping_nm_s_per_rad * col_rate
         - p.column_coulomb_friction_nm * tanh_col
-    ) / p.column_inertia_kgm2
+    ) * (1.0 / p.column_inertia_kgm2)
     # --- steering wheel
     if u[U_IMPOSED] > 0.5:
         dx[X_WHEEL_ANGLE_SW] = 0.0
@@ -324,14 +346,14 @@ def derivatives_into(t, x, u, p, dx, y):
         dx[X_WHEEL_ANGLE_SW] = x[X_WHEEL_RATE_SW]
         dx[X_WHEEL_RATE_SW] = (
             -column_spring - p.steering_wheel_damping_nm_s_per_rad * x[X_WHEEL_RATE_SW] + u[U_DRIVER_TORQUE]
-        ) / p.steering_wheel_inertia_kgm2
+        ) * (1.0 / p.steering_wheel_inertia_kgm2)
     # --- linkage (eq. 12, b_r term dropped: MODEL_NOTES D4)
     wheel_torque = p.linkage_stiffness_nm_per_rad * (
-        x[X_LINKAGE_POS] / p.linkage_ratio_m_per_rad - x[X_ROAD_WHEEL_ANGLE]
+        x[X_LINKAGE_POS] * (1.0 / p.linkage_ratio_m_per_rad) - x[X_ROAD_WHEEL_ANGLE]
     )
     applied = (
         p.forward_efficiency * g * (torsion_torque + assist_torque)
-        - p.backward_efficiency * wheel_torque / p.linkage_ratio_m_per_rad
+        - p.backward_efficiency * wheel_torque * (1.0 / p.linkage_ratio_m_per_rad)
         - p.linkage_damping_n_s_per_m * v_l
         - p.linkage_coulomb_friction_n * tanh_link
     )
@@ -346,7 +368,7 @@ def derivatives_into(t, x, u, p, dx, y):
             p.link_stick_velocity_m_s,
         )
     dx[X_LINKAGE_POS] = v_l
-    dx[X_LINKAGE_VEL] = (applied + link_friction) / p.linkage_mass_kg
+    dx[X_LINKAGE_VEL] = (applied + link_friction) * (1.0 / p.linkage_mass_kg)
     # --- road wheel (eq. 13)
     dx[X_ROAD_WHEEL_ANGLE] = w
     dx[X_ROAD_WHEEL_RATE] = (
@@ -355,7 +377,7 @@ def derivatives_into(t, x, u, p, dx, y):
         - p.wheel_damping_nm_s_per_rad * w
         - p.wheel_coulomb_friction_nm * tanh_wheel
         - p.wheel_stiffness_nm_per_rad * x[X_ROAD_WHEEL_ANGLE]
-    ) / p.wheel_inertia_kgm2
+    ) * (1.0 / p.wheel_inertia_kgm2)
 
 
 @njit

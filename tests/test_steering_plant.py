@@ -25,8 +25,17 @@ def settle(p, u, seconds, x0=None, n_sub=10):
     return x
 
 
-def test_universal_joint_matches_cardan_formula_and_its_derivative():
-    gamma = math.radians(20.0)
+def test_atan_series_is_atan_to_round_off():
+    # truncation 1.9e-17 of the result plus Horner's rounding: within 2 ulp of libm's atan
+    y = np.concatenate([np.linspace(-P.ATAN_SERIES_MAX, P.ATAN_SERIES_MAX, 20001), [0.0, 1e-300, -1e-9]])
+    series = np.array([P.atan_small(v) for v in y])
+    assert np.all(np.abs(series - np.arctan(y)) <= 2 * np.spacing(np.abs(np.arctan(y))))
+
+
+@pytest.mark.parametrize("gamma_deg", [20.0, 25.0, 40.0, 59.0])
+def test_universal_joint_matches_cardan_formula_and_its_derivative(gamma_deg):
+    # 20 and 25 deg take the series arctangent (|y| <= 0.05), 40 and 59 deg libm's
+    gamma = math.radians(gamma_deg)
     theta = np.linspace(-1.4, 1.4, 57)
     out = np.array([P.universal_joint(t, gamma)[0] for t in theta])
     # eq. 9 on the principal branch; agreement to round-off (1e-12)
