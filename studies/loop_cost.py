@@ -48,6 +48,8 @@ DEFAULT_VARIANTS = ("foma_mpc", "driver_only", "ideal_actuator")
 SAMPLE_FRACTIONS = (0.1, 0.2005, 0.21, 0.5)
 ROUNDS = 5
 STEPS_PER_TICK = "vehicle steps per tick"
+#: the SIL loop's speed target in times real time (scenarios/NOTES.md, speed): a tick within base_step_s / TARGET_RTF
+TARGET_RTF = 200.0
 
 
 @njit
@@ -268,7 +270,8 @@ def main() -> None:
         whole = figures["whole tick"]
         steps = figures.pop(STEPS_PER_TICK)
         print(f"\n{variant.name}: {whole * 1e9:.0f} ns per tick ({whole * (res.n_ticks + 1) * 1e3:.1f} ms per run, "
-              f"{steps:.3f} vehicle steps per tick)")
+              f"{steps:.3f} vehicle steps per tick; {res.base_step_s / whole:.0f}x real time, "
+              f"target {TARGET_RTF:.0f}x: {res.base_step_s / TARGET_RTF * 1e9:.0f} ns per tick)")
         for name, value in figures.items():
             share = "" if name.startswith(" ") else f" {100 * value / whole:5.1f} %"
             print(f"  {name:38s} {value * 1e9:7.0f} ns{share}")

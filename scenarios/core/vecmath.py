@@ -1,7 +1,7 @@
 """Four-lane elementary functions for compiled code, from glibc's vector math library (libmvec).
 
-numba calls libm once per scalar. The steering plant needs three ``tanh`` and five ``exp``/``log1p``
-per derivative, 16 derivatives per tick; the vehicle's Magic Formula tyres two ``atan`` and a ``sin``
+numba calls libm once per scalar. The steering plant needs three ``tanh`` and four ``exp``/``log1p``
+per derivative (a fifth pair for its relief valve only where it opens), 16 derivatives per tick; the vehicle's Magic Formula tyres two ``atan`` and a ``sin``
 per tyre force (24 forces per evaluation on the 8x8) and three ``atan`` and two ``cos`` per aligning
 moment. glibc (2.35+) ships AVX2 variants that evaluate four doubles in one call (``_ZGVdN4v_tanh``
 etc., x86-64 vector function ABI: argument and result in one ymm register). :func:`tanh4`,
