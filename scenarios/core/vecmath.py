@@ -1,10 +1,11 @@
 """Four-lane elementary functions for compiled code, from glibc's vector math library (libmvec).
 
 numba calls libm once per scalar. The steering plant needs three ``tanh`` and four ``exp``/``log1p``
-per derivative (a fifth pair for its relief valve only where it opens), 16 derivatives per tick; the vehicle's Magic Formula tyres two ``atan`` and a ``sin``
-per tyre force (24 forces per evaluation on the 8x8) and three ``atan`` and two ``cos`` per aligning
-moment. glibc (2.35+) ships AVX2 variants that evaluate four doubles in one call (``_ZGVdN4v_tanh``
-etc., x86-64 vector function ABI: argument and result in one ymm register). :func:`tanh4`,
+per derivative (a fifth pair for its relief valve only where it opens), 16 derivatives per tick; the
+vehicle's Magic Formula tyres two ``atan`` and a ``sin`` per tyre force (24 forces per evaluation on the
+8x8) and three ``atan`` and two ``cos`` per aligning moment. glibc (2.35+) ships AVX2 variants that
+evaluate four doubles in one call (``_ZGVdN4v_tanh`` etc., x86-64 vector function ABI: argument and
+result in one ymm register). :func:`tanh4`,
 :func:`exp4`, :func:`log1p4`, :func:`atan4`, :func:`sin4` and :func:`cos4` take and return a 4-tuple
 of floats and call those when :func:`backend` is ``"libmvec"``, else libm lane by lane (``"libm"``).
 On the 2-core AMD EPYC VM the tyre's four-lane ``atan``, ``atan``, ``sin`` take 70 instead of 180 ns
