@@ -19,11 +19,12 @@ is the identity) the tick is the bare cascade and plant.
 The co-simulation loop (step 5 and 9 of :mod:`scenarios.runtime.loop`) uses them as: exact sensors
 and no dead time (``new_actuator_state(plant_state0, 0)``); the controller tick only on ticks
 ``k % actuator_ticks == 0``, its applied voltage held in between; the plant advanced every base
-tick ``h`` in two halves, ``plant_advance(..., 0.5 * h, substeps // 2)`` twice, so that the
+tick ``h`` by ``plant_advance(..., h, substeps)``, or, on the tick that holds a vehicle step's
+mid-point, in two halves, ``plant_advance(..., 0.5 * h, substeps // 2)`` twice, so that the
 road-wheel angle is known at t_k + h/2 for the vehicle's RK4. ``substeps`` is even (the scenario
 schema checks it), so the sub-step ``(0.5 h) / (substeps / 2)`` equals ``h / substeps`` exactly in
 floating point (halving is exact and both quotients are the correctly rounded h/n): the halves
-integrate as one call over ``h`` would.
+integrate as one call over ``h`` does, bit for bit (one call is about 5 % cheaper).
 """
 
 from __future__ import annotations

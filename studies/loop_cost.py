@@ -10,7 +10,7 @@ the state before each repetition (best of five rounds, averaged over the sample 
   the flagship), and its two derivative calls on their own;
 - the dense output of the rows inside the multirate's coarse steps (:func:`scenarios.runtime.loop.fill_step_rows`
   over one coarse step) times their share of the run;
-- the steering plant over one base step (two ``plant_advance`` halves, SIL only);
+- the steering plant over one base step (one ``plant_advance``, SIL only);
 - the steering cascade tick (SIL), per base tick at its period;
 - the reference model, :func:`foma_control.runtime.reference_tick` averaged over one reference step;
 - the driver tick and the FOMA tick (errors and controller step), per base tick at their periods;
@@ -105,16 +105,15 @@ def _vehicle_calls(loop, ws, reps, with_outputs):
 
 @njit
 def _plant_step(loop, ws, reps):
-    """``reps`` steering-plant base steps (two halves) from the current state (restored before each)."""
+    """``reps`` steering-plant base steps (one call; the loop's ticks that hold a vehicle step's mid-point
+    take two halves) from the current state (restored before each)."""
     x0 = ws.actuator.x.copy()
-    half = loop.substeps // 2
     h = loop.step_s
     voltage = ws.scalars[L.SV_VOLTAGE]
     moment = ws.scalars[L.SV_ALIGNING_PREV]
     for _ in range(reps):
         ws.actuator.x[:] = x0
-        plant_advance(ws.actuator, loop.plant, voltage, moment, 0.5 * h, half)
-        plant_advance(ws.actuator, loop.plant, voltage, moment, 0.5 * h, half)
+        plant_advance(ws.actuator, loop.plant, voltage, moment, h, loop.substeps)
     ws.actuator.x[:] = x0
 
 

@@ -40,8 +40,9 @@ written down)::
     8. steering plant over [t_k, t_k+1] (SIL): voltage held, aligning moment held at its value
        extrapolated to t_k + h/2 from the latest vehicle evaluations (a one-tick step: linear from the
        last two, M_K + (M_K - M_K-1)/2; a coarse step: quadratic through the last three), RK4 sub-steps
-       in two halves (:func:`steering.actuator.plant_advance`) so the road-wheel angle is known at every
-       half tick, t_K + H/2 among them (rig: the measured angle held; ideal: the command);
+       (:func:`steering.actuator.plant_advance`), in two halves on the tick that holds the step's mid-point
+       t_K + H/2 so the road-wheel angle is known there (the same sub-steps: halving is exact), else in one
+       call (rig: the measured angle held; ideal: the command);
     9. at the step's last tick (k + 1 = K + m): vehicle RK4 over [t_K, t_K + H] with the road-wheel
        angle at t_K, t_K + H/2 and t_K + H and the recoil loads (exact shot times, stabilised turret at
        the stage's heading) evaluated at the stage times; stages 2-4 compute derivatives only
@@ -385,10 +386,12 @@ def loop_tick(k, loop, ws, traces):
             hold = latest + (latest - sv[SV_ALIGNING_PREV]) * ((j + 0.5) / (start - prev_tick))
             if m > 1:
                 hold += aligning_quadratic_term_nm(sv, start, j + 0.5)
-        plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
-        if 2 * j + 1 == m:
+        if 2 * j + 1 == m:  # the step's mid-point inside this tick: two halves
+            plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
             sv[SV_WHEEL_MID] = xs[SP.X_ROAD_WHEEL_ANGLE]
-        plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
+            plant_advance(ws.actuator, loop.plant, voltage, hold, 0.5 * h, half_sub)
+        else:  # the same sub-steps in one call
+            plant_advance(ws.actuator, loop.plant, voltage, hold, h, loop.substeps)
         delta_end = xs[SP.X_ROAD_WHEEL_ANGLE]
     else:
         delta_end = delta0 if rig else command
