@@ -84,17 +84,38 @@ N_OUTPUTS = 2
 OUTPUT_NAMES = ("torsion_bar_torque_nm", "assist_torque_nm")
 
 
+#: |y| up to which :func:`atan_small` is the arctangent to round-off
+ATAN_SERIES_MAX = 0.05
+
+
+@kernel(inline="always")
+def atan_small(y):
+    """``atan(y)`` [rad] for ``|y| <= ATAN_SERIES_MAX``: the Taylor series to ``y^11``.
+
+    The truncation is below ``|y|^13 / 13``, i.e. ``0.05^12 / 13 = 1.9e-17`` of the result, under half
+    an ulp; Horner's rounding adds about one ulp. No call (a libm ``atan`` costs a call and the
+    spilling of the caller's registers around it).
+    """
+    yy = y * y
+    return y * (1.0 + yy * (-1.0 / 3.0 + yy * (1.0 / 5.0 + yy * (-1.0 / 7.0 + yy * (1.0 / 9.0 + yy * (-1.0 / 11.0))))))
+
+
 @kernel
 def universal_joint(theta_in, joint_angle):
     """Cardan joint (eq. 9): output angle and d(out)/d(in), continuous over many turns.
 
     tan(out) = tan(in) / cos(joint_angle); the difference out - in stays within the
-    joint's +-fluctuation, so it is computed with atan2 and added to ``theta_in``.
+    joint's +-fluctuation, so it is an arctangent added to ``theta_in``: ``atan(y)``,
+    ``y = tan(in) (1 - c) / (c + tan(in)^2)`` (``c`` = cos(joint_angle); the denominator is positive, so no
+    ``atan2``), and ``|y| <= (1 - c) / (2 sqrt(c))``, 0.031 at the paper's 20 deg: up to 25 deg it is
+    within :data:`ATAN_SERIES_MAX` and :func:`atan_small` evaluates it.
     """
     c = math.cos(joint_angle)
     s_in = math.sin(theta_in)
     c_in = math.cos(theta_in)
-    out = theta_in + math.atan2(s_in * c_in * (1.0 - c), c * c_in * c_in + s_in * s_in)
+    y = s_in * c_in * (1.0 - c) / (c * c_in * c_in + s_in * s_in)
+    series = 1.0 - c <= 2.0 * ATAN_SERIES_MAX * math.sqrt(c)
+    out = theta_in + (atan_small(y) if series else math.atan(y))
     ratio = c / (c * c * c_in * c_in + s_in * s_in)
     return out, ratio
 
@@ -131,18 +152,37 @@ def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
     return scale * log1p_exp_z
 
 
-@kernel
+@kernel(inline="always")
 def _softplus(x, scale):
-    """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`)."""
+    """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`), ``log1p`` only where it is used."""
     z = x / scale
+    if z > 30.0:
+        return x
     e = math.exp(z)
-    return _softplus_of(x, z, scale, e, math.log1p(e))
+    if z < -37.0:
+        return scale * e
+    return scale * math.log1p(e)
+
+
+@kernel(inline="always")
+def relief_flow(supply_pressure_pa, p):
+    """Relief-valve flow [m^3/s], ``g_rel p_t log(1 + exp((P_s - P_relief) / p_t))``, zero 37 p_t below P_relief.
+
+    There the softplus is ``p_t exp(z)`` < 8.5e-17 p_t: a flow below 1e-16 of the valve's own at P_relief + p_t
+    (in every preset ``g_rel p_t`` is a tenth of the pump flow, so 1e-17 of it, under the round-off of the
+    supply node's flow balance). The valve is shut in normal running; the cut saves its ``exp``.
+    """
+    pt = p.orifice_transition_pressure_pa
+    excess = supply_pressure_pa - p.relief_pressure_pa
+    if excess < -37.0 * pt:
+        return 0.0
+    return p.relief_conductance_m3_s_per_pa * _softplus(excess, pt)
 
 
 @kernel(inline="always")
 def _edge_area(softplus_closing, p):
     """Metering-edge area [m^2] from the softplus of its closing twist (see :func:`metering_area`)."""
-    s = softplus_closing / p.valve_closing_twist_rad
+    s = softplus_closing * (1.0 / p.valve_closing_twist_rad)
     a_max = p.orifice_area_max_m2
     a_leak = p.orifice_area_leak_m2
     return a_leak + (a_max - a_leak) / (1.0 + s * s)
@@ -238,35 +278,34 @@ def derivatives_into(t, x, u, p, dx, y):
     pl = x[X_LEFT_PRESSURE]
     pr = x[X_RIGHT_PRESSURE]
     po = p.return_pressure_pa
-    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath); the left
-    # replenishing valve rides in the spare lane, the right one gets its own calls where it is used
+    # the plant's exp, log1p and tanh of this state, four lanes per call (scenarios.core.vecmath): the two
+    # metering edges and the two replenishing check valves (used with piston flow) share one exp and one
+    # log1p call; the relief valve (shut in normal running) has its own scalar calls where it opens
     edge_scale = 0.1 * p.valve_closing_twist_rad
     pt = p.orifice_transition_pressure_pa
-    relief_excess = ps - p.relief_pressure_pa
-    fill_left_excess, fill_right_excess = po - pl, po - pr  # replenishing check valves (with piston flow)
-    z_pos, z_neg, z_relief = -twist / edge_scale, twist / edge_scale, relief_excess / pt
-    z_fill_left, z_fill_right = fill_left_excess / pt, fill_right_excess / pt
-    e_pos, e_neg, e_relief, e_fill_left = exp4((z_pos, z_neg, z_relief, z_fill_left))
-    l_pos, l_neg, l_relief, l_fill_left = log1p4((e_pos, e_neg, e_relief, e_fill_left))
+    fill_left_excess, fill_right_excess = po - pl, po - pr
+    z_neg = twist / edge_scale
+    z_pos = -z_neg
+    z_fill_left, z_fill_right = fill_left_excess * (1.0 / pt), fill_right_excess * (1.0 / pt)
+    e_pos, e_neg, e_fill_left, e_fill_right = exp4((z_pos, z_neg, z_fill_left, z_fill_right))
+    l_pos, l_neg, l_fill_left, l_fill_right = log1p4((e_pos, e_neg, e_fill_left, e_fill_right))
     col_rate = x[X_COLUMN_RATE]
     v_l = x[X_LINKAGE_VEL]
     w = x[X_ROAD_WHEEL_RATE]
     tanh_col, tanh_link, tanh_wheel, _ = tanh4((
-        col_rate / p.column_friction_smoothing_rad_s, v_l / p.linkage_friction_smoothing_m_s,
-        w / p.wheel_friction_smoothing_rad_s, 0.0))
+        col_rate * (1.0 / p.column_friction_smoothing_rad_s), v_l * (1.0 / p.linkage_friction_smoothing_m_s),
+        w * (1.0 / p.wheel_friction_smoothing_rad_s), 0.0))
     a_pos = _edge_area(_softplus_of(-twist, z_pos, edge_scale, e_pos, l_pos), p)  # open for positive twist
     a_neg = _edge_area(_softplus_of(twist, z_neg, edge_scale, e_neg, l_neg), p)  # closes for positive twist
     q_sl = orifice_flow(a_pos, ps - pl, p)
     q_rr = orifice_flow(a_pos, pr - po, p)
     q_sr = orifice_flow(a_neg, ps - pr, p)
     q_lr = orifice_flow(a_neg, pl - po, p)
-    q_relief = p.relief_conductance_m3_s_per_pa * _softplus_of(relief_excess, z_relief, pt, e_relief, l_relief)
+    q_relief = relief_flow(ps, p)
     v0 = p.fluid_volume_m3
     beta = p.bulk_modulus_pa
     dx[X_SUPPLY_PRESSURE] = beta / v0 * (p.pump_flow_m3_s - q_sl - q_sr - q_relief)
     if p.piston_flow_in_chambers > 0.5:
-        e_fill_right, _, _, _ = exp4((z_fill_right, 0.0, 0.0, 0.0))
-        l_fill_right, _, _, _ = log1p4((e_fill_right, 0.0, 0.0, 0.0))
         _chamber_rates_with_piston_flow(
             x, p, q_sl - q_lr, q_sr - q_rr,
             _softplus_of(fill_left_excess, z_fill_left, pt, e_fill_left, l_fill_left),
@@ -282,14 +321,14 @@ def derivatives_into(t, x, u, p, dx, y):
     motor_rate = x[X_MOTOR_RATE]
     dx[X_CURRENT] = (
         u[U_VOLTAGE] - p.armature_resistance_ohm * x[X_CURRENT] - p.back_emf_constant_v_s_per_rad * n1 * motor_rate
-    ) / p.armature_inductance_h
+    ) * (1.0 / p.armature_inductance_h)
     # --- motor rotor (referred to the column) and mesh
     t_mesh = mesh_torque(x[X_MOTOR_ANGLE], x[X_COLUMN_ANGLE], motor_rate, x[X_COLUMN_RATE], p)
     motor_inertia_col = n1 * n1 * p.motor_inertia_kgm2
     dx[X_MOTOR_ANGLE] = motor_rate
     dx[X_MOTOR_RATE] = (
         n1 * p.torque_constant_nm_per_a * x[X_CURRENT] - n1 * n1 * p.motor_damping_nm_s_per_rad * motor_rate - t_mesh
-    ) / motor_inertia_col
+    ) * (1.0 / motor_inertia_col)
     # --- column (eq. 1)
     dx[X_COLUMN_ANGLE] = col_rate
     dx[X_COLUMN_RATE] = (
@@ -298,7 +337,7 @@ def derivatives_into(t, x, u, p, dx, y):
         - uj_ratio * torsion_torque
         - p.column_damping_nm_s_per_rad * col_rate
         - p.column_coulomb_friction_nm * tanh_col
-    ) / p.column_inertia_kgm2
+    ) * (1.0 / p.column_inertia_kgm2)
     # --- steering wheel
     if u[U_IMPOSED] > 0.5:
         dx[X_WHEEL_ANGLE_SW] = 0.0
@@ -307,14 +346,14 @@ def derivatives_into(t, x, u, p, dx, y):
         dx[X_WHEEL_ANGLE_SW] = x[X_WHEEL_RATE_SW]
         dx[X_WHEEL_RATE_SW] = (
             -column_spring - p.steering_wheel_damping_nm_s_per_rad * x[X_WHEEL_RATE_SW] + u[U_DRIVER_TORQUE]
-        ) / p.steering_wheel_inertia_kgm2
+        ) * (1.0 / p.steering_wheel_inertia_kgm2)
     # --- linkage (eq. 12, b_r term dropped: MODEL_NOTES D4)
     wheel_torque = p.linkage_stiffness_nm_per_rad * (
-        x[X_LINKAGE_POS] / p.linkage_ratio_m_per_rad - x[X_ROAD_WHEEL_ANGLE]
+        x[X_LINKAGE_POS] * (1.0 / p.linkage_ratio_m_per_rad) - x[X_ROAD_WHEEL_ANGLE]
     )
     applied = (
         p.forward_efficiency * g * (torsion_torque + assist_torque)
-        - p.backward_efficiency * wheel_torque / p.linkage_ratio_m_per_rad
+        - p.backward_efficiency * wheel_torque * (1.0 / p.linkage_ratio_m_per_rad)
         - p.linkage_damping_n_s_per_m * v_l
         - p.linkage_coulomb_friction_n * tanh_link
     )
@@ -329,7 +368,7 @@ def derivatives_into(t, x, u, p, dx, y):
             p.link_stick_velocity_m_s,
         )
     dx[X_LINKAGE_POS] = v_l
-    dx[X_LINKAGE_VEL] = (applied + link_friction) / p.linkage_mass_kg
+    dx[X_LINKAGE_VEL] = (applied + link_friction) * (1.0 / p.linkage_mass_kg)
     # --- road wheel (eq. 13)
     dx[X_ROAD_WHEEL_ANGLE] = w
     dx[X_ROAD_WHEEL_RATE] = (
@@ -338,7 +377,7 @@ def derivatives_into(t, x, u, p, dx, y):
         - p.wheel_damping_nm_s_per_rad * w
         - p.wheel_coulomb_friction_nm * tanh_wheel
         - p.wheel_stiffness_nm_per_rad * x[X_ROAD_WHEEL_ANGLE]
-    ) / p.wheel_inertia_kgm2
+    ) * (1.0 / p.wheel_inertia_kgm2)
 
 
 @njit
