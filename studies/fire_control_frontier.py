@@ -212,9 +212,15 @@ def frontier_lp(shot_heading_rad: np.ndarray, pulse_response: np.ndarray, shared
         rate = diff @ pick(index)
         rows += [rate, -rate]
         rhs += [np.full(n, step_rad)] * 2
-    cost = np.zeros(n_var)
+    return least_peak(rows, rhs, n_u, angle_rad)
+
+
+def least_peak(rows: list[np.ndarray], rhs: list[np.ndarray], n_corrections: int, angle_rad: float) -> float:
+    """The least last variable (the peak) of the linear program ``vstack(rows) v <= concatenate(rhs)`` over
+    ``v = [corrections (n_corrections, each within +-angle_rad); peak >= 0]`` (HiGHS); ``inf`` if infeasible."""
+    cost = np.zeros(n_corrections + 1)
     cost[-1] = 1.0
-    bounds = [(-angle_rad, angle_rad)] * n_u + [(0.0, None)]
+    bounds = [(-angle_rad, angle_rad)] * n_corrections + [(0.0, None)]
     out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
     return float(out.x[-1]) if out.status == 0 else math.inf
 

@@ -25,12 +25,11 @@ import math
 
 import numpy as np
 from scipy.linalg import toeplitz
-from scipy.optimize import linprog
 
 from foma_control import design as D
 from foma_control import feedforward as FF
 from scenarios.runtime import compose as C
-from studies.fire_control_frontier import command_pulse_response, flagship_run
+from studies.fire_control_frontier import command_pulse_response, flagship_run, least_peak
 
 DEG = math.pi / 180.0
 #: (heading scale rad, lateral scale m) of the first table; the preset is (0.001, 0.05)
@@ -73,11 +72,7 @@ def peak_lp(shot: dict[int, np.ndarray], response: dict[int, np.ndarray], limits
     diff[:, :n] = np.eye(n) - np.eye(n, k=-1)
     rows += [diff, -diff]
     rhs += [np.full(n, step_rad)] * 2
-    cost = np.zeros(n_var)
-    cost[-1] = 1.0
-    bounds = [(-angle_rad, angle_rad)] * n + [(0.0, None)]
-    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs")
-    return float(out.x[-1]) if out.status == 0 else math.inf
+    return least_peak(rows, rhs, n, angle_rad)
 
 
 def path_lp(shot: dict[int, np.ndarray], pulse: dict[int, np.ndarray], limits: dict[int, float], step_rad: float,
