@@ -24,7 +24,8 @@ mid-point, in two halves, ``plant_advance(..., 0.5 * h, substeps // 2)`` twice, 
 road-wheel angle is known at t_k + h/2 for the vehicle's RK4. ``substeps`` is even (the scenario
 schema checks it), so the sub-step ``(0.5 h) / (substeps / 2)`` equals ``h / substeps`` exactly in
 floating point (halving is exact and both quotients are the correctly rounded h/n): the halves
-integrate as one call over ``h`` does, bit for bit (one call is about 5 % cheaper).
+integrate as one call over ``h`` does, bit for bit (``tests/test_steering_plant.py``; the cost of each
+in ``scenarios/NOTES.md``).
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Steering plant against closed forms: kinematics, statics, energy balance, hydraulics."""
 
 import math
+from decimal import Decimal, getcontext
 
 import numpy as np
 import pytest
@@ -25,11 +26,46 @@ def settle(p, u, seconds, x0=None, n_sub=10):
     return x
 
 
+def _atan_exact(y: float) -> float:
+    """arctan(y) for |y| <= 0.05 from its series in 40-digit decimal arithmetic, rounded once to double."""
+    getcontext().prec = 40
+    x = Decimal(y)
+    term, total, k = x, x, 1
+    while abs(term) > Decimal(10) ** -45:
+        term *= -x * x
+        total += term / (2 * k + 1)
+        k += 1
+    return float(total)
+
+
 def test_atan_series_is_atan_to_round_off():
-    # truncation 1.9e-17 of the result plus Horner's rounding: within 2 ulp of libm's atan
-    y = np.concatenate([np.linspace(-P.ATAN_SERIES_MAX, P.ATAN_SERIES_MAX, 20001), [0.0, 1e-300, -1e-9]])
+    """Against the exact arctangent (not a library's, whose rounding varies with the CPU's SIMD path): the
+    series' truncation is below 0.14 ulp and its double-precision evaluation rounds at most by about one
+    ulp more (measured 0.98 ulp on this grid); bound 1.5 ulp."""
+    y = np.concatenate([np.linspace(-P.ATAN_SERIES_MAX, P.ATAN_SERIES_MAX, 4001), [0.0, 1e-300, -1e-9]])
     series = np.array([P.atan_small(v) for v in y])
-    assert np.all(np.abs(series - np.arctan(y)) <= 2 * np.spacing(np.abs(np.arctan(y))))
+    exact = np.array([_atan_exact(v) for v in y])
+    assert np.all(np.abs(series - exact) <= 1.5 * np.spacing(np.abs(exact)))
+
+
+@pytest.mark.parametrize("n_substeps", [4, 10])
+def test_one_call_over_a_tick_is_its_two_halves_bit_for_bit(n_substeps):
+    """The loop advances the plant in one call per tick and in two halves only where the vehicle needs the
+    mid-tick wheel angle; the two must agree exactly: the sub-step ``(h/2)/(n/2)`` is ``h/n`` in binary and
+    each sub-step starts from t = 0 with the input held, so the operations are the same."""
+    u = np.zeros(P.N_INPUTS)
+    u[P.U_VOLTAGE] = 3.0
+    u[P.U_ALIGNING_MOMENT] = 400.0
+    p = BASE.numeric()
+    x0 = settle(p, u, 0.05)
+    one, halves = x0.copy(), x0.copy()
+    work = new_work()
+    u[P.U_VOLTAGE] = 5.0
+    u[P.U_ALIGNING_MOMENT] = -800.0
+    rk4_hold(one, u, p, 1e-3, n_substeps, work)
+    for _ in range(2):
+        rk4_hold(halves, u, p, 0.5e-3, n_substeps // 2, work)
+    assert np.array_equal(one, halves)
 
 
 @pytest.mark.parametrize("gamma_deg", [20.0, 25.0, 40.0, 59.0])
