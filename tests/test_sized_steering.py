@@ -75,11 +75,14 @@ def test_the_road_wheel_mode_is_stable_without_a_damper(name, speed_km_h):
 
 
 def test_the_paper_steering_twin_differs_only_in_its_actuator():
+    """The twin differs in its actuator section and in the PID's gain on that steering's wheel angle."""
     sized, _ = load_scenario(FLAGSHIP)
     paper, _ = load_scenario("broadside_105mm_8x8_paper_steering")
     for field in type(sized).model_fields:
-        if field not in ("actuator", "name", "description"):
+        if field not in ("actuator", "name", "description", "controllers"):
             assert getattr(paper, field) == getattr(sized, field), field
+    assert paper.controllers.overrides == {"pid.wheel_gain": 2.5}
+    assert paper.controllers.model_copy(update={"overrides": {}}) == sized.controllers
     assert (paper.actuator.plant_preset, paper.actuator.control_preset) == ("paper", "sils")
 
 

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=schema/scenario.schema.json
 # The flagship with the paper's rig steering instead of the steering sized for the 8x8 (steering/sizing.py):
-# the difference between the two files is the actuator section.
+# the differences between the two files are the actuator section and the PID's wheel gain for it.
 schema_version: 1
 name: broadside_105mm_8x8_paper_steering
 description: >
