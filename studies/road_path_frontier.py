@@ -21,8 +21,6 @@ it counter-steers the correction's pre-offset (-0.02 to -0.034 deg).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.linalg import toeplitz
 
@@ -31,7 +29,6 @@ from foma_control import feedforward as FF
 from scenarios.runtime import compose as C
 from studies.fire_control_frontier import command_pulse_response, flagship_run, least_peak
 
-DEG = math.pi / 180.0
 #: (heading scale rad, lateral scale m) of the first table; the preset is (0.001, 0.05)
 WEIGHTS: tuple[tuple[float, float], ...] = (
     (0.0007, 0.05), (0.001, 0.05), (0.001, 0.04), (0.001, 0.035), (0.001, 0.03), (0.001, 0.025),
@@ -92,8 +89,8 @@ class LinearDriver:
 
     def __init__(self, dn, speed_m_s: float):
         self.distance_m = max(dn.min_preview_distance_m, dn.preview_time_s * speed_m_s)
-        self.gain = (dn.gain * (dn.effective_wheelbase_m + dn.understeer_rad_per_m_s2 * speed_m_s ** 2)
-                     * 2.0 / self.distance_m ** 2)
+        self.gain_rad_per_m = (dn.gain * (dn.effective_wheelbase_m + dn.understeer_rad_per_m_s2 * speed_m_s ** 2)
+                               * 2.0 / self.distance_m ** 2)
         self.lag_coefficient = dn.lag_coefficient
         self.fifo = np.zeros(dn.delay_ticks)
         self.head = 0
@@ -101,7 +98,7 @@ class LinearDriver:
 
     def step(self, lateral_m: float, heading_rad: float) -> float:
         """One driver tick from the vehicle's offset and heading; returns the driver's road-wheel angle [rad]."""
-        wanted = -self.gain * (lateral_m + self.distance_m * heading_rad)
+        wanted = -self.gain_rad_per_m * (lateral_m + self.distance_m * heading_rad)
         delayed = wanted
         if self.fifo.size:
             delayed = self.fifo[self.head]
