@@ -138,6 +138,11 @@ def orifice_flow(area, dp, p):
     )
 
 
+#: softplus tails: above it ``log(1 + e^z) == z`` and below minus it ``log1p(e^z) == e^z`` in double precision
+SOFTPLUS_LINEAR_Z = 30.0
+SOFTPLUS_EXP_Z = 37.0
+
+
 @kernel(inline="always")
 def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
     """``scale * log(1 + exp(x / scale))`` from ``z = x / scale``, ``exp(z)`` and ``log1p(exp(z))``.
@@ -145,9 +150,9 @@ def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
     In the far tails it equals ``x`` (z > 30) or ``scale * exp(z)`` (z < -37, where
     ``log1p(e) == e`` in double precision); ``exp`` may have overflowed there (z > 709).
     """
-    if z > 30.0:
+    if z > SOFTPLUS_LINEAR_Z:
         return x
-    if z < -37.0:
+    if z < -SOFTPLUS_EXP_Z:
         return scale * exp_z
     return scale * log1p_exp_z
 
@@ -156,17 +161,18 @@ def _softplus_of(x, z, scale, exp_z, log1p_exp_z):
 def _softplus(x, scale):
     """``scale * log(1 + exp(x / scale))`` (see :func:`_softplus_of`), ``log1p`` only where it is used."""
     z = x / scale
-    if z > 30.0:
+    if z > SOFTPLUS_LINEAR_Z:
         return x
     e = math.exp(z)
-    if z < -37.0:
+    if z < -SOFTPLUS_EXP_Z:
         return scale * e
     return scale * math.log1p(e)
 
 
 @kernel(inline="always")
 def relief_flow(supply_pressure_pa, p):
-    """Relief-valve flow [m^3/s], ``g_rel p_t log(1 + exp((P_s - P_relief) / p_t))``, zero 37 p_t below P_relief.
+    """Relief-valve flow [m^3/s], ``g_rel p_t log(1 + exp((P_s - P_relief) / p_t))``, zero more than
+    :data:`SOFTPLUS_EXP_Z` (37) p_t below P_relief.
 
     There the softplus is ``p_t exp(z)`` < 8.5e-17 p_t: a flow below 1e-16 of the valve's own at P_relief + p_t
     (in every preset ``g_rel p_t`` is a tenth of the pump flow, so 1e-17 of it, under the round-off of the
@@ -174,7 +180,7 @@ def relief_flow(supply_pressure_pa, p):
     """
     pt = p.orifice_transition_pressure_pa
     excess = supply_pressure_pa - p.relief_pressure_pa
-    if excess < -37.0 * pt:
+    if excess < -SOFTPLUS_EXP_Z * pt:
         return 0.0
     return p.relief_conductance_m3_s_per_pa * _softplus(excess, pt)
 
