@@ -141,9 +141,8 @@ def static_controller(gain_row: np.ndarray, period_s: float, name: str) -> contr
                       inputs=list(ERROR_NAMES), outputs=["correction_rad"], name=name)
 
 
-def pid_controller(gains: PidGains, period_s: float, wheel_gain: float = 0.0) -> control.StateSpace:
-    """The PID of :class:`foma_control.params.PidGains` as a discrete state space (forward-Euler sums), with
-    ``wheel_gain`` [rad/rad] on the road-wheel angle error (0: not used)."""
+def pid_controller(gains: PidGains, period_s: float) -> control.StateSpace:
+    """The PID of :class:`foma_control.params.PidGains` as a discrete state space (forward-Euler sums)."""
     t = period_s
     a = np.eye(2)
     b = np.zeros((2, N_ERRORS))
@@ -154,7 +153,7 @@ def pid_controller(gains: PidGains, period_s: float, wheel_gain: float = 0.0) ->
     d[0, E_YAW_RATE] = -gains.yaw_rate_gain_s
     d[0, E_HEADING] = -gains.heading_gain
     d[0, E_LATERAL] = -gains.lateral_gain_rad_per_m
-    d[0, E_WHEEL] = -wheel_gain
+    d[0, E_WHEEL] = -gains.wheel_gain
     return control.ss(a, b, c, d, period_s, states=["heading_error_sum_rad_s", "lateral_error_sum_m_s"],
                       inputs=list(ERROR_NAMES), outputs=["correction_rad"], name="foma_pid")
 

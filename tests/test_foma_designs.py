@@ -19,7 +19,7 @@ from foma_control.runtime import ControllerNumeric, controller_step, no_preview
 def test_pid_state_space_is_the_documented_law(wheel_gain):
     g = PidGains(yaw_rate_gain_s=0.3, heading_gain=1.1, heading_integral_gain_per_s=0.2,
                  lateral_gain_rad_per_m=0.05, lateral_integral_gain_rad_per_m_s=0.01, wheel_gain=wheel_gain)
-    c = D.pid_controller(g, 0.005, wheel_gain)
+    c = D.pid_controller(g, 0.005)
     e = np.array([0.7, 0.01, 0.002, 0.05, 0.3])  # the lateral-velocity error is not used
     x = np.zeros(2)
     for _ in range(3):

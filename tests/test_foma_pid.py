@@ -77,7 +77,7 @@ def test_the_wheel_term_damps_the_steering_yaw_mode(paper):
     plant = control.ss(a, b, c, np.zeros((D.N_ERRORS, 1)), period)
     damping = {}
     for k_w in (0.0, res.foma.pid.wheel_gain):
-        pid = D.pid_controller(res.foma.pid, period, k_w)
+        pid = D.pid_controller(res.foma.pid.model_copy(update={"wheel_gain": k_w}), period)
         got = np.asarray(control.feedback(plant, pid, sign=1).poles())
         expected = np.linalg.eigvals(_closed_loop(a, b, c, pid)[0])
         assert got.size == expected.size == a.shape[0] + pid.nstates

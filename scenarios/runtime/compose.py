@@ -311,10 +311,9 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
         ctrl = D.no_controller(period)
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "pid":
-        info["pid"] = foma.pid.model_dump()
-        wheel_gain = foma.pid.wheel_gain if variant.actuator == "sil" else 0.0
-        info["pid"]["wheel_gain"] = wheel_gain
-        ctrl = D.pid_controller(foma.pid, period, wheel_gain)
+        gains = foma.pid if variant.actuator == "sil" else foma.pid.model_copy(update={"wheel_gain": 0.0})
+        info["pid"] = gains.model_dump()
+        ctrl = D.pid_controller(gains, period)
         return ctrl, np.zeros(ctrl.nstates)
     if variant.feedback == "lqr":
         if not variant.lqr_observer:
