@@ -83,8 +83,8 @@ class PidGains(FrozenParams):
     ``correction = -(k_r e_r + k_psi e_psi + k_psi_i int e_psi + k_y e_y + k_y_i int e_y + k_w e_w)``; the
     integrals are forward-Euler sums at the controller period, frozen while the output is limited. ``e_w``
     is the wheel angle against the reference model's actuator angle; ``k_w`` stiffens a steering that
-    yields to the aligning moment (``foma_control/MODEL_NOTES.md``). It acts on the SIL actuator only: the
-    ideal actuator's wheel is the command and the rig's PID runs without it.
+    yields to the aligning moment (``foma_control/MODEL_NOTES.md``). It acts where the wheel angle is measured,
+    on the SIL actuator and on the rig a SIL variant is run on; the ideal actuator's wheel is the command.
     """
 
     yaw_rate_gain_s: float = Field(ge=0, description="rad of wheel per rad/s of yaw-rate error")
@@ -93,7 +93,7 @@ class PidGains(FrozenParams):
     lateral_gain_rad_per_m: float = Field(ge=0)
     lateral_integral_gain_rad_per_m_s: float = Field(ge=0)
     wheel_gain: float = Field(ge=0, le=10, description="rad of correction per rad of road-wheel angle error "
-                              "(SIL actuator only)")
+                              "(SIL actuator and rig; not the ideal actuator)")
 
 
 class LqrWeights(FrozenParams):

@@ -304,7 +304,8 @@ def _feedback(res: Resolved, variant: VariantDef, model: control.StateSpace, tau
     ``variant.lqr_step_weight``, the feedback-only LQR, on the weights ``lqr_feedback_only``, its cost
     weighs the correction's step), else the static gain on the yaw-plane model with the first-order
     actuator of time constant ``tau`` (:func:`foma_control.design.lqr_design`: the ideal actuator's,
-    ``tau`` 0; ``foma_control/MODEL_NOTES.md``). The PID's wheel term acts on the SIL actuator only."""
+    ``tau`` 0; ``foma_control/MODEL_NOTES.md``). The PID's wheel term acts where the wheel angle is measured: on the SIL
+    actuator, and on the rig a SIL variant is run on (not on the ideal actuator)."""
     foma = res.foma
     period = foma.period_s
     if variant.feedback in ("none", "preview"):
