@@ -330,6 +330,12 @@ def loop_tick(k, loop, ws, traces):
                               xv[VM.YAW_RATE], yv[VM.OUT_SIDESLIP], yv[VM.OUT_LATERAL_ACCEL], aligning, force, loads,
                               kin)
         previous_start = int(sv[SV_STEP_START])
+        if k > 0:
+            sv[SV_ALIGNING_PREV2] = sv[SV_ALIGNING_PREV]
+            sv[SV_ALIGNING_PREV2_TICK] = sv[SV_ALIGNING_PREV_TICK]
+            sv[SV_ALIGNING_PREV] = sv[SV_ALIGNING]
+            sv[SV_ALIGNING_PREV_TICK] = previous_start
+        sv[SV_ALIGNING] = aligning
         if k - previous_start > 1:
             rate_end, aligning_end = k1, aligning
             if delta0 != sv[SV_WHEEL_END]:  # the angle jumped at t_k (ideal actuator): the step's own end data
@@ -340,12 +346,6 @@ def loop_tick(k, loop, ws, traces):
         for i in range(VM.N_STATES):
             ws.step_state[i] = xv[i]
             ws.step_rate[i] = k1[i]
-        if k > 0:
-            sv[SV_ALIGNING_PREV2] = sv[SV_ALIGNING_PREV]
-            sv[SV_ALIGNING_PREV2_TICK] = sv[SV_ALIGNING_PREV_TICK]
-            sv[SV_ALIGNING_PREV] = sv[SV_ALIGNING]
-            sv[SV_ALIGNING_PREV_TICK] = sv[SV_STEP_START]
-        sv[SV_ALIGNING] = aligning
         sv[SV_STEP_START] = k
         planned = loop.vehicle_steps[k]
         if planned > 1 and sil and aligning_curvature_nm(sv, k, planned) > loop.aligning_tolerance_nm:
@@ -456,18 +456,16 @@ def fill_step_rows(traces, start, end, rate_end, aligning_end, smooth_wheel, loo
     the step's own road-wheel angle); lateral acceleration ``dv_y/dt + u r`` with the Hermite's rate,
     sideslip ``atan2(v_y, u)``; aligning moment linear between the step's two evaluations
     (``aligning_end`` [N m] at ``end``), with ``smooth_wheel`` (the plant's angle: the moment is smooth
-    across step starts) the quadratic through them and the evaluation before; firing loads at the row's
-    time and interpolated heading; deviations from the reference stored in the row.
+    across step starts) the quadratic through them and the evaluation before
+    (:func:`aligning_quadratic_term_nm` from ``end``); firing loads at the row's time and interpolated
+    heading; deviations from the reference stored in the row.
+    The scalars already hold ``end``'s evaluation as the latest, ``start``'s as the one before.
     """
     x0, f0, x1, f1, kin, sv = ws.step_state, ws.step_rate, ws.vehicle_state, rate_end, ws.dense_kinematics, ws.scalars
     m = end - start
     step = m * loop.step_s
-    aligning_start = sv[SV_ALIGNING]
+    aligning_start = sv[SV_ALIGNING_PREV]
     slope = (aligning_end - aligning_start) / m
-    curvature = 0.0
-    prev_tick = sv[SV_ALIGNING_PREV_TICK]
-    if smooth_wheel and prev_tick >= 0.0:
-        curvature = (slope - (aligning_start - sv[SV_ALIGNING_PREV]) / (start - prev_tick)) / (end - prev_tick)
     for j in range(1, m):
         theta = j / m
         k = start + j
@@ -486,8 +484,11 @@ def fill_step_rows(traces, start, end, rate_end, aligning_end, smooth_wheel, loo
         kin[R_X] = row[C_X_REF_M]
         kin[R_Y] = row[C_Y_REF_M]
         kin[R_HEADING] = row[C_HEADING_REF_RAD]
-        write_vehicle_columns(row, x_m, y_m, psi, v, r, math.atan2(v, u), v_rate + u * r,
-                              aligning_start + j * slope + j * (j - m) * curvature, force, ws.loads, kin)
+        aligning = aligning_start + j * slope
+        if smooth_wheel:
+            aligning += aligning_quadratic_term_nm(sv, end, j - m)
+        write_vehicle_columns(row, x_m, y_m, psi, v, r, math.atan2(v, u), v_rate + u * r, aligning, force,
+                              ws.loads, kin)
 
 
 @kernel
