@@ -225,6 +225,17 @@ def least_peak(rows: list[np.ndarray], rhs: list[np.ndarray], n_corrections: int
     return float(out.x[-1]) if out.status == 0 else math.inf
 
 
+def shot_response(res, cache: dict | None = None):
+    """``foma_mpc``'s design model of ``res`` (``cache``: the actuator identification), its states under the
+    scenario's recoil loads at the FOMA ticks, and the first round's FOMA tick."""
+    variant = next(v for v in res.variants if v.name == "foma_mpc")
+    model, _ = C.design_model(res, variant, {} if cache is None else cache)
+    _, path = C._driver(res)
+    times = np.arange(res.n_ticks + 1) * res.base_step_s
+    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, path, model, times))
+    return model, states[::res.foma_ticks], int(round(float(res.shot_times_s[0]) / res.foma.period_s))
+
+
 @functools.lru_cache(maxsize=4)
 def _rate_limited_flagship(rate_rad_s: float):
     """:func:`flagship_run` at the correction rate limit ``rate_rad_s`` [rad/s], run once per rate."""
@@ -243,14 +254,9 @@ def frontier_bound(rate_rad_s: float, residuals: tuple[float, ...], pre_s: float
     returns the design model's shot heading at ``post_s`` as a share of the SIL driver-only peak (a check
     of the linear model against the run)."""
     res, run = _rate_limited_flagship(rate_rad_s)
-    variant = next(v for v in res.variants if v.name == "foma_mpc")
-    model, _ = C.design_model(res, variant, {})
-    _, path = C._driver(res)
+    model, states, shot = shot_response(res)
     period = res.foma.period_s
-    times = np.arange(res.n_ticks + 1) * res.base_step_s
-    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, path, model, times))
-    heading = states[::res.foma_ticks] @ np.asarray(model.C)[D.E_HEADING]
-    shot = int(round(float(res.shot_times_s[0]) / period))
+    heading = states @ np.asarray(model.C)[D.E_HEADING]
     first, last = shot - int(round(pre_s / period)), shot + int(round(post_s / period))
     pulse = command_pulse_response(model, period, last - first, D.E_HEADING)
     peak = run["driver_only"].metrics["peak_heading_dev_rad"]

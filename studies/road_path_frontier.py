@@ -25,9 +25,8 @@ import numpy as np
 from scipy.linalg import toeplitz
 
 from foma_control import design as D
-from foma_control import feedforward as FF
 from scenarios.runtime import compose as C
-from studies.fire_control_frontier import command_pulse_response, flagship_run, least_peak
+from studies.fire_control_frontier import command_pulse_response, flagship_run, least_peak, shot_response
 
 #: (heading scale rad, lateral scale m) of the first table; the preset is (0.001, 0.05)
 WEIGHTS: tuple[tuple[float, float], ...] = (
@@ -135,13 +134,8 @@ def path_bound(heading_residuals: tuple[float, ...], yaw_residuals: tuple[float,
     peak road-path error any correction reaches on ``foma_mpc``'s design model (:func:`path_lp`) until
     ``post_s`` after the round, as a share of the SIL ``driver_only`` peak road-path error."""
     res, run = flagship_run({})
-    variant = next(v for v in res.variants if v.name == "foma_mpc")
-    model, _ = C.design_model(res, variant, {})
-    _, road = C._driver(res)
+    model, states, shot_tick = shot_response(res)
     period = res.foma.period_s
-    times = np.arange(res.n_ticks + 1) * res.base_step_s
-    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, road, model, times))[::res.foma_ticks]
-    shot_tick = int(round(float(res.shot_times_s[0]) / period))
     first = shot_tick - int(round(res.foma.feedforward.lead_s / period))
     last = shot_tick + int(round(post_s / period))
     outputs = (D.E_LATERAL, D.E_HEADING, D.E_YAW_RATE)
@@ -168,19 +162,16 @@ def driver_path_bound(heading_residuals: tuple[float, ...], yaw_residual: float,
     import control
 
     res, run = flagship_run({})
-    variant = next(v for v in res.variants if v.name == "foma_mpc")
     cache: dict = {}
-    model, _ = C.design_model(res, variant, cache)
-    tau_s = C.actuator_time_constant(res, variant.actuator, cache)[0]
+    model, states, shot_tick = shot_response(res, cache)
+    mpc_actuator = next(v.actuator for v in res.variants if v.name == "foma_mpc")
+    tau_s = C.actuator_time_constant(res, mpc_actuator, cache)[0]
     veh = res.design_vehicle
     ref = D.nominal_model(veh, res.speed_m_s, tau_s, relaxation=veh.tyre.relaxation_enabled, roll=veh.roll.enabled)
-    dn, road = C._driver(res)
+    dn, _ = C._driver(res)
     period = res.foma.period_s
     vehicle, reference = ((np.asarray(s.A), np.asarray(s.B)[:, 0], np.asarray(s.C))
                           for s in (control.c2d(m[:, 0], period, method="zoh") for m in (model, ref)))
-    times = np.arange(res.n_ticks + 1) * res.base_step_s
-    states = FF.disturbance_response(model, res.base_step_s, C.recoil_inputs(res, road, model, times))[::res.foma_ticks]
-    shot_tick = int(round(float(res.shot_times_s[0]) / period))
     first = shot_tick - int(round(res.foma.feedforward.lead_s / period))
     last = shot_tick + int(round(post_s / period))
     loads = np.zeros((last, vehicle[0].shape[0]))
